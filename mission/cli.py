@@ -1,0 +1,205 @@
+"""The ``mission`` command line.
+
+Every bad input ends the same way: one line ``mission: error: <file or argument>: <what was
+expected>`` on stderr, exit status 2, no traceback, nothing half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from navigation.grid import MapError
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class InputError(Exception):
+    """Bad input found by the CLI itself (an argument); printed as one line, exit 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse's own errors: one line, exit 2
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("gargamel-mission")
+    except PackageNotFoundError:  # running from a source tree
+        return "0.1.0+src"
+
+
+def resolve_world_path(arg: str) -> Path:
+    """``default`` is the bundled default world; anything else a path to a world file."""
+    if arg == "default":
+        from sim.assets import default_world_path
+
+        return default_world_path()
+    return Path(arg)
+
+
+def load_world_arg(arg: str):
+    from sim.world import load_world
+
+    return load_world(resolve_world_path(arg))
+
+
+# ------------------------------------------------------------------------------------ commands
+
+
+def cmd_world_validate(args) -> int:
+    world = load_world_arg(args.file)
+    n = len(world.people), len(world.rings), len(world.cylinders), len(world.posters)
+    print(f"{world.path}: valid ({world.grid.cols}x{world.grid.rows} cells at {world.grid.resolution:g} m; "
+          f"{n[0]} people, {n[1]} rings, {n[2]} cylinders, {n[3]} posters)")
+    return EXIT_OK
+
+
+def cmd_world_render(args) -> int:
+    from mission.render import render_world
+
+    world = load_world_arg(args.file)
+    out = Path(args.output)
+    if out.suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise InputError(f"-o {args.output}: expected a .png, .svg or .pdf file name")
+    if not out.parent.exists():
+        raise InputError(f"-o {args.output}: directory {out.parent} does not exist")
+    render_world(world, out)
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
+def cmd_world_generate(args) -> int:
+    from sim.generator import generate_world
+
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"-o {args.output}: exists and is not a directory")
+    path = generate_world(args.seed, out)
+    print(str(path))
+    return EXIT_OK
+
+
+def cmd_world_check(args) -> int:
+    from sim.story import check_story
+
+    world = load_world_arg(args.file)
+    result = check_story(world)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(result.summary())
+    return EXIT_OK if result.solvable else EXIT_FAILURE
+
+
+def parse_commands(text: str) -> list[tuple[float, float, float]]:
+    """``"v,omega,seconds;..."`` to a list of (v, omega, seconds)."""
+    out = []
+    for i, part in enumerate(p for p in text.split(";") if p.strip()):
+        fields = [f.strip() for f in part.split(",")]
+        try:
+            if len(fields) != 3:
+                raise ValueError
+            v, w, t = (float(f) for f in fields)
+        except ValueError:
+            raise InputError(f"--commands: segment {i + 1} {part.strip()!r}: expected v,omega,seconds (three numbers)") from None
+        if not (t >= 0 and t < 1e6):
+            raise InputError(f"--commands: segment {i + 1}: expected seconds >= 0, got {t:g}")
+        out.append((v, w, t))
+    if not out:
+        raise InputError("--commands: expected at least one v,omega,seconds segment")
+    return out
+
+
+def cmd_drive(args) -> int:
+    from sim.drive import drive
+
+    world = load_world_arg(args.world)
+    commands = parse_commands(args.commands)
+    frames = Path(args.frames) if args.frames else None
+    if frames is not None and frames.exists() and not frames.is_dir():
+        raise InputError(f"--frames {args.frames}: exists and is not a directory")
+    result = drive(world, commands, seed=args.seed, noise=args.noise, frames_dir=frames, gui=args.gui)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        t, o = result["true_pose"], result["odometry_pose"]
+        print(f"true pose      x={t['x']:.3f} y={t['y']:.3f} yaw={t['yaw']:.3f}")
+        print(f"odometry pose  x={o['x']:.3f} y={o['y']:.3f} yaw={o['yaw']:.3f}")
+        print(f"contacts {result['contacts']}, frames {result['frames']}, sim time {result['sim_time_s']:.2f} s")
+    return EXIT_OK
+
+
+# ------------------------------------------------------------------------------------ parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="mission", description="Gargamel's matchmaker: a behaviour-tree mission executive for a "
+                                              "simulated TurtleBot with an RGB-D camera and an arm.")
+    p.add_argument("--version", action="version", version=f"mission {_version()}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    w = sub.add_parser("world", help="validate, render, generate and check world files",
+                       description="World files (format 1): validate, render, generate, check.")
+    wsub = w.add_subparsers(dest="world_command", metavar="SUBCOMMAND", parser_class=_Parser)
+    v = wsub.add_parser("validate", help="load and validate a world file",
+                        description="Load a world file and check every rule of the format; exit 2 with one line naming the key on any problem.")
+    v.add_argument("file", help="world YAML file, or 'default' for the bundled world")
+    v.set_defaults(func=cmd_world_validate)
+    r = wsub.add_parser("render", help="draw a top-down picture of a world",
+                        description="Top-down picture: walls, faces with names, rings and cylinders in their colours, posters, robot start.")
+    r.add_argument("file", help="world YAML file, or 'default'")
+    r.add_argument("-o", "--output", required=True, help="output picture (.png, .svg or .pdf)")
+    r.set_defaults(func=cmd_world_render)
+    g = wsub.add_parser("generate", help="write a random valid world from a seed",
+                        description="Write a random, valid, solvable RInS-like arena (map PGM + YAML + world YAML) into a directory.")
+    g.add_argument("--seed", type=int, required=True, help="random seed (integer)")
+    g.add_argument("-o", "--output", required=True, help="output directory (created if missing)")
+    g.set_defaults(func=cmd_world_generate)
+    c = wsub.add_parser("check", help="say whether the story of a world has a solution",
+                        description="Say whether the story has a solution (a matching, approved, willing woman whose favourite colour has a ring and a well), and which. Exit 0 if it has, 1 if not.")
+    c.add_argument("file", help="world YAML file, or 'default'")
+    c.add_argument("--json", action="store_true", help="print JSON")
+    c.set_defaults(func=cmd_world_check)
+
+    d = sub.add_parser("drive", help="drive the robot open loop and report poses and frames",
+                       description="Drive the simulated robot open loop with velocity commands; optionally save RGB and depth frames.")
+    d.add_argument("--world", default="default", help="world YAML file, or 'default' (default)")
+    d.add_argument("--commands", required=True, help='"v,omega,seconds;..." in m/s, rad/s, s')
+    d.add_argument("--frames", help="directory for rgb_NNNN.png and depth_NNNN.png (depth: 16-bit, millimetres)")
+    d.add_argument("--seed", type=int, default=0, help="random seed for sensor noise (default 0)")
+    d.add_argument("--noise", choices=("none", "default", "harsh"), default="default", help="sensor noise profile")
+    d.add_argument("--gui", action="store_true", help="open a pybullet window (needs a display)")
+    d.add_argument("--json", action="store_true", help="print JSON")
+    d.set_defaults(func=cmd_drive)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sim.world import WorldError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        # `mission` or `mission world` alone: show the relevant help
+        if args.command == "world":
+            parser.parse_args(["world", "--help"])
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return int(args.func(args) or 0)
+    except (WorldError, MapError, InputError) as exc:
+        print(f"mission: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("mission: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,12 @@
+"""Package data of the simulator: the bundled default world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+DATA_DIR = Path(__file__).resolve().parent / "data"
+
+
+def default_world_path() -> Path:
+    """The bundled default world file."""
+    return DATA_DIR / "default" / "world.yaml"

@@ -1,0 +1,453 @@
+"""World files, format version 1 (see WORLD_FORMAT.md): loading, validation and the world model.
+
+``load_world(path)`` returns a :class:`World` or raises :class:`WorldError` whose message is one
+line: the file, the key path (``rings[2].colour``) and what was expected. The CLI prints that line
+and exits with status 2.
+
+The world model is ground truth: only the simulator, the scoring and test harnesses read it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from navigation.grid import MapError, OccupancyGrid
+from perception.types import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
+
+FORMAT_VERSION = 1
+N_FACES = 100  # skimage.data.lfw_subset(): 100 faces then 100 non-faces
+ROBOT_RADIUS = 0.18
+FACE_SIZE = 0.30  # edge of a face picture on a wall, metres
+POSTER_SIZE = 0.30
+RING_RADIUS = 0.07  # centre-line radius of the torus
+RING_TUBE = 0.015  # tube radius; the hole is RING_RADIUS - RING_TUBE = 5.5 cm
+WALL_REACH = 1.0  # a wall must be within this of each face, ring and poster
+MIN_PASSAGE = 0.5  # cylinders leave at least this much room to walls and to each other
+NAME_RE = re.compile(r"^[a-z0-9_-]+$")
+
+
+class WorldError(ValueError):
+    """A world file that cannot be loaded or is invalid; the message is one line."""
+
+
+@dataclass(frozen=True)
+class Person:
+    name: str
+    face: int
+    at: tuple[float, float]
+    height: float = 0.35
+    role: str = "woman"
+    prefers: tuple[str, str] | None = None  # (hair_length, hair_colour), gargamel only
+    approves: tuple[str, ...] | None = None  # gargamel only; None = every matching woman
+    hair: tuple[str, str] | None = None  # (length, colour)
+    favourite_colour: str | None = None
+    will_marry: bool | None = None
+
+
+@dataclass(frozen=True)
+class Ring:
+    colour: str
+    at: tuple[float, float]
+    height: float = 0.4
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    colour: str
+    at: tuple[float, float]
+    radius: float = 0.12
+    height: float = 0.4
+
+
+@dataclass(frozen=True)
+class Poster:
+    image: str  # nonface:<i>, ring:<colour>, or an absolute path to a PNG
+    at: tuple[float, float]
+    height: float = 0.35
+
+
+@dataclass(frozen=True)
+class WallMount:
+    """Where a wall object snaps: the point on the wall surface and the unit normal into the room."""
+
+    x: float
+    y: float
+    nx: float
+    ny: float
+    wall_distance: float  # distance from the object's `at` to the wall surface
+
+    @property
+    def yaw(self) -> float:
+        """Heading of the normal (the direction the picture looks)."""
+        return math.atan2(self.ny, self.nx)
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    path: str
+    name: str
+    grid: OccupancyGrid
+    wall_height: float
+    time_budget: float
+    start: tuple[float, float, float]
+    initial_guess: tuple[float, float, float]
+    people: tuple[Person, ...]
+    rings: tuple[Ring, ...]
+    cylinders: tuple[Cylinder, ...]
+    posters: tuple[Poster, ...]
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def gargamel(self) -> Person:
+        return next(p for p in self.people if p.role == "gargamel")
+
+    @property
+    def women(self) -> tuple[Person, ...]:
+        return tuple(p for p in self.people if p.role == "woman")
+
+    def person(self, name: str) -> Person:
+        return next(p for p in self.people if p.name == name)
+
+    def wall_mount(self, at: tuple[float, float]) -> WallMount:
+        """The wall mount for a point near a wall (cached per point)."""
+        key = ("mount", at)
+        if key not in self._cache:
+            from sim.placement import wall_mount
+
+            self._cache[key] = wall_mount(self.grid, at, self._wall_field())
+        return self._cache[key]
+
+    def _wall_field(self):
+        if "field" not in self._cache:
+            from sim.placement import WallField
+
+            self._cache["field"] = WallField.from_grid(self.grid)
+        return self._cache["field"]
+
+    def wall_clearance(self, x: float, y: float) -> float:
+        """Distance (m) from a point to the nearest occupied cell's boundary."""
+        return self._wall_field().clearance(x, y)
+
+
+# ---------------------------------------------------------------------------------------------
+# loading
+
+
+class _Ctx:
+    def __init__(self, file: str):
+        self.file = file
+
+    def fail(self, key: str, what: str) -> WorldError:
+        return WorldError(f"{self.file}: {key}: {what}" if key else f"{self.file}: {what}")
+
+
+def _type_name(v) -> str:
+    if v is None:
+        return "nothing"
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list",
+            dict: "a mapping"}.get(type(v), type(v).__name__)
+
+
+def _mapping(ctx: _Ctx, v, key: str, required: set[str], optional: set[str]) -> dict:
+    if not isinstance(v, dict):
+        raise ctx.fail(key, f"expected a mapping, got {_type_name(v)}")
+    pre = f"{key}." if key else ""
+    for k in v:
+        if not isinstance(k, str) or (k not in required and k not in optional):
+            allowed = ", ".join(sorted(required | optional))
+            raise ctx.fail(f"{pre}{k}", f"unknown key (expected one of: {allowed})")
+    for k in sorted(required):
+        if k not in v:
+            raise ctx.fail(f"{pre}{k}", "missing required key")
+    return v
+
+
+def _num(ctx: _Ctx, v, key: str, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ctx.fail(key, f"expected a number, got {_type_name(v)} {v!r}")
+    v = float(v)
+    if lo is not None and (v < lo or (lo_open and v == lo)):
+        raise ctx.fail(key, f"expected a number {'>' if lo_open else '>='} {lo:g}, got {v:g}")
+    if hi is not None and v > hi:
+        raise ctx.fail(key, f"expected a number <= {hi:g}, got {v:g}")
+    return v
+
+
+def _str(ctx: _Ctx, v, key: str) -> str:
+    if not isinstance(v, str):
+        raise ctx.fail(key, f"expected a string, got {_type_name(v)} {v!r}")
+    return v
+
+
+def _choice(ctx: _Ctx, v, key: str, choices) -> str:
+    if not isinstance(v, str) or v not in choices:
+        raise ctx.fail(key, f"expected one of {', '.join(choices)}, got {v!r}")
+    return v
+
+
+def _point(ctx: _Ctx, v, key: str) -> tuple[float, float]:
+    m = _mapping(ctx, v, key, {"x", "y"}, set())
+    return (_num(ctx, m["x"], f"{key}.x"), _num(ctx, m["y"], f"{key}.y"))
+
+
+def _pose(ctx: _Ctx, v, key: str) -> tuple[float, float, float]:
+    m = _mapping(ctx, v, key, {"x", "y"}, {"yaw"})
+    return (_num(ctx, m["x"], f"{key}.x"), _num(ctx, m["y"], f"{key}.y"), _num(ctx, m.get("yaw", 0.0), f"{key}.yaw"))
+
+
+def _list(ctx: _Ctx, v, key: str) -> list:
+    if v is None:
+        return []
+    if not isinstance(v, list):
+        raise ctx.fail(key, f"expected a list, got {_type_name(v)}")
+    return v
+
+
+def load_world(path: str | os.PathLike) -> World:
+    """Load and validate a world file. Raises WorldError (one line) on any problem."""
+    import yaml
+
+    path = Path(path)
+    ctx = _Ctx(str(path))
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ctx.fail("", "world file not found") from None
+    except IsADirectoryError:
+        raise ctx.fail("", "expected a world file, got a directory") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ctx.fail("", f"cannot read world file ({exc})") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "syntax error"
+        raise ctx.fail("", f"not valid YAML{where}: {problem}") from None
+    world = parse_world(doc, ctx, base_dir=path.parent)
+    validate_world(world, ctx)
+    return world
+
+
+def parse_world(doc, ctx: _Ctx, *, base_dir: Path) -> World:
+    top_req = {"format", "name", "robot", "people"}
+    top_opt = {"map", "grid", "wall_height", "time_budget", "rings", "cylinders", "posters"}
+    doc = _mapping(ctx, doc, "", top_req, top_opt)
+    if isinstance(doc["format"], bool) or doc["format"] != FORMAT_VERSION:
+        raise ctx.fail("format", f"expected {FORMAT_VERSION}, got {doc['format']!r}")
+    name = _str(ctx, doc["name"], "name")
+
+    if ("map" in doc) == ("grid" in doc):
+        raise ctx.fail("map", "expected exactly one of 'map' (a map_server YAML) or 'grid' (an inline grid)")
+    try:
+        if "map" in doc:
+            map_path = Path(_str(ctx, doc["map"], "map"))
+            if not map_path.is_absolute():
+                map_path = base_dir / map_path
+            grid = OccupancyGrid.from_map_server(map_path)
+        else:
+            g = _mapping(ctx, doc["grid"], "grid", {"resolution", "origin", "rows"}, set())
+            res = _num(ctx, g["resolution"], "grid.resolution", lo=0.0, lo_open=True)
+            origin = g["origin"]
+            if not (isinstance(origin, list) and len(origin) == 3):
+                raise ctx.fail("grid.origin", f"expected [x, y, yaw], got {origin!r}")
+            origin = tuple(_num(ctx, o, f"grid.origin[{i}]") for i, o in enumerate(origin))
+            rows = _str(ctx, g["rows"], "grid.rows")
+            grid = OccupancyGrid.from_rows(rows, resolution=res, origin=origin, source=f"{ctx.file}: grid.rows")
+    except MapError as exc:
+        raise WorldError(str(exc)) from None
+
+    wall_height = _num(ctx, doc.get("wall_height", 0.5), "wall_height", lo=0.0, lo_open=True, hi=10.0)
+    time_budget = _num(ctx, doc.get("time_budget", 900), "time_budget", lo=0.0, lo_open=True)
+
+    robot = _mapping(ctx, doc["robot"], "robot", {"start"}, {"initial_guess"})
+    start = _pose(ctx, robot["start"], "robot.start")
+    guess = _pose(ctx, robot["initial_guess"], "robot.initial_guess") if "initial_guess" in robot else start
+
+    people = tuple(_person(ctx, p, f"people[{i}]") for i, p in enumerate(_list(ctx, doc["people"], "people")))
+    rings = []
+    for i, r in enumerate(_list(ctx, doc.get("rings"), "rings")):
+        k = f"rings[{i}]"
+        m = _mapping(ctx, r, k, {"colour", "at"}, {"height"})
+        rings.append(Ring(_choice(ctx, m["colour"], f"{k}.colour", COLOURS), _point(ctx, m["at"], f"{k}.at"),
+                          _num(ctx, m.get("height", 0.4), f"{k}.height", lo=0.15, hi=0.8)))
+    cylinders = []
+    for i, c in enumerate(_list(ctx, doc.get("cylinders"), "cylinders")):
+        k = f"cylinders[{i}]"
+        m = _mapping(ctx, c, k, {"colour", "at"}, {"radius", "height"})
+        cylinders.append(Cylinder(_choice(ctx, m["colour"], f"{k}.colour", COLOURS), _point(ctx, m["at"], f"{k}.at"),
+                                  _num(ctx, m.get("radius", 0.12), f"{k}.radius", lo=0.05, hi=0.5),
+                                  _num(ctx, m.get("height", 0.4), f"{k}.height", lo=0.1, hi=1.5)))
+    posters = []
+    for i, p in enumerate(_list(ctx, doc.get("posters"), "posters")):
+        k = f"posters[{i}]"
+        m = _mapping(ctx, p, k, {"image", "at"}, {"height"})
+        posters.append(Poster(_poster_image(ctx, m["image"], f"{k}.image", base_dir), _point(ctx, m["at"], f"{k}.at"),
+                              _num(ctx, m.get("height", 0.35), f"{k}.height", lo=0.15, hi=1.5)))
+    return World(path=ctx.file, name=name, grid=grid, wall_height=wall_height, time_budget=time_budget,
+                 start=start, initial_guess=guess, people=people, rings=tuple(rings),
+                 cylinders=tuple(cylinders), posters=tuple(posters))
+
+
+def _person(ctx: _Ctx, v, k: str) -> Person:
+    if not isinstance(v, dict):
+        raise ctx.fail(k, f"expected a mapping, got {_type_name(v)}")
+    role = _choice(ctx, v.get("role", "woman"), f"{k}.role", ("gargamel", "woman"))
+    common = {"name", "face", "at"}
+    if role == "gargamel":
+        m = _mapping(ctx, v, k, common | {"prefers"}, {"height", "role", "approves", "hair"})
+    else:
+        m = _mapping(ctx, v, k, common | {"hair", "favourite_colour", "will_marry"}, {"height", "role"})
+    name = _str(ctx, m["name"], f"{k}.name")
+    if not NAME_RE.match(name):
+        raise ctx.fail(f"{k}.name", f"expected a name of a-z, 0-9, '_' or '-', got {name!r}")
+    face = m["face"]
+    if isinstance(face, bool) or not isinstance(face, int):
+        raise ctx.fail(f"{k}.face", f"expected an integer face index 0..{N_FACES - 1}, got {_type_name(face)} {face!r}")
+    if not 0 <= face < N_FACES:
+        raise ctx.fail(f"{k}.face", f"expected a face index 0..{N_FACES - 1}, got {face}")
+    at = _point(ctx, m["at"], f"{k}.at")
+    height = _num(ctx, m.get("height", 0.35), f"{k}.height", lo=0.2, hi=1.5)
+    hair = None
+    if "hair" in m:
+        h = _mapping(ctx, m["hair"], f"{k}.hair", {"length", "colour"}, set())
+        hair = (_choice(ctx, h["length"], f"{k}.hair.length", HAIR_LENGTHS),
+                _choice(ctx, h["colour"], f"{k}.hair.colour", HAIR_COLOURS))
+    if role == "gargamel":
+        pr = _mapping(ctx, m["prefers"], f"{k}.prefers", {"hair_length", "hair_colour"}, set())
+        prefers = (_choice(ctx, pr["hair_length"], f"{k}.prefers.hair_length", HAIR_LENGTHS),
+                   _choice(ctx, pr["hair_colour"], f"{k}.prefers.hair_colour", HAIR_COLOURS))
+        approves = None
+        if "approves" in m:
+            lst = m["approves"]
+            if not isinstance(lst, list):
+                raise ctx.fail(f"{k}.approves", f"expected a list of names, got {_type_name(lst)}")
+            approves = tuple(_str(ctx, a, f"{k}.approves[{j}]") for j, a in enumerate(lst))
+        return Person(name, face, at, height, role, prefers=prefers, approves=approves, hair=hair)
+    fav = _choice(ctx, m["favourite_colour"], f"{k}.favourite_colour", COLOURS)
+    wm = m["will_marry"]
+    if not isinstance(wm, bool):
+        raise ctx.fail(f"{k}.will_marry", f"expected true or false, got {_type_name(wm)} {wm!r}")
+    return Person(name, face, at, height, role, hair=hair, favourite_colour=fav, will_marry=wm)
+
+
+def _poster_image(ctx: _Ctx, v, key: str, base_dir: Path) -> str:
+    s = _str(ctx, v, key)
+    if s.startswith("nonface:"):
+        idx = s.split(":", 1)[1]
+        if not idx.isdigit() or not 0 <= int(idx) < N_FACES:
+            raise ctx.fail(key, f"expected nonface:<0..{N_FACES - 1}>, got {s!r}")
+        return f"nonface:{int(idx)}"
+    if s.startswith("ring:"):
+        colour = s.split(":", 1)[1]
+        if colour not in COLOURS:
+            raise ctx.fail(key, f"expected ring:<colour> with a colour of {', '.join(COLOURS)}, got {s!r}")
+        return s
+    p = Path(s)
+    if not p.is_absolute():
+        p = base_dir / p
+    if p.suffix.lower() != ".png":
+        raise ctx.fail(key, f"expected nonface:<i>, ring:<colour> or a path to a PNG, got {s!r}")
+    if not p.is_file():
+        raise ctx.fail(key, f"poster image not found: {p}")
+    import cv2
+
+    if cv2.imread(str(p), cv2.IMREAD_COLOR) is None:
+        raise ctx.fail(key, f"not a readable PNG image: {p}")
+    return str(p.resolve())
+
+
+# ---------------------------------------------------------------------------------------------
+# validation
+
+
+def object_footprints(world: World) -> list[tuple[str, float, float, float]]:
+    """(key, x, y, radius) of every object where it really stands (wall objects snapped)."""
+    out = []
+    for i, p in enumerate(world.people):
+        m = world.wall_mount(p.at)
+        out.append((f"people[{i}]", m.x, m.y, FACE_SIZE / 2))
+    for i, r in enumerate(world.rings):
+        m = world.wall_mount(r.at)
+        out.append((f"rings[{i}]", m.x, m.y, RING_RADIUS + RING_TUBE))
+    for i, p in enumerate(world.posters):
+        m = world.wall_mount(p.at)
+        out.append((f"posters[{i}]", m.x, m.y, POSTER_SIZE / 2))
+    for i, c in enumerate(world.cylinders):
+        out.append((f"cylinders[{i}]", c.at[0], c.at[1], c.radius))
+    return out
+
+
+def validate_world(world: World, ctx: _Ctx | None = None) -> None:
+    """The validity rules of WORLD_FORMAT.md; raises WorldError naming the first offending key."""
+    ctx = ctx or _Ctx(world.path)
+    grid = world.grid
+    names = [p.name for p in world.people]
+    for i, n in enumerate(names):
+        if names.index(n) != i:
+            raise ctx.fail(f"people[{i}].name", f"duplicate name {n!r} (names must be unique)")
+    garg = [i for i, p in enumerate(world.people) if p.role == "gargamel"]
+    if len(garg) != 1:
+        where = f"people[{garg[1]}].role" if len(garg) > 1 else "people"
+        raise ctx.fail(where, f"expected exactly one person with role gargamel, found {len(garg)}")
+    women = {p.name for p in world.people if p.role == "woman"}
+    g = world.people[garg[0]]
+    for j, a in enumerate(g.approves or ()):
+        if a not in women:
+            raise ctx.fail(f"people[{garg[0]}].approves[{j}]", f"expected the name of a woman in people, got {a!r}")
+
+    def check_free(key: str, x: float, y: float) -> None:
+        if not grid.is_free(x, y):
+            r, c = grid.world_to_cell(x, y)
+            what = "outside the map" if not grid.in_bounds(r, c) else (
+                "inside a wall" if grid.occupied[r, c] else "in unknown space")
+            raise ctx.fail(key, f"expected a point in free space, ({x:g}, {y:g}) is {what}")
+
+    for key, pose in (("robot.start", world.start), ("robot.initial_guess", world.initial_guess)):
+        check_free(key, pose[0], pose[1])
+    clear = world.wall_clearance(*world.start[:2])
+    if clear < ROBOT_RADIUS:
+        raise ctx.fail("robot.start", f"expected room for the robot (radius {ROBOT_RADIUS} m), the nearest wall is {clear:.2f} m away")
+
+    wall_objects = ([(f"people[{i}]", p.at) for i, p in enumerate(world.people)]
+                    + [(f"rings[{i}]", r.at) for i, r in enumerate(world.rings)]
+                    + [(f"posters[{i}]", p.at) for i, p in enumerate(world.posters)])
+    for key, at in wall_objects:
+        check_free(f"{key}.at", *at)
+        m = world.wall_mount(at)
+        if m.wall_distance > WALL_REACH:
+            raise ctx.fail(f"{key}.at", f"expected a wall within {WALL_REACH:g} m, the nearest is {m.wall_distance:.2f} m away")
+    for i, c in enumerate(world.cylinders):
+        key = f"cylinders[{i}].at"
+        check_free(key, *c.at)
+        d = world.wall_clearance(*c.at) - c.radius
+        if d < MIN_PASSAGE:
+            raise ctx.fail(key, f"expected at least {MIN_PASSAGE:g} m of passage between the cylinder and the walls, found {max(d, 0):.2f} m")
+        dr = math.hypot(c.at[0] - world.start[0], c.at[1] - world.start[1]) - c.radius - ROBOT_RADIUS
+        if dr < 0.05:
+            raise ctx.fail(key, "expected the cylinder clear of the robot's start pose")
+    for i, a in enumerate(world.cylinders):
+        for j in range(i):
+            b = world.cylinders[j]
+            gap = math.hypot(a.at[0] - b.at[0], a.at[1] - b.at[1]) - a.radius - b.radius
+            if gap < MIN_PASSAGE:
+                raise ctx.fail(f"cylinders[{i}].at", f"expected at least {MIN_PASSAGE:g} m of passage to cylinders[{j}], found {max(gap, 0):.2f} m")
+
+    feet = object_footprints(world)
+    for i, (ka, xa, ya, ra) in enumerate(feet):
+        for kb, xb, yb, rb in feet[:i]:
+            if math.hypot(xa - xb, ya - yb) < ra + rb:
+                raise ctx.fail(f"{ka}.at", f"overlaps {kb} (objects must not overlap)")
+
+
+def gallery_faces() -> np.ndarray:
+    """The 100 LFW faces (uint8, 25x25) then 100 non-faces of ``skimage.data.lfw_subset()``."""
+    from skimage.data import lfw_subset
+
+    return np.clip(np.rint(lfw_subset() * 255.0), 0, 255).astype(np.uint8)
