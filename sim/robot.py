@@ -1,0 +1,518 @@
+"""The simulated robot: a differential-drive base with odometry, an RGB-D camera, a laser scanner,
+a side arm with a hook and a coin dispenser, and speech.
+
+``SimRobot`` satisfies ``behaviours.robot.Robot`` (structurally; it does not import behaviours).
+Everything it hands out is sensor data; the true pose stays behind the underscore and in
+``SimTruth``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+from sim._bullet import pb
+
+from perception.types import (ArmState, CameraInfo, DepthImage, GalleryEntry, LaserScan, Odometry,
+                              RgbImage, Utterance, wrap_angle)
+from sim.people import Dialogue, speaking_time
+from sim.world import RING_RADIUS, RING_TUBE, gallery_faces
+
+ARM_JOINTS = ("arm_lift", "arm_extend")
+G = 9.81
+
+
+def _approach(current: float, target: float, max_delta: float) -> float:
+    if target > current + max_delta:
+        return current + max_delta
+    if target < current - max_delta:
+        return current - max_delta
+    return target
+
+
+class SimArm:
+    """The side arm (see ``ArmConfig``): lift and extension joints, a hook tine, coins."""
+
+    def __init__(self, robot: "SimRobot"):
+        self._robot = robot
+        cfg = robot.cfg.arm
+        self.cfg = cfg
+        self._coins = cfg.coins
+        self._targets = {"arm_lift": cfg.stow_lift, "arm_extend": 0.0}
+        self._held: list = []
+
+    # -- protocol
+    def limits(self) -> dict[str, tuple[float, float]]:
+        return {"arm_lift": tuple(self.cfg.lift_range), "arm_extend": (0.0, self.cfg.extend_max)}
+
+    def command(self, *, lift: float | None = None, extend: float | None = None) -> None:
+        lim = self.limits()
+        if lift is not None:
+            self._targets["arm_lift"] = float(np.clip(lift, *lim["arm_lift"]))
+        if extend is not None:
+            self._targets["arm_extend"] = float(np.clip(extend, *lim["arm_extend"]))
+        self._apply()
+
+    def state(self) -> ArmState:
+        r = self._robot
+        pos, vel = {}, {}
+        for name, j in zip(ARM_JOINTS, (r._j_lift, r._j_ext)):
+            q, qd, *_ = pb.getJointState(r.body, j, physicsClientId=r.client)
+            pos[name] = q + (r._z0 if name == "arm_lift" else 0.0)
+            vel[name] = qd
+        load = sum(ring_mass for ring_mass in (r.sim_ring_mass(h) for h in self._held)) * G
+        if load > 0:
+            load *= 1.0 + 0.02 * float(r.sim.rngs["arm"].standard_normal())
+        return ArmState(stamp=r.now(), positions=pos, velocities=vel, hook_load=float(load), coins_left=self._coins)
+
+    def release_coin(self) -> bool:
+        if self._coins <= 0:
+            return False
+        r = self._robot
+        tip, vel = r._tine_tip()
+        self._coins -= 1
+        r.sim.spawn_coin((tip[0], tip[1], tip[2] - 0.025), vel)
+        r._event(f"coin released at ({tip[0]:.2f}, {tip[1]:.2f}, {tip[2]:.2f})")
+        return True
+
+    # -- internals
+    def _apply(self) -> None:
+        r = self._robot
+        c = r.client
+        pb.setJointMotorControl2(r.body, r._j_lift, pb.POSITION_CONTROL, targetPosition=self._targets["arm_lift"] - r._z0,
+                                 force=300.0, maxVelocity=self.cfg.lift_speed, physicsClientId=c)
+        pb.setJointMotorControl2(r.body, r._j_ext, pb.POSITION_CONTROL, targetPosition=self._targets["arm_extend"],
+                                 force=300.0, maxVelocity=self.cfg.extend_speed, physicsClientId=c)
+
+    def _held_colour(self) -> str | None:
+        return self._held[0].colour if self._held else None
+
+
+class SimRobot:
+    """The robot as the robot side sees it (the ``Robot`` protocol)."""
+
+    def __init__(self, sim):
+        self.sim = sim
+        self.client = sim.client
+        self.cfg = sim.config.robot
+        self.noise = sim.config.noise
+        world = sim.world
+        cfg = self.cfg
+        c = self.client
+
+        # --- body: a cylinder base with a lift link and a tine link
+        self._z0 = cfg.clearance + cfg.body_height / 2  # base origin height
+        a = cfg.arm
+        base_col = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=cfg.radius, height=cfg.body_height, physicsClientId=c)
+        base_vis = pb.createVisualShape(pb.GEOM_CYLINDER, radius=cfg.radius, length=cfg.body_height,
+                                        rgbaColor=(0.15, 0.15, 0.17, 1), physicsClientId=c)
+        half = (a.tine_thickness / 2, a.tine_length / 2, a.tine_thickness / 2)
+        tine_centre = (0.0, -(a.tip_reach - a.tine_length / 2), 0.0)
+        tine_col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, collisionFramePosition=tine_centre, physicsClientId=c)
+        tine_vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, visualFramePosition=tine_centre,
+                                        rgbaColor=(0.8, 0.5, 0.1, 1), physicsClientId=c)
+        x0, y0, yaw0 = world.start
+        self.body = pb.createMultiBody(
+            baseMass=cfg.mass, baseCollisionShapeIndex=base_col, baseVisualShapeIndex=base_vis,
+            basePosition=(x0, y0, self._z0), baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw0)),
+            linkMasses=[0.2, 0.2], linkCollisionShapeIndices=[-1, tine_col], linkVisualShapeIndices=[-1, tine_vis],
+            linkPositions=[(a.forward_offset, 0.0, 0.0), (0.0, 0.0, 0.0)],
+            linkOrientations=[(0, 0, 0, 1)] * 2, linkInertialFramePositions=[(0, 0, 0), tine_centre],
+            linkInertialFrameOrientations=[(0, 0, 0, 1)] * 2, linkParentIndices=[0, 1],
+            linkJointTypes=[pb.JOINT_PRISMATIC, pb.JOINT_PRISMATIC], linkJointAxis=[(0, 0, 1), (0, -1, 0)],
+            physicsClientId=c)
+        self._j_lift, self._j_ext = 0, 1
+        izz = 0.5 * cfg.mass * cfg.radius ** 2
+        self._izz = izz
+        pb.changeDynamics(self.body, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
+                          localInertiaDiagonal=(100.0, 100.0, izz), linearDamping=0.0, angularDamping=0.0,
+                          physicsClientId=c)
+        for j in (self._j_lift, self._j_ext):
+            pb.changeDynamics(self.body, j, lateralFriction=0.5, physicsClientId=c)
+        self.arm = SimArm(self)
+        pb.resetJointState(self.body, self._j_lift, a.stow_lift - self._z0, physicsClientId=c)
+        self.arm._apply()
+        self._obstacles = set(sim.scene.walls) | {w.body for w in sim.scene.wells}
+
+        # --- drive state
+        self._cmd = (0.0, 0.0)
+        self._ref = (0.0, 0.0)
+        self._last_v_ref = 0.0
+        self._prev_xy = (x0, y0)
+        self._contacts = 0
+        self._contact_steps = 0
+        self._in_contact = False
+        self._distance = 0.0
+
+        # --- odometry (odom frame starts at (0, 0, 0))
+        rng = sim.rngs["odometry"]
+        nz = self.noise
+        self._odo_rng = rng
+        self._odo_scale = (1.0 + nz.linear_scale_sigma * float(rng.standard_normal()),
+                           1.0 + nz.angular_scale_sigma * float(rng.standard_normal()))
+        self._odo = [0.0, 0.0, 0.0]
+        self._odo_vel = (0.0, 0.0)
+        self._odo_q: deque[Odometry] = deque()
+        self._next_odo = 0.0
+
+        # --- scan
+        sc = cfg.scan
+        self._scan_q: deque[LaserScan] = deque()
+        self._next_scan = 0.0
+        n = sc.beams
+        self._scan_angles = -math.pi + 2 * math.pi * np.arange(n) / n
+        self._scan_start_r = cfg.radius + 0.01
+
+        # --- camera
+        cc = cfg.camera
+        self._cam_info = CameraInfo(cc.width, cc.height, cc.fov_v, cc.near, cc.far, cc.max_range,
+                                    tuple(cc.mount_xyz), cc.mount_pitch)
+        self._proj = pb.computeProjectionMatrixFOV(math.degrees(cc.fov_v), cc.width / cc.height, cc.near, cc.far,
+                                                   physicsClientId=c)
+        self._cam_rate = 0.0
+        self._next_rgb = math.inf
+        self._next_depth = math.inf
+        self._img_q: deque = deque()
+        self._seq = {"rgb": 0, "depth": 0}
+        self._render_cache: tuple | None = None
+        self.renders = 0  # how many times the renderer actually ran
+
+        # --- speech
+        self._dialogue = Dialogue(world, sim.rngs["speech"], sim.config.speech_reply_delay)
+        self._speaking_until = 0.0
+        self._pending: list[tuple[float, str, str]] = []
+        self._heard: deque[Utterance] = deque()
+        self._transcript: list[tuple[float, str, str]] = []
+        self._shown: list[tuple[float, np.ndarray]] = []
+        self._events: list[tuple[float, str]] = []
+
+        faces = gallery_faces()
+        self._gallery = tuple(GalleryEntry(p.name, faces[p.face].copy(), p.role,
+                                           p.hair[0] if p.hair else None, p.hair[1] if p.hair else None)
+                              for p in world.people)
+        self._after_physics_sensors()  # the first odometry and scan at t = 0
+
+    # =============================================================== protocol
+    def now(self) -> float:
+        return self.sim.time
+
+    def cmd_vel(self, v: float, omega: float) -> None:
+        cfg = self.cfg
+        v = float(v) if math.isfinite(v) else 0.0
+        omega = float(omega) if math.isfinite(omega) else 0.0
+        self._cmd = (max(-cfg.v_max, min(cfg.v_max, v)), max(-cfg.omega_max, min(cfg.omega_max, omega)))
+
+    def read_odometry(self) -> list[Odometry]:
+        out = list(self._odo_q)
+        self._odo_q.clear()
+        return out
+
+    def read_scans(self) -> list[LaserScan]:
+        out = list(self._scan_q)
+        self._scan_q.clear()
+        return out
+
+    def camera_info(self) -> CameraInfo:
+        return self._cam_info
+
+    def set_camera_rate(self, hz: float) -> None:
+        hz = max(0.0, float(hz))
+        if hz == self._cam_rate:
+            return
+        self._cam_rate = hz
+        if hz == 0.0:
+            self._next_rgb = self._next_depth = math.inf
+            return
+        lag = self.cfg.camera.depth_lag
+        t = self.now() + self.sim.dt
+        self._next_rgb = t + max(0.0, -lag)
+        self._next_depth = t + max(0.0, lag)
+
+    def read_images(self) -> list[RgbImage | DepthImage]:
+        out = list(self._img_q)
+        self._img_q.clear()
+        return out
+
+    def say(self, text: str) -> None:
+        text = str(text)
+        now = self.now()
+        self._transcript.append((now, "robot", text))
+        start = max(now, self._speaking_until)
+        self._speaking_until = start + speaking_time(text)
+        person = self._dialogue.listener(self._true_pose())
+        if person is None:
+            return
+        shown = any(now - t <= 60.0 for t, _ in self._shown)
+        reply = self._dialogue.reply(person, text, shown_recently=shown, ring_colour=self.arm._held_colour())
+        self._pending.append((self._speaking_until + self._dialogue.delay(), person.name, reply))
+        self._pending.sort(key=lambda p: p[0])
+
+    def show(self, image: np.ndarray) -> None:
+        self._shown.append((self.now(), np.array(image, copy=True)))
+        self._transcript.append((self.now(), "robot", "[shows a picture]"))
+
+    def listen(self) -> Utterance | None:
+        self._deliver_speech()
+        return self._heard.popleft() if self._heard else None
+
+    def static_map(self):
+        return self.sim.world.grid
+
+    def gallery(self):
+        return self._gallery
+
+    def initial_pose_guess(self) -> tuple[float, float, float]:
+        return tuple(self.sim.world.initial_guess)
+
+    # =============================================================== physics hooks
+    def _true_pose(self) -> tuple[float, float, float]:
+        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        yaw = pb.getEulerFromQuaternion(orn)[2]
+        return (pos[0], pos[1], yaw)
+
+    def _before_physics(self) -> None:
+        cfg, c, dt = self.cfg, self.client, self.sim.dt
+        v_ref = _approach(self._ref[0], self._cmd[0], cfg.a_max * dt)
+        w_ref = _approach(self._ref[1], self._cmd[1], cfg.alpha_max * dt)
+        self._ref = (v_ref, w_ref)
+        (lx, ly, lz), (ax, ay, az) = pb.getBaseVelocity(self.body, physicsClientId=c)
+        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        yaw = pb.getEulerFromQuaternion(orn)[2]
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        vx = cy * lx + sy * ly
+        vy = -sy * lx + cy * ly
+        tau = 4.0 * dt  # velocity loop time constant
+        fmax = cfg.traction * cfg.mass * cfg.a_max
+        fx = cfg.mass * ((v_ref - vx) / tau + (v_ref - self._last_v_ref) / dt)  # feedback + feedforward
+        fy = cfg.mass * (-vy / tau)
+        self._last_v_ref = v_ref
+        norm = math.hypot(fx, fy)
+        if norm > fmax:
+            fx, fy = fx * fmax / norm, fy * fmax / norm
+        tz = self._izz * ((w_ref - az) / tau)
+        tmax = cfg.traction * self._izz * cfg.alpha_max * 4.0
+        tz = max(-tmax, min(tmax, tz))
+        pb.applyExternalForce(self.body, -1, (cy * fx - sy * fy, sy * fx + cy * fy, 0.0), pos, pb.WORLD_FRAME,
+                              physicsClientId=c)
+        pb.applyExternalTorque(self.body, -1, (0.0, 0.0, tz), pb.WORLD_FRAME, physicsClientId=c)
+
+    def _after_physics(self) -> None:
+        c, dt = self.client, self.sim.dt
+        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        roll, pitch, yaw = pb.getEulerFromQuaternion(orn)
+        if abs(roll) > 0.01 or abs(pitch) > 0.01:  # a base never tips; keep it upright
+            pb.resetBasePositionAndOrientation(self.body, (pos[0], pos[1], self._z0),
+                                               pb.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=c)
+            lin, ang = pb.getBaseVelocity(self.body, physicsClientId=c)
+            pb.resetBaseVelocity(self.body, lin, (0.0, 0.0, ang[2]), physicsClientId=c)
+        self._distance += math.hypot(pos[0] - self._prev_xy[0], pos[1] - self._prev_xy[1])
+        self._prev_xy = (pos[0], pos[1])
+
+        # contacts with walls and wells
+        touching = False
+        for cp in pb.getContactPoints(bodyA=self.body, physicsClientId=c):
+            if cp[2] in self._obstacles and cp[8] < 0.001:
+                touching = True
+                break
+        if touching:
+            self._contact_steps += 1
+            if not self._in_contact:
+                self._contacts += 1
+                self._event("contact with an obstacle")
+        self._in_contact = touching
+
+        # odometry: integrate the measured body motion of this step
+        (lx, ly, _), (_, _, az) = pb.getBaseVelocity(self.body, physicsClientId=c)
+        v = math.cos(yaw) * lx + math.sin(yaw) * ly
+        ds, dth = v * dt, az * dt
+        nz, rng = self.noise, self._odo_rng
+        ds_m = ds * self._odo_scale[0]
+        dth_m = dth * self._odo_scale[1]
+        if nz.linear_noise > 0:
+            ds_m += nz.linear_noise * math.sqrt(abs(ds)) * float(rng.standard_normal())
+        if nz.angular_noise > 0 or nz.angular_per_metre > 0:
+            sd = math.sqrt(nz.angular_noise ** 2 * abs(dth) + nz.angular_per_metre ** 2 * abs(ds))
+            dth_m += sd * float(rng.standard_normal())
+        ox, oy, oth = self._odo
+        mid = oth + dth_m / 2
+        self._odo = [ox + ds_m * math.cos(mid), oy + ds_m * math.sin(mid), wrap_angle(oth + dth_m)]
+        self._odo_vel = (ds_m / dt, dth_m / dt)
+
+        self._check_hook()
+        self._after_physics_sensors()
+
+    def _after_physics_sensors(self) -> None:
+        t = self.now()
+        eps = 1e-9
+        if t + eps >= self._next_odo:
+            self._odo_q.append(Odometry(t, self._odo[0], self._odo[1], self._odo[2], *self._odo_vel))
+            self._next_odo += 1.0 / self.cfg.odom_rate
+        if t + eps >= self._next_scan:
+            self._scan_q.append(self._scan(t))
+            self._next_scan += 1.0 / self.cfg.scan.rate
+        if t + eps >= self._next_rgb:
+            self._img_q.append(self._capture("rgb", t))
+            self._next_rgb += 1.0 / self._cam_rate
+        if t + eps >= self._next_depth:
+            self._img_q.append(self._capture("depth", t))
+            self._next_depth += 1.0 / self._cam_rate
+        self._deliver_speech()
+
+    # =============================================================== sensors
+    def _scan(self, t: float) -> LaserScan:
+        sc = self.cfg.scan
+        x, y, yaw = self._true_pose()
+        mx, my = sc.mount_xy
+        lx = x + math.cos(yaw) * mx - math.sin(yaw) * my
+        ly = y + math.sin(yaw) * mx + math.cos(yaw) * my
+        ang = self._scan_angles + yaw
+        d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        r0 = self._scan_start_r
+        starts = np.column_stack([lx + r0 * d[:, 0], ly + r0 * d[:, 1], np.full(len(ang), sc.height)])
+        ends = np.column_stack([lx + sc.range_max * d[:, 0], ly + sc.range_max * d[:, 1], np.full(len(ang), sc.height)])
+        hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self.client)
+        frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
+        ranges = r0 + frac * (sc.range_max - r0)
+        if self.noise.scan_sigma > 0:
+            ranges = ranges + self.noise.scan_sigma * self.sim.rngs["scan"].standard_normal(len(ranges))
+        ranges = np.where(frac >= 1.0, np.inf, np.maximum(ranges, sc.range_min))
+        return LaserScan(t, float(-math.pi), float(2 * math.pi / sc.beams), ranges.astype(np.float32),
+                         sc.range_min, sc.range_max, tuple(sc.mount_xy))
+
+    def _camera_pose(self):
+        cc = self.cfg.camera
+        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        yaw = pb.getEulerFromQuaternion(orn)[2]
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        mx, my, mz = cc.mount_xyz
+        eye = (pos[0] + cy * mx - sy * my, pos[1] + sy * mx + cy * my, mz)
+        cp, sp = math.cos(cc.mount_pitch), math.sin(cc.mount_pitch)
+        fwd = (cy * cp, sy * cp, -sp)
+        up = (cy * sp, sy * sp, cp)
+        return eye, fwd, up, yaw
+
+    def _dynamic_state(self) -> tuple:
+        c = self.client
+        out = []
+        for r in self.sim.scene.rings:
+            if r.peg is None:
+                out.extend(pb.getBasePositionAndOrientation(r.body, physicsClientId=c)[0])
+        for b in self.sim.scene.coins:
+            out.extend(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0])
+        return tuple(out)
+
+    def _render(self):
+        eye, fwd, up, yaw = self._camera_pose()
+        key = (eye, yaw, self._dynamic_state())
+        if self._render_cache is not None:
+            k0, buffers = self._render_cache
+            same = (len(k0[2]) == len(key[2]) and max(abs(a - b) for a, b in zip(k0[0], key[0])) < 1e-5
+                    and abs(math.remainder(k0[1] - key[1], 2 * math.pi)) < 1e-5
+                    and all(abs(a - b) < 1e-5 for a, b in zip(k0[2], key[2])))
+            if same:
+                return buffers
+        cc = self.cfg.camera
+        target = (eye[0] + fwd[0], eye[1] + fwd[1], eye[2] + fwd[2])
+        view = pb.computeViewMatrix(eye, target, up, physicsClientId=self.client)
+        _, _, rgba, depth, _ = pb.getCameraImage(
+            cc.width, cc.height, view, self._proj, renderer=pb.ER_TINY_RENDERER,
+            flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0, lightDirection=self.sim.config.light_direction,
+            physicsClientId=self.client)
+        self.renders += 1
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(cc.height, cc.width, 4)[:, :, :3].copy()
+        d = np.asarray(depth, dtype=np.float64).reshape(cc.height, cc.width)
+        z = cc.far * cc.near / (cc.far - (cc.far - cc.near) * d)
+        z[d >= 1.0 - 1e-7] = np.nan
+        buffers = (rgb, z)
+        self._render_cache = (key, buffers)
+        return buffers
+
+    def _capture(self, kind: str, t: float):
+        rgb, z = self._render()
+        self._seq[kind] += 1
+        cc = self.cfg.camera
+        if kind == "rgb":
+            img = rgb
+            if self.noise.rgb_sigma > 0:
+                n = self.sim.rngs["rgb"].normal(0.0, self.noise.rgb_sigma, img.shape)
+                img = np.clip(np.rint(img.astype(np.float64) + n), 0, 255).astype(np.uint8)
+            else:
+                img = img.copy()
+            return RgbImage(t, img, self._seq[kind])
+        z = z.copy()
+        if self.noise.depth_scale > 0:
+            sigma = self.noise.depth_scale * (0.0012 + 0.0019 * (z - 0.4) ** 2)
+            z = z + sigma * self.sim.rngs["depth"].standard_normal(z.shape)
+        z[(z < cc.min_range) | (z > cc.max_range)] = np.nan
+        return DepthImage(t, z.astype(np.float32), self._seq[kind])
+
+    # =============================================================== arm internals
+    def sim_ring_mass(self, ring) -> float:
+        from sim.simulator import RING_MASS
+
+        return RING_MASS
+
+    def _tine_tip(self):
+        a = self.cfg.arm
+        ls = pb.getLinkState(self.body, self._j_ext, computeLinkVelocity=1, computeForwardKinematics=1,
+                             physicsClientId=self.client)
+        pos, orn = ls[4], ls[5]  # link frame (the joint frame), world
+        rot = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        tip = np.array(pos) + rot @ np.array([0.0, -a.tip_reach, 0.0])
+        vel = tuple(ls[6])
+        return tuple(tip), vel
+
+    def _check_hook(self) -> None:
+        """Take a ring when the tine, through its hole, lifts against it."""
+        arm = self.arm
+        _, qd_lift, *_ = pb.getJointState(self.body, self._j_lift, physicsClientId=self.client)
+        if qd_lift <= 0.005:
+            return
+        a = self.cfg.arm
+        c = self.client
+        tip, _ = self._tine_tip()
+        tip = np.array(tip)
+        _, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        yaw = pb.getEulerFromQuaternion(orn)[2]
+        out_dir = np.array([math.sin(yaw), -math.cos(yaw), 0.0])  # the robot's right
+        root = tip - out_dir * a.tine_length
+        for ring in self.sim.scene.rings:
+            if ring.peg is None:
+                continue
+            rpos, rorn = pb.getBasePositionAndOrientation(ring.body, physicsClientId=c)
+            rot = np.array(pb.getMatrixFromQuaternion(rorn)).reshape(3, 3)
+            a_l = rot.T @ (root - np.array(rpos))
+            b_l = rot.T @ (tip - np.array(rpos))
+            if a_l[0] * b_l[0] > 0:  # the tine does not cross the ring's plane
+                continue
+            s = a_l[0] / (a_l[0] - b_l[0]) if a_l[0] != b_l[0] else 0.0
+            p = a_l + s * (b_l - a_l)
+            radial = math.hypot(p[1], p[2])
+            if radial > RING_RADIUS - RING_TUBE - a.tine_thickness / 2 + 0.002:
+                continue
+            if not pb.getContactPoints(ring.body, self.body, -1, self._j_ext, physicsClientId=c):
+                continue
+            # through the hole and lifting against the ring: it comes off its peg onto the tine
+            pb.removeConstraint(ring.peg, physicsClientId=c)
+            ring.peg = None
+            ls = pb.getLinkState(self.body, self._j_ext, computeForwardKinematics=1, physicsClientId=c)
+            inv_p, inv_o = pb.invertTransform(ls[4], ls[5])
+            rel_p, rel_o = pb.multiplyTransforms(inv_p, inv_o, rpos, rorn)
+            ring.hook_constraint = pb.createConstraint(self.body, self._j_ext, ring.body, -1, pb.JOINT_FIXED,
+                                                       (0, 0, 0), rel_p, (0, 0, 0), parentFrameOrientation=rel_o,
+                                                       physicsClientId=c)
+            ring.held_by_hook = True
+            arm._held.append(ring)
+            self._event(f"ring {ring.colour} taken by the hook")
+
+    # =============================================================== speech internals
+    def _deliver_speech(self) -> None:
+        now = self.now()
+        while self._pending and self._pending[0][0] <= now + 1e-9:
+            t, who, text = self._pending.pop(0)
+            self._heard.append(Utterance(t, text))
+            self._transcript.append((t, who, text))
+
+    def _event(self, what: str) -> None:
+        self._events.append((self.now(), what))

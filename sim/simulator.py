@@ -1,0 +1,327 @@
+"""The world in pybullet: floor, walls, faces, posters, rings, wells, and the robot in it.
+
+``Simulation(world, seed=..., noise=...)`` builds everything headless (DIRECT) by default and
+steps physics at a fixed rate (240 Hz). ``sim.robot`` is the robot side's view (it satisfies
+``behaviours.robot.Robot``); ``sim.truth`` is ground truth for scoring and test harnesses only.
+Same world + same seed = the same sensor streams, byte for byte.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from sim._bullet import pb
+
+from sim.config import SimConfig
+from sim.meshes import PAINT, quad_mesh, ring_collision_boxes, ring_picture, torus_mesh, upscale_grey
+from sim.walls import build_walls
+from sim.world import FACE_SIZE, POSTER_SIZE, RING_RADIUS, RING_TUBE, World, gallery_faces
+
+RING_STANDOFF = 0.08  # ring centre in front of the wall surface (on its peg), m
+RING_MASS = 0.05
+WELL_WALL = 0.01  # thickness of a well's tube wall, m
+COIN_RADIUS = 0.012
+COIN_THICKNESS = 0.004
+COIN_MASS = 0.005
+
+
+@dataclass
+class RingBody:
+    index: int
+    colour: str
+    body: int
+    peg: int | None  # constraint holding it on the wall, None once taken
+    centre: tuple[float, float, float]
+    normal: tuple[float, float]
+    held_by_hook: bool = False
+    hook_constraint: int | None = None
+
+
+@dataclass
+class WellBody:
+    index: int
+    colour: str
+    body: int
+    x: float
+    y: float
+    radius: float
+    height: float
+
+
+@dataclass
+class FaceBody:
+    name: str
+    body: int
+    centre: tuple[float, float, float]
+    normal: tuple[float, float]
+
+
+@dataclass
+class PosterBody:
+    image: str
+    body: int
+    centre: tuple[float, float, float]
+    normal: tuple[float, float]
+
+
+@dataclass
+class Scene:
+    floor: int = -1
+    walls: list[int] = field(default_factory=list)
+    faces: list[FaceBody] = field(default_factory=list)
+    posters: list[PosterBody] = field(default_factory=list)
+    rings: list[RingBody] = field(default_factory=list)
+    wells: list[WellBody] = field(default_factory=list)
+    coins: list[int] = field(default_factory=list)
+
+
+class Simulation:
+    """A running simulation of one world.
+
+    Args:
+        world: the loaded world.
+        seed: seed of every random stream (sensor noise, odometry drift, speech).
+        noise: ``none``, ``default`` or ``harsh`` (overrides ``config.noise``), or None to keep it.
+        config: robot, sensor and physics parameters.
+        gui: open a pybullet window (needs a display).
+    """
+
+    def __init__(self, world: World, *, seed: int = 0, noise: str | None = "default",
+                 config: SimConfig | None = None, gui: bool = False):
+        from sim.robot import SimRobot
+
+        self.world = world
+        config = config or SimConfig()
+        self.config = config if noise is None else config.with_noise(noise)
+        self.seed = int(seed)
+        streams = np.random.SeedSequence(self.seed).spawn(6)
+        self.rngs = {name: np.random.default_rng(s) for name, s in
+                     zip(("odometry", "scan", "depth", "rgb", "speech", "arm"), streams)}
+        self.hz = float(self.config.physics_hz)
+        self.dt = 1.0 / self.hz
+        self.steps = 0
+        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        if self.client < 0:
+            raise RuntimeError("pybullet: could not connect")
+        self._tmp = Path(tempfile.mkdtemp(prefix="mission-sim-"))
+        try:
+            pb.resetSimulation(physicsClientId=self.client)
+            pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
+            pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=50,
+                                         deterministicOverlappingPairs=1, physicsClientId=self.client)
+            if gui:
+                pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=self.client)
+            self.scene = Scene()
+            self._build_world()
+            self.robot = SimRobot(self)
+            self.truth = SimTruth(self)
+        except Exception:
+            self.close()
+            raise
+
+    # ----------------------------------------------------------------------------- time
+    @property
+    def time(self) -> float:
+        """Simulated time (s): steps / physics rate, exact."""
+        return self.steps / self.hz
+
+    def step(self, duration: float) -> None:
+        """Advance by ``duration`` seconds (rounded to whole physics steps)."""
+        n = int(round(duration * self.hz))
+        for _ in range(n):
+            self.robot._before_physics()
+            pb.stepSimulation(physicsClientId=self.client)
+            self.steps += 1
+            self.robot._after_physics()
+
+    def close(self) -> None:
+        if getattr(self, "client", -1) >= 0:
+            try:
+                pb.disconnect(physicsClientId=self.client)
+            except pb.error:
+                pass
+            self.client = -1
+        if getattr(self, "_tmp", None) is not None:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
+
+    def __enter__(self) -> "Simulation":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ----------------------------------------------------------------------------- building
+    def _texture(self, name: str, rgb: np.ndarray) -> int:
+        import cv2
+
+        path = self._tmp / f"{name}.png"
+        cv2.imwrite(str(path), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        return pb.loadTexture(str(path), physicsClientId=self.client)
+
+    def _picture(self, rgb: np.ndarray, name: str, size: float, mount, height: float) -> tuple[int, tuple]:
+        c = self.client
+        verts, norms, uvs, idx = quad_mesh(size, size)
+        vis = pb.createVisualShape(pb.GEOM_MESH, vertices=verts, normals=norms, uvs=uvs, indices=idx,
+                                   physicsClientId=c)
+        centre = (mount.x, mount.y, height)
+        body = pb.createMultiBody(0.0, -1, vis, basePosition=centre,
+                                  baseOrientation=pb.getQuaternionFromEuler((0, 0, mount.yaw)), physicsClientId=c)
+        pb.changeVisualShape(body, -1, textureUniqueId=self._texture(name, rgb), rgbaColor=(1, 1, 1, 1),
+                             physicsClientId=c)
+        return body, centre
+
+    def _build_world(self) -> None:
+        w, c, sc = self.world, self.client, self.scene
+        xmin, xmax, ymin, ymax = w.grid.extent()
+        half = ((xmax - xmin) / 2 + 1.0, (ymax - ymin) / 2 + 1.0, 0.05)
+        fcol = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
+        fvis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=(0.55, 0.55, 0.58, 1), physicsClientId=c)
+        sc.floor = pb.createMultiBody(0.0, fcol, fvis, basePosition=((xmin + xmax) / 2, (ymin + ymax) / 2, -0.05),
+                                      physicsClientId=c)
+        pb.changeDynamics(sc.floor, -1, lateralFriction=0.8, physicsClientId=c)
+        sc.walls = build_walls(c, w.grid, height=w.wall_height)
+
+        faces = gallery_faces()
+        for p in w.people:
+            m = w.wall_mount(p.at)
+            body, centre = self._picture(upscale_grey(faces[p.face]), f"face_{p.name}", FACE_SIZE, m, p.height)
+            sc.faces.append(FaceBody(p.name, body, centre, (m.nx, m.ny)))
+        for i, p in enumerate(w.posters):
+            m = w.wall_mount(p.at)
+            if p.image.startswith("nonface:"):
+                rgb = upscale_grey(faces[100 + int(p.image.split(":")[1])])
+            elif p.image.startswith("ring:"):
+                rgb = ring_picture(p.image.split(":")[1])
+            else:
+                import cv2
+
+                rgb = cv2.cvtColor(cv2.imread(p.image, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+            body, centre = self._picture(rgb, f"poster_{i}", POSTER_SIZE, m, p.height)
+            sc.posters.append(PosterBody(p.image, body, centre, (m.nx, m.ny)))
+
+        verts, norms, idx = torus_mesh(RING_RADIUS, RING_TUBE)
+        halves, pos, orn = ring_collision_boxes(RING_RADIUS, RING_TUBE)
+        for i, r in enumerate(w.rings):
+            m = w.wall_mount(r.at)
+            centre = (m.x + m.nx * RING_STANDOFF, m.y + m.ny * RING_STANDOFF, r.height)
+            vis = pb.createVisualShape(pb.GEOM_MESH, vertices=verts, normals=norms, indices=idx,
+                                       rgbaColor=(*PAINT[r.colour], 1.0), physicsClientId=c)
+            col = pb.createCollisionShapeArray([pb.GEOM_BOX] * len(halves), halfExtents=halves,
+                                               collisionFramePositions=pos, collisionFrameOrientations=orn,
+                                               physicsClientId=c)
+            orn_q = pb.getQuaternionFromEuler((0, 0, m.yaw))
+            body = pb.createMultiBody(RING_MASS, col, vis, basePosition=centre, baseOrientation=orn_q,
+                                      physicsClientId=c)
+            peg = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, (0, 0, 0), (0, 0, 0), centre,
+                                      childFrameOrientation=orn_q, physicsClientId=c)
+            pb.changeConstraint(peg, maxForce=500, physicsClientId=c)
+            sc.rings.append(RingBody(i, r.colour, body, peg, centre, (m.nx, m.ny)))
+
+        for i, cy in enumerate(w.cylinders):
+            n = 24
+            rr = cy.radius - WELL_WALL / 2
+            seg = 2 * math.pi * cy.radius / n * 0.56
+            shapes = [pb.GEOM_BOX] * n + [pb.GEOM_CYLINDER]
+            halves_w = [(WELL_WALL / 2, seg, cy.height / 2)] * n
+            pos_w = [(rr * math.cos(2 * math.pi * k / n), rr * math.sin(2 * math.pi * k / n), 0.0) for k in range(n)]
+            orn_w = [pb.getQuaternionFromEuler((0, 0, 2 * math.pi * k / n)) for k in range(n)]
+            col = pb.createCollisionShapeArray(
+                shapes, halfExtents=halves_w + [(0, 0, 0)], radii=[0.0] * n + [cy.radius - 0.002],
+                lengths=[0.0] * n + [0.02], collisionFramePositions=pos_w + [(0, 0, -cy.height / 2 + 0.01)],
+                collisionFrameOrientations=orn_w + [(0, 0, 0, 1)], physicsClientId=c)
+            vis = pb.createVisualShape(pb.GEOM_CYLINDER, radius=cy.radius, length=cy.height,
+                                       rgbaColor=(*PAINT[cy.colour], 1.0), physicsClientId=c)
+            body = pb.createMultiBody(0.0, col, vis, basePosition=(cy.at[0], cy.at[1], cy.height / 2), physicsClientId=c)
+            sc.wells.append(WellBody(i, cy.colour, body, cy.at[0], cy.at[1], cy.radius, cy.height))
+
+    def spawn_coin(self, position, velocity) -> int:
+        c = self.client
+        col = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=COIN_RADIUS, height=COIN_THICKNESS, physicsClientId=c)
+        vis = pb.createVisualShape(pb.GEOM_CYLINDER, radius=COIN_RADIUS, length=COIN_THICKNESS,
+                                   rgbaColor=(0.9, 0.75, 0.2, 1), physicsClientId=c)
+        body = pb.createMultiBody(COIN_MASS, col, vis, basePosition=position, physicsClientId=c)
+        pb.resetBaseVelocity(body, linearVelocity=velocity, physicsClientId=c)
+        pb.changeDynamics(body, -1, ccdSweptSphereRadius=COIN_THICKNESS, lateralFriction=0.6,
+                          restitution=0.1, physicsClientId=c)
+        self.scene.coins.append(body)
+        return body
+
+
+class SimTruth:
+    """Ground truth of a running simulation. For scoring and test harnesses only: the robot side
+    never sees this object."""
+
+    def __init__(self, sim: Simulation):
+        self._sim = sim
+
+    @property
+    def time(self) -> float:
+        return self._sim.time
+
+    def robot_pose(self) -> tuple[float, float, float]:
+        return self._sim.robot._true_pose()
+
+    @property
+    def contacts(self) -> int:
+        """Number of separate contacts (onsets) of the robot's body with walls or wells."""
+        return self._sim.robot._contacts
+
+    @property
+    def contact_steps(self) -> int:
+        return self._sim.robot._contact_steps
+
+    @property
+    def distance(self) -> float:
+        """Distance (m) the robot's centre has travelled."""
+        return self._sim.robot._distance
+
+    def faces(self) -> list[dict]:
+        return [{"name": f.name, "position": f.centre, "normal": f.normal} for f in self._sim.scene.faces]
+
+    def posters(self) -> list[dict]:
+        return [{"image": p.image, "position": p.centre, "normal": p.normal} for p in self._sim.scene.posters]
+
+    def rings(self) -> list[dict]:
+        c = self._sim.client
+        out = []
+        for r in self._sim.scene.rings:
+            pos, _ = pb.getBasePositionAndOrientation(r.body, physicsClientId=c)
+            out.append({"colour": r.colour, "position": tuple(pos), "on_wall": r.peg is not None,
+                        "held": r.held_by_hook, "normal": r.normal})
+        return out
+
+    def wells(self) -> list[dict]:
+        return [{"colour": w.colour, "position": (w.x, w.y, w.height / 2), "radius": w.radius, "height": w.height}
+                for w in self._sim.scene.wells]
+
+    def coins(self) -> list[tuple[float, float, float]]:
+        c = self._sim.client
+        return [tuple(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0]) for b in self._sim.scene.coins]
+
+    def coin_wells(self) -> list[str | None]:
+        """For each released coin: the colour of the well it lies in, or None."""
+        out = []
+        for x, y, z in self.coins():
+            hit = None
+            for w in self._sim.scene.wells:
+                if math.hypot(x - w.x, y - w.y) < w.radius - WELL_WALL and z < w.height:
+                    hit = w.colour
+            out.append(hit)
+        return out
+
+    def held_ring_colour(self) -> str | None:
+        return self._sim.robot.arm._held_colour()
+
+    @property
+    def transcript(self) -> list[tuple[float, str, str]]:
+        return list(self._sim.robot._transcript)
+
+    @property
+    def shown(self) -> list[tuple[float, np.ndarray]]:
+        return list(self._sim.robot._shown)
