@@ -1,37 +1,48 @@
-"""pybullet, imported without its build-time banner on stdout (it would corrupt JSON output)."""
+"""pybullet, imported and connected without its build-time banner on the terminal."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 
 
-def _import_quietly():
-    if "pybullet" in sys.modules:
-        return sys.modules["pybullet"]
+@contextlib.contextmanager
+def _quiet():
+    """Send C-level stdout and stderr to /dev/null for the duration (pybullet prints from C)."""
     try:
         sys.stdout.flush()
-        saved = os.dup(1)
-    except (OSError, ValueError):  # no real stdout (embedded): import as is
-        import pybullet
-
-        return pybullet
+        sys.stderr.flush()
+        saved = (os.dup(1), os.dup(2))
+    except (OSError, ValueError):  # no real file descriptors (embedded): leave them be
+        yield
+        return
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
-        import pybullet
-
+        os.dup2(devnull, 2)
+        yield
+    finally:
         try:
             import ctypes
 
-            ctypes.CDLL(None).fflush(None)  # the banner sits in C's stdout buffer: flush it to /dev/null
+            ctypes.CDLL(None).fflush(None)
         except (OSError, AttributeError):
             pass
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
-    return pybullet
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, devnull):
+            os.close(fd)
 
 
-pb = _import_quietly()
+if "pybullet" in sys.modules:
+    import pybullet as pb
+else:
+    with _quiet():
+        import pybullet as pb
+
+
+def connect(mode: int) -> int:
+    """``pb.connect`` without console noise."""
+    with _quiet():
+        return pb.connect(mode)

@@ -651,8 +651,12 @@ def generate_world(seed: int, out_dir: Path, params: GeneratorParams = Generator
 
     Writes ``world.yaml``, ``map.yaml`` and ``map.pgm``; returns the path of ``world.yaml``. The same
     seed gives byte-identical files. Raises GenerationError when no valid world was found within
-    the try budget (``params.layout_tries`` layouts x ``params.placement_tries`` placements).
+    the try budget (``params.layout_tries`` layouts x ``params.placement_tries`` placements), and
+    WorldError for a negative seed.
     """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        # WorldError: the CLI prints it as one line and exits 2
+        raise WorldError(f"--seed {seed!r}: expected a non-negative integer")
     out_dir = Path(out_dir)
     rng = np.random.default_rng(int(seed))
     last_error = "no layout passed the free-space checks"

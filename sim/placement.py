@@ -133,7 +133,8 @@ def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | 
             if through[n_slide + shift:n_slide + shift + 2 * half + 1].any() or not np.isfinite(cols).any():
                 continue
             u_out = float(cols[np.isfinite(cols)].min())
-            if np.mean(cols <= u_out + flat_tol) >= 0.8:
+            flat = cols <= u_out + flat_tol
+            if flat[0] and flat[-1] and np.mean(flat) >= 0.8:  # both edges on the wall, gaps allowed
                 dist = max(u_out - standoff, 0.0)
                 centre = np.array([x0, y0]) + tangent * (shift * res / 2) - normal * dist
                 return WallMount(float(centre[0]), float(centre[1]), float(normal[0]), float(normal[1]), dist)

@@ -81,7 +81,7 @@ class SimArm:
         r = self._robot
         c = r.client
         pb.setJointMotorControl2(r.body, r._j_lift, pb.POSITION_CONTROL, targetPosition=self._targets["arm_lift"] - r._z0,
-                                 force=300.0, maxVelocity=self.cfg.lift_speed, physicsClientId=c)
+                                 force=300.0, positionGain=0.5, maxVelocity=self.cfg.lift_speed, physicsClientId=c)
         pb.setJointMotorControl2(r.body, r._j_ext, pb.POSITION_CONTROL, targetPosition=self._targets["arm_extend"],
                                  force=300.0, maxVelocity=self.cfg.extend_speed, physicsClientId=c)
 
@@ -139,6 +139,7 @@ class SimRobot:
         self._cmd = (0.0, 0.0)
         self._ref = (0.0, 0.0)
         self._last_v_ref = 0.0
+        self._last_w_ref = 0.0
         self._prev_xy = (x0, y0)
         self._contacts = 0
         self._contact_steps = 0
@@ -285,12 +286,13 @@ class SimRobot:
         tau = 4.0 * dt  # velocity loop time constant
         fmax = cfg.traction * cfg.mass * cfg.a_max
         fx = cfg.mass * ((v_ref - vx) / tau + (v_ref - self._last_v_ref) / dt)  # feedback + feedforward
-        fy = cfg.mass * (-vy / tau)
+        fy = cfg.mass * (-vy / tau + vx * az)  # no side slip: feedback + centripetal feedforward
         self._last_v_ref = v_ref
         norm = math.hypot(fx, fy)
         if norm > fmax:
             fx, fy = fx * fmax / norm, fy * fmax / norm
-        tz = self._izz * ((w_ref - az) / tau)
+        tz = self._izz * ((w_ref - az) / tau + (w_ref - self._last_w_ref) / dt)
+        self._last_w_ref = w_ref
         tmax = cfg.traction * self._izz * cfg.alpha_max * 4.0
         tz = max(-tmax, min(tmax, tz))
         pb.applyExternalForce(self.body, -1, (cy * fx - sy * fy, sy * fx + cy * fy, 0.0), pos, pb.WORLD_FRAME,
@@ -466,8 +468,8 @@ class SimRobot:
     def _check_hook(self) -> None:
         """Take a ring when the tine, through its hole, lifts against it."""
         arm = self.arm
-        _, qd_lift, *_ = pb.getJointState(self.body, self._j_lift, physicsClientId=self.client)
-        if qd_lift <= 0.005:
+        q_lift, *_ = pb.getJointState(self.body, self._j_lift, physicsClientId=self.client)
+        if arm._targets["arm_lift"] - (q_lift + self._z0) <= 0.002:  # the lift is not pushing up
             return
         a = self.cfg.arm
         c = self.client

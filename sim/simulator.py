@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from sim._bullet import pb
+from sim._bullet import connect as bullet_connect, pb
 
 from sim.config import SimConfig
 from sim.meshes import PAINT, quad_mesh, ring_collision_boxes, ring_picture, torus_mesh, upscale_grey
@@ -105,7 +105,7 @@ class Simulation:
         self.hz = float(self.config.physics_hz)
         self.dt = 1.0 / self.hz
         self.steps = 0
-        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        self.client = bullet_connect(pb.GUI if gui else pb.DIRECT)
         if self.client < 0:
             raise RuntimeError("pybullet: could not connect")
         self._tmp = Path(tempfile.mkdtemp(prefix="mission-sim-"))
@@ -224,20 +224,25 @@ class Simulation:
             sc.rings.append(RingBody(i, r.colour, body, peg, centre, (m.nx, m.ny)))
 
         for i, cy in enumerate(w.cylinders):
+            # a hollow well: the bottom disc is the base, the tube is 24 boxes on fixed links
+            # (a compound shape keeps only 16 children); the visual is a plain cylinder
             n = 24
             rr = cy.radius - WELL_WALL / 2
             seg = 2 * math.pi * cy.radius / n * 0.56
-            shapes = [pb.GEOM_BOX] * n + [pb.GEOM_CYLINDER]
-            halves_w = [(WELL_WALL / 2, seg, cy.height / 2)] * n
-            pos_w = [(rr * math.cos(2 * math.pi * k / n), rr * math.sin(2 * math.pi * k / n), 0.0) for k in range(n)]
-            orn_w = [pb.getQuaternionFromEuler((0, 0, 2 * math.pi * k / n)) for k in range(n)]
-            col = pb.createCollisionShapeArray(
-                shapes, halfExtents=halves_w + [(0, 0, 0)], radii=[0.0] * n + [cy.radius - 0.002],
-                lengths=[0.0] * n + [0.02], collisionFramePositions=pos_w + [(0, 0, -cy.height / 2 + 0.01)],
-                collisionFrameOrientations=orn_w + [(0, 0, 0, 1)], physicsClientId=c)
+            box = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=(WELL_WALL / 2, seg, cy.height / 2), physicsClientId=c)
+            bottom = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=cy.radius - 0.002, height=0.06,
+                                             collisionFramePosition=(0, 0, -cy.height / 2 + 0.03), physicsClientId=c)
             vis = pb.createVisualShape(pb.GEOM_CYLINDER, radius=cy.radius, length=cy.height,
                                        rgbaColor=(*PAINT[cy.colour], 1.0), physicsClientId=c)
-            body = pb.createMultiBody(0.0, col, vis, basePosition=(cy.at[0], cy.at[1], cy.height / 2), physicsClientId=c)
+            angles = [2 * math.pi * k / n for k in range(n)]
+            body = pb.createMultiBody(
+                0.0, bottom, vis, basePosition=(cy.at[0], cy.at[1], cy.height / 2),
+                linkMasses=[0.0] * n, linkCollisionShapeIndices=[box] * n, linkVisualShapeIndices=[-1] * n,
+                linkPositions=[(rr * math.cos(a), rr * math.sin(a), 0.0) for a in angles],
+                linkOrientations=[pb.getQuaternionFromEuler((0, 0, a)) for a in angles],
+                linkInertialFramePositions=[(0, 0, 0)] * n, linkInertialFrameOrientations=[(0, 0, 0, 1)] * n,
+                linkParentIndices=[0] * n, linkJointTypes=[pb.JOINT_FIXED] * n, linkJointAxis=[(0, 0, 1)] * n,
+                physicsClientId=c)
             sc.wells.append(WellBody(i, cy.colour, body, cy.at[0], cy.at[1], cy.radius, cy.height))
 
     def spawn_coin(self, position, velocity) -> int:

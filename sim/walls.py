@@ -40,8 +40,12 @@ def merge_rectangles(mask: np.ndarray) -> list[tuple[int, int, int, int]]:
     return rects
 
 
-def group_rectangles(rects, *, tile_cells: int, max_per_body: int = 128) -> list[list[tuple[int, int, int, int]]]:
-    """Group rectangles into bodies by the tile of their centre (tile_cells x tile_cells)."""
+def group_rectangles(rects, *, tile_cells: int, max_per_body: int = 16) -> list[list[tuple[int, int, int, int]]]:
+    """Group rectangles into bodies by the tile of their centre (tile_cells x tile_cells).
+
+    pybullet keeps at most 16 children in one compound shape (MAX_COMPOUND_COLLISION_SHAPES) and
+    silently drops the rest, so a body holds at most ``max_per_body`` = 16 rectangles.
+    """
     groups: dict[tuple[int, int], list] = {}
     for rc in rects:
         r0, c0, r1, c1 = rc

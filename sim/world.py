@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from navigation.grid import MapError, OccupancyGrid
+from navigation.grid import MapError, OccupancyGrid, decode_image_bytes
 from perception.types import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
 
 FORMAT_VERSION = 1
@@ -169,9 +169,14 @@ def _mapping(ctx: _Ctx, v, key: str, required: set[str], optional: set[str]) -> 
 
 
 def _num(ctx: _Ctx, v, key: str, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ctx.fail(key, f"expected a number, got {_type_name(v)} {v!r}")
-    v = float(v)
+    try:
+        v = float(v)
+    except OverflowError:  # an integer too large for a float
+        raise ctx.fail(key, "expected a finite number, got a huge integer") from None
+    if not math.isfinite(v):
+        raise ctx.fail(key, f"expected a finite number, got {v!r}")
     if lo is not None and (v < lo or (lo_open and v == lo)):
         raise ctx.fail(key, f"expected a number {'>' if lo_open else '>='} {lo:g}, got {v:g}")
     if hi is not None and v > hi:
@@ -244,13 +249,17 @@ def parse_world(doc, ctx: _Ctx, *, base_dir: Path) -> World:
     name = _str(ctx, doc["name"], "name")
 
     if ("map" in doc) == ("grid" in doc):
-        raise ctx.fail("map", "expected exactly one of 'map' (a map_server YAML) or 'grid' (an inline grid)")
+        got = "both" if "map" in doc else "neither"
+        raise ctx.fail("map", f"expected exactly one of 'map' (a map_server YAML) or 'grid' (an inline grid), got {got}")
     try:
         if "map" in doc:
             map_path = Path(_str(ctx, doc["map"], "map"))
             if not map_path.is_absolute():
                 map_path = base_dir / map_path
-            grid = OccupancyGrid.from_map_server(map_path)
+            try:
+                grid = OccupancyGrid.from_map_server(map_path)
+            except MapError as exc:  # name the world file and its key too, then the map's own
+                raise ctx.fail("map", str(exc)) from None
         else:
             g = _mapping(ctx, doc["grid"], "grid", {"resolution", "origin", "rows"}, set())
             res = _num(ctx, g["resolution"], "grid.resolution", lo=0.0, lo_open=True)
@@ -358,7 +367,11 @@ def _poster_image(ctx: _Ctx, v, key: str, base_dir: Path) -> str:
         raise ctx.fail(key, f"poster image not found: {p}")
     import cv2
 
-    if cv2.imread(str(p), cv2.IMREAD_COLOR) is None:
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ctx.fail(key, f"cannot read poster image {p} ({exc.strerror})") from None
+    if decode_image_bytes(raw, cv2.IMREAD_COLOR) is None:
         raise ctx.fail(key, f"not a readable PNG image: {p}")
     return str(p.resolve())
 
@@ -421,6 +434,8 @@ def validate_world(world: World, ctx: _Ctx | None = None) -> None:
     for key, at in wall_objects:
         check_free(f"{key}.at", *at)
         m = world.wall_mount(at)
+        if not math.isfinite(m.wall_distance):
+            raise ctx.fail(f"{key}.at", f"expected a wall within {WALL_REACH:g} m, the map has no wall")
         if m.wall_distance > WALL_REACH:
             raise ctx.fail(f"{key}.at", f"expected a wall within {WALL_REACH:g} m, the nearest is {m.wall_distance:.2f} m away")
     for i, c in enumerate(world.cylinders):

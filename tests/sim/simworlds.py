@@ -1,0 +1,52 @@
+"""Small worlds for simulator tests, written to a temporary directory."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from sim.world import load_world
+
+RES = 0.05
+
+
+def box_rows(width_m: float = 4.0, height_m: float = 3.0, wall_cells: int = 2) -> str:
+    """An empty rectangular room: walls `wall_cells` thick, interior free, origin (0, 0)."""
+    w, h = int(round(width_m / RES)), int(round(height_m / RES))
+    rows = []
+    for r in range(h):
+        rows.append("".join("#" if (r < wall_cells or r >= h - wall_cells or c < wall_cells or c >= w - wall_cells)
+                            else "." for c in range(w)))
+    return "\n".join(rows) + "\n"
+
+
+def box_world_doc(**overrides) -> dict:
+    """A 4 m x 3 m room (inner walls at x = 0.1, 3.9 and y = 0.1, 2.9) with a small story."""
+    doc = {
+        "format": 1,
+        "name": "test-box",
+        "grid": {"resolution": RES, "origin": [0.0, 0.0, 0.0], "rows": box_rows()},
+        "robot": {"start": {"x": 1.0, "y": 1.5, "yaw": 0.0}},
+        "people": [
+            {"name": "gargamel", "face": 3, "at": {"x": 3.7, "y": 1.5}, "role": "gargamel",
+             "prefers": {"hair_length": "long", "hair_colour": "dark"}},
+            {"name": "anna", "face": 40, "at": {"x": 2.0, "y": 2.7}, "hair": {"length": "long", "colour": "dark"},
+             "favourite_colour": "green", "will_marry": True},
+        ],
+        "rings": [{"colour": "green", "at": {"x": 1.0, "y": 0.3}}],
+        "cylinders": [{"colour": "green", "at": {"x": 2.5, "y": 1.2}}],
+        "posters": [{"image": "ring:red", "at": {"x": 3.0, "y": 2.7}}],
+    }
+    doc.update(overrides)
+    return doc
+
+
+def write_world(tmp_path: Path, doc: dict | None = None, name: str = "world.yaml") -> Path:
+    path = Path(tmp_path) / name
+    path.write_text(yaml.safe_dump(doc or box_world_doc(), sort_keys=False))
+    return path
+
+
+def box_world(tmp_path: Path, **overrides):
+    return load_world(write_world(tmp_path, box_world_doc(**overrides)))
