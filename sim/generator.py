@@ -32,7 +32,7 @@ import cv2
 import numpy as np
 from scipy import ndimage
 
-from navigation.grid import FREE, OCCUPIED, OccupancyGrid, grey_to_occupancy
+from navigation.grid import OccupancyGrid, grey_to_occupancy
 from perception.types import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
 from sim.placement import WallField, wall_mount
 from sim.story import check_story

@@ -12,27 +12,27 @@ robot:
 people:
   - name: gargamel
     face: 12
-    at: {x: 0.208, y: 2.006}
+    at: {x: 0.202, y: 2.206}
     role: gargamel
     prefers: {hair_length: long, hair_colour: dark}
     approves: [ana, cilka, eva]
   - name: ana
     face: 40
-    at: {x: -1.738, y: -1.246}
+    at: {x: -1.743, y: -1.046}
     role: woman
     hair: {length: long, colour: dark}
     favourite_colour: red
     will_marry: false
   - name: berta
     face: 7
-    at: {x: -2.072, y: 2.727}
+    at: {x: -1.922, y: 2.731}
     role: woman
     hair: {length: short, colour: bright}
     favourite_colour: green
     will_marry: true
   - name: cilka
     face: 63
-    at: {x: -2.776, y: -0.173}
+    at: {x: -2.773, y: -0.323}
     role: woman
     hair: {length: long, colour: dark}
     favourite_colour: yellow
@@ -46,7 +46,7 @@ people:
     will_marry: true
   - name: eva
     face: 88
-    at: {x: 2.831, y: -1.927}
+    at: {x: 2.827, y: -1.777}
     role: woman
     hair: {length: long, colour: dark}
     favourite_colour: green
@@ -57,16 +57,16 @@ rings:
     at: {x: 1.527, y: 2.821}
     height: 0.4
   - colour: red
-    at: {x: -2.831, y: 1.927}
+    at: {x: -2.835, y: 2.076}
     height: 0.38
   - colour: blue
     at: {x: -0.427, y: -2.792}
     height: 0.42
   - colour: black
-    at: {x: 0.792, y: -1.98}
+    at: {x: 0.787, y: -1.78}
     height: 0.4
   - colour: white
-    at: {x: -2.019, y: 0.687}
+    at: {x: -1.919, y: 0.69}
     height: 0.35
 
 cylinders:
@@ -81,8 +81,8 @@ cylinders:
 
 posters:
   - image: "ring:yellow"
-    at: {x: 2.072, y: -2.727}
+    at: {x: 1.922, y: -2.731}
   - image: "nonface:3"
-    at: {x: -0.318, y: 2.192}
+    at: {x: -0.773, y: 2.761}
   - image: "nonface:57"
-    at: {x: 2.779, y: 0.073}
+    at: {x: 2.774, y: 0.273}
