@@ -137,10 +137,10 @@ def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | 
             if flat[0] and flat[-1] and np.mean(flat) >= 0.8:  # both edges on the wall, gaps allowed
                 dist = max(u_out - standoff, 0.0)
                 centre = np.array([x0, y0]) + tangent * (shift * res / 2) - normal * dist
-                return WallMount(float(centre[0]), float(centre[1]), float(normal[0]), float(normal[1]), dist)
+                return WallMount(float(centre[0]), float(centre[1]), float(normal[0]) + 0.0, float(normal[1]) + 0.0, dist)
     dist = max(wall_dist - standoff, 0.0)
     centre = np.array([x0, y0]) - n0 * dist
-    return WallMount(float(centre[0]), float(centre[1]), float(n0[0]), float(n0[1]), dist)
+    return WallMount(float(centre[0]), float(centre[1]), float(n0[0]) + 0.0, float(n0[1]) + 0.0, dist)
 
 
 class _WallFit:

@@ -36,15 +36,15 @@ class SimArm:
 
     def __init__(self, robot: "SimRobot"):
         self._robot = robot
-        cfg = robot.cfg.arm
-        self.cfg = cfg
+        cfg = robot._cfg.arm
+        self._cfg = cfg
         self._coins = cfg.coins
         self._targets = {"arm_lift": cfg.stow_lift, "arm_extend": 0.0}
         self._held: list = []
 
     # -- protocol
     def limits(self) -> dict[str, tuple[float, float]]:
-        return {"arm_lift": tuple(self.cfg.lift_range), "arm_extend": (0.0, self.cfg.extend_max)}
+        return {"arm_lift": tuple(self._cfg.lift_range), "arm_extend": (0.0, self._cfg.extend_max)}
 
     def command(self, *, lift: float | None = None, extend: float | None = None) -> None:
         lim = self.limits()
@@ -58,12 +58,12 @@ class SimArm:
         r = self._robot
         pos, vel = {}, {}
         for name, j in zip(ARM_JOINTS, (r._j_lift, r._j_ext)):
-            q, qd, *_ = pb.getJointState(r.body, j, physicsClientId=r.client)
+            q, qd, *_ = pb.getJointState(r._body, j, physicsClientId=r._client)
             pos[name] = q + (r._z0 if name == "arm_lift" else 0.0)
             vel[name] = qd
-        load = sum(ring_mass for ring_mass in (r.sim_ring_mass(h) for h in self._held)) * G
+        load = sum(ring_mass for ring_mass in (r._ring_mass(h) for h in self._held)) * G
         if load > 0:
-            load *= 1.0 + 0.02 * float(r.sim.rngs["arm"].standard_normal())
+            load *= 1.0 + 0.02 * float(r._sim.rngs["arm"].standard_normal())
         return ArmState(stamp=r.now(), positions=pos, velocities=vel, hook_load=float(load), coins_left=self._coins)
 
     def release_coin(self) -> bool:
@@ -72,18 +72,18 @@ class SimArm:
         r = self._robot
         tip, vel = r._tine_tip()
         self._coins -= 1
-        r.sim.spawn_coin((tip[0], tip[1], tip[2] - 0.025), vel)
+        r._sim.spawn_coin((tip[0], tip[1], tip[2] - 0.025), vel)
         r._event(f"coin released at ({tip[0]:.2f}, {tip[1]:.2f}, {tip[2]:.2f})")
         return True
 
     # -- internals
     def _apply(self) -> None:
         r = self._robot
-        c = r.client
-        pb.setJointMotorControl2(r.body, r._j_lift, pb.POSITION_CONTROL, targetPosition=self._targets["arm_lift"] - r._z0,
-                                 force=300.0, positionGain=0.5, maxVelocity=self.cfg.lift_speed, physicsClientId=c)
-        pb.setJointMotorControl2(r.body, r._j_ext, pb.POSITION_CONTROL, targetPosition=self._targets["arm_extend"],
-                                 force=300.0, maxVelocity=self.cfg.extend_speed, physicsClientId=c)
+        c = r._client
+        pb.setJointMotorControl2(r._body, r._j_lift, pb.POSITION_CONTROL, targetPosition=self._targets["arm_lift"] - r._z0,
+                                 force=300.0, positionGain=0.5, maxVelocity=self._cfg.lift_speed, physicsClientId=c)
+        pb.setJointMotorControl2(r._body, r._j_ext, pb.POSITION_CONTROL, targetPosition=self._targets["arm_extend"],
+                                 force=300.0, maxVelocity=self._cfg.extend_speed, physicsClientId=c)
 
     def _held_colour(self) -> str | None:
         return self._held[0].colour if self._held else None
@@ -93,13 +93,13 @@ class SimRobot:
     """The robot as the robot side sees it (the ``Robot`` protocol)."""
 
     def __init__(self, sim):
-        self.sim = sim
-        self.client = sim.client
-        self.cfg = sim.config.robot
-        self.noise = sim.config.noise
+        self._sim = sim
+        self._client = sim.client
+        self._cfg = sim.config.robot
+        self._noise = sim.config.noise
         world = sim.world
-        cfg = self.cfg
-        c = self.client
+        cfg = self._cfg
+        c = self._client
 
         # --- body: a cylinder base with a lift link and a tine link
         self._z0 = cfg.clearance + cfg.body_height / 2  # base origin height
@@ -113,7 +113,7 @@ class SimRobot:
         tine_vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, visualFramePosition=tine_centre,
                                         rgbaColor=(0.8, 0.5, 0.1, 1), physicsClientId=c)
         x0, y0, yaw0 = world.start
-        self.body = pb.createMultiBody(
+        self._body = pb.createMultiBody(
             baseMass=cfg.mass, baseCollisionShapeIndex=base_col, baseVisualShapeIndex=base_vis,
             basePosition=(x0, y0, self._z0), baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw0)),
             linkMasses=[0.2, 0.2], linkCollisionShapeIndices=[-1, tine_col], linkVisualShapeIndices=[-1, tine_vis],
@@ -125,13 +125,13 @@ class SimRobot:
         self._j_lift, self._j_ext = 0, 1
         izz = 0.5 * cfg.mass * cfg.radius ** 2
         self._izz = izz
-        pb.changeDynamics(self.body, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
+        pb.changeDynamics(self._body, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
                           localInertiaDiagonal=(100.0, 100.0, izz), linearDamping=0.0, angularDamping=0.0,
                           physicsClientId=c)
         for j in (self._j_lift, self._j_ext):
-            pb.changeDynamics(self.body, j, lateralFriction=0.5, physicsClientId=c)
+            pb.changeDynamics(self._body, j, lateralFriction=0.5, physicsClientId=c)
         self.arm = SimArm(self)
-        pb.resetJointState(self.body, self._j_lift, a.stow_lift - self._z0, physicsClientId=c)
+        pb.resetJointState(self._body, self._j_lift, a.stow_lift - self._z0, physicsClientId=c)
         self.arm._apply()
         self._obstacles = set(sim.scene.walls) | {w.body for w in sim.scene.wells}
 
@@ -148,7 +148,7 @@ class SimRobot:
 
         # --- odometry (odom frame starts at (0, 0, 0))
         rng = sim.rngs["odometry"]
-        nz = self.noise
+        nz = self._noise
         self._odo_rng = rng
         self._odo_scale = (1.0 + nz.linear_scale_sigma * float(rng.standard_normal()),
                            1.0 + nz.angular_scale_sigma * float(rng.standard_normal()))
@@ -196,10 +196,10 @@ class SimRobot:
 
     # =============================================================== protocol
     def now(self) -> float:
-        return self.sim.time
+        return self._sim.time
 
     def cmd_vel(self, v: float, omega: float) -> None:
-        cfg = self.cfg
+        cfg = self._cfg
         v = float(v) if math.isfinite(v) else 0.0
         omega = float(omega) if math.isfinite(omega) else 0.0
         self._cmd = (max(-cfg.v_max, min(cfg.v_max, v)), max(-cfg.omega_max, min(cfg.omega_max, omega)))
@@ -225,8 +225,8 @@ class SimRobot:
         if hz == 0.0:
             self._next_rgb = self._next_depth = math.inf
             return
-        lag = self.cfg.camera.depth_lag
-        t = self.now() + self.sim.dt
+        lag = self._cfg.camera.depth_lag
+        t = self.now() + self._sim.dt
         self._next_rgb = t + max(0.0, -lag)
         self._next_depth = t + max(0.0, lag)
 
@@ -258,27 +258,27 @@ class SimRobot:
         return self._heard.popleft() if self._heard else None
 
     def static_map(self):
-        return self.sim.world.grid
+        return self._sim.world.grid
 
     def gallery(self):
         return self._gallery
 
     def initial_pose_guess(self) -> tuple[float, float, float]:
-        return tuple(self.sim.world.initial_guess)
+        return tuple(self._sim.world.initial_guess)
 
     # =============================================================== physics hooks
     def _true_pose(self) -> tuple[float, float, float]:
-        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=self._client)
         yaw = pb.getEulerFromQuaternion(orn)[2]
         return (pos[0], pos[1], yaw)
 
     def _before_physics(self) -> None:
-        cfg, c, dt = self.cfg, self.client, self.sim.dt
+        cfg, c, dt = self._cfg, self._client, self._sim.dt
         v_ref = _approach(self._ref[0], self._cmd[0], cfg.a_max * dt)
         w_ref = _approach(self._ref[1], self._cmd[1], cfg.alpha_max * dt)
         self._ref = (v_ref, w_ref)
-        (lx, ly, lz), (ax, ay, az) = pb.getBaseVelocity(self.body, physicsClientId=c)
-        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        (lx, ly, lz), (ax, ay, az) = pb.getBaseVelocity(self._body, physicsClientId=c)
+        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
         yaw = pb.getEulerFromQuaternion(orn)[2]
         cy, sy = math.cos(yaw), math.sin(yaw)
         vx = cy * lx + sy * ly
@@ -295,25 +295,25 @@ class SimRobot:
         self._last_w_ref = w_ref
         tmax = cfg.traction * self._izz * cfg.alpha_max * 4.0
         tz = max(-tmax, min(tmax, tz))
-        pb.applyExternalForce(self.body, -1, (cy * fx - sy * fy, sy * fx + cy * fy, 0.0), pos, pb.WORLD_FRAME,
+        pb.applyExternalForce(self._body, -1, (cy * fx - sy * fy, sy * fx + cy * fy, 0.0), pos, pb.WORLD_FRAME,
                               physicsClientId=c)
-        pb.applyExternalTorque(self.body, -1, (0.0, 0.0, tz), pb.WORLD_FRAME, physicsClientId=c)
+        pb.applyExternalTorque(self._body, -1, (0.0, 0.0, tz), pb.WORLD_FRAME, physicsClientId=c)
 
     def _after_physics(self) -> None:
-        c, dt = self.client, self.sim.dt
-        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        c, dt = self._client, self._sim.dt
+        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
         roll, pitch, yaw = pb.getEulerFromQuaternion(orn)
         if abs(roll) > 0.01 or abs(pitch) > 0.01:  # a base never tips; keep it upright
-            pb.resetBasePositionAndOrientation(self.body, (pos[0], pos[1], self._z0),
+            pb.resetBasePositionAndOrientation(self._body, (pos[0], pos[1], self._z0),
                                                pb.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=c)
-            lin, ang = pb.getBaseVelocity(self.body, physicsClientId=c)
-            pb.resetBaseVelocity(self.body, lin, (0.0, 0.0, ang[2]), physicsClientId=c)
+            lin, ang = pb.getBaseVelocity(self._body, physicsClientId=c)
+            pb.resetBaseVelocity(self._body, lin, (0.0, 0.0, ang[2]), physicsClientId=c)
         self._distance += math.hypot(pos[0] - self._prev_xy[0], pos[1] - self._prev_xy[1])
         self._prev_xy = (pos[0], pos[1])
 
         # contacts with walls and wells
         touching = False
-        for cp in pb.getContactPoints(bodyA=self.body, physicsClientId=c):
+        for cp in pb.getContactPoints(bodyA=self._body, physicsClientId=c):
             if cp[2] in self._obstacles and cp[8] < 0.001:
                 touching = True
                 break
@@ -325,10 +325,10 @@ class SimRobot:
         self._in_contact = touching
 
         # odometry: integrate the measured body motion of this step
-        (lx, ly, _), (_, _, az) = pb.getBaseVelocity(self.body, physicsClientId=c)
+        (lx, ly, _), (_, _, az) = pb.getBaseVelocity(self._body, physicsClientId=c)
         v = math.cos(yaw) * lx + math.sin(yaw) * ly
         ds, dth = v * dt, az * dt
-        nz, rng = self.noise, self._odo_rng
+        nz, rng = self._noise, self._odo_rng
         ds_m = ds * self._odo_scale[0]
         dth_m = dth * self._odo_scale[1]
         if nz.linear_noise > 0:
@@ -349,10 +349,10 @@ class SimRobot:
         eps = 1e-9
         if t + eps >= self._next_odo:
             self._odo_q.append(Odometry(t, self._odo[0], self._odo[1], self._odo[2], *self._odo_vel))
-            self._next_odo += 1.0 / self.cfg.odom_rate
+            self._next_odo += 1.0 / self._cfg.odom_rate
         if t + eps >= self._next_scan:
             self._scan_q.append(self._scan(t))
-            self._next_scan += 1.0 / self.cfg.scan.rate
+            self._next_scan += 1.0 / self._cfg.scan.rate
         if t + eps >= self._next_rgb:
             self._img_q.append(self._capture("rgb", t))
             self._next_rgb += 1.0 / self._cam_rate
@@ -363,7 +363,7 @@ class SimRobot:
 
     # =============================================================== sensors
     def _scan(self, t: float) -> LaserScan:
-        sc = self.cfg.scan
+        sc = self._cfg.scan
         x, y, yaw = self._true_pose()
         mx, my = sc.mount_xy
         lx = x + math.cos(yaw) * mx - math.sin(yaw) * my
@@ -373,18 +373,18 @@ class SimRobot:
         r0 = self._scan_start_r
         starts = np.column_stack([lx + r0 * d[:, 0], ly + r0 * d[:, 1], np.full(len(ang), sc.height)])
         ends = np.column_stack([lx + sc.range_max * d[:, 0], ly + sc.range_max * d[:, 1], np.full(len(ang), sc.height)])
-        hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self.client)
+        hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self._client)
         frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
         ranges = r0 + frac * (sc.range_max - r0)
-        if self.noise.scan_sigma > 0:
-            ranges = ranges + self.noise.scan_sigma * self.sim.rngs["scan"].standard_normal(len(ranges))
+        if self._noise.scan_sigma > 0:
+            ranges = ranges + self._noise.scan_sigma * self._sim.rngs["scan"].standard_normal(len(ranges))
         ranges = np.where(frac >= 1.0, np.inf, np.maximum(ranges, sc.range_min))
         return LaserScan(t, float(-math.pi), float(2 * math.pi / sc.beams), ranges.astype(np.float32),
                          sc.range_min, sc.range_max, tuple(sc.mount_xy))
 
     def _camera_pose(self):
-        cc = self.cfg.camera
-        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        cc = self._cfg.camera
+        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=self._client)
         yaw = pb.getEulerFromQuaternion(orn)[2]
         cy, sy = math.cos(yaw), math.sin(yaw)
         mx, my, mz = cc.mount_xyz
@@ -395,12 +395,12 @@ class SimRobot:
         return eye, fwd, up, yaw
 
     def _dynamic_state(self) -> tuple:
-        c = self.client
+        c = self._client
         out = []
-        for r in self.sim.scene.rings:
+        for r in self._sim.scene.rings:
             if r.peg is None:
-                out.extend(pb.getBasePositionAndOrientation(r.body, physicsClientId=c)[0])
-        for b in self.sim.scene.coins:
+                out.extend(pb.getBasePositionAndOrientation(r._body, physicsClientId=c)[0])
+        for b in self._sim.scene.coins:
             out.extend(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0])
         return tuple(out)
 
@@ -414,13 +414,13 @@ class SimRobot:
                     and all(abs(a - b) < 1e-5 for a, b in zip(k0[2], key[2])))
             if same:
                 return buffers
-        cc = self.cfg.camera
+        cc = self._cfg.camera
         target = (eye[0] + fwd[0], eye[1] + fwd[1], eye[2] + fwd[2])
-        view = pb.computeViewMatrix(eye, target, up, physicsClientId=self.client)
+        view = pb.computeViewMatrix(eye, target, up, physicsClientId=self._client)
         _, _, rgba, depth, _ = pb.getCameraImage(
             cc.width, cc.height, view, self._proj, renderer=pb.ER_TINY_RENDERER,
-            flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0, lightDirection=self.sim.config.light_direction,
-            physicsClientId=self.client)
+            flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0, lightDirection=self._sim.config.light_direction,
+            physicsClientId=self._client)
         self.renders += 1
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(cc.height, cc.width, 4)[:, :, :3].copy()
         d = np.asarray(depth, dtype=np.float64).reshape(cc.height, cc.width)
@@ -433,32 +433,32 @@ class SimRobot:
     def _capture(self, kind: str, t: float):
         rgb, z = self._render()
         self._seq[kind] += 1
-        cc = self.cfg.camera
+        cc = self._cfg.camera
         if kind == "rgb":
             img = rgb
-            if self.noise.rgb_sigma > 0:
-                n = self.sim.rngs["rgb"].normal(0.0, self.noise.rgb_sigma, img.shape)
+            if self._noise.rgb_sigma > 0:
+                n = self._sim.rngs["rgb"].normal(0.0, self._noise.rgb_sigma, img.shape)
                 img = np.clip(np.rint(img.astype(np.float64) + n), 0, 255).astype(np.uint8)
             else:
                 img = img.copy()
             return RgbImage(t, img, self._seq[kind])
         z = z.copy()
-        if self.noise.depth_scale > 0:
-            sigma = self.noise.depth_scale * (0.0012 + 0.0019 * (z - 0.4) ** 2)
-            z = z + sigma * self.sim.rngs["depth"].standard_normal(z.shape)
+        if self._noise.depth_scale > 0:
+            sigma = self._noise.depth_scale * (0.0012 + 0.0019 * (z - 0.4) ** 2)
+            z = z + sigma * self._sim.rngs["depth"].standard_normal(z.shape)
         z[(z < cc.min_range) | (z > cc.max_range)] = np.nan
         return DepthImage(t, z.astype(np.float32), self._seq[kind])
 
     # =============================================================== arm internals
-    def sim_ring_mass(self, ring) -> float:
+    def _ring_mass(self, ring) -> float:
         from sim.simulator import RING_MASS
 
         return RING_MASS
 
     def _tine_tip(self):
-        a = self.cfg.arm
-        ls = pb.getLinkState(self.body, self._j_ext, computeLinkVelocity=1, computeForwardKinematics=1,
-                             physicsClientId=self.client)
+        a = self._cfg.arm
+        ls = pb.getLinkState(self._body, self._j_ext, computeLinkVelocity=1, computeForwardKinematics=1,
+                             physicsClientId=self._client)
         pos, orn = ls[4], ls[5]  # link frame (the joint frame), world
         rot = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
         tip = np.array(pos) + rot @ np.array([0.0, -a.tip_reach, 0.0])
@@ -468,18 +468,18 @@ class SimRobot:
     def _check_hook(self) -> None:
         """Take a ring when the tine, through its hole, lifts against it."""
         arm = self.arm
-        q_lift, *_ = pb.getJointState(self.body, self._j_lift, physicsClientId=self.client)
+        q_lift, *_ = pb.getJointState(self._body, self._j_lift, physicsClientId=self._client)
         if arm._targets["arm_lift"] - (q_lift + self._z0) <= 0.002:  # the lift is not pushing up
             return
-        a = self.cfg.arm
-        c = self.client
+        a = self._cfg.arm
+        c = self._client
         tip, _ = self._tine_tip()
         tip = np.array(tip)
-        _, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        _, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
         yaw = pb.getEulerFromQuaternion(orn)[2]
         out_dir = np.array([math.sin(yaw), -math.cos(yaw), 0.0])  # the robot's right
         root = tip - out_dir * a.tine_length
-        for ring in self.sim.scene.rings:
+        for ring in self._sim.scene.rings:
             if ring.peg is None:
                 continue
             rpos, rorn = pb.getBasePositionAndOrientation(ring.body, physicsClientId=c)
@@ -493,15 +493,15 @@ class SimRobot:
             radial = math.hypot(p[1], p[2])
             if radial > RING_RADIUS - RING_TUBE - a.tine_thickness / 2 + 0.002:
                 continue
-            if not pb.getContactPoints(ring.body, self.body, -1, self._j_ext, physicsClientId=c):
+            if not pb.getContactPoints(ring.body, self._body, -1, self._j_ext, physicsClientId=c):
                 continue
             # through the hole and lifting against the ring: it comes off its peg onto the tine
             pb.removeConstraint(ring.peg, physicsClientId=c)
             ring.peg = None
-            ls = pb.getLinkState(self.body, self._j_ext, computeForwardKinematics=1, physicsClientId=c)
+            ls = pb.getLinkState(self._body, self._j_ext, computeForwardKinematics=1, physicsClientId=c)
             inv_p, inv_o = pb.invertTransform(ls[4], ls[5])
             rel_p, rel_o = pb.multiplyTransforms(inv_p, inv_o, rpos, rorn)
-            ring.hook_constraint = pb.createConstraint(self.body, self._j_ext, ring.body, -1, pb.JOINT_FIXED,
+            ring.hook_constraint = pb.createConstraint(self._body, self._j_ext, ring.body, -1, pb.JOINT_FIXED,
                                                        (0, 0, 0), rel_p, (0, 0, 0), parentFrameOrientation=rel_o,
                                                        physicsClientId=c)
             ring.held_by_hook = True

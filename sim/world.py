@@ -84,8 +84,9 @@ class WallMount:
 
     @property
     def yaw(self) -> float:
-        """Heading of the normal (the direction the picture looks)."""
-        return math.atan2(self.ny, self.nx)
+        """Heading of the normal (the direction the picture looks), wrapped to (-pi, pi]."""
+        a = math.atan2(self.ny, self.nx)
+        return math.pi if a == -math.pi else a  # a normal (-1, -0.0) looks along +pi, not -pi
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,125 @@
+"""Speech: people answer only within 1 m in front of their face, in varied sentences, true to the
+world file."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from sim import people
+from sim._bullet import pb
+from sim.simulator import Simulation
+from simworlds import box_world, box_world_doc, write_world
+from sim.world import load_world
+
+
+def place(sim, x, y, yaw):
+    r = sim.robot
+    pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, yaw)),
+                                       physicsClientId=sim.client)
+
+
+def face_front(sim, name, dist=0.6, lateral=0.0, turn=0.0):
+    f = next(f for f in sim.truth.faces() if f["name"] == name)
+    (fx, fy, _), (nx, ny) = f["position"], f["normal"]
+    x, y = fx + nx * dist - ny * lateral, fy + ny * dist + nx * lateral
+    place(sim, x, y, math.atan2(fy - y, fx - x) + turn)
+
+
+def ask(sim, text, wait=8.0):
+    sim.robot.say(text)
+    t_end = sim.time + wait
+    while sim.time < t_end:
+        sim.step(0.1)
+        u = sim.robot.listen()
+        if u is not None:
+            return u.text
+    return None
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    return box_world(tmp_path_factory.mktemp("speech"))
+
+
+def test_answers_only_within_one_metre_and_in_front(world):
+    with Simulation(world, seed=0, noise="none") as sim:
+        face_front(sim, "anna", dist=0.6)
+        assert ask(sim, "What is your favourite colour?") in people.COLOUR_PHRASES["green"]
+        face_front(sim, "anna", dist=1.3)  # too far
+        assert ask(sim, "What is your favourite colour?") is None
+        face_front(sim, "anna", dist=0.6, lateral=0.8)  # beside the face, not in front
+        assert ask(sim, "What is your favourite colour?") is None
+        face_front(sim, "anna", dist=0.6, turn=math.radians(90))  # in front but looking away
+        assert ask(sim, "What is your favourite colour?") is None
+        face_front(sim, "anna", dist=0.9, lateral=0.2)
+        assert ask(sim, "What is your favourite colour?") in people.COLOUR_PHRASES["green"]
+
+
+def test_answers_are_varied_and_true_to_the_world(tmp_path):
+    doc = box_world_doc()
+    doc["people"][0]["prefers"] = {"hair_length": "short", "hair_colour": "bright"}
+    doc["people"][1]["favourite_colour"] = "blue"
+    doc["people"][1]["will_marry"] = False
+    world = load_world(write_world(tmp_path, doc))
+    colour, length, hair, proposal = set(), set(), set(), set()
+    for seed in range(12):
+        with Simulation(world, seed=seed, noise="none") as sim:
+            face_front(sim, "anna")
+            colour.add(ask(sim, "Hello! What is your favourite colour?"))
+            proposal.add(ask(sim, "Will you marry Gargamel?"))
+            face_front(sim, "gargamel")
+            length.add(ask(sim, "Gargamel, do you like long or short hair?"))
+            hair.add(ask(sim, "And do you like dark or bright hair colour?"))
+    assert colour <= set(people.COLOUR_PHRASES["blue"]) and len(colour) >= 3
+    assert any("blue" not in c.lower() for c in colour)  # not always the bare keyword
+    assert length <= set(people.LENGTH_PHRASES["short"]) and len(length) >= 3
+    assert any("short" not in c.lower() for c in length)
+    assert hair <= set(people.HAIR_COLOUR_PHRASES["bright"]) and len(hair) >= 3
+    assert proposal <= set(people.NO_RING) and len(proposal) >= 2  # no ring held: no answer yet
+
+
+def test_gargamel_answers_both_when_asked_what_he_likes(world):
+    with Simulation(world, seed=3, noise="none") as sim:
+        face_front(sim, "gargamel")
+        text = ask(sim, "Hello Gargamel. What do you like in a woman?")
+    first = next(p for p in people.LENGTH_PHRASES["long"] if text.startswith(p))
+    assert text[len(first) + 1:] in people.HAIR_COLOUR_PHRASES["dark"]
+
+
+def test_gargamel_needs_the_picture_and_answers_by_approval(tmp_path):
+    doc = box_world_doc()
+    doc["people"][0]["approves"] = []
+    world = load_world(write_world(tmp_path, doc))
+    with Simulation(world, seed=0, noise="none") as sim:
+        face_front(sim, "gargamel")
+        assert ask(sim, "Do you like anna?") in people.NO_PICTURE
+        sim.robot.show(sim.robot.gallery()[1].face)
+        assert ask(sim, "Do you like anna?") in people.NO_APPROVE  # approves: [] says no to all
+    world = box_world(tmp_path)  # no approves list: yes to every matching woman
+    with Simulation(world, seed=0, noise="none") as sim:
+        face_front(sim, "gargamel")
+        sim.robot.show(sim.robot.gallery()[1].face)
+        assert ask(sim, "Do you like anna?") in people.YES_APPROVE
+
+
+def test_nonsense_is_not_understood_and_transcript_records_both_sides(world):
+    with Simulation(world, seed=0, noise="none") as sim:
+        face_front(sim, "anna")
+        reply = ask(sim, "Bleep bloop.")
+        assert reply in people.NOT_UNDERSTOOD
+        who = [w for _, w, _ in sim.truth.transcript]
+    assert who == ["robot", "anna"]
+
+
+def test_listen_never_blocks_and_reply_takes_time(world):
+    with Simulation(world, seed=0, noise="none") as sim:
+        face_front(sim, "anna")
+        t0 = sim.time
+        sim.robot.say("What is your favourite colour?")
+        assert sim.robot.listen() is None
+        while (u := sim.robot.listen()) is None:
+            sim.step(0.05)
+            assert sim.time - t0 < 10
+    assert u.stamp - t0 >= people.speaking_time("What is your favourite colour?") + 0.5
