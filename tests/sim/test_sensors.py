@@ -20,9 +20,9 @@ CYL = (2.5, 1.2, 0.12, 0.4)
 
 def place(sim, x, y, yaw):
     r = sim.robot
-    pb.resetBasePositionAndOrientation(r.body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, yaw)),
+    pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, yaw)),
                                        physicsClientId=sim.client)
-    pb.resetBaseVelocity(r.body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
+    pb.resetBaseVelocity(r._body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
 
 
 def one_frame_pair(sim):
