@@ -78,6 +78,8 @@ def cmd_world_generate(args) -> int:
     from sim.generator import generate_world
 
     out = Path(args.output)
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: expected an integer >= 0")
     if out.exists() and not out.is_dir():
         raise InputError(f"-o {args.output}: exists and is not a directory")
     path = generate_world(args.seed, out)
@@ -119,6 +121,8 @@ def parse_commands(text: str) -> list[tuple[float, float, float]]:
 def cmd_drive(args) -> int:
     from sim.drive import drive
 
+    if args.gui and not _has_display():
+        raise InputError("--gui: no display to open a window on (DISPLAY is not set); run without --gui")
     world = load_world_arg(args.world)
     commands = parse_commands(args.commands)
     frames = Path(args.frames) if args.frames else None
@@ -133,6 +137,12 @@ def cmd_drive(args) -> int:
         print(f"odometry pose  x={o['x']:.3f} y={o['y']:.3f} yaw={o['yaw']:.3f}")
         print(f"contacts {result['contacts']}, frames {result['frames']}, sim time {result['sim_time_s']:.2f} s")
     return EXIT_OK
+
+
+def _has_display() -> bool:
+    import os
+
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or sys.platform in ("darwin", "win32")
 
 
 # ------------------------------------------------------------------------------------ parser
@@ -181,6 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from sim.generator import GenerationError
     from sim.world import WorldError
 
     parser = build_parser()
@@ -196,6 +207,9 @@ def main(argv: list[str] | None = None) -> int:
     except (WorldError, MapError, InputError) as exc:
         print(f"mission: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except GenerationError as exc:  # the generator gave up (bounded retries): not bad input
+        print(f"mission: error: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
     except KeyboardInterrupt:
         print("mission: interrupted", file=sys.stderr)
         return 130
