@@ -373,7 +373,7 @@ class SimRobot:
         r0 = self._scan_start_r
         starts = np.column_stack([lx + r0 * d[:, 0], ly + r0 * d[:, 1], np.full(len(ang), sc.height)])
         ends = np.column_stack([lx + sc.range_max * d[:, 0], ly + sc.range_max * d[:, 1], np.full(len(ang), sc.height)])
-        hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self._client)
+        hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), numThreads=0, physicsClientId=self._client)
         frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
         ranges = r0 + frac * (sc.range_max - r0)
         if self._noise.scan_sigma > 0:

@@ -43,6 +43,7 @@ def box_world_doc(**overrides) -> dict:
 
 
 def write_world(tmp_path: Path, doc: dict | None = None, name: str = "world.yaml") -> Path:
+    Path(tmp_path).mkdir(parents=True, exist_ok=True)
     path = Path(tmp_path) / name
     path.write_text(yaml.safe_dump(doc or box_world_doc(), sort_keys=False))
     return path

@@ -16,7 +16,7 @@ from sim._bullet import connect, pb
 from sim.simulator import Simulation
 from sim.walls import build_walls, merge_rectangles
 from sim.world import gallery_faces
-from simworlds import box_world
+from simworlds import box_rows, box_world
 
 MAPS = Path(__file__).resolve().parents[2].parent / "shared" / "maps"
 
@@ -101,3 +101,40 @@ def test_willow_garage_walls_build_fast_with_few_bodies():
         print(f"willow_garage: {len(bodies)} wall bodies in {elapsed:.2f} s")
     finally:
         pb.disconnect(physicsClientId=client)
+
+
+@pytest.mark.parametrize("height", [0.3, 0.5])
+@pytest.mark.parametrize("dist", [0.5, 2.5])
+def test_camera_sees_whole_rings_and_faces_from_half_a_metre_to_two_and_a_half(tmp_path, height, dist):
+    """Rings hang at 0.3-0.5 m and faces at 0.35 m; both must be wholly in view 0.5-2.5 m away.
+    The object's pixels are where a render with it differs from a render of the same view without it."""
+    grid = {"resolution": 0.05, "origin": [0.0, 0.0, 0.0], "rows": box_rows(4.0, 4.0)}
+    garg = {"name": "gargamel", "face": 3, "at": {"x": 2.8, "y": 0.3}, "role": "gargamel",
+            "prefers": {"hair_length": "long", "hair_colour": "dark"}}
+    garg_away = dict(garg, at={"x": 2.0, "y": 3.7})  # on the north wall, behind the camera
+    ring = {"colour": "red", "at": {"x": 2.0, "y": 0.3}, "height": height}
+    full = box_world(tmp_path / "a", grid=grid, rings=[ring], people=[garg], cylinders=[], posters=[])
+    empty = box_world(tmp_path / "b", grid=grid, rings=[], people=[garg_away], cylinders=[], posters=[])
+
+    def view(world, x, y):
+        with Simulation(world, seed=0, noise="none") as sim:
+            place(sim, x, y, -math.pi / 2)  # facing the south wall
+            sim.robot.set_camera_rate(5)
+            sim.step(0.1)
+            return next(i for i in sim.robot.read_images() if i.data.ndim == 3).data.astype(int), sim
+
+    with Simulation(full, seed=0, noise="none") as sim:
+        targets = [(sim.truth.rings()[0]["position"], 2 * (0.07 + 0.015)), (sim.truth.faces()[0]["position"], 0.30)]
+        cam_x, fy = sim.config.robot.camera.mount_xyz[0], sim.robot.camera_info().fy
+    for (tx, ty, _), size in targets:
+        a, _ = view(full, tx, ty + dist + cam_x)
+        b, _ = view(empty, tx, ty + dist + cam_x)
+        mask = np.abs(a - b).max(axis=2) > 10
+        half = int(size * fy / dist)  # only the columns around the target, straight ahead
+        cx = a.shape[1] // 2
+        mask[:, : cx - half] = False
+        mask[:, cx + half:] = False
+        rows = np.flatnonzero(mask.any(axis=1))
+        assert len(rows) > 0
+        assert rows.min() > 0 and rows.max() < a.shape[0] - 1  # not cut by the image border
+        assert rows.max() - rows.min() + 1 == pytest.approx(size * fy / dist, rel=0.2)
