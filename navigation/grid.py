@@ -181,6 +181,8 @@ class OccupancyGrid:
             raise MapError(f"{path}: map file not found") from None
         except OSError as exc:
             raise MapError(f"{path}: cannot read map file ({exc.strerror})") from None
+        except UnicodeDecodeError:
+            raise MapError(f"{path}: expected a map_server YAML text file, found binary data") from None
         try:
             meta = yaml.safe_load(text)
         except yaml.YAMLError as exc:
@@ -224,7 +226,10 @@ class OccupancyGrid:
         if mode != "trinary":
             raise MapError(f"{where('mode')}: only 'trinary' is supported, got {mode!r}")
         image_path = Path(image) if os.path.isabs(image) else base_dir / image
-        pixels = read_grey_image(image_path)
+        try:
+            pixels = read_grey_image(image_path)
+        except MapError as exc:
+            raise MapError(f"{where('image')}: {exc}") from None
         data = grey_to_occupancy(pixels, negate=bool(negate), occupied_thresh=occ, free_thresh=free)
         return cls(data=data, resolution=resolution, origin=origin_t, source=str(image_path))
 
@@ -268,8 +273,14 @@ class OccupancyGrid:
 
 
 def _number(value, where: str, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise MapError(f"{where}: expected a number, got {value!r}")
+    try:
+        finite = math.isfinite(value)
+    except OverflowError:  # an integer too large for a float
+        finite = False
+    if not finite:
+        raise MapError(f"{where}: expected a finite number, got {value!r:.40}")
     if positive and value <= 0:
         raise MapError(f"{where}: expected a positive number, got {value!r}")
     return float(value)
@@ -294,11 +305,11 @@ def read_grey_image(path: Path) -> np.ndarray:
         raise MapError(f"{path}: map image not found") from None
     except OSError as exc:
         raise MapError(f"{path}: cannot read map image ({exc.strerror})") from None
+    if not raw:
+        raise MapError(f"{path}: map image is empty (expected a PGM or PNG image)")
     if raw[:2] in (b"P5", b"P2"):
         return _parse_pgm(raw, path)
-    import cv2
-
-    img = cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+    img = decode_image_bytes(raw)
     if img is None:
         raise MapError(f"{path}: not a readable PGM or PNG image")
     if img.ndim == 3:
@@ -307,6 +318,30 @@ def read_grey_image(path: Path) -> np.ndarray:
     if img.dtype != np.uint8:
         img = (img.astype(float) * 255.0 / np.iinfo(img.dtype).max) if img.dtype.kind == "u" else img
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+
+def decode_image_bytes(raw: bytes, flags: int | None = None) -> np.ndarray | None:
+    """Decode an encoded image (PNG, ...) with OpenCV; None if it is empty or not decodable.
+
+    OpenCV's own log lines (``[ WARN:0] ... libpng ...``) are silenced while decoding: a corrupt
+    file must end in exactly one error line, written by the caller.
+    """
+    import cv2
+
+    if not raw:
+        return None
+    flags = cv2.IMREAD_UNCHANGED if flags is None else flags
+    log = getattr(getattr(cv2, "utils", None), "logging", None)
+    old = log.getLogLevel() if log is not None else None
+    try:
+        if log is not None:
+            log.setLogLevel(log.LOG_LEVEL_SILENT)
+        return cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), flags)
+    except cv2.error:
+        return None
+    finally:
+        if log is not None:
+            log.setLogLevel(old)
 
 
 def _parse_pgm(raw: bytes, path: Path) -> np.ndarray:

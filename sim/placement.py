@@ -2,8 +2,10 @@
 
 Simulator-side geometry (ground truth). A face, ring or poster is given by a point near a wall;
 it snaps onto the nearest wall, looking into free space. Real SLAM maps have ragged, slightly
-rotated walls, so the wall direction is a weighted principal axis of the wall's boundary cells
-near the contact point, not the axis of one cell edge.
+rotated walls, so the wall direction is a principal axis of the wall's boundary cells near the
+contact point (refined along the same straight wall), not the axis of one cell edge. The object
+then lies flat on the outermost wall surface across its width; near a corner or a wall end it
+slides along the wall until it fits.
 """
 
 from __future__ import annotations
@@ -60,7 +62,8 @@ def _point_to_cell(g: OccupancyGrid, x: float, y: float, r: int, c: int) -> floa
 
 
 def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | None = None,
-               *, width: float = 0.30, window: float = 0.35, standoff: float = 0.003):
+               *, width: float = 0.30, window: float = 0.35, reach: float = 0.75, slide: float = 0.45,
+               standoff: float = 0.003):
     """Snap a point near a wall onto the wall.
 
     Args:
@@ -69,12 +72,16 @@ def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | 
         field: a precomputed WallField of ``grid`` (optional).
         width: width (m) of the object along the wall; the mount clears every wall cell behind it.
         window: radius (m) around the contact point used to estimate the wall direction.
+        reach: how far (m) along a straight wall the direction estimate is refined.
+        slide: how far (m) the object may slide along the wall to lie flat on it (corners, ends).
         standoff: gap (m) left between the wall surface and the object plane.
 
     Returns:
-        WallMount: the surface point where the object's centre sits (already clear of every wall
-        cell behind the object's width), the unit normal into the room, and the distance from
-        ``at`` to the wall.
+        WallMount: the surface point where the object's centre sits (clear of every wall cell
+        behind the object's width; slid along the wall, by at most ``slide``, where a corner or
+        a wall end leaves no room in front of ``at``), the unit normal into the room, and the
+        distance from ``at`` to the object plane along the normal. A point with no wall at all
+        (or outside the grid) gets an infinite distance.
     """
     from sim.world import WallMount
 
@@ -87,7 +94,14 @@ def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | 
     wall_dist = _point_to_cell(grid, x0, y0, wr, wc)
 
     res = grid.resolution
-    to_at = np.array([x0, y0]) - np.array(grid.cell_to_world(wr, wc))
+    # n0: from the closest point of the contact cell's square to `at` (exactly the face normal in
+    # front of a flat cell face; the diagonal off a cell corner)
+    pr0, pc0 = grid.world_to_grid_continuous(x0, y0)
+    closest = np.array(grid.grid_to_world_continuous(min(max(pr0, wr), wr + 1), min(max(pc0, wc), wc + 1)), float)
+    to_at = np.array([x0, y0]) - closest
+    if np.linalg.norm(to_at) < 1e-9:
+        closest = np.array(grid.cell_to_world(wr, wc), float)
+        to_at = np.array([x0, y0]) - closest
     if np.linalg.norm(to_at) < 1e-9:
         to_at = np.array([1.0, 0.0])
     n0 = to_at / np.linalg.norm(to_at)
@@ -96,7 +110,7 @@ def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | 
     # free-side direction agrees with n0 (drops the other wall of a concave corner). At a convex
     # corner (the end of a wall, the corner of a box) the cells left form an L, not a line: then
     # the wall on either side of the corner is tried and the longer one is taken.
-    fit = _WallFit(grid, field, wr, wc, window)
+    fit = _WallFit(grid, field, wr, wc, window, reach)
     candidates = []
     primary, _ = fit.normal(n0)
     if primary is not None:
@@ -113,46 +127,99 @@ def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | 
     candidates.append(n0)
 
     # surface: rays from the plane of `at` back along -normal, one per column across the object's
-    # width; the object sits in front of the outermost wall point. If the window is not all wall
-    # (a corner's other wall comes up to `at`, or the wall ends under part of the object), the
-    # object slides along the wall, by a little more than its width at most, to the nearest place
-    # where it lies flat. If it fits nowhere (a wall end thinner than the object), it sits on the
-    # nearest wall cell, facing `at`.
+    # width; the object sits in front of the outermost wall point. If one side of the object is
+    # not on the wall (a corner's other wall comes up to `at`, or the wall ends under it), the
+    # object slides the other way along the wall, by at most `slide`, to the nearest place where
+    # it lies flat. On a bump narrower than the object (a round pillar) it touches the bump. If
+    # it fits nowhere (a wall end thinner than the object), it sits on the nearest wall cell,
+    # facing `at`.
     step = res / 4.0
     depth_max = wall_dist + max(0.3, 4 * res)
     us = np.arange(0.0, depth_max + step, step)
     half = int(round(width / 2 / (res / 2)))
-    n_slide = int(round(1.25 * width / (res / 2)))
+    n_slide = int(round(slide / (res / 2)))
     ss = np.arange(-(half + n_slide), half + n_slide + 1) * (res / 2)
-    flat_tol = max(3 * res, 0.1)
     for normal in candidates:
         tangent = np.array([-normal[1], normal[0]])
         surf, through = _column_surfaces(grid, np.array([x0, y0]), normal, tangent, ss, us)
-        for shift in sorted(range(-n_slide, n_slide + 1), key=lambda v: (abs(v), v)):
-            cols = surf[n_slide + shift:n_slide + shift + 2 * half + 1]
-            if through[n_slide + shift:n_slide + shift + 2 * half + 1].any() or not np.isfinite(cols).any():
-                continue
-            u_out = float(cols[np.isfinite(cols)].min())
-            flat = cols <= u_out + flat_tol
-            if flat[0] and flat[-1] and np.mean(flat) >= 0.8:  # both edges on the wall, gaps allowed
-                dist = max(u_out - standoff, 0.0)
-                centre = np.array([x0, y0]) + tangent * (shift * res / 2) - normal * dist
-                return WallMount(float(centre[0]), float(centre[1]), float(normal[0]) + 0.0, float(normal[1]) + 0.0, dist)
-    dist = max(wall_dist - standoff, 0.0)
-    centre = np.array([x0, y0]) - n0 * dist
+        u_contact = float((np.array([x0, y0]) - closest) @ normal)  # depth of the contact point
+        placed = _place_on_columns(surf, through, half, n_slide, flat_tol=max(3 * res, 0.1), u_contact=u_contact)
+        if placed is not None:
+            shift, u_out = placed
+            dist = max(u_out - standoff, 0.0)
+            centre = np.array([x0, y0]) + tangent * (shift * res / 2) - normal * dist
+            return WallMount(float(centre[0]), float(centre[1]), float(normal[0]) + 0.0, float(normal[1]) + 0.0, dist)
+    centre = closest + n0 * standoff
+    dist = max(float((np.array([x0, y0]) - centre) @ n0), 0.0)
     return WallMount(float(centre[0]), float(centre[1]), float(n0[0]) + 0.0, float(n0[1]) + 0.0, dist)
 
 
-class _WallFit:
-    """Principal-axis fits of the wall boundary cells around one contact cell."""
+def _place_on_columns(surf: np.ndarray, through: np.ndarray, half: int, n_slide: int, *, flat_tol: float,
+                      u_contact: float):
+    """Choose where along the wall the object goes: (shift in columns, surface depth) or None.
 
-    def __init__(self, grid: OccupancyGrid, field: WallField, wr: int, wc: int, window: float):
+    ``surf``/``through`` are per column (see _column_surfaces), ``2 * (half + n_slide) + 1`` of
+    them centred on `at`; the object covers ``2 * half + 1`` columns. A window fits when no column
+    is across a wall, both edge columns and 80 % of all (gaps in a SLAM wall) are within
+    ``flat_tol`` of the outermost wall point; a slid window must also be on the wall of the
+    contact point (its surface within ``flat_tol`` of depth ``u_contact``), not on the next
+    obstacle along.
+    """
+
+    def window(shift):
+        sl = slice(n_slide + shift, n_slide + shift + 2 * half + 1)
+        return surf[sl], through[sl]
+
+    def fits(shift):
+        cols, thr = window(shift)
+        fin = np.isfinite(cols)
+        if thr.any() or not fin.any():
+            return None
+        u_out = float(cols[fin].min())
+        flat = cols <= u_out + flat_tol
+        return u_out if (flat[0] and flat[-1] and np.mean(flat) >= 0.8) else None
+
+    u = fits(0)
+    if u is not None:
+        return 0, u
+    cols, thr = window(0)
+    good = np.isfinite(cols) & ~thr
+    if good.any():
+        u_out = float(cols[good].min())
+        bad = thr | ~(cols <= u_out + flat_tol)
+        if bad[0] and bad[-1]:  # both edges off the wall: a bump, or a niche too narrow
+            return None if thr.any() else (0, u_out)
+        # away from the edge that is off the wall; with both edges on it, a gap: either way
+        directions = (1,) if bad[0] else (-1,) if bad[-1] else (-1, 1)
+    else:
+        directions = (-1, 1)
+    for k in range(1, n_slide + 1):
+        for d in directions:
+            u = fits(d * k)
+            if u is not None and abs(u - u_contact) <= flat_tol:
+                return d * k, u
+    return None
+
+
+class _WallFit:
+    """Principal-axis fits of the wall boundary cells around one contact cell.
+
+    A first fit uses the cells within ``window`` of the contact cell, Gaussian-weighted towards
+    it. On a rasterised wall a short window sees about one step of the staircase, which tilts
+    the fit by several degrees at small angles; so a line-like first fit is refined on the cells
+    within 1.5 cells of its line, up to ``reach`` along it (the same straight wall, not the next
+    one round a corner), unweighted.
+    """
+
+    def __init__(self, grid: OccupancyGrid, field: WallField, wr: int, wc: int, window: float, reach: float):
         res = grid.resolution
-        k = int(math.ceil(window / res))
+        self.res = res
+        k = int(math.ceil(max(window, reach) / res))
         rlo, rhi = max(wr - k, 0), min(wr + k + 1, grid.rows)
         clo, chi = max(wc - k, 0), min(wc + k + 1, grid.cols)
         rr, cc = np.nonzero(field.boundary[rlo:rhi, clo:chi])
         self.window = window
+        self.reach = reach
         self.ok = len(rr) >= 3
         if not self.ok:
             return
@@ -165,29 +232,50 @@ class _WallFit:
         nn = np.hypot(nx, ny) + 1e-12
         self.dirs = np.vstack([nx / nn, ny / nn])
         bx, by = grid.cell_to_world(rr + rlo, cc + clo)
-        wx, wy = grid.cell_to_world(wr, wc)
-        self.bx, self.by = np.asarray(bx), np.asarray(by)
-        self.d2 = (self.bx - wx) ** 2 + (self.by - wy) ** 2
+        self.contact = np.array(grid.cell_to_world(wr, wc))
+        self.pts = np.vstack([np.asarray(bx, float), np.asarray(by, float)])  # (2, n)
+        self.d2 = ((self.pts - self.contact[:, None]) ** 2).sum(axis=0)
 
     def normal(self, ref: np.ndarray):
         """(unit normal on the side of ``ref``, cells used) if the cells facing ``ref`` are line-like, else (None, n)."""
         if not self.ok:
             return None, 0
-        keep = (self.d2 <= self.window ** 2) & (ref @ self.dirs > math.cos(math.radians(50)))
+        facing = ref @ self.dirs > math.cos(math.radians(50))
+        keep = (self.d2 <= self.window ** 2) & facing
         n_keep = int(keep.sum())
         if n_keep < 3:
             return None, n_keep
-        bx, by, d2 = self.bx[keep], self.by[keep], self.d2[keep]
-        w = np.exp(-d2 / (2 * (self.window / 2.5) ** 2))
-        mx, my = np.average(bx, weights=w), np.average(by, weights=w)
-        cov = np.cov(np.vstack([bx - mx, by - my]), aweights=w)
-        evals, evecs = np.linalg.eigh(cov)
-        if not evals[1] > 4.0 * max(evals[0], 1e-12):  # not line-like
+        pts = self.pts[:, keep]
+        w = np.exp(-self.d2[keep] / (2 * (self.window / 2.5) ** 2))
+        mean = np.average(pts, axis=1, weights=w)
+        n = _minor_axis(pts - mean[:, None], w)
+        if n is None:  # not line-like
             return None, n_keep
-        n = evecs[:, 0]
         if float(n @ ref) < 0:
             n = -n
+        for _ in range(2):  # refine along the same straight wall
+            t = np.array([-n[1], n[0]])
+            rel = self.pts - mean[:, None]
+            band = ((n @ self.dirs > math.cos(math.radians(35))) & (np.abs(n @ rel) <= 1.5 * self.res)
+                    & (np.abs(t @ (self.pts - self.contact[:, None])) <= self.reach))
+            if band.sum() < 5:
+                break
+            m2 = self.pts[:, band].mean(axis=1)
+            n2 = _minor_axis(self.pts[:, band] - m2[:, None], None)
+            if n2 is None or abs(float(n2 @ n)) < math.cos(math.radians(15)):
+                break
+            n, mean = (n2 if n2 @ n > 0 else -n2), m2
         return n / np.linalg.norm(n), n_keep
+
+
+def _minor_axis(centred: np.ndarray, weights) -> np.ndarray | None:
+    """Unit minor principal axis of 2-D points (2, n), or None when they are not line-like (the
+    major variance at most 4x the minor)."""
+    cov = np.cov(centred, aweights=weights)
+    evals, evecs = np.linalg.eigh(cov)
+    if not evals[1] > 4.0 * max(evals[0], 1e-12):
+        return None
+    return evecs[:, 0]
 
 
 def _column_surfaces(grid: OccupancyGrid, at: np.ndarray, normal: np.ndarray, tangent: np.ndarray,
