@@ -1,0 +1,508 @@
+"""Faces: detection (Haar cascade), position (depth), orientation (static map), approach pose and
+identity (normalized cross-correlation against the gallery).
+
+The pipeline for one RGB-D pair (``detect_faces``):
+
+1. ``cv2.CascadeClassifier.detectMultiScale`` on the grey RGB image (``FaceParams``).
+2. Depth: the valid depth pixels of the inner part of the box are back-projected; after a
+   median/MAD outlier cut, a plane is fitted to them (the picture hangs flat on a wall) and the
+   ray through the face centre is intersected with it. With too few points or a degenerate plane
+   the median depth along the ray is used.
+3. Identity: the picture region (its expected size from depth, ``picture_size``) is resampled so
+   that a face spans the gallery's 25 px, foreshortened by the viewing angle, and every gallery
+   face is matched by normalized cross-correlation over a few scales around it. The best score is
+   the identity score (``unknown`` below ``identity_threshold``); where it is high, the match
+   location also re-centres the face (the Haar box sits a few centimetres off the picture centre).
+4. Orientation: ``wall_normal`` on the static map (nearest wall cell by breadth-first search,
+   ``cv2.HoughLinesP`` on the wall boundary cells around it, the nearest line, refined by a
+   total-least-squares fit of the boundary cells along it, the normal that points to the robot).
+5. Approach pose: ``approach_distance`` out along the normal, facing the face.
+
+Frames: pixels ``(u, v)``; positions in the map frame (m); see ``perception.camera``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import Sequence
+
+import cv2
+import numpy as np
+
+from perception import camera
+from perception.types import CameraInfo, GalleryEntry, ObjectDetection
+
+UNKNOWN = "unknown"
+
+
+@dataclass(frozen=True)
+class FaceParams:
+    """Parameters of the face detector.
+
+    Defaults were measured on 91 renders of 12 LFW faces at 0.6 to 2.6 m and up to 45 degrees
+    off the wall normal (320x240, default noise): frontalface_alt with scale 1.1 and 3 neighbours
+    found 91/91; scale 1.2 found 85/91; 5 neighbours lost up to 15.
+
+    Attributes:
+        cascade: Haar cascade file name in ``cv2.data.haarcascades`` or a path.
+        scale_factor: detectMultiScale's image pyramid step.
+        min_neighbors: detectMultiScale's minimum overlapping detections.
+        min_size, max_size: face box size limits (px); None for no upper limit.
+        inner_box: fraction of the box (centred) whose depth pixels are used.
+        min_depth_pixels: fewer valid depth pixels than this: no detection.
+        max_depth: faces farther than this (m) are ignored (depth noise, small boxes).
+        picture_size: edge of a face picture on the wall (m); sets the expected image size.
+        identity_threshold: best normalized cross-correlation below this gives ``unknown``.
+        recentre_threshold: identity score from which the match location re-centres the face.
+        scales: relative picture sizes searched around the expected one.
+        approach_distance: how far (m) from the face the approach pose stands.
+        wall: parameters of ``wall_normal``.
+    """
+
+    cascade: str = "haarcascade_frontalface_alt.xml"
+    scale_factor: float = 1.1
+    min_neighbors: int = 3
+    min_size: tuple[int, int] = (20, 20)
+    max_size: tuple[int, int] | None = None
+    inner_box: float = 0.5
+    min_depth_pixels: int = 12
+    max_depth: float = 3.0
+    picture_size: float = 0.30
+    identity_threshold: float = 0.6
+    recentre_threshold: float = 0.6
+    scales: tuple[float, ...] = (0.88, 0.94, 1.0, 1.06, 1.12)
+    approach_distance: float = 0.5
+    wall: "WallParams" = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.wall is None:
+            object.__setattr__(self, "wall", WallParams())
+
+
+@dataclass(frozen=True)
+class WallParams:
+    """Parameters of ``wall_normal`` (distances in metres, converted to cells of the map).
+
+    Attributes:
+        search_radius: how far from the face point the breadth-first search looks for a wall cell
+            (the original used 5 px at 0.05 m/px).
+        window: half-size of the square window around the wall cell for the Hough transform (the
+            original used an ~11x11 px window; a larger one is steadier on ragged SLAM walls).
+        hough_threshold, min_line_length, max_line_gap: ``cv2.HoughLinesP`` (votes, cells, cells).
+        inlier_distance: boundary cells within this distance (cells) of the chosen line refine it.
+        refine_sigma: the refinement weighs those cells by a Gaussian of their distance (m) from
+            the wall cell: the wall direction where the face hangs, not at the window's edge.
+        pillar_size: an occupied blob (8-connected) no larger than this (m, bounding box) is a
+            pillar: its normal is taken radially, from the blob's centroid through ``(x, y)``
+            (the nearest line of a round post is a chord at any angle).
+    """
+
+    search_radius: float = 0.3
+    window: float = 0.35
+    hough_threshold: int = 4
+    min_line_length: int = 4
+    max_line_gap: int = 2
+    inlier_distance: float = 1.5
+    refine_sigma: float = 0.2
+    pillar_size: float = 0.5
+
+
+@dataclass(frozen=True)
+class WallEstimate:
+    """A wall near a point: the wall cell's centre (m, map frame), the unit normal toward the
+    robot, the unit direction along the wall, and how it was found (``hough`` or ``pca``)."""
+
+    point: tuple[float, float]
+    normal: tuple[float, float]
+    direction: tuple[float, float]
+    method: str
+    inliers: int
+
+
+# ================================================================================ the map
+def nearest_wall_cell(occupied: np.ndarray, start: tuple[int, int], *, max_cells: float) -> tuple[int, int] | None:
+    """Breadth-first search (8-connected, through non-occupied cells) from ``start`` for the
+    nearest occupied cell within ``max_cells`` (Euclidean, in cells).
+
+    The search expands ring by ring; among the occupied cells met in the first ring that holds
+    any (and the next, whose cells may be nearer in Euclidean distance), the nearest is returned.
+    Returns ``(row, col)``, or None where no occupied cell lies within reach.
+    """
+    rows, cols = occupied.shape
+    r0, c0 = start
+    if not (0 <= r0 < rows and 0 <= c0 < cols):
+        return None
+    if occupied[r0, c0]:
+        return (r0, c0)
+    seen = {(r0, c0)}
+    frontier = deque([(r0, c0, 0)])
+    found: list[tuple[int, int]] = []
+    found_depth = None
+    lim2 = max_cells * max_cells
+    while frontier:
+        r, c, d = frontier.popleft()
+        if found_depth is not None and d > found_depth + 1:
+            break
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                if dr == 0 and dc == 0:
+                    continue
+                rr, cc = r + dr, c + dc
+                if (rr, cc) in seen or not (0 <= rr < rows and 0 <= cc < cols):
+                    continue
+                if (rr - r0) ** 2 + (cc - c0) ** 2 > lim2:
+                    continue
+                seen.add((rr, cc))
+                if occupied[rr, cc]:
+                    found.append((rr, cc))
+                    if found_depth is None:
+                        found_depth = d + 1
+                else:
+                    frontier.append((rr, cc, d + 1))
+    if not found:
+        return None
+    return min(found, key=lambda p: (p[0] - r0) ** 2 + (p[1] - c0) ** 2)
+
+
+def _window(mask: np.ndarray, r0: int, r1: int, c0: int, c1: int, *, fill: bool) -> np.ndarray:
+    """mask[r0:r1, c0:c1], with cells outside the array set to ``fill``."""
+    out = np.full((r1 - r0, c1 - c0), fill, dtype=bool)
+    rr0, rr1, cc0, cc1 = max(r0, 0), min(r1, mask.shape[0]), max(c0, 0), min(c1, mask.shape[1])
+    if rr1 > rr0 and cc1 > cc0:
+        out[rr0 - r0:rr1 - r0, cc0 - c0:cc1 - c0] = mask[rr0:rr1, cc0:cc1]
+    return out
+
+
+def _tls_direction(xy: np.ndarray, weights: np.ndarray) -> np.ndarray | None:
+    """The principal direction of weighted points (total least squares line), or None."""
+    if len(xy) < 3:
+        return None
+    wsum = weights.sum()
+    centred = xy - (weights[:, None] * xy).sum(axis=0) / wsum
+    w, v = np.linalg.eigh((weights[:, None] * centred).T @ centred)
+    if w[1] <= 1e-12 or w[1] < 2.0 * w[0]:  # no dominant direction (a blob, a corner)
+        return None
+    return v[:, 1]
+
+
+def wall_normal(grid, x: float, y: float, toward: tuple[float, float], *,
+                params: WallParams | None = None) -> WallEstimate | None:
+    """The wall near map point ``(x, y)`` and its normal pointing toward ``toward`` (the robot).
+
+    Args:
+        grid: the static map (``navigation.grid.OccupancyGrid``; only its ``occupied`` mask and
+            world/cell conversions are used).
+        x, y: the face (or ring) position in the map frame (m).
+        toward: a map point on the side the normal must point to (the robot's position).
+        params: search and Hough parameters.
+
+    Returns:
+        a ``WallEstimate`` or None where no wall cell lies within ``search_radius`` or no line
+        direction can be found.
+    """
+    p = params or WallParams()
+    res = grid.resolution
+    occ = grid.occupied
+    start = grid.world_to_cell(x, y)
+    cell = nearest_wall_cell(occ, start, max_cells=p.search_radius / res)
+    if cell is None:
+        return None
+    wr, wc = cell
+    half = max(2, int(round(p.window / res)))
+    r0, r1 = max(0, wr - half), min(grid.rows, wr + half + 1)
+    c0, c1 = max(0, wc - half), min(grid.cols, wc + half + 1)
+    # the wall surface seen from the room: occupied cells with a free 4-neighbour (cells facing
+    # unknown space, such as the inside of a pillar or the back of a wall, are not surface)
+    f = _window(grid.free, r0 - 1, r1 + 1, c0 - 1, c1 + 1, fill=False)
+    near_free = f[:-2, 1:-1] | f[2:, 1:-1] | f[1:-1, :-2] | f[1:-1, 2:]
+    edge = occ[r0:r1, c0:c1] & near_free
+    er, ec = np.nonzero(edge)
+    if len(er) < 3:
+        return None
+    pr, pc = wr - r0, wc - c0  # the wall cell in window coordinates
+    px, py = grid.cell_to_world(wr, wc)
+    side = np.array([toward[0] - px, toward[1] - py])
+
+    # a pillar (a small occupied blob inside the window): its surface normal is radial
+    blob = _small_blob(occ, wr, wc, max(2, int(round(p.pillar_size / res))))
+    if blob is not None:
+        xs, ys = grid.cell_to_world(blob[0], blob[1])
+        v = np.array([x - np.mean(xs), y - np.mean(ys)])  # radial, through the face point
+        if np.hypot(*v) > 0:
+            normal = v / np.hypot(*v)
+            return WallEstimate((float(px), float(py)), (float(normal[0]), float(normal[1])),
+                                (float(normal[1]), float(-normal[0])), "pillar", len(blob[0]))
+
+    method, inl = "pca", np.ones(len(er), dtype=bool)
+    lines = cv2.HoughLinesP(edge.astype(np.uint8) * 255, 1.0, math.pi / 180.0, p.hough_threshold,
+                            minLineLength=p.min_line_length, maxLineGap=p.max_line_gap)
+    if lines is not None:
+        segs = lines[:, 0, :].astype(float)  # x1, y1, x2, y2 = col, row
+        d = _point_segment_distance(np.array([pc, pr], dtype=float), segs)
+        best = segs[int(np.argmin(d))]
+        a, b = best[:2], best[2:]
+        t = b - a
+        n = np.array([-t[1], t[0]]) / max(np.hypot(*t), 1e-9)
+        dist = np.abs((np.stack([ec, er], axis=1) - a) @ n)
+        inl = dist <= p.inlier_distance
+        method = "hough"
+    if inl.sum() < 3:
+        inl = np.ones(len(er), dtype=bool)
+        method = "pca"
+    wx, wy = grid.cell_to_world(er[inl] + r0, ec[inl] + c0)
+    xy = np.stack([np.atleast_1d(wx), np.atleast_1d(wy)], axis=1)
+    weights = np.exp(-0.5 * ((xy[:, 0] - px) ** 2 + (xy[:, 1] - py) ** 2) / p.refine_sigma ** 2)
+    direction = _tls_direction(xy, weights)
+    if direction is None:
+        return None
+    normal = np.array([-direction[1], direction[0]])
+    if normal @ side < 0:
+        normal = -normal
+    if direction[0] * normal[1] - direction[1] * normal[0] < 0:  # direction = normal rotated -90 degrees
+        direction = -direction
+    return WallEstimate((float(px), float(py)), (float(normal[0]), float(normal[1])),
+                        (float(direction[0]), float(direction[1])), method, int(inl.sum()))
+
+
+def _small_blob(occ: np.ndarray, wr: int, wc: int, max_cells: int):
+    """The cells (rows, cols) of the 8-connected occupied blob holding (wr, wc) if its bounding
+    box is at most ``max_cells`` on each side, else None (found by a bounded flood fill)."""
+    rows, cols = occ.shape
+    seen = {(wr, wc)}
+    stack = [(wr, wc)]
+    r_lo = r_hi = wr
+    c_lo = c_hi = wc
+    while stack:
+        r, c = stack.pop()
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                rr, cc = r + dr, c + dc
+                if (rr, cc) in seen or not (0 <= rr < rows and 0 <= cc < cols) or not occ[rr, cc]:
+                    continue
+                seen.add((rr, cc))
+                r_lo, r_hi, c_lo, c_hi = min(r_lo, rr), max(r_hi, rr), min(c_lo, cc), max(c_hi, cc)
+                if r_hi - r_lo + 1 > max_cells or c_hi - c_lo + 1 > max_cells:
+                    return None
+                stack.append((rr, cc))
+    cells = np.array(sorted(seen))
+    return cells[:, 0], cells[:, 1]
+
+
+def _point_segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
+    a, b = segs[:, :2], segs[:, 2:]
+    ab = b - a
+    t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-12), 0.0, 1.0)
+    q = a + t[:, None] * ab
+    return np.hypot(*(p - q).T)
+
+
+def approach_pose(position: tuple[float, float], normal: tuple[float, float], *, distance: float) -> tuple[float, float, float]:
+    """The pose ``distance`` (m) out from ``position`` along the unit ``normal``, facing back at it."""
+    nx, ny = normal
+    return (position[0] + distance * nx, position[1] + distance * ny, math.atan2(-ny, -nx))
+
+
+# ================================================================================ depth
+def surface_point(depth: np.ndarray, box: tuple[int, int, int, int], centre_uv: tuple[float, float],
+                  info: CameraInfo, *, inner: float = 0.5, min_pixels: int = 12) -> tuple[np.ndarray, np.ndarray | None] | None:
+    """The optical-frame point where the ray through ``centre_uv`` meets the surface in ``box``.
+
+    Args:
+        depth: (H, W) depth along the optical axis (m), NaN for no return.
+        box: ``(x, y, w, h)`` pixel box (column, row of the top-left corner, width, height).
+        centre_uv: the pixel ``(u, v)`` whose ray is intersected.
+        info: camera intrinsics.
+        inner: fraction of the box (centred) whose depth pixels are used.
+        min_pixels: fewer valid pixels: None.
+
+    Returns:
+        ``(point, plane_normal)``: the optical-frame point (m) and the fitted plane's unit normal
+        (optical frame, toward the camera), or None for the normal where the median depth was
+        used instead of a plane; None where the box has too few valid depth pixels.
+    """
+    x, y, w, h = box
+    mw, mh = w * (1 - inner) / 2, h * (1 - inner) / 2
+    r0, r1 = int(round(y + mh)), int(round(y + h - mh))
+    c0, c1 = int(round(x + mw)), int(round(x + w - mw))
+    H, W = depth.shape
+    r0, r1, c0, c1 = max(r0, 0), min(r1, H), max(c0, 0), min(c1, W)
+    patch = depth[r0:r1, c0:c1].astype(np.float64)
+    vv, uu = np.nonzero(np.isfinite(patch))
+    if len(vv) < min_pixels:
+        return None
+    z = patch[vv, uu]
+    med = float(np.median(z))
+    mad = float(np.median(np.abs(z - med)))
+    keep = np.abs(z - med) <= max(3.0 * 1.4826 * mad, 0.02)
+    ray = camera.back_project(centre_uv[0], centre_uv[1], 1.0, info)
+    pts = camera.back_project(uu[keep] + c0, vv[keep] + r0, z[keep], info)
+    if len(pts) >= max(min_pixels, 6):
+        c = pts.mean(axis=0)
+        _, s, vt = np.linalg.svd(pts - c, full_matrices=False)
+        n = vt[2]
+        denom = float(n @ ray)
+        if s[1] > 1e-6 and abs(denom) > 0.2 * np.linalg.norm(ray):
+            t = float(n @ c) / denom
+            if t > 0:
+                if n[2] > 0:
+                    n = -n
+                return ray * t, n
+    return ray * med, None
+
+
+# ================================================================================ identity
+def match_gallery(grey: np.ndarray, centre_uv: tuple[float, float], size_px: float, squeeze: float,
+                  gallery: Sequence[GalleryEntry], *, scales: Sequence[float] = (0.88, 0.94, 1.0, 1.06, 1.12)):
+    """Match every gallery face against the picture around ``centre_uv``.
+
+    The region around the expected picture (``size_px`` high, ``size_px * squeeze`` wide) is
+    resampled so that, at each relative scale, the picture would span the gallery face's own size
+    (25 px); each gallery face is matched there by ``cv2.matchTemplate`` (TM_CCOEFF_NORMED).
+
+    Returns:
+        ``(scores, best_index, best_uv)``: the best score per gallery entry, the index of the best
+        entry (None for an empty gallery), and the image pixel of the best match's centre.
+    """
+    if not gallery:
+        return np.zeros(0), None, centre_uv
+    th, tw = gallery[0].face.shape[:2]
+    templates = [np.asarray(g.face, dtype=np.uint8) for g in gallery]
+    H, W = grey.shape
+    scores = np.full(len(gallery), -1.0)
+    best = (-2.0, None, centre_uv)
+    for s in scales:
+        sy = th / (size_px * s)  # image px -> template px (vertical)
+        sx = tw / (size_px * s * max(squeeze, 0.3))
+        hw, hh = 0.9 * size_px * s * max(squeeze, 0.3), 0.9 * size_px * s
+        x0, x1 = int(math.floor(centre_uv[0] - hw)), int(math.ceil(centre_uv[0] + hw)) + 1
+        y0, y1 = int(math.floor(centre_uv[1] - hh)), int(math.ceil(centre_uv[1] + hh)) + 1
+        x0c, x1c, y0c, y1c = max(x0, 0), min(x1, W), max(y0, 0), min(y1, H)
+        if x1c - x0c < 4 or y1c - y0c < 4:
+            continue
+        roi = grey[y0c:y1c, x0c:x1c]
+        out_w, out_h = int(round(roi.shape[1] * sx)), int(round(roi.shape[0] * sy))
+        if out_w < tw or out_h < th:
+            continue
+        small = cv2.resize(roi, (out_w, out_h), interpolation=cv2.INTER_AREA)
+        for i, t in enumerate(templates):
+            res = cv2.matchTemplate(small, t, cv2.TM_CCOEFF_NORMED)
+            _, mx, _, loc = cv2.minMaxLoc(res)
+            if mx > scores[i]:
+                scores[i] = mx
+            if mx > best[0]:
+                # template centre in small-image px -> image px
+                cu = x0c + (loc[0] + (tw - 1) / 2.0 + 0.5) / sx - 0.5
+                cv = y0c + (loc[1] + (th - 1) / 2.0 + 0.5) / sy - 0.5
+                best = (mx, i, (cu, cv))
+    return scores, best[1], best[2]
+
+
+# ================================================================================ the detector
+class FaceDetector:
+    """Finds faces in an RGB-D pair and turns them into ``ObjectDetection``s (map frame).
+
+    Args:
+        info: the camera's intrinsics and mount.
+        grid: the static map (``OccupancyGrid``).
+        gallery: the known people.
+        params: detector parameters.
+    """
+
+    def __init__(self, info: CameraInfo, grid, gallery: Sequence[GalleryEntry] = (), params: FaceParams | None = None):
+        self.info = info
+        self.grid = grid
+        self.gallery = tuple(gallery)
+        self.params = params or FaceParams()
+        path = self.params.cascade
+        if not path.startswith("/"):
+            path = cv2.data.haarcascades + path
+        self._cascade = cv2.CascadeClassifier(path)
+        if self._cascade.empty():
+            raise ValueError(f"cascade: cannot load {path}")
+
+    def boxes(self, grey: np.ndarray) -> np.ndarray:
+        """Haar cascade boxes ``(x, y, w, h)`` (px) in a grey uint8 image, shape (N, 4)."""
+        p = self.params
+        kw = {"scaleFactor": p.scale_factor, "minNeighbors": p.min_neighbors, "minSize": tuple(p.min_size)}
+        if p.max_size is not None:
+            kw["maxSize"] = tuple(p.max_size)
+        det = self._cascade.detectMultiScale(grey, **kw)
+        return np.asarray(det, dtype=int).reshape(-1, 4)
+
+    def detect(self, rgb: np.ndarray, depth: np.ndarray, pose: tuple[float, float, float], *,
+               stamp: float = 0.0, seq: int = 0) -> list[ObjectDetection]:
+        """Faces in one RGB-D pair.
+
+        Args:
+            rgb: (H, W, 3) uint8 RGB image.
+            depth: (H, W) float depth along the optical axis (m), NaN for no return, registered
+                to ``rgb`` (same camera, paired by stamp).
+            pose: the base pose estimate (x, y, yaw) in the map frame at the image stamp.
+            stamp, seq: copied into the detections.
+
+        Returns:
+            one ``ObjectDetection`` (type ``face``) per face with a valid depth; ``extra`` holds
+            ``box`` (px), ``normal`` (map, unit, toward the robot; None without a wall),
+            ``depth_normal`` (the fitted picture plane's normal in the map frame, or None),
+            ``wall_method``, ``depth`` (m along the optical axis) and ``scores`` (per gallery name).
+        """
+        p = self.params
+        info = self.info
+        grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+        t_map = camera.map_from_optical(info, pose)
+        out = []
+        for x, y, w, h in self.boxes(grey):
+            box = (int(x), int(y), int(w), int(h))
+            centre = (x + w / 2.0 - 0.5, y + h / 2.0 - 0.5)
+            sp = surface_point(depth, box, centre, info, inner=p.inner_box, min_pixels=p.min_depth_pixels)
+            if sp is None:
+                continue
+            pt, plane_n = sp
+            if not (0.0 < pt[2] <= p.max_depth):
+                continue
+            world = camera.transform(pt, t_map)
+            cam_xy = t_map[:2, 3]
+            wall = wall_normal(self.grid, world[0], world[1], (cam_xy[0], cam_xy[1]), params=p.wall)
+            # foreshortening of the picture's width: cos of the angle between view ray and normal
+            squeeze = 1.0
+            depth_normal = None
+            if plane_n is not None:
+                depth_normal = t_map[:3, :3] @ plane_n
+            view = world[:2] - cam_xy
+            nrm = wall.normal if wall is not None else (depth_normal[:2] if depth_normal is not None else None)
+            if nrm is not None and np.hypot(*view) > 0:
+                squeeze = float(np.clip(abs(np.dot(view, nrm)) / (np.hypot(*view) * max(np.hypot(*nrm), 1e-9)), 0.3, 1.0))
+            size_px = info.fy * p.picture_size / pt[2]
+            scores, best, best_uv = match_gallery(grey, centre, size_px, squeeze, self.gallery, scales=p.scales)
+            score = float(scores[best]) if best is not None else 0.0
+            identity = self.gallery[best].name if best is not None and score >= p.identity_threshold else UNKNOWN
+            if best is not None and score >= p.recentre_threshold:
+                sp2 = surface_point(depth, box, best_uv, info, inner=p.inner_box, min_pixels=p.min_depth_pixels)
+                if sp2 is not None:
+                    pt = sp2[0]
+                    world = camera.transform(pt, t_map)
+                    centre = best_uv
+                    if wall is not None:
+                        wall = wall_normal(self.grid, world[0], world[1], (cam_xy[0], cam_xy[1]), params=p.wall) or wall
+            normal = wall.normal if wall is not None else None
+            if wall is not None and wall.method == "pillar" and depth_normal is not None:
+                # a flat picture on a round post: its own plane (from depth) beats the radial guess
+                hn = np.asarray(depth_normal[:2], dtype=float)
+                if np.hypot(*hn) > 0.5:
+                    normal = tuple(float(v) for v in hn / np.hypot(*hn))
+            approach = (approach_pose((world[0], world[1]), normal, distance=p.approach_distance)
+                        if normal is not None else None)
+            half = size_px / 2
+            cu, cv = centre
+            crop = rgb[max(0, int(cv - half)):int(cv + half) + 1, max(0, int(cu - half * squeeze)):int(cu + half * squeeze) + 1].copy()
+            out.append(ObjectDetection(
+                stamp=stamp, type="face", position=(float(world[0]), float(world[1]), float(world[2])),
+                approach=approach, identity=identity, identity_score=score, image=crop, frame_seq=seq,
+                quality=score if best is not None else 0.0,
+                extra={"box": box, "centre_uv": (float(cu), float(cv)), "normal": normal,
+                       "depth_normal": None if depth_normal is None else tuple(float(v) for v in depth_normal),
+                       "wall_method": None if wall is None else wall.method, "depth": float(pt[2]),
+                       "scores": {g.name: float(s) for g, s in zip(self.gallery, scores)}}))
+        return out
