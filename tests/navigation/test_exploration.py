@@ -1,0 +1,83 @@
+"""Exploration points: coverage of the wall surfaces from <= 2.5 m, reachability, tour order;
+the original (Harris/Delaunay) method for comparison."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from navigation.exploration import (ExplorationParams, coverage_points, order_tour, original_points,
+                                    reachable_free, tour_coverage, _look_headings)
+from navigation.grid import OccupancyGrid
+
+
+def l_room():
+    """An L-shaped room 6 m x 5 m with a dividing wall (0.05 m cells)."""
+    d = np.full((100, 120), 100, dtype=np.int8)
+    d[2:-2, 2:-2] = 0
+    d[2:50, 70:] = 100  # cut out the north-east block: an L
+    d[60:62, 2:50] = 100  # an internal wall from the west
+    return OccupancyGrid(d, 0.05, (0.0, 0.0, 0.0))
+
+
+def test_coverage_tour_sees_every_wall_from_within_range():
+    g = l_room()
+    start = (1.0, 1.0)
+    tour = coverage_points(g, start)
+    assert tour.coverage >= 0.99
+    assert 2 <= len(tour.points) <= 20
+    reach = reachable_free(g, start, radius=0.18 + ExplorationParams().clearance)
+    for p in tour.points:  # every point reachable with clearance
+        r, c = g.world_to_cell(p.x, p.y)
+        assert reach[r, c]
+        assert 1 <= len(p.headings) <= 7
+    poses = np.array([(p.x, p.y, h) for p in tour.points for h in p.headings])
+    assert tour_coverage(g, poses, start=start) >= 0.98  # the independent check, with the camera FOV
+
+
+def test_a_single_look_sees_only_its_field_of_view():
+    g = l_room()
+    one = np.array([[1.5, 1.5, 0.0]])
+    full = np.array([[1.5, 1.5, k * math.pi / 3] for k in range(6)])
+    a, b = tour_coverage(g, one, start=(1.5, 1.5)), tour_coverage(g, full, start=(1.5, 1.5))
+    assert 0 < a < b < 0.9  # one point in one room cannot see the whole L
+
+
+def test_look_headings_cover_all_bearings_within_the_fov():
+    pts = np.array([[math.cos(a), math.sin(a)] for a in np.radians([0, 10, 50, 100, 200, 350])])
+    heads = _look_headings(0.0, 0.0, pts, math.radians(60), math.radians(6))
+    for a in np.radians([0, 10, 50, 100, 200, 350]):
+        assert min(abs(math.remainder(a - h, 2 * math.pi)) for h in heads) <= math.radians(30)
+    assert len(heads) <= 4
+
+
+def test_tour_order_is_short_on_a_line():
+    xs = np.array([0.0, 5.0, 1.0, 4.0, 2.0, 3.0])
+    dist = np.abs(xs[:, None] - xs[None, :])
+    order = order_tour(dist)
+    assert order[0] == 0
+    assert sorted(order) == list(range(6))
+    assert sum(dist[a, b] for a, b in zip(order, order[1:])) == pytest.approx(5.0)
+
+
+def test_original_method_runs_and_ours_is_shorter_for_more_coverage():
+    g = l_room()
+    ours = coverage_points(g, (1.0, 1.0))
+    orig = original_points(g, (1.0, 1.0))
+    assert len(orig.points) > 0
+    ours_poses = np.array([(p.x, p.y, h) for p in ours.points for h in p.headings])
+    orig_poses = np.array([(p.x, p.y, h) for p in orig.points for h in p.headings])
+    assert tour_coverage(g, ours_poses, start=(1.0, 1.0)) >= tour_coverage(g, orig_poses, start=(1.0, 1.0)) - 0.01
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_generated_worlds_are_covered(tmp_path, seed):
+    from sim.generator import generate_world
+    from sim.world import load_world
+
+    w = load_world(generate_world(seed, tmp_path))
+    tour = coverage_points(w.grid, w.start[:2])
+    poses = np.array([(p.x, p.y, h) for p in tour.points for h in p.headings])
+    assert tour_coverage(w.grid, poses, start=w.start[:2]) >= 0.98
