@@ -1,0 +1,126 @@
+"""Path following: regulated pure pursuit, the precise final-pose controller, progress checking and
+recovery primitives, on a kinematic unicycle with acceleration limits (and in the simulator)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from navigation.follower import (BackUp, FinalPose, ProgressChecker, ProgressParams, PurePursuit, Spin,
+                                 Status, Wait)
+
+
+def simulate(ctrl, pose, *, dt=0.05, t_max=60.0, a_max=1.0, alpha_max=4.0):
+    """Unicycle with acceleration limits; returns the final pose, the trace and the last status."""
+    x, y, th = pose
+    v = w = 0.0
+    t = 0.0
+    trace = [(x, y, th)]
+    status = Status.RUNNING
+    while t < t_max:
+        cmd = ctrl.step((x, y, th), t)
+        status = cmd.status
+        if status is not Status.RUNNING:
+            break
+        v += float(np.clip(cmd.v - v, -a_max * dt, a_max * dt))
+        w += float(np.clip(cmd.omega - w, -alpha_max * dt, alpha_max * dt))
+        x += v * math.cos(th) * dt
+        y += v * math.sin(th) * dt
+        th = math.remainder(th + w * dt, 2 * math.pi)
+        t += dt
+        trace.append((x, y, th))
+    return (x, y, th), np.array(trace), status, t
+
+
+def test_pure_pursuit_follows_an_s_curve_and_ends_at_the_goal_heading():
+    s = np.linspace(0, 1, 200)
+    path = np.column_stack([4 * s, 0.8 * np.sin(2 * np.pi * s), np.zeros_like(s)])
+    path[-1, 2] = math.pi / 2
+    end, trace, status, _ = simulate(PurePursuit(path), (0.0, 0.0, 0.0))
+    assert status is Status.SUCCEEDED
+    assert math.hypot(end[0] - 4, end[1]) <= 0.06
+    assert abs(math.remainder(end[2] - math.pi / 2, 2 * math.pi)) <= math.radians(4)
+    # never far from the path
+    d = np.min(np.hypot(trace[:, None, 0] - path[None, :, 0], trace[:, None, 1] - path[None, :, 1]), axis=1)
+    assert d.max() < 0.12
+
+
+def test_pure_pursuit_rotates_in_place_when_the_path_is_behind():
+    path = np.array([[0.0, 0.0], [-1.0, 0.0], [-2.0, 0.0]])
+    ctrl = PurePursuit(path)
+    cmd = ctrl.step((0.0, 0.0, 0.0), 0.0)
+    assert cmd.v == 0.0 and abs(cmd.omega) > 0
+    end, trace, status, _ = simulate(ctrl, (0.0, 0.0, 0.0))
+    assert status is Status.SUCCEEDED and math.hypot(end[0] + 2, end[1]) <= 0.06
+
+
+def test_pure_pursuit_slows_near_obstacles():
+    path = np.column_stack([np.linspace(0, 3, 50), np.zeros(50)])
+    free = PurePursuit(path).step((0.0, 0.0, 0.0), 0.0)
+    tight = PurePursuit(path, clearance=lambda x, y: 0.1).step((0.0, 0.0, 0.0), 0.0)
+    assert tight.v < free.v
+
+
+@pytest.mark.parametrize("goal", [(0.5, 0.3, math.pi / 2), (-0.4, 0.2, 0.0), (0.3, -0.3, -2.5), (0.05, 0.0, 1.0)])
+def test_final_pose_reaches_two_centimetres_and_two_degrees(goal):
+    end, _, status, t = simulate(FinalPose(goal), (0.0, 0.0, 0.0), dt=0.02)
+    assert status is Status.SUCCEEDED
+    assert math.hypot(end[0] - goal[0], end[1] - goal[1]) <= 0.02
+    assert abs(math.remainder(end[2] - goal[2], 2 * math.pi)) <= math.radians(2)
+
+
+def test_progress_checker_fails_after_the_allowance_only():
+    pc = ProgressChecker(ProgressParams(time_allowance=5.0))
+    assert pc.check((0, 0, 0), 0.0)
+    assert pc.check((0.01, 0, 0), 4.0)
+    assert not pc.check((0.02, 0, 0), 5.5)
+    pc.reset()
+    assert pc.check((0.02, 0, 0), 6.0)
+    assert pc.check((0.2, 0, 0), 10.0)  # moved 0.18 m: progress resets the clock
+    assert pc.check((0.2, 0, 0.5), 16.0)  # turned 0.5 rad: progress too
+
+
+def test_recovery_primitives_finish_or_fail_in_budget():
+    end, _, status, _ = simulate(BackUp(0.2, 0.1), (0.0, 0.0, 0.0))
+    assert status is Status.SUCCEEDED and end[0] == pytest.approx(-0.2, abs=0.02)
+    end, _, status, _ = simulate(Spin(math.pi), (0.0, 0.0, 0.0))
+    assert status is Status.SUCCEEDED and abs(math.remainder(end[2] - math.pi, 2 * math.pi)) < math.radians(6)
+    b = BackUp(0.2, 0.1, budget=3.0)
+    assert b.step((0, 0, 0), 0.0).status is Status.RUNNING
+    assert b.step((0, 0, 0), 3.5).status is Status.FAILED  # blocked behind: fails in budget
+    wt = Wait(2.0)
+    assert wt.step((0, 0, 0), 1.0).status is Status.RUNNING and wt.step((0, 0, 0), 3.0).status is Status.SUCCEEDED
+
+
+def test_final_pose_in_the_simulator_beside_a_wall(tmp_path):
+    """Physics, acceleration limits and the real base: true final pose within 2 cm / 2 degrees of a
+    goal 0.4 m from a wall (the ring-pick distance), controlled on the true pose (a harness)."""
+    from sim.simulator import Simulation
+    from simworlds import box_world
+
+    world = box_world(tmp_path)
+    goal = (1.6, 0.1 + 0.41, 0.0)  # right side to the south wall
+    ok = 0
+    for k, start in enumerate([(1.0, 1.2, 0.5), (2.2, 1.0, 2.5), (1.3, 0.9, -1.0)]):
+        with Simulation(world, seed=k, noise="none") as sim:
+            from sim._bullet import pb
+
+            r = sim.robot
+            pb.resetBasePositionAndOrientation(r._body, (start[0], start[1], r._z0),
+                                               pb.getQuaternionFromEuler((0, 0, start[2])), physicsClientId=sim.client)
+            ctrl = FinalPose(goal)
+            while sim.time < 30:
+                cmd = ctrl.step(sim.truth.robot_pose(), sim.time)
+                r.cmd_vel(cmd.v, cmd.omega)
+                if cmd.status is not Status.RUNNING:
+                    break
+                sim.step(0.05)
+            r.cmd_vel(0, 0)
+            sim.step(0.5)
+            x, y, yaw = sim.truth.robot_pose()
+            if math.hypot(x - goal[0], y - goal[1]) <= 0.02 and abs(math.remainder(yaw - goal[2], 2 * math.pi)) <= math.radians(2):
+                ok += 1
+            assert sim.truth.contacts == 0
+    assert ok == 3
