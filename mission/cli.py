@@ -187,6 +187,12 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--gui", action="store_true", help="open a pybullet window (needs a display)")
     d.add_argument("--json", action="store_true", help="print JSON")
     d.set_defaults(func=cmd_drive)
+
+    from mission.bench import add_bench_parser
+    from mission.plan_cmd import add_plan_parser
+
+    add_plan_parser(sub)
+    add_bench_parser(sub)
     return p
 
 
