@@ -43,7 +43,10 @@ class FaceParams:
 
     Defaults were measured on 91 renders of 12 LFW faces at 0.6 to 2.6 m and up to 45 degrees
     off the wall normal (320x240, default noise): frontalface_alt with scale 1.1 and 3 neighbours
-    found 91/91; scale 1.2 found 85/91; 5 neighbours lost up to 15.
+    found 91/91; scale 1.2 found 85/91; 5 neighbours lost up to 15. On the same renders the
+    gallery match scored 0.65 to 0.99 (median 0.91) for the true person and at most 0.77 for any
+    other gallery face: 0.8 accepts 90% of single detections with no wrong identity accepted
+    (the robustifier votes over many detections; ``unknown`` casts no vote).
 
     Attributes:
         cascade: Haar cascade file name in ``cv2.data.haarcascades`` or a path.
@@ -70,7 +73,7 @@ class FaceParams:
     min_depth_pixels: int = 12
     max_depth: float = 3.0
     picture_size: float = 0.30
-    identity_threshold: float = 0.6
+    identity_threshold: float = 0.8
     recentre_threshold: float = 0.6
     scales: tuple[float, ...] = (0.88, 0.94, 1.0, 1.06, 1.12)
     approach_distance: float = 0.5

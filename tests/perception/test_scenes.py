@@ -1,0 +1,151 @@
+"""Scene tests rendered in pybullet: faces against ground truth (still and moving, through the
+frame pairing), colour labels of rendered rings and wells."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from perception.colour import ColourClassifier
+from perception.faces import FaceDetector
+from perception.sync import FrameSync
+from sim._bullet import pb
+from sim.simulator import Simulation
+from simworlds import box_world
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def place(sim, x, y, yaw):
+    r = sim.robot
+    pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, yaw)),
+                                       physicsClientId=sim.client)
+    pb.resetBaseVelocity(r._body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
+
+
+def frame(sim):
+    r = sim.robot
+    r.set_camera_rate(5.0)
+    sim.step(0.1)
+    r.set_camera_rate(0.0)
+    ims = r.read_images()
+    return next(i for i in ims if i.data.ndim == 3), next(i for i in ims if i.data.ndim == 2)
+
+
+def angle_deg(a, b):
+    return math.degrees(math.acos(np.clip(np.dot(a, b), -1.0, 1.0)))
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    return box_world(tmp_path_factory.mktemp("faces"))
+
+
+def test_rendered_faces_land_on_their_true_positions(world):
+    with Simulation(world, seed=0, noise="none") as sim:
+        r = sim.robot
+        det = FaceDetector(r.camera_info(), r.static_map(), r.gallery())
+        truth = {f["name"]: f for f in sim.truth.faces()}
+        views = [("gargamel", 2.7, 1.5, 0.0), ("gargamel", 2.4, 2.2, -0.45), ("gargamel", 3.0, 0.9, 0.7),
+                 ("anna", 2.0, 1.3, math.pi / 2), ("anna", 1.2, 1.6, 0.9)]
+        for name, x, y, yaw in views:
+            place(sim, x, y, yaw)
+            rgb, depth = frame(sim)
+            dets = [d for d in det.detect(rgb.data, depth.data, sim.truth.robot_pose(), stamp=rgb.stamp)
+                    if math.dist(d.position, truth[name]["position"]) < 0.3]
+            assert len(dets) == 1, (name, x, y)
+            d = dets[0]
+            assert math.dist(d.position, truth[name]["position"]) < 0.05
+            assert angle_deg(d.extra["normal"], truth[name]["normal"]) < 5.0
+            assert d.identity == name
+            ax, ay, ayaw = d.approach
+            n = truth[name]["normal"]
+            want = np.array(truth[name]["position"][:2]) + 0.5 * np.array(n)
+            assert math.dist((ax, ay), want) < 0.06
+            assert abs(math.remainder(ayaw - math.atan2(-n[1], -n[0]), 2 * math.pi)) < math.radians(5)
+
+
+def test_faces_from_a_turning_robot_through_the_frame_pairing(world):
+    """The robot turns at 0.8 rad/s past gargamel; RGB and depth are 30 ms apart. With the pose
+    interpolated at each frame's stamp the positions stay within 5 cm."""
+    with Simulation(world, seed=3, noise="default") as sim:
+        r = sim.robot
+        place(sim, 2.6, 1.5, -0.6)
+        det = FaceDetector(r.camera_info(), r.static_map(), r.gallery())
+        sync = FrameSync()
+        true_pos = next(f["position"] for f in sim.truth.faces() if f["name"] == "gargamel")
+        r.cmd_vel(0.0, 0.8)
+        sim.step(0.5)
+        r.set_camera_rate(5.0)
+        errors = []
+        for _ in range(40):  # 2 s at 20 Hz pose samples (true poses stand in for localization)
+            sim.step(0.05)
+            sync.add_pose(sim.time, sim.truth.robot_pose())
+            for im in r.read_images():
+                sync.add(im)
+            for pair in sync.pop_pairs():
+                for d in det.detect(pair.rgb.data, pair.depth.data, pair.pose, stamp=pair.stamp):
+                    if d.identity == "gargamel":
+                        errors.append(math.dist(d.position, true_pos))
+        assert len(errors) >= 2
+        assert max(errors) < 0.05
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location("colour_samples", ROOT / "tools" / "colour_samples.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def colour_world(tmp_path_factory):
+    import yaml
+
+    from sim.world import load_world
+
+    tool = _tool()
+    path = tmp_path_factory.mktemp("colours") / "world.yaml"
+    path.write_text(yaml.safe_dump(tool.world_doc(), sort_keys=False))
+    return tool, load_world(path)
+
+
+def _rendered_means(tool, world, light, *, paint_wells):
+    """Mean colours of each ring and well (ground-truth masks) from a few fresh poses."""
+    from sim.config import SimConfig
+
+    out = []
+    with Simulation(world, seed=0, noise="none", config=SimConfig(light_direction=light)) as sim:
+        if paint_wells:
+            tool.paint_well_links(sim)
+        targets = [(rb.colour, rb.body, rb.centre, rb.normal) for rb in sim.scene.rings]
+        targets += [(wb.colour, wb.body, (wb.x, wb.y, 0.2), (-1.0, 0.0)) for wb in sim.scene.wells]
+        for colour, body, c, n in targets:
+            x, y = c[0] + 1.1 * n[0] + 0.3 * n[1], c[1] + 1.1 * n[1] - 0.3 * n[0]
+            place(sim, x, y, math.atan2(c[1] - y, c[0] - x))
+            rgb, seg, _ = tool.render_with_mask(sim)
+            mask = seg == body
+            assert mask.sum() > 50
+            out.append((colour, rgb[mask].astype(float).mean(axis=0)))
+    return out
+
+
+def test_rendered_rings_and_wells_get_their_colours(colour_world):
+    tool, world = colour_world
+    clf = ColourClassifier.from_samples()
+    # a light direction not among the training samples' (the tool's seed-0 draws)
+    for colour, mean in _rendered_means(tool, world, (-0.5, -0.6, 0.6), paint_wells=True):
+        assert clf.classify(mean)[0] == colour
+
+
+@pytest.mark.xfail(strict=True, reason="sim/simulator.py draws the wells' tube links (collision boxes "
+                   "without visuals) in white: wells render grey; see tools/colour_samples.paint_well_links")
+def test_wells_as_the_simulator_renders_them_get_their_colours(colour_world):
+    tool, world = colour_world
+    clf = ColourClassifier.from_samples()
+    got = _rendered_means(tool, world, (0.4, 0.3, 1.0), paint_wells=False)
+    assert all(clf.classify(mean)[0] == colour for colour, mean in got)
