@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 
 from mission.cli import EXIT_FAILURE, EXIT_OK, InputError
@@ -66,6 +67,8 @@ def add_plan_parser(sub) -> None:
                        description="Plan a path on a map_server map (YAML + PGM). Prints the poses (x, y, yaw in "
                                    "metres and radians, map frame), the cost, the expansions and the planning time. "
                                    "Exit 1 when no path exists, with the reason.")
+    # let "-2.2,-0.1,0" be a pose value rather than an unknown option (argparse only knows "-2.2")
+    p._negative_number_matcher = re.compile(r"^-\d*\.?\d+([eE][-+]?\d+)?(,.*)?$")
     p.add_argument("--map", required=True, help="map_server YAML file")
     p.add_argument("--start", required=True, help="start pose x,y,yaw (metres, radians)")
     p.add_argument("--goal", required=True, help="goal pose x,y,yaw (metres, radians)")

@@ -1,0 +1,85 @@
+"""Inflation against hand-computed costmap_2d values and a brute-force reference."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from navigation.costmap import INSCRIBED, LETHAL, InflationParams, inflate
+from navigation.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+
+
+def dot_grid(n=31, res=0.05):
+    data = np.zeros((n, n), dtype=np.int8)
+    data[n // 2, n // 2] = OCCUPIED
+    return OccupancyGrid(data=data, resolution=res)
+
+
+def expected_cost(d, p=InflationParams()):
+    if d == 0:
+        return LETHAL
+    if d <= p.robot_radius + 1e-9:
+        return INSCRIBED
+    if d <= p.inflation_radius + 1e-9:
+        return int(math.floor(252 * math.exp(-p.cost_scaling_factor * (d - p.robot_radius))))
+    return 0
+
+
+def test_costs_along_a_row_from_a_single_obstacle():
+    cm = inflate(dot_grid())
+    row = cm.cost[15, 15:]
+    # 0.05 m cells: 0..3 cells (<= 0.18 m) lethal/inscribed, then exp decay to 0.55 m, then 0
+    assert row[0] == LETHAL
+    assert list(row[1:4]) == [INSCRIBED] * 3
+    assert row[4] == math.floor(252 * math.exp(-10 * 0.02))  # 206
+    assert row[4] == 206
+    assert row[11] == math.floor(252 * math.exp(-10 * (0.55 - 0.18)))
+    assert list(row[12:]) == [0] * (len(row) - 12)
+    assert cm.distance[15, 19] == pytest.approx(0.2)
+
+
+def test_matches_brute_force_reference_on_random_grid():
+    rng = np.random.default_rng(7)
+    data = np.where(rng.random((17, 23)) < 0.05, OCCUPIED, FREE).astype(np.int8)
+    grid = OccupancyGrid(data=data, resolution=0.05)
+    params = InflationParams(robot_radius=0.1, inflation_radius=0.3, cost_scaling_factor=5.0)
+    cm = inflate(grid, params=params)
+    obs = np.argwhere(data == OCCUPIED)
+    for r in range(17):
+        for c in range(23):
+            d = 0.05 * np.hypot(obs[:, 0] - r, obs[:, 1] - c).min()
+            assert cm.cost[r, c] == expected_cost(d, params), (r, c, d)
+
+
+def test_unknown_cells_lethal_or_free_by_option():
+    data = np.zeros((11, 11), dtype=np.int8)
+    data[5, 5] = UNKNOWN
+    grid = OccupancyGrid(data=data, resolution=0.05)
+    assert inflate(grid).cost[5, 5] == LETHAL
+    assert inflate(grid).cost[5, 7] == INSCRIBED
+    free = inflate(grid, params=InflationParams(unknown_is_lethal=False))
+    assert free.cost.max() == 0
+
+
+def test_no_obstacles_means_zero_cost_and_infinite_distance():
+    grid = OccupancyGrid(data=np.zeros((4, 5), dtype=np.int8), resolution=0.1)
+    cm = inflate(grid)
+    assert cm.cost.max() == 0 and np.isinf(cm.distance).all()
+
+
+def test_cost_at_world_point_and_outside():
+    grid = OccupancyGrid.from_rows(["....", ".#..", "...."], resolution=1.0, origin=(10.0, 20.0, 0.0))
+    cm = inflate(grid, params=InflationParams(robot_radius=0.5, inflation_radius=1.0))
+    assert cm.cost_at(11.5, 21.5) == LETHAL  # row 1, col 1
+    assert cm.cost_at(-5.0, 0.0) == LETHAL   # outside the grid
+
+
+def test_parameters_are_validated_and_frozen():
+    with pytest.raises(ValueError, match="inflation_radius"):
+        InflationParams(robot_radius=0.3, inflation_radius=0.2)
+    p = InflationParams()
+    with pytest.raises(AttributeError):
+        p.robot_radius = 0.3  # type: ignore[misc]
+    assert (p.robot_radius, p.inflation_radius, p.cost_scaling_factor) == (0.18, 0.55, 10.0)

@@ -1,0 +1,115 @@
+"""Orientation-lattice A*: primitives, goal tolerance, clearance, typed failures, baselines."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from navigation import baselines
+from navigation.costmap import inflate
+from navigation.errors import GoalOccupied, NoPathFound, PlanningTimedOut, StartOccupied
+from navigation.grid import OCCUPIED, OccupancyGrid
+from navigation.lattice import LatticeParams, LatticePlanner
+from navigation.planning import Planner
+from path_checkers import assert_path_clear, primitive_of, wrap
+
+RES = 0.05
+
+
+def room(n=48, origin=(0.0, 0.0, 0.0)):
+    data = np.zeros((n, n), dtype=np.int8)
+    data[0, :] = data[-1, :] = data[:, 0] = data[:, -1] = OCCUPIED
+    return OccupancyGrid(data=data, resolution=RES, origin=origin)
+
+
+def small_maze():
+    """60 x 60 cells with two walls: an S-shaped route."""
+    data = np.zeros((60, 60), dtype=np.int8)
+    data[0, :] = data[-1, :] = data[:, 0] = data[:, -1] = OCCUPIED
+    data[0:40, 20] = OCCUPIED  # rows 0-39 are the top: wall from the top down
+    data[20:60, 40] = OCCUPIED  # from the bottom up
+    return OccupancyGrid(data=data, resolution=RES)
+
+
+def check_lattice_path(cm, path, goal, params):
+    poses = path.poses
+    names = [primitive_of(a, b, step_m=params.step_px * RES, headings=params.headings)
+             for a, b in zip(poses[:-1], poses[1:])]
+    assert None not in names, "successive poses must differ by exactly one primitive"
+    assert "".join(names) == path.info["primitives"]
+    assert math.hypot(poses[-1, 0] - goal[0], poses[-1, 1] - goal[1]) <= params.goal_tolerance_xy + 1e-9
+    assert abs(wrap(poses[-1, 2] - goal[2])) <= params.yaw_tolerance
+    assert_path_clear(cm, poses)
+
+
+@pytest.mark.parametrize("headings", [8, 16])
+def test_maze_path_respects_primitives_tolerance_and_clearance(headings):
+    cm = inflate(small_maze())
+    params = LatticeParams(headings=headings)
+    planner = LatticePlanner(cm, params=params)
+    assert isinstance(planner, Planner)
+    start, goal = (0.3, 2.6, -math.pi / 2), (2.7, 0.4, math.pi / 2)
+    path = planner.plan(start, goal)
+    assert tuple(path.poses[0]) == pytest.approx(start)
+    check_lattice_path(cm, path, goal, params)
+    assert path.expansions > 0 and path.cost > math.hypot(2.4, 2.2)
+
+
+def test_every_heading_is_reachable_and_matched():
+    """With naive rounding the 22.5/67.5 degree headings collapse onto 45; here all 16 are reached."""
+    cm = inflate(room())
+    params = LatticeParams(headings=16)
+    planner = LatticePlanner(cm, params=params)
+    start = (0.6, 0.6, 0.0)
+    for k in range(16):
+        goal = (1.8, 1.5, wrap(k * math.pi / 8))
+        path = planner.plan(start, goal)
+        check_lattice_path(cm, path, goal, params)
+        assert abs(wrap(path.poses[-1, 2] - goal[2])) < 1e-9  # start yaw 0: every k*22.5 deg exists
+
+
+def test_poses_are_in_the_map_frame_with_an_offset_origin():
+    cm = inflate(room(origin=(-1.2, -1.2, 0.0)))
+    params = LatticeParams()
+    goal = (0.6, 0.3, 0.4)
+    path = LatticePlanner(cm, params=params).plan((-0.6, -0.6, 0.1), goal)
+    check_lattice_path(cm, path, goal, params)
+
+
+def test_rotation_in_place_is_optional():
+    cm = inflate(room())
+    params = LatticeParams(rotate_in_place=True)
+    path = LatticePlanner(cm, params=params).plan((1.2, 1.2, 0.0), (1.2, 1.2, math.pi))
+    assert set(path.info["primitives"]) <= {"+", "-"} and len(path) == 9
+
+
+def test_typed_failures():
+    data = np.zeros((30, 61), dtype=np.int8)
+    data[0, :] = data[-1, :] = data[:, 0] = data[:, -1] = data[:, 30] = OCCUPIED
+    cm = inflate(OccupancyGrid(data=data, resolution=RES))
+    planner = LatticePlanner(cm)
+    with pytest.raises(StartOccupied):
+        planner.plan((1.525, 0.75, 0.0), (0.75, 0.75, 0.0))  # on the middle wall
+    with pytest.raises(GoalOccupied):
+        planner.plan((0.75, 0.75, 0.0), (0.05, 0.75, 0.0))  # within the robot radius of the border
+    with pytest.raises(NoPathFound):
+        planner.plan((0.75, 0.75, 0.0), (2.25, 0.75, 0.0))  # the other room
+    tight = LatticePlanner(cm, params=LatticeParams(max_expansions=3))
+    with pytest.raises(PlanningTimedOut):
+        tight.plan((0.5, 0.5, 0.0), (1.0, 1.0, math.pi))
+
+
+def test_close_to_the_textbook_baseline_and_networkx_agrees_with_it():
+    cm = inflate(small_maze())
+    planner = LatticePlanner(cm)
+    start, goal = (0.3, 2.6, -math.pi / 2), (2.7, 0.4, math.pi / 2)
+    ours = planner.plan(start, goal)
+    tb = baselines.textbook_lattice_astar(planner, start, goal)
+    G, s, h, info = baselines.build_lattice_graph(planner, start, goal)
+    nxr = baselines.networkx_lattice_astar(G, s, h, resolution=RES)
+    assert not tb["timed_out"]
+    assert ours.cost <= tb["cost"] * 1.02
+    assert nxr["cost"] <= tb["cost"] * 1.02 and tb["cost"] <= nxr["cost"] * 1.02
+    assert ours.expansions < tb["expansions"]
