@@ -243,6 +243,8 @@ class Simulation:
                 linkInertialFramePositions=[(0, 0, 0)] * n, linkInertialFrameOrientations=[(0, 0, 0, 1)] * n,
                 linkParentIndices=[0] * n, linkJointTypes=[pb.JOINT_FIXED] * n, linkJointAxis=[(0, 0, 1)] * n,
                 physicsClientId=c)
+            for j in range(n):  # links without a visual would be drawn as plain collision boxes
+                pb.changeVisualShape(body, j, rgbaColor=(*PAINT[cy.colour], 1.0), physicsClientId=c)
             sc.wells.append(WellBody(i, cy.colour, body, cy.at[0], cy.at[1], cy.radius, cy.height))
 
     def spawn_coin(self, position, velocity) -> int:

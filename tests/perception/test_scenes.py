@@ -142,8 +142,6 @@ def test_rendered_rings_and_wells_get_their_colours(colour_world):
         assert clf.classify(mean)[0] == colour
 
 
-@pytest.mark.xfail(strict=True, reason="sim/simulator.py draws the wells' tube links (collision boxes "
-                   "without visuals) in white: wells render grey; see tools/colour_samples.paint_well_links")
 def test_wells_as_the_simulator_renders_them_get_their_colours(colour_world):
     tool, world = colour_world
     clf = ColourClassifier.from_samples()
