@@ -1,0 +1,193 @@
+"""Arm behaviours: toss a coin into a well, pick a ring with the hook, stow the arm.
+
+Each is a short sequence of joint targets; each waits for the joints to get there (from the arm's
+own joint states) within a budget, and checks its outcome from the arm's own sensing (coins left,
+load on the hook).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import py_trees
+
+from behaviours import keys
+
+Access = py_trees.common.Access
+Status = py_trees.common.Status
+
+TIP_REACH = 0.14  # m right of the base centre with the arm retracted (the arm's geometry)
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    joint_tolerance: float = 0.006  # m
+    step_budget: float = 6.0  # s for each joint move
+    coin_lift: float = 0.52  # tine height over a well (m)
+    coin_settle: float = 1.5  # s for the coin to fall
+    ring_below: float = 0.02  # tine this far below the ring's centre when it goes in
+    ring_lift: float = 0.08  # then lifted this much
+    ring_past: float = 0.04  # tine tip this far past the ring's plane
+    min_ring_load: float = 0.2  # N on the hook that means a ring hangs there
+    stow_lift: float = 0.30
+
+
+def right_offset(pose, point) -> tuple[float, float]:
+    """(distance to the right, distance forward) of a map point from the base pose."""
+    dx, dy = point[0] - pose[0], point[1] - pose[1]
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return (s * dx - c * dy, c * dx + s * dy)
+
+
+class _ArmSequence(py_trees.behaviour.Behaviour):
+    """Runs a list of steps: joint targets to reach, or actions; subclasses build the list."""
+
+    def __init__(self, name: str, params: ArmParams | None = None):
+        super().__init__(name)
+        self.params = params or ArmParams()
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.POSE, access=Access.READ)
+        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        self.robot = None
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def steps(self) -> list | None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def initialise(self) -> None:
+        self._steps = self.steps()
+        self._i = 0
+        self._t = self.robot.now()
+        self._started = False
+        self.robot.cmd_vel(0.0, 0.0)
+
+    def update(self) -> Status:
+        if self._steps is None:
+            return Status.FAILURE
+        now = self.robot.now()
+        while self._i < len(self._steps):
+            kind, arg = self._steps[self._i]
+            if kind == "move":
+                if not self._started:
+                    self.robot.arm.command(**arg)
+                    self._started = True
+                    self._t = now
+                st = self.robot.arm.state()
+                done = all(abs(st.positions["arm_" + j] - v) <= self.params.joint_tolerance for j, v in arg.items())
+                if not done:
+                    if now - self._t > self.params.step_budget:
+                        self.feedback_message = f"arm did not reach {arg} (at {st.positions})"
+                        return Status.FAILURE
+                    return Status.RUNNING
+            elif kind == "wait":
+                if not self._started:
+                    self._started = True
+                    self._t = now
+                if now - self._t < arg:
+                    return Status.RUNNING
+            elif kind == "do":
+                result = arg()
+                if result is not None and result is not True:
+                    self.feedback_message = str(result)
+                    return Status.FAILURE
+            self._i += 1
+            self._started = False
+        return Status.SUCCESS
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID and self.robot is not None:  # preempted: retract safely
+            self.robot.arm.command(extend=0.0)
+
+
+class TossCoin(_ArmSequence):
+    """Put the tine over the well (from the well's estimated position relative to the base) and
+    release a coin; SUCCESS when the dispenser counted one coin out.
+
+    Args:
+        well: callable of the blackboard client -> well centre (x, y) in the map frame, or None.
+    """
+
+    def __init__(self, name: str, well: Callable, params: ArmParams | None = None, extra_keys=()):
+        super().__init__(name, params)
+        self.well = well
+        for k in extra_keys:
+            self.bb.register_key(key=k, access=Access.READ)
+
+    def steps(self):
+        centre = self.well(self.bb)
+        pose = self.bb.get(keys.POSE)
+        if centre is None or pose is None:
+            self.feedback_message = "no well to toss into"
+            return None
+        right, fwd = right_offset(pose, centre)
+        lim = self.robot.arm.limits()["arm_extend"]
+        ext = right - TIP_REACH
+        if not (lim[0] <= ext <= lim[1]) or abs(fwd) > 0.06:
+            self.feedback_message = f"well out of reach: {right:.2f} m right, {fwd:.2f} m ahead"
+            return None
+        p = self.params
+        before = self.robot.arm.state().coins_left
+
+        def release():
+            if not self.robot.arm.release_coin():
+                return "no coins left"
+            return None
+
+        def check():
+            if self.robot.arm.state().coins_left != before - 1:
+                return "the dispenser did not release a coin"
+            self.bb.get(keys.EVENTS).append((self.robot.now(), "coin released over the well"))
+            return None
+
+        return [("move", {"lift": p.coin_lift, "extend": 0.0}), ("move", {"extend": ext}), ("do", release),
+                ("wait", p.coin_settle), ("do", check), ("move", {"extend": 0.0}), ("move", {"lift": p.stow_lift})]
+
+
+class PickRing(_ArmSequence):
+    """Pass the tine through the ring's hole and lift; SUCCESS when the hook feels the ring.
+
+    Args:
+        ring: callable of the blackboard client -> (x, y, z) of the ring centre (map frame), or None.
+    """
+
+    def __init__(self, name: str, ring: Callable, params: ArmParams | None = None, extra_keys=()):
+        super().__init__(name, params)
+        self.ring = ring
+        for k in extra_keys:
+            self.bb.register_key(key=k, access=Access.READ)
+
+    def steps(self):
+        target = self.ring(self.bb)
+        pose = self.bb.get(keys.POSE)
+        if target is None or pose is None:
+            self.feedback_message = "no ring to pick"
+            return None
+        p = self.params
+        right, fwd = right_offset(pose, target)
+        ext = right + p.ring_past - TIP_REACH
+        lim = self.robot.arm.limits()
+        if not (lim["arm_extend"][0] <= ext <= lim["arm_extend"][1]) or abs(fwd) > 0.03:
+            self.feedback_message = f"ring out of reach: {right:.2f} m right, {fwd:.2f} m ahead"
+            return None
+        z = target[2]
+
+        def check():
+            load = self.robot.arm.state().hook_load
+            if load < p.min_ring_load:
+                return f"no ring on the hook (load {load:.2f} N)"
+            self.bb.get(keys.EVENTS).append((self.robot.now(), f"ring on the hook ({load:.2f} N)"))
+            return None
+
+        return [("move", {"lift": z - p.ring_below, "extend": 0.0}), ("move", {"extend": ext}),
+                ("move", {"lift": z - p.ring_below + p.ring_lift}), ("move", {"extend": 0.0}), ("do", check)]
+
+
+class StowArm(_ArmSequence):
+    """Retract and lower the arm to its travel position."""
+
+    def steps(self):
+        return [("move", {"extend": 0.0}), ("move", {"lift": self.params.stow_lift})]

@@ -1,0 +1,40 @@
+"""Blackboard keys: one place for every key, its type and who writes it.
+
+Keys are absolute (py_trees 2.x namespaces). Every behaviour registers the keys it uses with
+explicit READ or WRITE access.
+"""
+
+# ---- robot state (written by Sense, Localize)
+POSE = "/robot/pose"  #: tuple (x, y, yaw) map frame, or None before the first estimate. [w] Sense
+POSE_SPREAD = "/robot/pose_spread"  #: tuple (xy m, yaw rad, mode mass). [w] Sense
+LOCALIZED = "/robot/localized"  #: bool, the filter converged after the localization spin. [w] Localize
+
+# ---- what the robot knows of the world (written by Sense, Wander)
+FACES = "/world/faces"  #: list of confirmed face TrackedObjects. [w] Sense
+RINGS = "/world/rings"  #: list of confirmed ring TrackedObjects. [w] Sense
+CYLINDERS = "/world/cylinders"  #: list of confirmed cylinder TrackedObjects. [w] Sense
+EXPLORED = "/world/explored"  #: bool, every exploration point visited. [w] Wander
+EXPLORE_INDEX = "/explore/index"  #: int, next exploration point (Wander resumes here). [w] Wander
+EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit. [w] Wander
+
+# ---- the story (written by the story behaviours in mission/story.py)
+PREFS = "/story/prefs"  #: tuple (hair_length, hair_colour) Gargamel likes, or None. [w] AskGargamel
+WOMAN = "/story/woman"  #: str name of the woman being courted, or None. [w] ChooseWoman
+REJECTED = "/story/rejected"  #: dict name -> reason she is out of the story. [w] story steps
+FAVOURITE = "/story/favourite"  #: dict name -> favourite colour. [w] AskColour
+APPROVED = "/story/approved"  #: str name Gargamel approved, or None. [w] AskApproval
+COIN = "/story/coin"  #: str colour of the well the coin went into, or None. [w] TossCoin
+RING = "/story/ring"  #: str colour of the ring on the hook, or None. [w] PickRing
+ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propose
+OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [w] story, budget
+EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
+
+ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, PREFS, WOMAN,
+       REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, EVENTS)
+
+
+def defaults() -> dict:
+    """Initial values of every key (a fresh mission)."""
+    return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
+            CYLINDERS: [], EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, PREFS: None, WOMAN: None, REJECTED: {},
+            FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, EVENTS: []}

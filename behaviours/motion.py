@@ -1,0 +1,236 @@
+"""Motion behaviours: approach a goal pose (coarse or fine), with a recovery ladder; look around."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import py_trees
+
+from behaviours import keys
+from navigation.errors import PlanningError
+from navigation.follower import (BackUp, Command, FinalPose, ProgressChecker, ProgressParams, PurePursuit,
+                                 PurePursuitParams, Spin, Status as Ctrl, Wait)
+
+Access = py_trees.common.Access
+Status = py_trees.common.Status
+
+
+@dataclass(frozen=True)
+class ApproachParams:
+    budget: float = 90.0  # s of simulated time for the whole approach
+    fine_switch: float = 0.25  # m from the goal: fine mode hands over to the final-pose controller
+    coarse_xy_tolerance: float = 0.10
+    coarse_yaw_tolerance: float = math.radians(8)
+    no_progress: float = 6.0  # s without progress before a recovery
+
+
+class Approach(py_trees.behaviour.Behaviour):
+    """Drive to a goal pose.
+
+    ``coarse``: grid planner (cost-aware A*) and regulated pure pursuit, ending within about
+    10 cm and 8 degrees. ``fine``: orientation-lattice A* (the final heading matched), pure pursuit
+    along it, then the precise final-pose controller (2 cm, 2 degrees) for arm work.
+
+    When the robot stops making progress it climbs a recovery ladder like Nav2's: replan on a
+    refreshed costmap, back up, spin, wait; then FAILURE. The whole approach has a budget in
+    simulated time. Preemption stops the base.
+
+    Args:
+        name: behaviour name.
+        goal: called at initialise with the blackboard client and the services; returns the goal
+            (x, y, yaw) or None (FAILURE: nothing to approach).
+        mode: ``coarse`` or ``fine``.
+        params: budget and tolerances.
+
+    Blackboard:
+        POSE [r], EVENTS [w]
+    """
+
+    def __init__(self, name: str, goal: Callable[[object], tuple | None], *, mode: str = "coarse",
+                 params: ApproachParams | None = None, extra_keys: tuple[str, ...] = ()):
+        super().__init__(name)
+        if mode not in ("coarse", "fine"):
+            raise ValueError(f"mode: expected coarse or fine, got {mode!r}")
+        self.goal_fn = goal
+        self.mode = mode
+        self.params = params or ApproachParams()
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.POSE, access=Access.READ)
+        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        for k in extra_keys:
+            self.bb.register_key(key=k, access=Access.READ)
+        self.robot = None
+        self.services = None
+        self.goal = None
+        self.path = None
+        self.replans = 0
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+        self.services = kwargs["services"]
+
+    def initialise(self) -> None:
+        self._t0 = self.robot.now()
+        self.goal = self.goal_fn(self.bb, self.services)
+        self._ctrl = None
+        self._recovery = None
+        self._ladder = 0
+        self._progress = ProgressChecker(ProgressParams(time_allowance=self.params.no_progress))
+        self._error = None
+        self.replans = 0
+        if self.goal is not None:
+            self._plan()
+
+    def _plan(self) -> None:
+        pose = self.bb.get(keys.POSE)
+        if pose is None:
+            self._error = "no pose estimate"
+            return
+        kind = "lattice" if self.mode == "fine" else "grid"
+        try:
+            self.path = self.services.planner(kind, self.robot.now()).plan(tuple(pose), tuple(self.goal))
+        except PlanningError as exc:
+            if self.mode == "fine":  # the lattice may not reach every pose: a grid path then the final controller
+                try:
+                    self.path = self.services.planner("grid", self.robot.now()).plan(tuple(pose), tuple(self.goal))
+                except PlanningError as exc2:
+                    self._error = f"{type(exc2).__name__}: {exc2}"
+                    return
+            else:
+                self._error = f"{type(exc).__name__}: {exc}"
+                return
+        self.replans += 1
+        params = PurePursuitParams(goal_xy_tolerance=self.params.coarse_xy_tolerance,
+                                   goal_yaw_tolerance=self.params.coarse_yaw_tolerance,
+                                   use_goal_heading=True)
+        poses = np.array(self.path.poses, dtype=float)
+        poses[-1, 2] = self.goal[2]
+        self._ctrl = PurePursuit(poses, params, clearance=self.services.clearance)
+        self._stage = "follow"
+
+    def update(self) -> Status:
+        now = self.robot.now()
+        if self.goal is None:
+            self.feedback_message = "no goal"
+            return Status.FAILURE
+        if self._error is not None:
+            self.feedback_message = self._error
+            self.robot.cmd_vel(0.0, 0.0)
+            return Status.FAILURE
+        if now - self._t0 > self.params.budget:
+            self.feedback_message = f"budget of {self.params.budget:g} s exceeded"
+            self.robot.cmd_vel(0.0, 0.0)
+            return Status.FAILURE
+        pose = tuple(self.bb.get(keys.POSE))
+        if self._recovery is not None:
+            cmd = self._recovery.step(pose, now)
+            if cmd.status is Ctrl.RUNNING:
+                self.robot.cmd_vel(cmd.v, cmd.omega)
+                return Status.RUNNING
+            self._recovery = None
+            self._progress.reset()
+            self._plan()
+            if self._error is not None:
+                return self.update()
+        if self.mode == "fine" and self._stage == "follow":
+            if math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]) <= self.params.fine_switch:
+                self._ctrl = FinalPose(self.goal)
+                self._stage = "final"
+        cmd: Command = self._ctrl.step(pose, now)
+        if cmd.status is Ctrl.SUCCEEDED:
+            if self.mode == "fine" and self._stage == "follow":
+                self._ctrl = FinalPose(self.goal)
+                self._stage = "final"
+                return Status.RUNNING
+            self.robot.cmd_vel(0.0, 0.0)
+            self.feedback_message = "arrived"
+            return Status.SUCCESS
+        if not self._progress.check(pose, now):
+            return self._recover(now)
+        self.robot.cmd_vel(cmd.v, cmd.omega)
+        self.feedback_message = f"{self._stage}: {math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]):.2f} m to go"
+        return Status.RUNNING
+
+    def _recover(self, now: float) -> Status:
+        self._ladder += 1
+        ladder = {1: ("replan", None), 2: ("back up", BackUp(0.15, 0.1)), 3: ("spin", Spin(math.pi / 2)),
+                  4: ("wait", Wait(2.0))}
+        if self._ladder not in ladder:
+            self.feedback_message = "no progress after every recovery"
+            self.robot.cmd_vel(0.0, 0.0)
+            return Status.FAILURE
+        what, prim = ladder[self._ladder]
+        self.bb.get(keys.EVENTS).append((now, f"{self.name}: no progress, recovery: {what}"))
+        self.robot.cmd_vel(0.0, 0.0)
+        self._progress.reset()
+        if prim is None:
+            self.services.costmap(now)
+            self._plan()
+            return Status.RUNNING if self._error is None else Status.FAILURE
+        self._recovery = prim
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if self.robot is not None:
+            self.robot.cmd_vel(0.0, 0.0)
+
+
+class Look(py_trees.behaviour.Behaviour):
+    """Turn in place to each heading in turn and hold still there for ``dwell`` seconds (so the
+    camera sees the scene without motion). Headings come from a callable at initialise.
+
+    Blackboard:
+        POSE [r]
+    """
+
+    def __init__(self, name: str, headings: Callable[[object], tuple], *, dwell: float = 0.8,
+                 tolerance: float = math.radians(6), budget: float = 40.0, extra_keys: tuple[str, ...] = ()):
+        super().__init__(name)
+        self.headings_fn = headings
+        self.dwell, self.tolerance, self.budget = dwell, tolerance, budget
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.POSE, access=Access.READ)
+        for k in extra_keys:
+            self.bb.register_key(key=k, access=Access.READ)
+        self.robot = None
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def initialise(self) -> None:
+        self._heads = list(self.headings_fn(self.bb) or ())
+        self._i = 0
+        self._held = None
+        self._t0 = self.robot.now()
+
+    def update(self) -> Status:
+        now = self.robot.now()
+        if self._i >= len(self._heads):
+            self.robot.cmd_vel(0.0, 0.0)
+            return Status.SUCCESS
+        if now - self._t0 > self.budget:
+            self.robot.cmd_vel(0.0, 0.0)
+            self.feedback_message = "budget exceeded"
+            return Status.FAILURE
+        yaw = self.bb.get(keys.POSE)[2]
+        err = math.remainder(self._heads[self._i] - yaw, 2 * math.pi)
+        if self._held is None and abs(err) > self.tolerance:
+            w = float(np.clip(2.0 * err, -1.2, 1.2))
+            if abs(w) < 0.25:
+                w = math.copysign(0.25, err)
+            self.robot.cmd_vel(0.0, w)
+            return Status.RUNNING
+        self.robot.cmd_vel(0.0, 0.0)
+        if self._held is None:
+            self._held = now
+        if now - self._held >= self.dwell:
+            self._i += 1
+            self._held = None
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if self.robot is not None:
+            self.robot.cmd_vel(0.0, 0.0)

@@ -1,0 +1,101 @@
+"""Sensing to the blackboard: odometry and scans -> localization -> pose; paired RGB-D frames ->
+detectors -> robustifier -> the objects the robot knows."""
+
+from __future__ import annotations
+
+import bisect
+
+import py_trees
+
+from behaviours import keys
+from behaviours.services import compose, inverse
+
+Access = py_trees.common.Access
+Status = py_trees.common.Status
+
+
+class Sense(py_trees.behaviour.Behaviour):
+    """Reads every sensor message since the last tick and updates the robot's beliefs.
+
+    Detectors run only once the robot is localized (the camera streams from then on).
+
+    Blackboard:
+        POSE [w], POSE_SPREAD [w], FACES [w], RINGS [w], CYLINDERS [w], LOCALIZED [r], EVENTS [w]
+    """
+
+    def __init__(self, name: str = "Sense"):
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EVENTS):
+            self.bb.register_key(key=k, access=Access.WRITE)
+        self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
+        self.robot = None
+        self.services = None
+        self._camera_on = False
+        self._odom = None
+        self._announced: set = set()
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+        self.services = kwargs["services"]
+        self.services.pf.initialise(self.robot.initial_pose_guess())
+
+    def update(self) -> Status:
+        r, s = self.robot, self.services
+        odoms = r.read_odometry()
+        scans = r.read_scans()
+        images = r.read_images()
+        localized = bool(self.bb.get(keys.LOCALIZED))
+        if odoms:
+            stamps = [o.stamp for o in odoms]
+            for scan in scans:  # predict to the scan's time, then weight by it
+                i = min(bisect.bisect_left(stamps, scan.stamp - 1e-9), len(odoms) - 1)
+                s.pf.predict(odoms[i].pose)
+                s.pf.update(scan.ranges, scan.angles, range_max=scan.range_max, range_min=scan.range_min,
+                            mount_xy=scan.mount_xy)
+                if localized:
+                    s.mark_scan(scan, s.pf.estimate())
+            self._odom = odoms[-1]
+            s.pf.predict(self._odom.pose)
+        if self._odom is None:
+            return Status.SUCCESS
+        est = s.pf.estimate()
+        s.map_from_odom = compose(est, inverse(self._odom.pose))
+        for o in odoms:
+            s.sync.add_pose(o.stamp, compose(s.map_from_odom, o.pose))
+        self.bb.set(keys.POSE, est)
+        self.bb.set(keys.POSE_SPREAD, s.pf.spread())
+
+        if localized and not self._camera_on:
+            r.set_camera_rate(s.params.camera_rate)
+            self._camera_on = True
+        for im in images:
+            s.sync.add(im)
+        pairs = s.sync.pop_pairs()
+        if localized and s.tracker is not None:
+            for pair in pairs:
+                for det in s.detectors:
+                    for d in det.detect(pair.rgb.data, pair.depth.data, pair.pose, stamp=pair.rgb.stamp,
+                                        seq=pair.rgb.seq):
+                        s.tracker.add(d)
+                        s.detections += 1
+            self._publish(r.now())
+        return Status.SUCCESS
+
+    def _publish(self, now: float) -> None:
+        s = self.services
+        events = self.bb.get(keys.EVENTS)
+        for key, kind in ((keys.FACES, "face"), (keys.RINGS, "ring"), (keys.CYLINDERS, "cylinder")):
+            objs = list(s.tracker.confirmed(kind))
+            self.bb.set(key, objs)
+            for o in objs:
+                if (kind, o.id) not in self._announced:
+                    self._announced.add((kind, o.id))
+                    label = getattr(o, "identity", None) or getattr(o, "colour", None) or ""
+                    x, y = o.position[0], o.position[1]
+                    events.append((now, f"confirmed {kind} {label} at ({x:.2f}, {y:.2f})".replace("  ", " ")))
+                    if kind == "cylinder":
+                        s.mark_disc(x, y, 0.13)
+
+    def terminate(self, new_status: Status) -> None:
+        pass

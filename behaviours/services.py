@@ -1,0 +1,161 @@
+"""The robot side's shared machinery, built once from the ``Robot`` and handed to every behaviour
+through ``setup(services=...)``: localization, the costmap with its obstacle layer, planners, and
+the perception pipeline (RGB-D pairing, detectors, robustifier).
+
+It holds state and wires library functions together; the algorithms live in ``navigation`` and
+``perception``. Nothing here reads ground truth: only the robot's sensors, map and gallery.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from navigation.costmap import Costmap, InflationParams, inflate
+from navigation.grid import OCCUPIED, OccupancyGrid
+from navigation.lattice import LatticeParams, LatticePlanner
+from navigation.localization import ParticleFilter, ParticleFilterParams
+from navigation.planner2d import GridPlanner
+from perception.sync import FrameSync
+
+
+def compose(a, b):
+    """Pose composition a * b (2-D rigid transforms as (x, y, yaw))."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], math.remainder(a[2] + b[2], 2 * math.pi))
+
+
+def inverse(a):
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], -a[2])
+
+
+@dataclass(frozen=True)
+class ServiceParams:
+    robot_radius: float = 0.18
+    inflation: InflationParams = field(default_factory=lambda: InflationParams(robot_radius=0.18, inflation_radius=0.55))
+    lattice: LatticeParams = field(default_factory=LatticeParams)
+    localization: ParticleFilterParams = field(default_factory=ParticleFilterParams)
+    camera_rate: float = 5.0  # Hz while detectors run
+    mark_min_hits: int = 3  # laser hits before an unmapped obstacle enters the costmap
+    mark_max_range: float = 3.0  # m
+    mark_min_wall_distance: float = 0.12  # m from mapped walls: closer hits are the walls themselves
+    costmap_refresh: float = 1.0  # s between costmap rebuilds when the obstacle layer changed
+
+
+class RobotServices:
+    """Localization, costmap, planners and perception for one robot.
+
+    Args:
+        robot: the ``Robot`` (protocol).
+        rng: random generator of the particle filter.
+        params: parameters.
+        detectors: objects with ``detect(rgb, depth, pose, stamp=, seq=) -> list[ObjectDetection]``.
+        tracker: the robustifier: ``add(detection)``, ``confirmed(type) -> list``.
+    """
+
+    def __init__(self, robot, *, rng: np.random.Generator, params: ServiceParams | None = None,
+                 detectors=(), tracker=None):
+        self.robot = robot
+        self.params = params or ServiceParams()
+        self.grid: OccupancyGrid = robot.static_map()
+        scan_max = 8.0
+        self.pf = ParticleFilter(self.grid, rng, self.params.localization, range_max=scan_max)
+        self.sync = FrameSync()
+        self.detectors = list(detectors)
+        self.tracker = tracker
+        self.detections = 0
+        self._hits = np.zeros(self.grid.shape, dtype=np.int32)
+        self._marked = np.zeros(self.grid.shape, dtype=bool)
+        self._dirty = False
+        self._costmap: Costmap | None = None
+        self._costmap_time = -math.inf
+        self._planners: dict = {}
+        self._static_dist = None
+        self.map_from_odom = (0.0, 0.0, 0.0)
+        self.localized = False
+
+    # ------------------------------------------------------------------ costmap and planners
+    def static_distance(self) -> np.ndarray:
+        if self._static_dist is None:
+            from scipy import ndimage
+
+            occ = self.grid.occupied
+            self._static_dist = (ndimage.distance_transform_edt(~occ) * self.grid.resolution
+                                 if occ.any() else np.full(occ.shape, np.inf))
+        return self._static_dist
+
+    def costmap(self, now: float | None = None) -> Costmap:
+        """The static map plus the marked obstacles, inflated (rebuilt at most every costmap_refresh s)."""
+        stale = self._dirty and (now is None or now - self._costmap_time >= self.params.costmap_refresh)
+        if self._costmap is None or stale:
+            data = np.array(self.grid.data, copy=True)
+            data[self._marked] = OCCUPIED
+            grid = OccupancyGrid(data, self.grid.resolution, self.grid.origin, source="costmap")
+            self._costmap = inflate(grid, params=self.params.inflation)
+            self._costmap_time = now if now is not None else 0.0
+            self._dirty = False
+            self._planners = {}
+        return self._costmap
+
+    def planner(self, kind: str, now: float | None = None):
+        cm = self.costmap(now)
+        if kind not in self._planners:
+            self._planners[kind] = (GridPlanner(cm) if kind == "grid"
+                                    else LatticePlanner(cm, params=self.params.lattice))
+        return self._planners[kind]
+
+    def clearance(self, x: float, y: float) -> float:
+        """Distance (m) from a point to the nearest obstacle of the current costmap."""
+        cm = self.costmap()
+        r, c = self.grid.world_to_cell(x, y)
+        if not self.grid.in_bounds(r, c):
+            return 0.0
+        return float(cm.distance[r, c])
+
+    def mark_disc(self, x: float, y: float, radius: float) -> None:
+        """Put a disc obstacle (a detected well) into the costmap's obstacle layer."""
+        g = self.grid
+        k = int(math.ceil(radius / g.resolution)) + 1
+        r0, c0 = g.world_to_cell(x, y)
+        rr, cc = np.mgrid[r0 - k:r0 + k + 1, c0 - k:c0 + k + 1]
+        ok = g.in_bounds(rr, cc)
+        wx, wy = g.cell_to_world(rr[ok], cc[ok])
+        inside = np.hypot(wx - x, wy - y) <= radius
+        sel_r, sel_c = rr[ok][inside], cc[ok][inside]
+        new = ~self._marked[sel_r, sel_c]
+        if new.any():
+            self._marked[sel_r, sel_c] = True
+            self._dirty = True
+
+    def mark_scan(self, scan, pose) -> None:
+        """Laser hits far from mapped walls become obstacles after ``mark_min_hits`` hits."""
+        p = self.params
+        r = np.asarray(scan.ranges, dtype=float)
+        ok = np.isfinite(r) & (r < p.mark_max_range)
+        if not ok.any():
+            return
+        a = scan.angles[ok] + pose[2]
+        mx, my = scan.mount_xy
+        lx = pose[0] + math.cos(pose[2]) * mx - math.sin(pose[2]) * my
+        ly = pose[1] + math.sin(pose[2]) * mx + math.cos(pose[2]) * my
+        # the surface point, pushed 2 cm into the obstacle so it lands in the obstacle's cell
+        ex = lx + (r[ok] + 0.02) * np.cos(a)
+        ey = ly + (r[ok] + 0.02) * np.sin(a)
+        g = self.grid
+        rr, cc = g.world_to_cell(ex, ey)
+        inb = g.in_bounds(rr, cc)
+        rr, cc = rr[inb], cc[inb]
+        far = self.static_distance()[rr, cc] >= p.mark_min_wall_distance
+        rr, cc = rr[far], cc[far]
+        np.add.at(self._hits, (rr, cc), 1)
+        new = (self._hits[rr, cc] >= p.mark_min_hits) & ~self._marked[rr, cc]
+        if new.any():
+            self._marked[rr[new], cc[new]] = True
+            self._dirty = True
+
+    # ------------------------------------------------------------------ poses
+    def pose(self):
+        return self.pf.estimate() if len(self.pf.particles) else None

@@ -1,0 +1,99 @@
+"""Exploration: visit the exploration points in order, looking around at each; resumable."""
+
+from __future__ import annotations
+
+import py_trees
+
+from behaviours import keys
+from behaviours.motion import Approach, Look
+from navigation.exploration import ExplorationParams, coverage_points
+
+Access = py_trees.common.Access
+Status = py_trees.common.Status
+
+
+class NextPoint(py_trees.behaviour.Behaviour):
+    """SUCCESS while an exploration point is left (computing the tour from the static map at the
+    first call); FAILURE, with EXPLORED set, once every point has been visited.
+
+    Blackboard:
+        POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORED [w], EVENTS [w]
+    """
+
+    def __init__(self, name: str = "Next point?", params: ExplorationParams | None = None):
+        super().__init__(name)
+        self.params = params or ExplorationParams()
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.POSE, access=Access.READ)
+        self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
+        for k in (keys.EXPLORE_TOUR, keys.EXPLORED, keys.EVENTS):
+            self.bb.register_key(key=k, access=Access.WRITE)
+        self.robot = None
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def update(self) -> Status:
+        tour = self.bb.get(keys.EXPLORE_TOUR)
+        if tour is None:
+            pose = self.bb.get(keys.POSE)
+            tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), self.params)
+            self.bb.set(keys.EXPLORE_TOUR, tour)
+            self.bb.get(keys.EVENTS).append((self.robot.now(), f"exploration tour: {len(tour.points)} points, "
+                                                               f"{tour.length:.1f} m, {tour.coverage:.1%} of the walls"))
+        i = self.bb.get(keys.EXPLORE_INDEX)
+        if i >= len(tour.points):
+            if not self.bb.get(keys.EXPLORED):
+                self.bb.set(keys.EXPLORED, True)
+                self.bb.get(keys.EVENTS).append((self.robot.now(), "arena fully explored"))
+            self.feedback_message = "all points visited"
+            return Status.FAILURE
+        self.feedback_message = f"point {i + 1} of {len(tour.points)}"
+        return Status.SUCCESS
+
+
+class AdvancePoint(py_trees.behaviour.Behaviour):
+    """Mark the current exploration point visited.
+
+    Blackboard:
+        EXPLORE_INDEX [w]
+    """
+
+    def __init__(self, name: str = "Point done"):
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.WRITE)
+
+    def update(self) -> Status:
+        self.bb.set(keys.EXPLORE_INDEX, self.bb.get(keys.EXPLORE_INDEX) + 1)
+        return Status.SUCCESS
+
+
+def _current(bb):
+    tour = bb.get(keys.EXPLORE_TOUR)
+    i = bb.get(keys.EXPLORE_INDEX)
+    return tour.points[i] if tour is not None and i < len(tour.points) else None
+
+
+def _goal(bb, services=None):
+    p = _current(bb)
+    if p is None:
+        return None
+    yaw = p.headings[0] if p.headings else bb.get(keys.POSE)[2]
+    return (p.x, p.y, yaw)
+
+
+def _headings(bb):
+    p = _current(bb)
+    return p.headings if p is not None else ()
+
+
+def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None) -> py_trees.behaviour.Behaviour:
+    """Visit the next exploration point and look around there; a point that cannot be reached is
+    skipped. Preemptible at any tick; resumes at the same point (the index is on the blackboard)."""
+    reach = py_trees.decorators.FailureIsSuccess(
+        name="Reach (or skip)",
+        child=Approach("Go to point", _goal, mode="coarse", extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX)))
+    look = py_trees.decorators.FailureIsSuccess(
+        name="Look (best effort)", child=Look("Look around", _headings, extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX)))
+    return py_trees.composites.Sequence(name, memory=True, children=[NextPoint(params=params), reach, look, AdvancePoint()])

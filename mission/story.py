@@ -1,0 +1,420 @@
+"""The story (Gargamel's matchmaker) as guarded jobs for the priority selector.
+
+Each job is ``Sequence[guard, action]``: the guard (a condition on the blackboard) says whether
+the job is what the story needs now; the action approaches, talks, uses the arm. Jobs are tried in
+priority order every tick (later story stages first), so the robot always does the most advanced
+step it can, and falls back to exploring when what it needs is still unknown. A job that keeps
+failing for the same target gives that target up after a few attempts, so nothing loops forever.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+import py_trees
+
+from behaviours import keys
+from behaviours.arm import PickRing, StowArm, TossCoin
+from behaviours.greet import Ask, Show
+from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
+from behaviours.motion import Approach
+
+Access = py_trees.common.Access
+Status = py_trees.common.Status
+
+WELL_STANDOFF = 0.36  # m from a well's centre to the base centre for the coin toss (right side to it)
+ATTEMPTS = 3  # failures of one job for one target before giving that target up
+STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
+              keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
+              keys.EVENTS, keys.LOCALIZED)
+
+
+# ------------------------------------------------------------------ what the robot knows
+
+
+def face_of(bb, name: str):
+    for f in bb.get(keys.FACES):
+        if getattr(f, "identity", None) == name:
+            return f
+    return None
+
+
+def objects_of(bb, key: str, colour: str) -> list:
+    return [o for o in bb.get(key) if getattr(o, "colour", None) == colour]
+
+
+def nearest(objs, pose):
+    if not objs:
+        return None
+    return min(objs, key=lambda o: math.hypot(o.position[0] - pose[0], o.position[1] - pose[1]))
+
+
+def log(bb, robot, text: str) -> None:
+    bb.get(keys.EVENTS).append((robot.now(), text))
+
+
+class Guard(py_trees.behaviour.Behaviour):
+    """SUCCESS when ``predicate(bb)`` holds, else FAILURE (a condition node)."""
+
+    def __init__(self, name: str, predicate: Callable):
+        super().__init__(name)
+        self.predicate = predicate
+        self.bb = self.attach_blackboard_client(name=name)
+        for k in STORY_KEYS:
+            self.bb.register_key(key=k, access=Access.READ)
+
+    def update(self) -> Status:
+        return Status.SUCCESS if self.predicate(self.bb) else Status.FAILURE
+
+
+class Decide(py_trees.behaviour.Behaviour):
+    """Apply ``action(bb, robot)`` to the story state; SUCCESS (or FAILURE if it returns False)."""
+
+    def __init__(self, name: str, action: Callable):
+        super().__init__(name)
+        self.action = action
+        self.bb = self.attach_blackboard_client(name=name)
+        for k in STORY_KEYS:
+            self.bb.register_key(key=k, access=Access.WRITE)
+        self.robot = None
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def update(self) -> Status:
+        return Status.FAILURE if self.action(self.bb, self.robot) is False else Status.SUCCESS
+
+
+class Attempts(py_trees.decorators.Decorator):
+    """Counts the child's failures per target (``target(bb)``); after ``limit`` failures calls
+    ``give_up(bb, robot, target, reason)`` (which changes the story so the job's guard no longer
+    holds). The child's FAILURE passes through."""
+
+    def __init__(self, name: str, child, target: Callable, give_up: Callable, limit: int = ATTEMPTS):
+        super().__init__(name=name, child=child)
+        self.target, self.give_up, self.limit = target, give_up, limit
+        self.bb = self.attach_blackboard_client(name=name)
+        for k in STORY_KEYS:
+            self.bb.register_key(key=k, access=Access.WRITE)
+        self.counts: dict = {}
+        self.robot = None
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def update(self) -> Status:
+        status = self.decorated.status
+        if status == Status.FAILURE:
+            t = self.target(self.bb)
+            self.counts[t] = self.counts.get(t, 0) + 1
+            reason = self._reason(self.decorated)
+            log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}")
+            if self.counts[t] >= self.limit:
+                self.give_up(self.bb, self.robot, t, reason)
+        return status
+
+    @staticmethod
+    def _reason(node) -> str:
+        for n in node.iterate():
+            if n.status == Status.FAILURE and n.feedback_message and not n.children:
+                return n.feedback_message
+        return node.feedback_message or "failed"
+
+
+def fail(bb, robot, reason: str) -> None:
+    if bb.get(keys.OUTCOME) is None:
+        bb.set(keys.OUTCOME, ("failure", reason))
+        log(bb, robot, f"mission failed: {reason}")
+
+
+def reject(bb, robot, name: str, reason: str) -> None:
+    rejected = dict(bb.get(keys.REJECTED))
+    rejected[name] = reason
+    bb.set(keys.REJECTED, rejected)
+    if bb.get(keys.WOMAN) == name:
+        bb.set(keys.WOMAN, None)
+    if bb.get(keys.APPROVED) == name:
+        bb.set(keys.APPROVED, None)
+    log(bb, robot, f"{name} is out: {reason}")
+
+
+# ------------------------------------------------------------------ goals
+
+
+def face_goal(name_fn: Callable):
+    def goal(bb, services=None):
+        f = face_of(bb, name_fn(bb))
+        return tuple(f.approach) if f is not None and f.approach is not None else None
+    return goal
+
+
+def well_goal(bb, services):
+    """Pose beside the well of her favourite colour: base centre WELL_STANDOFF from the well's
+    centre, right side toward it, on the free side nearest the robot."""
+    colour = _fav(bb)
+    well = nearest(objects_of(bb, keys.CYLINDERS, colour), bb.get(keys.POSE))
+    if well is None:
+        return None
+    pose = bb.get(keys.POSE)
+    wx, wy = well.position[0], well.position[1]
+    base = math.atan2(pose[1] - wy, pose[0] - wx)
+    best = None
+    for k in range(16):  # from the robot's side around the well
+        a = base + (k + 1) // 2 * (1 if k % 2 else -1) * math.pi / 8
+        x, y = wx + WELL_STANDOFF * math.cos(a), wy + WELL_STANDOFF * math.sin(a)
+        if services.clearance(x, y) >= 0.18 + 0.03 and _clear_of_well(services, x, y, wx, wy):
+            best = (x, y, math.remainder(a + math.pi + math.pi / 2, 2 * math.pi))  # right side to the well
+            break
+    return best
+
+
+def _clear_of_well(services, x, y, wx, wy) -> bool:
+    # the well itself is in the costmap; the base clears the static walls by the costmap distance
+    return services.static_distance()[services.grid.world_to_cell(x, y)] >= 0.18 + 0.05
+
+
+def ring_goal(bb, services=None):
+    ring = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
+    return tuple(ring.approach) if ring is not None and ring.approach is not None else None
+
+
+def _woman(bb):
+    return bb.get(keys.WOMAN)
+
+
+def _fav(bb):
+    return bb.get(keys.FAVOURITE).get(bb.get(keys.WOMAN))
+
+
+# ------------------------------------------------------------------ the jobs
+
+
+def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
+    def known(bb):
+        prefs = bb.get(keys.PREFS)
+        return (prefs is None or None in prefs) and face_of(bb, "gargamel") is not None
+
+    def got_length(bb, value, text):
+        bb.set(keys.PREFS, (value, None))
+
+    def got_colour(bb, value, text):
+        bb.set(keys.PREFS, (bb.get(keys.PREFS)[0], value))
+
+    approach = Approach("Go to Gargamel", face_goal(lambda bb: "gargamel"), extra_keys=(keys.FACES,))
+    ask_len = Ask("Ask hair length", "Hello Gargamel! I am your matchmaker. Do you like women with long or short hair?",
+                  parse_hair_length, got_length, write_keys=(keys.PREFS,))
+    ask_col = Ask("Ask hair colour", "And do you like dark or bright hair?", parse_hair_colour, got_colour,
+                  write_keys=(keys.PREFS,))
+
+    def give_up(bb, robot, target, reason):
+        fail(bb, robot, f"could not learn what gargamel likes ({reason})")
+
+    action = Attempts("Talk to Gargamel", py_trees.composites.Sequence("Gargamel", memory=True,
+                                                                         children=[approach, ask_len, ask_col]),
+                      target=lambda bb: "gargamel", give_up=give_up)
+    return py_trees.composites.Sequence("Learn his taste", memory=False,
+                                        children=[Guard("Gargamel seen, taste unknown?", known), action])
+
+
+def choose_woman(bb, robot):
+    prefs = bb.get(keys.PREFS)
+    gallery = {g.name: g for g in robot.gallery()}
+    pose = bb.get(keys.POSE)
+    cands = []
+    for f in bb.get(keys.FACES):
+        g = gallery.get(getattr(f, "identity", None))
+        if g is None or g.role != "woman" or g.name in bb.get(keys.REJECTED):
+            continue
+        if (g.hair_length, g.hair_colour) != tuple(prefs):
+            continue
+        cands.append((math.hypot(f.position[0] - pose[0], f.position[1] - pose[1]), g.name))
+    if not cands:
+        return False
+    _, name = min(cands)
+    bb.set(keys.WOMAN, name)
+    log(bb, robot, f"chose {name} (nearest matching woman)")
+    return True
+
+
+def candidates_exist(bb, robot_gallery) -> bool:
+    prefs = bb.get(keys.PREFS)
+    if prefs is None or None in prefs or bb.get(keys.WOMAN) is not None:
+        return False
+    return True
+
+
+def choose_woman_job(robot_gallery_fn=None) -> py_trees.behaviour.Behaviour:
+    def ready(bb):
+        prefs = bb.get(keys.PREFS)
+        return prefs is not None and None not in prefs and bb.get(keys.WOMAN) is None
+    return py_trees.composites.Sequence("Choose a woman", memory=False,
+                                        children=[Guard("Taste known, nobody chosen?", ready),
+                                                  Decide("Pick the nearest match", choose_woman)])
+
+
+def ask_colour_job() -> py_trees.behaviour.Behaviour:
+    def ready(bb):
+        w = bb.get(keys.WOMAN)
+        return w is not None and w not in bb.get(keys.FAVOURITE) and face_of(bb, w) is not None
+
+    def got(bb, value, text):
+        fav = dict(bb.get(keys.FAVOURITE))
+        fav[bb.get(keys.WOMAN)] = value
+        bb.set(keys.FAVOURITE, fav)
+
+    seq = py_trees.composites.Sequence("Her colour", memory=True, children=[
+        Approach("Go to her", face_goal(_woman), extra_keys=(keys.FACES, keys.WOMAN)),
+        Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?", parse_colour,
+            got, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,)),
+    ])
+    action = Attempts("Ask her favourite colour", seq, target=_woman,
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not ask her ({reason})"))
+    return py_trees.composites.Sequence("Learn her colour", memory=False, children=[Guard("Chosen, colour unknown?", ready), action])
+
+
+def infeasible_job() -> py_trees.behaviour.Behaviour:
+    """Once the arena is explored, a woman whose colour has no ring or no well cannot be courted."""
+    def stuck(bb):
+        w, c = bb.get(keys.WOMAN), _fav(bb)
+        if w is None or c is None or not bb.get(keys.EXPLORED):
+            return False
+        return (not objects_of(bb, keys.RINGS, c) and bb.get(keys.RING) != c) or \
+               (not objects_of(bb, keys.CYLINDERS, c) and bb.get(keys.COIN) != c)
+
+    def act(bb, robot):
+        c = _fav(bb)
+        what = "ring" if not objects_of(bb, keys.RINGS, c) and bb.get(keys.RING) != c else "well"
+        reject(bb, robot, bb.get(keys.WOMAN), f"no {what} of colour {c} in the arena")
+    return py_trees.composites.Sequence("Cannot court her", memory=False,
+                                        children=[Guard("Explored, her ring or well missing?", stuck), Decide("Next candidate", act)])
+
+
+def approval_job() -> py_trees.behaviour.Behaviour:
+    def ready(bb):
+        w = bb.get(keys.WOMAN)
+        return (w is not None and _fav(bb) is not None and bb.get(keys.APPROVED) != w
+                and face_of(bb, "gargamel") is not None)
+
+    def picture(bb):
+        f = face_of(bb, bb.get(keys.WOMAN))
+        img = getattr(f, "image", None) if f is not None else None
+        return None if img is None else np.asarray(img)
+
+    def got(bb, value, text):
+        if value:
+            bb.set(keys.APPROVED, bb.get(keys.WOMAN))
+        else:
+            rejected = dict(bb.get(keys.REJECTED))
+            rejected[bb.get(keys.WOMAN)] = "gargamel does not like her"
+            bb.set(keys.REJECTED, rejected)
+            bb.set(keys.WOMAN, None)
+
+    seq = py_trees.composites.Sequence("Show Gargamel", memory=True, children=[
+        Approach("Back to Gargamel", face_goal(lambda bb: "gargamel"), extra_keys=(keys.FACES,)),
+        Show("Show her picture", picture, extra_keys=(keys.FACES, keys.WOMAN)),
+        Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
+            write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,)),
+    ])
+    action = Attempts("Gargamel's approval", seq, target=_woman,
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
+    return py_trees.composites.Sequence("Gargamel approves?", memory=False, children=[Guard("Her colour known, not approved?", ready), action])
+
+
+def coin_job() -> py_trees.behaviour.Behaviour:
+    def ready(bb):
+        w = bb.get(keys.WOMAN)
+        c = _fav(bb)
+        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) != c
+                and bool(objects_of(bb, keys.CYLINDERS, c)))
+
+    def well_centre(bb):
+        well = nearest(objects_of(bb, keys.CYLINDERS, _fav(bb)), bb.get(keys.POSE))
+        return None if well is None else (well.position[0], well.position[1])
+
+    def done(bb, robot):
+        bb.set(keys.COIN, _fav(bb))
+        log(bb, robot, f"coin tossed into the {_fav(bb)} well")
+
+    seq = py_trees.composites.Sequence("Wishing well", memory=True, children=[
+        StowArm("Stow"),
+        Approach("Go to the well", well_goal, mode="fine", extra_keys=(keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE)),
+        TossCoin("Toss a coin", well_centre, extra_keys=(keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE)),
+        Decide("Coin done", done),
+    ])
+    action = Attempts("Toss the coin", seq, target=_fav,
+                      give_up=lambda bb, robot, t, reason: fail(bb, robot, f"could not toss a coin into the {t} well ({reason})"))
+    return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])
+
+
+def ring_job() -> py_trees.behaviour.Behaviour:
+    def ready(bb):
+        w = bb.get(keys.WOMAN)
+        c = _fav(bb)
+        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) == c
+                and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
+
+    def ring_centre(bb):
+        r = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
+        return None if r is None else tuple(r.position)
+
+    def done(bb, robot):
+        bb.set(keys.RING, _fav(bb))
+
+    seq = py_trees.composites.Sequence("Ring", memory=True, children=[
+        StowArm("Stow"),
+        Approach("Go to the ring", ring_goal, mode="fine", extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE)),
+        PickRing("Pick the ring", ring_centre, extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE)),
+        Decide("Ring done", done),
+    ])
+    action = Attempts("Pick the ring", seq, target=_fav,
+                      give_up=lambda bb, robot, t, reason: fail(bb, robot, f"could not pick the {t} ring ({reason})"))
+    return py_trees.composites.Sequence("Get the ring", memory=False, children=[Guard("Coin in, ring not held?", ready), action])
+
+
+def propose_job() -> py_trees.behaviour.Behaviour:
+    def ready(bb):
+        w = bb.get(keys.WOMAN)
+        c = _fav(bb)
+        return w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.RING) == c
+
+    def got(bb, value, text):
+        bb.set(keys.ANSWER, text)
+        if value:
+            bb.set(keys.OUTCOME, ("success", f"{bb.get(keys.WOMAN)} said yes"))
+        else:
+            rejected = dict(bb.get(keys.REJECTED))
+            rejected[bb.get(keys.WOMAN)] = "she refused"
+            bb.set(keys.REJECTED, rejected)
+            bb.set(keys.WOMAN, None)
+            bb.set(keys.APPROVED, None)
+
+    seq = py_trees.composites.Sequence("Proposal", memory=True, children=[
+        Approach("Go to her with the ring", face_goal(_woman), extra_keys=(keys.FACES, keys.WOMAN)),
+        Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got,
+            write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED)),
+    ])
+    action = Attempts("Propose", seq, target=_woman,
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
+    return py_trees.composites.Sequence("Propose", memory=False, children=[Guard("Ring in hand?", ready), action])
+
+
+def give_up_reason(bb, robot) -> str:
+    """Why the story cannot go on once everything is explored."""
+    if face_of(bb, "gargamel") is None:
+        return "gargamel not found"
+    if bb.get(keys.PREFS) is None or None in bb.get(keys.PREFS):
+        return "could not learn what gargamel likes"
+    rejected = bb.get(keys.REJECTED)
+    reasons = list(rejected.values())
+    if any(r == "she refused" for r in reasons):
+        return "no willing woman"
+    for r in reasons:
+        if r.startswith("no ring of colour") or r.startswith("no well of colour"):
+            return r.replace("no well", "no well", 1)
+    if any(r == "gargamel does not like her" for r in reasons):
+        return "gargamel approves of no woman"
+    if reasons:
+        return "no willing woman"
+    return "no matching woman found"

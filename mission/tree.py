@@ -1,0 +1,117 @@
+"""The mission tree: ``create_root()``.
+
+::
+
+    Matchmaker (Parallel: sensing and jobs side by side)
+    ├── Sense                       sensors -> localization, detections -> blackboard
+    └── Priorities (Selector, reactive: re-decided every tick)
+        ├── Mission over?           the story has an outcome
+        ├── Time budget             past the budget: failure "time budget exceeded"
+        ├── Localize                spin until the particle filter converges (first of all)
+        ├── Propose                 ring in hand: ask her
+        ├── Get the ring            coin in her well: fine approach, pick her ring
+        ├── Toss a coin             Gargamel approved her: fine approach, coin into her well
+        ├── Gargamel approves?      her colour known: show him her picture, ask
+        ├── Cannot court her        explored, but no ring or no well of her colour
+        ├── Learn her colour        she is chosen: approach, ask
+        ├── Choose a woman          his taste known: the nearest matching woman not yet out
+        ├── Learn his taste         Gargamel seen: approach, ask hair length and colour
+        ├── Wander                  exploration points in order (the fallback; resumable)
+        └── Give up                 explored and stuck: failure with the reason
+
+The tree renders without a simulator (``mission tree``, ``py-trees-render mission.tree.create_root``);
+``setup(robot=..., services=...)`` connects it to a robot.
+"""
+
+from __future__ import annotations
+
+import py_trees
+
+from behaviours import keys
+from behaviours.localize import Localize
+from behaviours.sense import Sense
+from behaviours.wander import wander_subtree
+from mission import story
+
+Access = py_trees.common.Access
+Status = py_trees.common.Status
+
+
+class TimeBudget(py_trees.behaviour.Behaviour):
+    """SUCCESS (after recording the failure) once the mission's simulated time is past the
+    budget; FAILURE before that, so the selector goes on to the jobs.
+
+    Blackboard:
+        OUTCOME [w], EVENTS [w]
+    """
+
+    def __init__(self, name: str = "Time budget", budget: float = 900.0):
+        super().__init__(name)
+        self.budget = budget
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.OUTCOME, access=Access.WRITE)
+        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        self.robot = None
+        self._t0 = None
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def update(self) -> Status:
+        now = self.robot.now()
+        if self._t0 is None:
+            self._t0 = now
+        if now - self._t0 <= self.budget:
+            self.feedback_message = f"{now - self._t0:.0f} of {self.budget:.0f} s"
+            return Status.FAILURE
+        story.fail(self.bb, self.robot, "time budget exceeded")
+        return Status.SUCCESS
+
+
+def localize_job() -> py_trees.behaviour.Behaviour:
+    def not_localized(bb):
+        return not bb.get(keys.LOCALIZED)
+
+    def give_up(bb, robot, target, reason):
+        story.fail(bb, robot, f"could not localize ({reason})")
+
+    return py_trees.composites.Sequence("Localize first", memory=False, children=[
+        story.Guard("Not localized?", not_localized),
+        story.Attempts("Localize (retry)", Localize("Localize"), target=lambda bb: "localization", give_up=give_up,
+                       limit=2),
+    ])
+
+
+def give_up_job() -> py_trees.behaviour.Behaviour:
+    return story.Decide("Give up", lambda bb, robot: story.fail(bb, robot, story.give_up_reason(bb, robot)))
+
+
+def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
+    """The whole mission tree (no robot needed to build or render it)."""
+    priorities = py_trees.composites.Selector("Priorities", memory=False, children=[
+        story.Guard("Mission over?", lambda bb: bb.get(keys.OUTCOME) is not None),
+        TimeBudget(budget=time_budget),
+        localize_job(),
+        story.propose_job(),
+        story.ring_job(),
+        story.coin_job(),
+        story.approval_job(),
+        story.infeasible_job(),
+        story.ask_colour_job(),
+        story.choose_woman_job(),
+        story.ask_gargamel_job(),
+        wander_subtree(),
+        give_up_job(),
+    ])
+    return py_trees.composites.Parallel(
+        "Matchmaker", policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=False),
+        children=[Sense(), priorities])
+
+
+def init_blackboard() -> None:
+    """A fresh blackboard for one mission (py_trees' blackboard is global)."""
+    py_trees.blackboard.Blackboard.clear()
+    writer = py_trees.blackboard.Client(name="mission")
+    for k, v in keys.defaults().items():
+        writer.register_key(key=k, access=Access.WRITE)
+        writer.set(k, v)
