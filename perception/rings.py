@@ -1,0 +1,599 @@
+"""Rings: detection on the depth image, position (ring centre, map frame), colour, and the pick
+pose beside the wall.
+
+A ring hangs with its plane parallel to the wall, its centre a few centimetres out from the wall
+surface. Through its hole the camera sees the wall, which is *farther* than the ring: in depth the
+hole is a far blob enclosed by a nearer annulus. A flat picture of a ring has no such hole (the
+"hole" has the depth of the card), so it never passes.
+
+The pipeline for one RGB-D pair (``RingDetector.detect``), after the report's section 2.4:
+
+1. Cut far depth (``max_depth``, the original's 2.5 m) and take a 3x3 median (Kinect noise).
+2. Blob detection of the hole: the near side of every depth jump larger than
+   ``max(min_gap, gap_sigmas * sigma_z)`` is marked (sigma_z: the Kinect axial noise model);
+   4-connected regions of the remaining pixels that do not touch the image border are the blob
+   candidates (a hole is enclosed by its ring's near edge).
+3. Filters: the hole's size against the physical hole at the ring's depth, roundness (ellipse
+   fill and aspect; a ring seen obliquely is an upright ellipse), the hole seen behind the ring
+   by at least ``min_gap`` (rejects flat pictures), and the centre's height above the floor.
+4. The distance-histogram mask: depths of the pixels around the hole in ``bins`` bins; the
+   fullest bin, grown over neighbouring bins holding at least ``hist_keep`` of its count, and
+   only in front of the hole's depth, is the ring mask (the report keeps the fullest bin; a ring
+   seen at an angle spans several bins, so neighbouring full bins are kept too).
+5. Position: the ray through the hole's centroid (the projection of the ring centre: a torus's
+   silhouette is centrally symmetric), at the depth of the mask's area-weighted mean depth plus
+   the mean depth of a tube's visible half (pi/4 of the tube radius). ``extra['distance']`` is the
+   report's plain mean masked distance.
+6. Colour: the mean RGB of the mask, labelled by the colour classifier.
+7. Pick pose: the wall near the ring (``faces.wall_normal``: nearest wall cell, Hough line), its
+   normal taken toward the camera (the side the ring was seen from: a ring on a wall is visible
+   only from its own side); the base centre ``pick_distance`` out from the wall surface along the
+   normal, aligned with the ring centre along the wall, heading along the wall so that the
+   robot's right side (the arm) faces the wall. The pose must have ``clearance`` to every
+   non-free cell and lie in the robot's connected free space; otherwise other distances within
+   the arm's reach are tried, and failing those the detection has no approach pose.
+
+Frames: pixels ``(u, v)`` = (column, row); optical, base and map frames as in
+``perception.camera``; positions in metres, angles in radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy import ndimage
+
+from perception import camera
+from perception.faces import WallParams, wall_normal
+from perception.types import CameraInfo, ObjectDetection, wrap_angle
+
+Pose = tuple[float, float, float]
+
+
+# ================================================================================ the map
+class FreeSpace:
+    """Clearance and connectivity of the robot's free space in a static map.
+
+    Args:
+        grid: the static map (``navigation.grid.OccupancyGrid``: ``free``, ``resolution``,
+            ``world_to_cell``, ``world_to_grid_continuous``, ``cell_to_world``, ``in_bounds``).
+        robot_radius: the base's radius (m).
+        margin: clearance wanted beyond the radius (m).
+
+    Every cell that is not free (occupied or unknown) is an obstacle. ``clearance(x, y)`` is the
+    distance (m) from a map point to the nearest obstacle cell's square; ``component(x, y)`` the
+    label of the connected region of cells whose centres have ``robot_radius + margin`` of
+    clearance (0 outside it).
+    """
+
+    def __init__(self, grid, *, robot_radius: float = 0.18, margin: float = 0.05):
+        self.grid = grid
+        self.robot_radius = float(robot_radius)
+        self.margin = float(margin)
+        blocked = ~np.asarray(grid.free, dtype=bool)
+        if blocked.any():
+            d, idx = ndimage.distance_transform_edt(~blocked, return_indices=True)
+        else:
+            d = np.full(blocked.shape, np.inf)
+            idx = np.zeros((2,) + blocked.shape, dtype=int)
+        self.blocked = blocked
+        self.nearest = idx
+        # surface distance of each cell centre: centre-to-centre minus half a cell (exact for the
+        # cell faces of axis-aligned walls, within res * 0.21 for diagonal ones)
+        self.dist = np.where(blocked, 0.0, d * grid.resolution - grid.resolution / 2.0)
+        self.space = self.dist >= self.required
+        self.labels, self.n_components = ndimage.label(self.space)
+
+    @property
+    def required(self) -> float:
+        """The clearance (m) the robot needs: radius + margin."""
+        return self.robot_radius + self.margin
+
+    def clearance(self, x: float, y: float) -> float:
+        """Distance (m) from map point ``(x, y)`` to the nearest obstacle cell (0 inside one or
+        outside the grid)."""
+        g = self.grid
+        r, c = g.world_to_cell(x, y)
+        if not g.in_bounds(r, c) or self.blocked[r, c]:
+            return 0.0
+        if not np.isfinite(self.dist[r, c]):
+            return math.inf
+        wr, wc = int(self.nearest[0, r, c]), int(self.nearest[1, r, c])
+        pr, pc = g.world_to_grid_continuous(x, y)
+        dr = max(wr - pr, 0.0, pr - (wr + 1))
+        dc = max(wc - pc, 0.0, pc - (wc + 1))
+        best = math.hypot(dr, dc) * g.resolution
+        # the EDT's nearest cell is nearest to the cell centre; check the neighbours' nearest too
+        for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+            if g.in_bounds(rr, cc) and not self.blocked[rr, cc]:
+                wr, wc = int(self.nearest[0, rr, cc]), int(self.nearest[1, rr, cc])
+                dr = max(wr - pr, 0.0, pr - (wr + 1))
+                dc = max(wc - pc, 0.0, pc - (wc + 1))
+                best = min(best, math.hypot(dr, dc) * g.resolution)
+        return best
+
+    def component(self, x: float, y: float) -> int:
+        """The robot-space component label at ``(x, y)`` (0: not in the robot's space)."""
+        r, c = self.grid.world_to_cell(x, y)
+        if not self.grid.in_bounds(r, c):
+            return 0
+        return int(self.labels[r, c])
+
+    def component_near(self, x: float, y: float, *, radius: float = 0.4) -> int:
+        """The component at ``(x, y)``, or where the point itself lacks the clearance (a robot
+        close to a wall), the most common label within ``radius`` (m); 0 if none."""
+        lab = self.component(x, y)
+        if lab:
+            return lab
+        g = self.grid
+        r, c = g.world_to_cell(x, y)
+        k = max(1, int(math.ceil(radius / g.resolution)))
+        r0, r1 = max(0, r - k), min(g.rows, r + k + 1)
+        c0, c1 = max(0, c - k), min(g.cols, c + k + 1)
+        if r1 <= r0 or c1 <= c0:
+            return 0
+        win = self.labels[r0:r1, c0:c1]
+        vals = win[win > 0]
+        if vals.size == 0:
+            return 0
+        return int(np.bincount(vals).argmax())
+
+    def surface_distance(self, x: float, y: float, direction: tuple[float, float], *, max_distance: float = 0.5,
+                         step: float | None = None) -> float | None:
+        """Distance (m) from ``(x, y)`` along unit ``direction`` to the first obstacle cell, or
+        None within ``max_distance``. Marches in steps of a quarter cell, then bisects."""
+        g = self.grid
+        step = step or g.resolution / 4.0
+        dx, dy = direction
+
+        def hit(t: float) -> bool:
+            r, c = g.world_to_cell(x + t * dx, y + t * dy)
+            return (not g.in_bounds(r, c)) or bool(self.blocked[r, c])
+
+        if hit(0.0):
+            return 0.0
+        t = 0.0
+        while t < max_distance:
+            t1 = t + step
+            if hit(t1):
+                lo, hi = t, t1
+                for _ in range(8):
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (lo, mid) if hit(mid) else (mid, hi)
+                return 0.5 * (lo + hi)
+            t = t1
+        return None
+
+
+# ================================================================================ parameters
+@dataclass(frozen=True)
+class RingParams:
+    """Parameters of the ring detector (metres, pixels, radians).
+
+    Attributes:
+        max_depth: depth beyond this is cut (the original's 2.5 m: Kinect depth is poor farther).
+        min_depth: nearer depth is ignored (the camera's own minimum range is 0.2 m).
+        median: median filter size on depth (3 or 5; 0 for none).
+        min_gap: smallest depth jump (m) that separates the ring from what is seen through its
+            hole; also the least depth the hole must lie behind the ring. The simulator hangs
+            rings 8 cm out from the wall (9.5 cm to the tube's front).
+        gap_sigmas: the jump must also exceed this many sigma of the Kinect noise at that depth.
+        ring_radius, tube_radius: the torus (centre-line radius, tube radius); the hole's
+            radius is their difference.
+        size_tolerance: the hole's height in pixels may differ from the expected
+            ``2 (ring_radius - tube_radius) f / z`` by this fraction.
+        min_aspect, max_aspect: hole width / height (a ring seen at 60 degrees off its axis
+            shows a hole about 0.26 as wide as high).
+        min_fill: hole area / (pi/4 w h) at least this (an ellipse fills 1).
+        min_hole_pixels: smaller holes are ignored (a 2.5 m ring's hole is about 45 px).
+        min_height, max_height: the ring centre's height above the floor (rings hang at 0.3 to
+            0.5 m).
+        bins: bins of the distance histogram (the original used 16 to 24).
+        hist_keep: neighbouring bins with at least this fraction of the fullest bin's count are
+            kept in the mask.
+        min_mask_pixels: fewer ring pixels: no detection.
+        pick_distance: base centre to the wall surface (m) at the pick pose; the tine reaches
+            0.14 to 0.39 m right of the base centre and the ring centre hangs about 0.08 m out.
+        pick_range: other distances from the wall (m) tried when ``pick_distance`` lacks
+            clearance (all within the arm's reach).
+        robot_radius, clearance_margin: the pick pose needs ``robot_radius + clearance_margin``
+            of clearance to every non-free map cell.
+        wall: parameters of the wall search (``faces.wall_normal``).
+        classify: label the mean colour with the colour classifier.
+    """
+
+    max_depth: float = 2.5
+    min_depth: float = 0.2
+    median: int = 3
+    min_gap: float = 0.03
+    gap_sigmas: float = 3.0
+    ring_radius: float = 0.07
+    tube_radius: float = 0.015
+    size_tolerance: float = 0.4
+    min_aspect: float = 0.2
+    max_aspect: float = 1.3
+    min_fill: float = 0.6
+    min_hole_pixels: int = 12
+    min_height: float = 0.2
+    max_height: float = 0.7
+    bins: int = 20
+    hist_keep: float = 0.2
+    min_mask_pixels: int = 20
+    pick_distance: float = 0.42
+    pick_range: tuple[float, float] = (0.30, 0.46)
+    robot_radius: float = 0.18
+    clearance_margin: float = 0.05
+    wall: WallParams = WallParams(search_radius=0.35)
+    classify: bool = True
+
+    def __post_init__(self) -> None:
+        if not 16 <= self.bins <= 64:
+            raise ValueError(f"bins: expected 16 to 64, got {self.bins}")
+        if self.median not in (0, 3, 5):
+            raise ValueError(f"median: expected 0, 3 or 5, got {self.median}")
+
+
+def kinect_sigma(z):
+    """Kinect axial depth noise (m) at depth z (m): 0.0012 + 0.0019 (z - 0.4)^2."""
+    z = np.asarray(z, dtype=np.float64)
+    return 0.0012 + 0.0019 * (z - 0.4) ** 2
+
+
+@dataclass(frozen=True)
+class HoleCandidate:
+    """A far blob enclosed by a nearer surface: its label mask bounding box ``(x, y, w, h)`` (px),
+    area (px), centroid ``(u, v)`` (px) and the median depth seen through it (m; inf for none)."""
+
+    box: tuple[int, int, int, int]
+    area: int
+    centroid: tuple[float, float]
+    hole_depth: float
+    mask: np.ndarray  # bool, over ``box``
+
+
+# ================================================================================ depth steps
+def prepare_depth(depth: np.ndarray, *, max_depth: float = 2.5, min_depth: float = 0.2, median: int = 3) -> np.ndarray:
+    """Depth (m, NaN = none) with far and near depth cut to NaN and a median filter (NaN-aware:
+    a median over pixels with a return; the filter never invents depth where there was none)."""
+    z = np.asarray(depth, dtype=np.float32).copy()
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(z) | (z > max_depth) | (z < min_depth)
+    if median:
+        filled = np.where(bad, np.float32(max_depth * 4.0), z).astype(np.float32)
+        med = cv2.medianBlur(filled, median)
+        z = np.where(bad | (med > max_depth), z, med)
+    z[bad] = np.nan
+    return z
+
+
+def near_edges(z: np.ndarray, *, min_gap: float, gap_sigmas: float) -> np.ndarray:
+    """Pixels on the near side of a depth jump: a 4-neighbour is farther by more than
+    ``max(min_gap, gap_sigmas * sigma_z)``, or has no return (NaN counts as infinitely far)."""
+    far = np.where(np.isfinite(z), z, np.float32(1e3)).astype(np.float32)
+    kernel = np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]], np.uint8)
+    mx = cv2.dilate(far, kernel, borderType=cv2.BORDER_REPLICATE)
+    thr = np.maximum(min_gap, gap_sigmas * kinect_sigma(np.nan_to_num(z, nan=0.0)) * math.sqrt(2.0))
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(z) & (mx - z > thr)
+
+
+def hole_candidates(z: np.ndarray, edges: np.ndarray, *, min_pixels: int = 12) -> list[HoleCandidate]:
+    """4-connected regions of non-edge pixels that do not touch the image border (enclosed by a
+    near edge): the blob candidates for ring holes. NaN pixels belong to regions too (the wall
+    behind a far ring can be out of range)."""
+    h, w = z.shape
+    inside = (~edges).astype(np.uint8)
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(inside, connectivity=4)
+    out = []
+    for k in range(1, n):
+        x, y, bw, bh, area = (int(v) for v in stats[k])
+        if area < min_pixels or x == 0 or y == 0 or x + bw >= w or y + bh >= h:
+            continue
+        if bw > w // 2 or bh > h // 2:
+            continue
+        m = labels[y:y + bh, x:x + bw] == k
+        # fill what the component encloses (noise speckles marked as edges inside the hole)
+        filled = ndimage.binary_fill_holes(m)
+        zz = z[y:y + bh, x:x + bw][m]  # its own pixels: a ring's tube between its edges is no hole
+        fin = zz[np.isfinite(zz)]
+        hole_depth = float(np.median(fin)) if fin.size >= max(3, zz.size // 4) else math.inf
+        vv, uu = np.nonzero(filled)
+        out.append(HoleCandidate((x, y, bw, bh), int(filled.sum()), (float(uu.mean() + x), float(vv.mean() + y)),
+                                 hole_depth, filled))
+    return out
+
+
+def histogram_mask(values: np.ndarray, *, bins: int, keep: float, below: float) -> np.ndarray:
+    """The distance-histogram mask: True for values in the fullest bin and in the neighbouring
+    bins (contiguous with it) holding at least ``keep`` of its count; only values < ``below``
+    take part."""
+    ok = np.isfinite(values) & (values < below)
+    out = np.zeros(values.shape, dtype=bool)
+    if ok.sum() == 0:
+        return out
+    v = values[ok]
+    lo, hi = float(v.min()), float(v.max())
+    if hi - lo < 1e-6:
+        out[ok] = True
+        return out
+    counts, edges = np.histogram(v, bins=bins, range=(lo, hi))
+    peak = int(np.argmax(counts))
+    a = b = peak
+    while a > 0 and counts[a - 1] >= keep * counts[peak]:
+        a -= 1
+    while b < bins - 1 and counts[b + 1] >= keep * counts[peak]:
+        b += 1
+    idx = np.clip(np.searchsorted(edges, v, side="right") - 1, 0, bins - 1)
+    sel = (idx >= a) & (idx <= b)
+    out.flat[np.flatnonzero(ok.ravel())[sel]] = True
+    return out
+
+
+# ================================================================================ the pick pose
+def right_side_heading(normal: tuple[float, float]) -> float:
+    """The heading (rad) along a wall whose unit normal (into the room) is ``normal`` such that
+    the robot's right side faces the wall: the right vector (sin yaw, -cos yaw) equals -normal."""
+    return wrap_angle(math.atan2(-normal[0], normal[1]))
+
+
+def pick_pose(ring_xy: tuple[float, float], camera_xy: tuple[float, float], robot_xy: tuple[float, float] | None,
+              grid, free: FreeSpace, *, params: RingParams | None = None) -> tuple[Pose | None, dict]:
+    """The pick pose for a ring at map point ``ring_xy`` seen from ``camera_xy``.
+
+    The wall's normal is taken toward the camera (``faces.wall_normal``); the base centre stands
+    ``pick_distance`` from the wall surface along it, level with the ring along the wall, heading
+    so that its right side faces the wall. The pose needs ``robot_radius + clearance_margin`` of
+    clearance and must lie in the robot's connected free space (the component at ``robot_xy``,
+    where given); otherwise the distances of ``pick_range`` are tried nearest to the nominal
+    first.
+
+    Returns:
+        ``(pose, info)``: the pose ``(x, y, yaw)`` or None, and a dict with ``normal``,
+        ``wall_distance`` (ring centre to the wall surface along the normal, m),
+        ``clearance`` (m), ``component_ok`` and ``reason`` (None, or why there is no pose).
+    """
+    p = params or RingParams()
+    x, y = float(ring_xy[0]), float(ring_xy[1])
+    info: dict = {"normal": None, "wall_distance": None, "clearance": None, "component_ok": None, "reason": None}
+    est = wall_normal(grid, x, y, (float(camera_xy[0]), float(camera_xy[1])), params=p.wall)
+    if est is None:
+        # no straight wall nearby: the direction from the nearest obstacle cell, toward the camera
+        r, c = grid.world_to_cell(x, y)
+        if not grid.in_bounds(r, c):
+            info["reason"] = "outside the map"
+            return None, info
+        wx, wy = grid.cell_to_world(int(free.nearest[0, r, c]), int(free.nearest[1, r, c]))
+        v = np.array([x - wx, y - wy])
+        if np.hypot(*v) < 1e-9:
+            info["reason"] = "no wall near the ring"
+            return None, info
+        n = v / np.hypot(*v)
+    else:
+        n = np.array(est.normal, dtype=float)
+    side = np.array([camera_xy[0] - x, camera_xy[1] - y])
+    if n @ side < 0:
+        n = -n
+    info["normal"] = (float(n[0]), float(n[1]))
+    d_wall = free.surface_distance(x, y, (-n[0], -n[1]), max_distance=0.5)
+    if d_wall is None:
+        info["reason"] = "no wall behind the ring within 0.5 m"
+        return None, info
+    info["wall_distance"] = float(d_wall)
+    yaw = right_side_heading((n[0], n[1]))
+    want = None if robot_xy is None else free.component_near(float(robot_xy[0]), float(robot_xy[1]))
+    dists = [p.pick_distance] + sorted(np.arange(p.pick_range[0], p.pick_range[1] + 1e-9, 0.02).tolist(),
+                                       key=lambda d: abs(d - p.pick_distance))
+    need = p.robot_radius + p.clearance_margin
+    best_clear = -1.0
+    for d in dists:
+        ax, ay = x + n[0] * (d - d_wall), y + n[1] * (d - d_wall)
+        clear = free.clearance(ax, ay)
+        best_clear = max(best_clear, clear)
+        if clear < need:
+            continue
+        comp_ok = True if not want else free.component(ax, ay) == want
+        if not comp_ok:
+            continue
+        info.update(clearance=float(clear), component_ok=bool(comp_ok), pick_distance=float(d))
+        return (float(ax), float(ay), float(yaw)), info
+    info["clearance"] = float(best_clear)
+    info["reason"] = f"no pick pose with {need:.2f} m clearance in the robot's free space"
+    return None, info
+
+
+# ================================================================================ the detector
+class RingDetector:
+    """Finds rings in an RGB-D pair and turns them into ``ObjectDetection``s (map frame).
+
+    Args:
+        info: the camera's intrinsics and mount.
+        grid: the static map (``OccupancyGrid``); None for no pick poses.
+        params: detector parameters.
+        classifier: a colour classifier with ``classify(rgb) -> (label, fraction)``; None loads
+            the bundled one (``perception.colour``) when ``params.classify``.
+    """
+
+    def __init__(self, info: CameraInfo, grid=None, params: RingParams | None = None, *, classifier=None):
+        self.info = info
+        self.grid = grid
+        self.params = params or RingParams()
+        self.free = (FreeSpace(grid, robot_radius=self.params.robot_radius, margin=self.params.clearance_margin)
+                     if grid is not None else None)
+        if classifier is None and self.params.classify:
+            from perception.colour import ColourClassifier
+
+            classifier = ColourClassifier.from_samples()
+        self.classifier = classifier if self.params.classify else None
+
+    # -- one frame
+    def detect(self, rgb: np.ndarray | None, depth: np.ndarray, pose: Pose, *, stamp: float = 0.0,
+               seq: int = 0) -> list[ObjectDetection]:
+        """Rings in one RGB-D pair.
+
+        Args:
+            rgb: (H, W, 3) uint8 RGB registered to ``depth`` (None: no colour).
+            depth: (H, W) depth along the optical axis (m), NaN for no return.
+            pose: the base pose estimate (x, y, yaw) in the map frame at the image stamp.
+            stamp, seq: copied into the detections.
+
+        Returns:
+            one ``ObjectDetection`` (type ``ring``) per ring: ``position`` the ring centre (map,
+            m), ``approach`` the pick pose (or None), ``colour_rgb`` the mean masked RGB and
+            ``colour_label``; ``extra`` holds ``centroid_uv`` (px), ``box`` (px), ``depth``
+            (the centre's optical depth, m), ``distance`` (the plain mean masked distance, m),
+            ``hole_gap`` (m), ``mask_pixels``, and the pick pose's ``pick`` info dict.
+        """
+        p = self.params
+        info = self.info
+        z = prepare_depth(depth, max_depth=p.max_depth, min_depth=p.min_depth, median=p.median)
+        edges = near_edges(z, min_gap=p.min_gap, gap_sigmas=p.gap_sigmas)
+        t_map = camera.map_from_optical(info, pose)
+        cam_xy = (float(t_map[0, 3]), float(t_map[1, 3]))
+        found = []
+        for cand in hole_candidates(z, edges, min_pixels=p.min_hole_pixels):
+            det = self._measure(cand, z, edges, rgb, t_map)
+            if det is not None:
+                found.append(det)
+        # one ring, one detection: of candidates within a hole radius of each other (in the map),
+        # keep the one whose hole lies deepest behind its ring
+        found.sort(key=lambda d: -d[1]["hole_gap"])
+        kept = []
+        for d in found:
+            if all(np.linalg.norm(np.subtract(d[0], k[0])) > p.ring_radius - p.tube_radius for k in kept):
+                kept.append(d)
+        out = []
+        for centre, extra, colour in kept:
+            approach = None
+            if self.grid is not None:
+                approach, extra["pick"] = pick_pose((centre[0], centre[1]), cam_xy, (pose[0], pose[1]), self.grid,
+                                                    self.free, params=p)
+            label = None
+            if colour is not None and self.classifier is not None:
+                label, frac = self.classifier.classify(colour)
+                extra["colour_votes"] = float(frac)
+            zc = extra["depth"]
+            out.append(ObjectDetection(
+                stamp=stamp, type="ring", position=(float(centre[0]), float(centre[1]), float(centre[2])),
+                approach=approach, colour_rgb=colour, colour_label=label, frame_seq=seq,
+                quality=float(1.0 / (1.0 + zc * zc)), extra=extra))
+        return out
+
+    def _ring_surface(self, zz: np.ndarray, allowed: np.ndarray, edges: np.ndarray, hole: np.ndarray,
+                      z_edge: float) -> np.ndarray | None:
+        """The ring's pixels in a window: a 4-connected flood fill over ``allowed`` pixels whose
+        neighbours differ in depth by less than ``min_gap`` (a fraction of it near the camera),
+        seeded at the near-edge pixels bordering the hole. None without a seed."""
+        p = self.params
+        ring_in = cv2.dilate(hole.astype(np.uint8), np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8)).astype(bool)
+        seeds = np.argwhere(ring_in & ~hole & edges & allowed)
+        if len(seeds) == 0:
+            return None
+        h, w = zz.shape
+        mask = np.ones((h + 2, w + 2), np.uint8)
+        mask[1:-1, 1:-1][allowed] = 0
+        img = np.where(allowed, zz, 0.0).astype(np.float32)
+        diff = float(max(0.6 * p.min_gap, 2.0 * p.gap_sigmas * float(kinect_sigma(z_edge))))
+        flags = 4 | cv2.FLOODFILL_MASK_ONLY | (2 << 8)
+        # seed at several inner-edge pixels (a noisy pixel may be cut off from its neighbours)
+        step = max(1, len(seeds) // 8)
+        for r, c in seeds[::step]:
+            if mask[r + 1, c + 1] == 0:
+                cv2.floodFill(img, mask, (int(c), int(r)), 0, diff, diff, flags)
+        out = mask[1:-1, 1:-1] == 2
+        return out if out.any() else None
+
+    def _measure(self, cand: HoleCandidate, z: np.ndarray, edges: np.ndarray, rgb, t_map):
+        """Filters and measurements of one hole candidate; None where it is no ring."""
+        p = self.params
+        info = self.info
+        H, W = z.shape
+        x, y, bw, bh = cand.box
+        if cand.area < p.min_hole_pixels:
+            return None
+        aspect = bw / bh
+        if not (p.min_aspect <= aspect <= p.max_aspect):
+            return None
+        if cand.area < p.min_fill * math.pi / 4.0 * bw * bh:
+            return None
+        # the ring's near edge around the hole: its depth gives the expected hole size
+        hole_r = p.ring_radius - p.tube_radius
+        grow = max(2, int(round(0.6 * bh)))
+        x0, x1 = max(0, x - grow), min(W, x + bw + grow)
+        y0, y1 = max(0, y - grow), min(H, y + bh + grow)
+        hole_full = np.zeros((y1 - y0, x1 - x0), dtype=bool)
+        hole_full[y - y0:y - y0 + bh, x - x0:x - x0 + bw] = cand.mask
+        ring_band = cv2.dilate(hole_full.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool) & ~hole_full
+        zb = z[y0:y1, x0:x1]
+        eb = edges[y0:y1, x0:x1] & ring_band
+        if eb.sum() < 4:
+            return None
+        z_edge = float(np.median(zb[eb]))
+        if not (p.min_depth <= z_edge <= p.max_depth):
+            return None
+        if cand.hole_depth - z_edge < p.min_gap:  # a flat picture: what the hole shows is no farther
+            return None
+        expect_h = 2.0 * hole_r * info.fy / z_edge
+        if abs(bh - expect_h) > p.size_tolerance * expect_h + 1.5:
+            return None
+        # the region the whole ring covers around the hole: outer radius / hole radius
+        outer = (p.ring_radius + p.tube_radius) / hole_r
+        cu, cv = cand.centroid
+        ru = 0.5 * bw * outer + 2 + (p.tube_radius * 2.0) * info.fx / z_edge
+        rv = 0.5 * bh * outer + 2
+        u0, u1 = max(0, int(math.floor(cu - ru))), min(W, int(math.ceil(cu + ru)) + 1)
+        v0, v1 = max(0, int(math.floor(cv - rv))), min(H, int(math.ceil(cv + rv)) + 1)
+        zz = z[v0:v1, u0:u1].astype(np.float64)
+        hole_here = np.zeros(zz.shape, dtype=bool)
+        hx0, hy0 = x - u0, y - v0
+        sub = hole_full[y - y0:y - y0 + bh, x - x0:x - x0 + bw]
+        ys, xs = np.nonzero(sub)
+        ys, xs = ys + hy0, xs + hx0
+        ok = (ys >= 0) & (ys < zz.shape[0]) & (xs >= 0) & (xs < zz.shape[1])
+        hole_here[ys[ok], xs[ok]] = True
+        # the ring's surface: flood fill from the hole's inner edge over depth-continuous pixels
+        # (a ring is separated from the wall around it by a depth jump), inside an ellipse
+        vv, uu = np.mgrid[v0:v1, u0:u1]
+        ell = ((uu - cu) / max(ru, 1.0)) ** 2 + ((vv - cv) / max(rv, 1.0)) ** 2 <= 1.0
+        surface = self._ring_surface(zz, ell & ~hole_here & np.isfinite(zz), edges[v0:v1, u0:u1] & ~hole_here,
+                                     hole_here, z_edge)
+        if surface is None:
+            return None
+        vals = np.where(surface, zz, np.nan)
+        below = cand.hole_depth if math.isfinite(cand.hole_depth) else z_edge + 0.5
+        mask = histogram_mask(vals, bins=p.bins, keep=p.hist_keep, below=below)
+        n = int(mask.sum())
+        if n < p.min_mask_pixels:
+            return None
+        zm = zz[mask]
+        distance = float(zm.mean())  # the report's mean masked distance
+        # the ring's vertical diameter lies in its plane through the centre: the tube above and
+        # below the hole (the mask's pixels in the centroid's columns) is at the centre's depth,
+        # less the mean depth of a tube's visible half (pi/4 of its radius); the whole mask's
+        # area-weighted mean depth is nearer than the centre where the ring is seen obliquely
+        cols = np.arange(u0, u1)[None, :].repeat(v1 - v0, axis=0)
+        band = mask & (np.abs(cols - cu) <= max(1.0, 0.2 * bw))
+        if band.sum() >= 4:
+            z_ring = float(np.median(zz[band]))
+            method = "vertical"
+        else:
+            w = zm * zm  # pixel footprint on the surface grows with z^2: area-uniform weights
+            z_ring = float((w * zm).sum() / w.sum())
+            method = "mean"
+        z_centre = z_ring + math.pi / 4.0 * p.tube_radius
+        ray = camera.back_project(cu, cv, 1.0, info)
+        pt = ray * z_centre
+        world = camera.transform(pt, t_map)
+        if not (p.min_height <= world[2] <= p.max_height):
+            return None
+        colour = None
+        if rgb is not None:
+            c = np.asarray(rgb)[v0:v1, u0:u1][mask].astype(np.float64).mean(axis=0)
+            colour = (float(c[0]), float(c[1]), float(c[2]))
+        extra = {"centroid_uv": (float(cu), float(cv)), "box": (int(x), int(y), int(bw), int(bh)),
+                 "depth": float(pt[2]), "distance": distance,
+                 "hole_gap": float(cand.hole_depth - z_edge) if math.isfinite(cand.hole_depth) else math.inf,
+                 "mask_pixels": n, "depth_method": method}
+        return world, extra, colour
