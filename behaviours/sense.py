@@ -31,7 +31,7 @@ class Sense(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
         self.robot = None
         self.services = None
-        self._camera_on = False
+        self._camera_rate = 0.0
         self._odom = None
         self._announced: set = set()
 
@@ -66,9 +66,12 @@ class Sense(py_trees.behaviour.Behaviour):
         self.bb.set(keys.POSE, est)
         self.bb.set(keys.POSE_SPREAD, s.pf.spread())
 
-        if localized and not self._camera_on:
-            r.set_camera_rate(s.params.camera_rate)
-            self._camera_on = True
+        if localized:  # detectors run once localized: the camera streams, faster when standing still
+            still = abs(self._odom.v) < s.params.still_v and abs(self._odom.omega) < s.params.still_omega
+            rate = s.params.camera_rate if still else s.params.camera_rate_moving
+            if rate != self._camera_rate:
+                r.set_camera_rate(rate)
+                self._camera_rate = rate
         for im in images:
             s.sync.add(im)
         pairs = s.sync.pop_pairs()

@@ -38,7 +38,10 @@ class ServiceParams:
     inflation: InflationParams = field(default_factory=lambda: InflationParams(robot_radius=0.18, inflation_radius=0.55))
     lattice: LatticeParams = field(default_factory=LatticeParams)
     localization: ParticleFilterParams = field(default_factory=ParticleFilterParams)
-    camera_rate: float = 5.0  # Hz while detectors run
+    camera_rate: float = 5.0  # Hz while the base stands still (sharp, cheap: the scene does not move)
+    camera_rate_moving: float = 1.0  # Hz while it drives or turns
+    still_v: float = 0.02  # m/s: slower counts as standing still
+    still_omega: float = 0.05  # rad/s
     mark_min_hits: int = 3  # laser hits before an unmapped obstacle enters the costmap
     mark_max_range: float = 3.0  # m
     mark_min_wall_distance: float = 0.12  # m from mapped walls: closer hits are the walls themselves

@@ -297,9 +297,11 @@ class ParticleFilter:
     # ------------------------------------------------------------------ resampling
     def _kld_count(self, pts: np.ndarray) -> int:
         p = self.params
-        bins = np.column_stack([np.floor(pts[:, 0] / p.kld_bin_xy), np.floor(pts[:, 1] / p.kld_bin_xy),
-                                np.floor(pts[:, 2] / p.kld_bin_yaw)]).astype(np.int64)
-        k = len(np.unique(bins, axis=0))
+        bx = np.floor(pts[:, 0] / p.kld_bin_xy).astype(np.int64)
+        by = np.floor(pts[:, 1] / p.kld_bin_xy).astype(np.int64)
+        bt = np.floor(pts[:, 2] / p.kld_bin_yaw).astype(np.int64)
+        # one int64 per bin (a 1-D unique is much faster than unique rows)
+        k = len(np.unique((bx & 0x1FFFFF) << 42 | (by & 0x1FFFFF) << 21 | (bt & 0x1FFFFF)))
         if k <= 1:
             return p.min_particles
         b = 2.0 / (9.0 * (k - 1))

@@ -1,0 +1,168 @@
+"""The deterministic run loop: step the simulator by a fixed dt, tick the tree; then the report.
+
+``run_mission(world, seed=...)`` runs one mission and returns the report (a dict, also written as
+``report.json`` with ``map.png``, ``tree.dot`` and the face crop shown to Gargamel when a report
+directory is given). Same world + same seed = the same run, byte for byte in the report (the
+wall-clock figures aside).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import py_trees
+
+from behaviours import keys
+from behaviours.services import RobotServices
+from mission import report as scoring
+from mission.tree import create_root, init_blackboard
+
+REPORT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class RunParams:
+    tick: float = 0.1  # s of simulated time between ticks (10 Hz)
+    grace: float = 30.0  # s past the time budget before the loop itself stops a mission
+
+
+def build_perception(robot):
+    """The robot's detectors and robustifier (faces, rings, cylinders), from its sensors' info,
+    static map and gallery only."""
+    from perception.cylinders import CylinderDetector
+    from perception.faces import FaceDetector
+    from perception.rings import RingDetector
+    from perception.robustifier import Robustifier
+
+    info, grid, gallery = robot.camera_info(), robot.static_map(), robot.gallery()
+    detectors = [FaceDetector(info, grid, gallery), RingDetector(info, grid), CylinderDetector(info, grid)]
+    return detectors, Robustifier()
+
+
+def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = False, report_dir: Path | None = None,
+                params: RunParams | None = None, progress: Callable[[dict], None] | None = None,
+                perception: Callable | None = build_perception) -> dict:
+    """Run one mission; returns the report dict."""
+    from sim.simulator import Simulation
+
+    p = params or RunParams()
+    wall0 = time.perf_counter()
+    with Simulation(world, seed=seed, noise=noise, gui=gui) as sim:
+        robot = sim.robot
+        detectors, tracker = perception(robot) if perception is not None else ((), None)
+        services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
+                                 detectors=detectors, tracker=tracker)
+        init_blackboard()
+        root = create_root(time_budget=world.time_budget)
+        tree = py_trees.trees.BehaviourTree(root)
+        tree.setup(timeout=15.0, robot=robot, services=services)
+        bb = py_trees.blackboard.Client(name="run")
+        for k in keys.ALL:
+            bb.register_key(key=k, access=py_trees.common.Access.READ)
+        true_traj, est_traj = [], []
+        hard_stop = world.time_budget + p.grace
+        stopped_by_loop = False
+        while True:
+            tree.tick()
+            x, y, _ = sim.truth.robot_pose()
+            true_traj.append((x, y))
+            pose = bb.get(keys.POSE)
+            if pose is not None:
+                est_traj.append((pose[0], pose[1]))
+            if progress is not None:
+                progress({"sim_time": sim.time, "phase": _phase(root), "confirmed": _counts(bb),
+                          "outcome": bb.get(keys.OUTCOME)})
+            if bb.get(keys.OUTCOME) is not None:  # (a job finishing makes the root SUCCESS for a tick: not the end)
+                break
+            if sim.time >= hard_stop:
+                stopped_by_loop = True
+                break
+            sim.step(p.tick)
+        robot.cmd_vel(0.0, 0.0)
+        outcome = bb.get(keys.OUTCOME) or ("failure", "time budget exceeded")
+        wall = time.perf_counter() - wall0
+        confirmed = {"face": bb.get(keys.FACES), "ring": bb.get(keys.RINGS), "cylinder": bb.get(keys.CYLINDERS)}
+        story_belief = {
+            "gargamel_found": any(getattr(f, "identity", None) == "gargamel" for f in bb.get(keys.FACES)),
+            "woman": bb.get(keys.WOMAN) or _last_woman(bb),
+            "favourite_colour": bb.get(keys.FAVOURITE).get(bb.get(keys.WOMAN) or _last_woman(bb)),
+            "approved": bb.get(keys.APPROVED) is not None,
+            "final_answer": bb.get(keys.ANSWER),
+            "said_yes": outcome[0] == "success",
+        }
+        story = scoring.score_story(sim, story_belief)
+        success = outcome[0] == "success" and story["judged_success"]
+        reason = outcome[1]
+        if outcome[0] == "success" and not story["judged_success"]:
+            reason = "the robot believed it succeeded, but the ground truth disagrees"
+        report = {
+            "version": REPORT_VERSION,
+            "world": world.name,
+            "world_file": str(world.path),
+            "seed": seed,
+            "noise": noise,
+            "success": bool(success),
+            "reason": reason,
+            "robot_outcome": list(outcome),
+            "sim_time_s": round(sim.time, 3),
+            "time_budget_s": world.time_budget,
+            "wall_time_s": round(wall, 3),
+            "real_time_factor": round(sim.time / wall, 3) if wall > 0 else None,
+            "distance_m": round(sim.truth.distance, 3),
+            "collisions": sim.truth.contacts,
+            "stopped_by_run_loop": stopped_by_loop,
+            "story": story,
+            "perception": scoring.score_perception(sim, confirmed),
+            "detections": services.detections,
+            "events": [[round(t, 2), e] for t, e in bb.get(keys.EVENTS)],
+            "transcript": [[round(t, 2), who, text] for t, who, text in sim.truth.transcript],
+        }
+        if report_dir is not None:
+            _write_outputs(Path(report_dir), report, sim, root, true_traj, est_traj, confirmed)
+    return report
+
+
+def _last_woman(bb):
+    rejected = bb.get(keys.REJECTED)
+    return next(reversed(rejected), None) if rejected else None
+
+
+def _counts(bb) -> dict:
+    return {"faces": len(bb.get(keys.FACES)), "rings": len(bb.get(keys.RINGS)), "cylinders": len(bb.get(keys.CYLINDERS))}
+
+
+def _phase(root) -> str:
+    """The deepest running job under Priorities (for the status line)."""
+    tip = root.tip()
+    if tip is None:
+        return "-"
+    node, names = tip, []
+    while node is not None and node.name not in ("Priorities", "Matchmaker"):
+        names.append(node.name)
+        node = node.parent
+    return names[-1] if names else tip.name
+
+
+def _write_outputs(out: Path, report: dict, sim, root, true_traj, est_traj, confirmed) -> None:
+    import cv2
+
+    out.mkdir(parents=True, exist_ok=True)
+    shown = sim.truth.shown
+    if shown:
+        img = np.asarray(shown[-1][1])
+        if img.dtype != np.uint8:
+            img = np.clip(img, 0, 255).astype(np.uint8)
+        big = cv2.resize(img, (img.shape[1] * 4, img.shape[0] * 4), interpolation=cv2.INTER_NEAREST)
+        cv2.imwrite(str(out / "shown_to_gargamel.png"), big if big.ndim == 2 else cv2.cvtColor(big, cv2.COLOR_RGB2BGR))
+        report["shown_picture"] = "shown_to_gargamel.png"
+    scoring.write_map_png(out / "map.png", sim, true_traj, est_traj, confirmed)
+    (out / "tree.dot").write_text(py_trees.display.dot_tree(root).to_string())
+    tmp = out / "report.json.tmp"
+    tmp.write_text(json.dumps(report, indent=2))
+    tmp.replace(out / "report.json")
