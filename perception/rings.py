@@ -449,12 +449,15 @@ class RingDetector:
         p = self.params
         info = self.info
         z = prepare_depth(depth, max_depth=p.max_depth, min_depth=p.min_depth, median=p.median)
+        # the ring's surface and its depth come from the unfiltered depth: a median blends the
+        # two or three pixels of a far ring's tube with the wall behind it
+        raw = prepare_depth(depth, max_depth=p.max_depth, min_depth=p.min_depth, median=0)
         edges = near_edges(z, min_gap=p.min_gap, gap_sigmas=p.gap_sigmas)
         t_map = camera.map_from_optical(info, pose)
         cam_xy = (float(t_map[0, 3]), float(t_map[1, 3]))
         found = []
         for cand in hole_candidates(z, edges, min_pixels=p.min_hole_pixels):
-            det = self._measure(cand, z, edges, rgb, t_map)
+            det = self._measure(cand, z, raw, edges, rgb, t_map)
             if det is not None:
                 found.append(det)
         # one ring, one detection: of candidates within a hole radius of each other (in the map),
@@ -495,7 +498,7 @@ class RingDetector:
         mask = np.ones((h + 2, w + 2), np.uint8)
         mask[1:-1, 1:-1][allowed] = 0
         img = np.where(allowed, zz, 0.0).astype(np.float32)
-        diff = float(max(0.6 * p.min_gap, 2.0 * p.gap_sigmas * float(kinect_sigma(z_edge))))
+        diff = float(max(0.6 * p.min_gap, p.gap_sigmas * math.sqrt(2.0) * float(kinect_sigma(z_edge))))
         flags = 4 | cv2.FLOODFILL_MASK_ONLY | (2 << 8)
         # seed at several inner-edge pixels (a noisy pixel may be cut off from its neighbours)
         step = max(1, len(seeds) // 8)
@@ -505,7 +508,7 @@ class RingDetector:
         out = mask[1:-1, 1:-1] == 2
         return out if out.any() else None
 
-    def _measure(self, cand: HoleCandidate, z: np.ndarray, edges: np.ndarray, rgb, t_map):
+    def _measure(self, cand: HoleCandidate, z: np.ndarray, raw: np.ndarray, edges: np.ndarray, rgb, t_map):
         """Filters and measurements of one hole candidate; None where it is no ring."""
         p = self.params
         info = self.info
@@ -545,7 +548,7 @@ class RingDetector:
         rv = 0.5 * bh * outer + 2
         u0, u1 = max(0, int(math.floor(cu - ru))), min(W, int(math.ceil(cu + ru)) + 1)
         v0, v1 = max(0, int(math.floor(cv - rv))), min(H, int(math.ceil(cv + rv)) + 1)
-        zz = z[v0:v1, u0:u1].astype(np.float64)
+        zz = raw[v0:v1, u0:u1].astype(np.float64)
         hole_here = np.zeros(zz.shape, dtype=bool)
         hx0, hy0 = x - u0, y - v0
         sub = hole_full[y - y0:y - y0 + bh, x - x0:x - x0 + bw]

@@ -1,0 +1,242 @@
+"""Rings: synthetic rings drawn into depth images (known centres), flat pictures, filters, the
+histogram mask, pick poses on either side of thin walls, and rendered scenes against ground truth."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from navigation.grid import OccupancyGrid
+from perception import camera
+from perception.rings import (FreeSpace, RingDetector, RingParams, histogram_mask, pick_pose,
+                              right_side_heading)
+from perception.types import CameraInfo
+
+INFO = CameraInfo(320, 240, math.radians(60), 0.05, 12.0, 5.0, (0.10, 0.0, 0.35))
+R, TUBE = 0.07, 0.015
+
+
+def room_grid(wall_x: float = 3.0, thick: int = 2, res: float = 0.05) -> OccupancyGrid:
+    """Free space from x = -1 to wall_x (m), a wall `thick` cells thick beyond, y in [-2, 2]."""
+    cols = int(round((wall_x + 1.0) / res)) + thick
+    rows = int(round(4.0 / res))
+    data = np.zeros((rows, cols), np.int8)
+    data[:, -thick:] = 100
+    return OccupancyGrid(data, res, (-1.0, -2.0, 0.0))
+
+
+def draw_ring(wall_depth: float, centre_yz: tuple[float, float], *, standoff: float = 0.08, flat: bool = False,
+              rng=None, sigma: float = 0.0):
+    """Depth and RGB of a camera at the origin (base pose (0, 0, 0)) facing a wall at optical depth
+    `wall_depth`, with a ring (torus, plane parallel to the wall) `standoff` in front of it whose
+    centre is at map (y, z) = centre_yz. `flat`: the ring is only painted (a picture)."""
+    h, w = INFO.height, INFO.width
+    v, u = np.mgrid[0:h, 0:w].astype(float)
+    zr = wall_depth - standoff
+    # the ray through each pixel at the ring's plane: map y = -x_opt, z = 0.35 - y_opt
+    yy = -(u - INFO.cx) * zr / INFO.fx
+    zz = 0.35 - (v - INFO.cy) * zr / INFO.fy
+    rho = np.hypot(yy - centre_yz[0], zz - centre_yz[1])
+    on = np.abs(rho - R) < TUBE
+    depth = np.full((h, w), wall_depth, np.float64)
+    if not flat:
+        depth[on] = zr - np.sqrt(TUBE ** 2 - (rho[on] - R) ** 2)
+    if sigma and rng is not None:
+        depth = depth + sigma * rng.standard_normal(depth.shape)
+    rgb = np.full((h, w, 3), 170, np.uint8)
+    rgb[on] = (30, 160, 40)
+    centre_map = np.array([INFO.mount_xyz[0] + zr, centre_yz[0], centre_yz[1]])
+    return rgb, depth.astype(np.float32), centre_map
+
+
+def detector(grid=None, **kw):
+    return RingDetector(INFO, grid, RingParams(**kw), classifier=None) if kw else RingDetector(INFO, grid)
+
+
+@pytest.mark.parametrize("wall_depth,centre", [(0.8, (0.0, 0.4)), (1.5, (0.2, 0.45)), (2.3, (-0.3, 0.35))])
+def test_drawn_ring_is_found_at_its_centre(wall_depth, centre):
+    rng = np.random.default_rng(1)
+    rgb, depth, want = draw_ring(wall_depth, centre, rng=rng, sigma=0.0012 + 0.0019 * (wall_depth - 0.4) ** 2)
+    dets = detector().detect(rgb, depth, (0.0, 0.0, 0.0))
+    assert len(dets) == 1
+    d = dets[0]
+    assert np.linalg.norm(np.array(d.position) - want) < 0.01
+    assert d.colour_label == "green"
+    assert d.colour_rgb == pytest.approx((30, 160, 40), abs=3)
+    assert d.extra["hole_gap"] > 0.05
+
+
+def test_flat_ring_picture_is_rejected():
+    rgb, depth, _ = draw_ring(1.2, (0.0, 0.4), flat=True)
+    assert detector().detect(rgb, depth, (0.0, 0.0, 0.0)) == []
+
+
+def test_ring_below_the_height_limit_is_rejected():
+    rgb, depth, _ = draw_ring(1.0, (0.0, 0.35), rng=np.random.default_rng(0), sigma=0.002)
+    assert len(detector().detect(rgb, depth, (0.0, 0.0, 0.0))) == 1
+    assert detector(min_height=0.5).detect(rgb, depth, (0.0, 0.0, 0.0)) == []
+
+
+def test_far_ring_is_cut():
+    rgb, depth, _ = draw_ring(2.9, (0.0, 0.4))
+    assert detector().detect(rgb, depth, (0.0, 0.0, 0.0)) == []
+    assert len(detector(max_depth=3.5).detect(rgb, depth, (0.0, 0.0, 0.0))) == 1
+
+
+def test_wrong_sized_hole_is_rejected():
+    # a torus twice the size: its hole is far too big for a ring at that depth
+    global R
+    r0 = R
+    try:
+        R = 0.14
+        rgb, depth, _ = draw_ring(1.2, (0.0, 0.4))
+    finally:
+        R = r0
+    assert detector().detect(rgb, depth, (0.0, 0.0, 0.0)) == []
+
+
+def test_histogram_mask_keeps_the_fullest_bin_and_its_full_neighbours():
+    rng = np.random.default_rng(0)
+    ring = rng.uniform(1.00, 1.03, 300)
+    wall = rng.uniform(1.08, 1.10, 120)
+    vals = np.concatenate([ring, wall, [np.nan] * 5])
+    m = histogram_mask(vals, bins=20, keep=0.2, below=np.inf)
+    assert m[:300].mean() > 0.95 and not m[300:].any()
+    m2 = histogram_mask(vals, bins=20, keep=0.2, below=1.02)
+    assert not m2[:300][ring >= 1.02].any() and m2[:300][ring < 1.015].mean() > 0.9
+    with pytest.raises(ValueError):
+        RingParams(bins=8)
+
+
+def test_right_side_heading_puts_the_arm_toward_the_wall():
+    for ang in np.linspace(-math.pi, math.pi, 13):
+        n = (math.cos(ang), math.sin(ang))
+        yaw = right_side_heading(n)
+        right = (math.sin(yaw), -math.cos(yaw))
+        assert right[0] * n[0] + right[1] * n[1] == pytest.approx(-1.0, abs=1e-9)
+    assert right_side_heading((0.0, 1.0)) == pytest.approx(0.0)
+
+
+def thin_wall_grid(res=0.05):
+    """A 6 m x 4 m free area with a one-cell wall along x = 0 (cells 60), y from -2 to 2."""
+    data = np.zeros((80, 120), np.int8)
+    data[:, 60] = 100
+    data[0, :] = data[-1, :] = 100
+    data[:, 0] = data[:, -1] = 100
+    return OccupancyGrid(data, res, (-3.0, -2.0, 0.0))
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_pick_pose_on_a_thin_wall_is_on_the_side_the_ring_was_seen_from(side):
+    g = thin_wall_grid()
+    free = FreeSpace(g)
+    wall_face = 0.05 if side > 0 else 0.0  # the one-cell wall spans x in [0, 0.05]
+    ring = (wall_face + side * 0.08, 0.3)
+    cam = (ring[0] + side * 1.2, -0.2)
+    pose, info = pick_pose(ring, cam, (cam[0] - side * 0.1, cam[1]), g, free)
+    assert pose is not None, info
+    assert np.sign(pose[0] - wall_face) == side
+    assert abs(pose[0] - wall_face) == pytest.approx(0.42, abs=0.02)  # base centre to the wall surface
+    assert pose[1] == pytest.approx(ring[1], abs=1e-9)  # level with the ring along the wall
+    assert free.clearance(pose[0], pose[1]) >= 0.23
+    right = (math.sin(pose[2]), -math.cos(pose[2]))
+    assert right[0] * side == pytest.approx(-1.0, abs=1e-6)  # the right side faces the wall
+    # the ring centre is within the tine's reach (0.14 to 0.39 m right of the base centre)
+    to_ring = np.array(ring) - np.array(pose[:2])
+    assert 0.14 <= to_ring @ np.array(right) <= 0.39
+
+
+def test_pick_pose_lacking_clearance_moves_within_reach_or_gives_none():
+    # a corridor 0.6 m wide: 0.42 m from one wall leaves 0.18 m to the other
+    data = np.zeros((40, 80), np.int8)
+    data[:, :2] = 100
+    data[:, 14:] = 100  # free x from 0.1 to 0.7
+    g = OccupancyGrid(data, 0.05, (0.0, 0.0, 0.0))
+    free = FreeSpace(g)
+    pose, info = pick_pose((0.18, 1.0), (0.6, 0.9), (0.4, 0.9), g, free)
+    if pose is not None:
+        assert free.clearance(pose[0], pose[1]) >= 0.23
+        assert 0.22 <= pose[0] - 0.1 <= 0.47
+    else:
+        assert "clearance" in info["reason"]
+    # 0.45 m wide: no pose at all
+    data2 = data.copy()
+    data2[:, 11:] = 100
+    g2 = OccupancyGrid(data2, 0.05, (0.0, 0.0, 0.0))
+    pose2, info2 = pick_pose((0.18, 1.0), (0.45, 0.9), (0.4, 0.9), g2, FreeSpace(g2))
+    assert pose2 is None and info2["reason"]
+
+
+def test_detections_get_pick_poses_from_the_map():
+    grid = room_grid(wall_x=0.1 + 1.5)  # the wall surface at optical depth 1.5
+    rgb, depth, want = draw_ring(1.5, (0.1, 0.4), rng=np.random.default_rng(3), sigma=0.004)
+    (d,) = RingDetector(INFO, grid).detect(rgb, depth, (0.0, 0.0, 0.0))
+    ax, ay, ayaw = d.approach
+    assert ax == pytest.approx(1.6 - 0.42, abs=0.02)
+    assert ay == pytest.approx(want[1], abs=0.01)
+    assert ayaw == pytest.approx(math.pi / 2, abs=0.05)  # facing +y: the right side toward +x
+
+
+# ----------------------------------------------------------------------------- rendered scenes
+def _place(sim, x, y, yaw):
+    from sim._bullet import pb
+
+    r = sim.robot
+    pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, yaw)),
+                                       physicsClientId=sim.client)
+    pb.resetBaseVelocity(r._body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
+
+
+def _frame(sim):
+    r = sim.robot
+    sim.step(0.05)
+    r.read_images()
+    r.set_camera_rate(5.0)
+    sim.step(0.1)
+    r.set_camera_rate(0.0)
+    ims = r.read_images()
+    return [i for i in ims if i.data.ndim == 3][0], [i for i in ims if i.data.ndim == 2][0]
+
+
+@pytest.fixture(scope="module")
+def box(tmp_path_factory):
+    from simworlds import box_world
+
+    return box_world(tmp_path_factory.mktemp("rings"))
+
+
+def test_rendered_ring_is_localized_within_3cm_and_poster_rejected(box):
+    from sim.simulator import Simulation
+
+    with Simulation(box, seed=0, noise="default") as sim:
+        det = RingDetector(sim.robot.camera_info(), box.grid)
+        free = FreeSpace(box.grid)
+        ring = sim.truth.rings()[0]
+        truth = np.array(ring["position"])
+        normal = np.array(ring["normal"])
+        errs = []
+        # distance (m) and viewing angle off the ring's axis (rad)
+        for dist, ang in [(0.6, 0.0), (1.0, 0.5), (1.5, -0.5), (2.0, 0.3), (2.4, 0.0), (1.2, 0.9), (1.7, 0.8)]:
+            x, y = truth[0] + dist * math.sin(ang), truth[1] + dist * math.cos(ang)
+            _place(sim, x, y, math.atan2(truth[1] - y, truth[0] - x))
+            rgb, depth = _frame(sim)
+            pose = sim.truth.robot_pose()
+            dets = det.detect(rgb.data, depth.data, pose)
+            assert len(dets) == 1, (dist, ang)
+            d = dets[0]
+            errs.append(np.linalg.norm(np.array(d.position) - truth))
+            assert d.colour_label == "green", (dist, ang, d.colour_rgb, d.extra)
+            ax, ay, ayaw = d.approach
+            assert (np.array([ax, ay]) - truth[:2]) @ normal > 0.3  # on the free side
+            assert free.clearance(ax, ay) >= 0.18 + 0.05
+            assert (math.sin(ayaw) * normal[0] - math.cos(ayaw) * normal[1]) == pytest.approx(-1.0, abs=0.02)
+        assert max(errs) <= 0.03
+        assert np.median(errs) <= 0.01
+
+        poster = np.array(sim.truth.posters()[0]["position"])  # ring:red on the north wall
+        for dist, dx in [(0.8, 0.0), (1.5, 0.3), (2.2, -0.4)]:
+            _place(sim, poster[0] + dx, poster[1] - dist, math.atan2(dist, -dx))
+            rgb, depth = _frame(sim)
+            assert det.detect(rgb.data, depth.data, sim.truth.robot_pose()) == []
