@@ -103,6 +103,7 @@ class Approach(py_trees.behaviour.Behaviour):
                 self._error = f"{type(exc).__name__}: {exc}"
                 return
         self.replans += 1
+        self._cm_version = self.services.costmap_version
         params = PurePursuitParams(goal_xy_tolerance=self.params.coarse_xy_tolerance,
                                    goal_yaw_tolerance=self.params.coarse_yaw_tolerance,
                                    use_goal_heading=True)
@@ -135,6 +136,15 @@ class Approach(py_trees.behaviour.Behaviour):
             self._plan()
             if self._error is not None:
                 return self.update()
+        if self._stage == "follow" and self.services.costmap(now) is not None \
+                and self.services.costmap_version != self._cm_version:
+            self._cm_version = self.services.costmap_version
+            ahead = self.path.poses[self._ctrl._idx:]
+            if self.services.path_blocked(ahead[1:], now):  # a new obstacle on the way: replan now
+                self.bb.get(keys.EVENTS).append((now, f"{self.name}: obstacle on the path, replanning"))
+                self._plan()
+                if self._error is not None:
+                    return self.update()
         if self.mode == "fine" and self._stage == "follow":
             if math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]) <= self.params.fine_switch:
                 self._ctrl = FinalPose(self.goal)

@@ -75,6 +75,7 @@ class RobotServices:
         self._dirty = False
         self._costmap: Costmap | None = None
         self._costmap_time = -math.inf
+        self.costmap_version = 0  # bumped at every rebuild
         self._planners: dict = {}
         self._static_dist = None
         self.map_from_odom = (0.0, 0.0, 0.0)
@@ -100,6 +101,7 @@ class RobotServices:
             self._costmap = inflate(grid, params=self.params.inflation)
             self._costmap_time = now if now is not None else 0.0
             self._dirty = False
+            self.costmap_version += 1
             self._planners = {}
         return self._costmap
 
@@ -109,6 +111,18 @@ class RobotServices:
             self._planners[kind] = (GridPlanner(cm) if kind == "grid"
                                     else LatticePlanner(cm, params=self.params.lattice))
         return self._planners[kind]
+
+    def path_blocked(self, poses, now: float | None = None) -> bool:
+        """True when any of the path poses lies on an inscribed or lethal cell of the current costmap."""
+        from navigation.costmap import INSCRIBED
+
+        cm = self.costmap(now)
+        if len(poses) == 0:
+            return False
+        p = np.asarray(poses, dtype=float)
+        r, c = self.grid.world_to_cell(p[:, 0], p[:, 1])
+        ok = self.grid.in_bounds(r, c)
+        return bool((~ok).any() or (cm.cost[r[ok], c[ok]] >= INSCRIBED).any())
 
     def clearance(self, x: float, y: float) -> float:
         """Distance (m) from a point to the nearest obstacle of the current costmap."""

@@ -1,0 +1,135 @@
+"""``mission run`` and ``mission tree``."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def add_run_parser(sub) -> None:
+    r = sub.add_parser("run", help="run a full mission in the simulator",
+                       description="Run the mission (Gargamel's matchmaker) on a world: localize, explore, talk, toss "
+                                   "the coin, pick the ring, propose. Exit 0 on success, 1 on mission failure, 2 on bad input.")
+    r.add_argument("--world", default="default", help="world YAML file, or 'default' (the bundled world)")
+    r.add_argument("--seed", type=int, default=0, help="random seed (sensor noise, filter) (default 0)")
+    r.add_argument("--noise", choices=("none", "default", "harsh"), default="default", help="sensor noise profile")
+    r.add_argument("--gui", action="store_true", help="open a pybullet window (needs a display)")
+    r.add_argument("--report", metavar="DIR", help="write report.json, map.png, tree.dot and the face shown to Gargamel here")
+    r.add_argument("--quiet", action="store_true", help="no status line, no summary table")
+    r.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+    r.set_defaults(func=cmd_run)
+
+    t = sub.add_parser("tree", help="render the mission tree (no simulator needed)",
+                       description="Render the behaviour tree of the mission. dot and ascii always work; svg and png "
+                                   "need graphviz's `dot` program.")
+    t.add_argument("--format", choices=("dot", "svg", "png", "ascii"), default="ascii", help="output format (default ascii)")
+    t.add_argument("-o", "--output", help="output file (default: stdout for dot and ascii)")
+    t.set_defaults(func=cmd_tree)
+
+
+def cmd_tree(args) -> int:
+    import py_trees
+
+    from mission.cli import InputError
+    from mission.tree import create_root, init_blackboard
+
+    out = Path(args.output) if args.output else None
+    if out is not None and not out.parent.exists():
+        raise InputError(f"-o {args.output}: directory {out.parent} does not exist")
+    if args.format in ("svg", "png"):
+        if out is None:
+            raise InputError(f"--format {args.format}: needs -o FILE")
+        if shutil.which("dot") is None:
+            raise InputError(f"--format {args.format}: graphviz's `dot` is not installed "
+                             "(apt-get install graphviz); --format dot or ascii work without it")
+    init_blackboard()
+    root = create_root()
+    if args.format == "ascii":
+        text = py_trees.display.ascii_tree(root)
+    else:
+        text = py_trees.display.dot_tree(root).to_string()
+    if args.format in ("svg", "png"):
+        res = subprocess.run(["dot", f"-T{args.format}", "-o", str(out)], input=text.encode(), capture_output=True)
+        if res.returncode != 0:
+            print(f"mission: error: dot failed: {res.stderr.decode().strip().splitlines()[-1:]}", file=sys.stderr)
+            return EXIT_FAILURE
+        print(f"wrote {out}")
+        return EXIT_OK
+    if out is None:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+    else:
+        out.write_text(text)
+        print(f"wrote {out}")
+    return EXIT_OK
+
+
+def cmd_run(args) -> int:
+    from mission.cli import InputError, _has_display, load_world_arg
+    from mission.run import run_mission
+
+    if args.gui and not _has_display():
+        raise InputError("--gui: no display to open a window on (DISPLAY is not set); run without --gui")
+    if args.report:
+        rd = Path(args.report)
+        if rd.exists() and not rd.is_dir():
+            raise InputError(f"--report {args.report}: exists and is not a directory")
+    world = load_world_arg(args.world)
+    live = None
+    progress = None
+    if not args.quiet and not args.json:
+        from rich.console import Console
+
+        console = Console(stderr=True)
+        state = {"last": -1.0}
+
+        def progress(s):
+            if s["sim_time"] - state["last"] < 1.0 and s["outcome"] is None:
+                return
+            state["last"] = s["sim_time"]
+            c = s["confirmed"]
+            line = (f"t={s['sim_time']:6.1f} s  {s['phase']:<22.22}  faces {c['faces']}  rings {c['rings']}  "
+                    f"wells {c['cylinders']}")
+            if console.is_terminal:
+                console.print(line, end="\r", highlight=False, soft_wrap=True)
+            elif int(s["sim_time"]) % 30 == 0:
+                console.print(line, highlight=False)
+    report = run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui,
+                         report_dir=Path(args.report) if args.report else None, progress=progress)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    elif not args.quiet:
+        _summary(report)
+    return EXIT_OK if report["success"] else EXIT_FAILURE
+
+
+def _summary(report: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    console.print()
+    ok = report["success"]
+    console.print(f"[bold {'green' if ok else 'red'}]{'SUCCESS' if ok else 'FAILURE'}[/]: {report['reason']}")
+    t = Table(show_header=False, box=None)
+    st = report["story"]
+    rows = [("world", report["world"]), ("sim time", f"{report['sim_time_s']:.1f} s of {report['time_budget_s']:.0f} s"),
+            ("wall time", f"{report['wall_time_s']:.1f} s (real-time factor {report['real_time_factor']})"),
+            ("distance", f"{report['distance_m']:.1f} m, {report['collisions']} collisions"),
+            ("woman", f"{st['woman']} (favourite colour {st['favourite_colour']})"),
+            ("coin in her well", str(st["coin_in_well"])), ("ring held", str(st["ring_held_colour"])),
+            ("her answer", str(st["final_answer"]))]
+    for k, v in rows:
+        t.add_row(k, v)
+    console.print(t)
+    p = Table("objects", "true", "confirmed", "matched", "false", "missed", "median err (m)", "label acc")
+    for kind, e in report["perception"].items():
+        acc = e.get("identity_accuracy", e.get("colour_accuracy"))
+        p.add_row(kind, str(e["true"]), str(e["confirmed"]), str(e["matched"]), str(e["false"]), str(e["missed"]),
+                  "-" if e["position_error_median_m"] is None else f"{e['position_error_median_m']:.3f}",
+                  "-" if acc is None else f"{acc:.0%}")
+    console.print(p)
