@@ -25,6 +25,12 @@ larger (admissible); and (b) the obstacle heuristic of Nav2 Smac: a 16-connected
 the costmap from the goal cell with the same weights, times ``obstacle_heuristic_weight``. Like
 Smac's it is not strictly admissible, so paths may cost slightly more than the optimum (the
 benchmark measures how much against a textbook A* with the admissible heuristic alone).
+
+The Dijkstra (:class:`Dijkstra16`) is exact but bucketed (a ring of buckets one least move cost
+wide, O(1) queue operations) and lazy, as Smac's is: it settles cells up to the start before the
+search, then further only when the search asks for a cell not yet settled. Values are identical
+to a full binary-heap Dijkstra; ``path.info['heuristic_time_s']`` is the time up to the start
+(later settling is inside the search time) and ``heuristic_cells`` the cells settled in all.
 """
 
 from __future__ import annotations
@@ -173,68 +179,185 @@ def heading_tables(prims: Primitives, goal_yaw: float, yaw_tolerance: float) -> 
     return ok, steps * min_turn_cost(prims)
 
 
+PAD = 2  # border of untraversable cells around the padded weight grid (a 16-connected move reaches 2)
+
+
+def padded_weights(w: np.ndarray, rows: int, cols: int) -> np.ndarray:
+    """The flat per-cell weights ``w`` (rows * cols) with a border of ``PAD`` inf cells.
+
+    Cell ``(r, c)`` is at ``(r + PAD) * (cols + 2 PAD) + c + PAD``; the border lets the
+    Dijkstra skip bounds checks.
+    """
+    wp = np.full((rows + 2 * PAD, cols + 2 * PAD), np.inf)
+    wp[PAD:-PAD, PAD:-PAD] = np.asarray(w, dtype=np.float64).reshape(rows, cols)
+    return wp.ravel()
+
+
 @numba.njit(cache=True)
+def _moves16(colsp):
+    """The 16 moves on the padded grid: flat offset, length, and the two cells the segment crosses."""
+    dr = np.array([0, 0, 1, -1, 1, 1, -1, -1, 1, 1, -1, -1, 2, 2, -2, -2])
+    dc = np.array([1, -1, 0, 0, 1, -1, 1, -1, 2, -2, 2, -2, 1, -1, 1, -1])
+    off = np.empty(16, dtype=np.int64)
+    ln = np.empty(16)
+    x1 = np.zeros(16, dtype=np.int64)  # crossed cells (offsets; 0 = the cell itself)
+    x2 = np.zeros(16, dtype=np.int64)
+    for k in range(16):
+        a, b = dr[k], dc[k]
+        off[k] = a * colsp + b
+        ln[k] = math.hypot(a, b)
+        sr = 1 if a > 0 else -1
+        sc = 1 if b > 0 else -1
+        if abs(a) == 1 and abs(b) == 1:
+            x1[k] = b
+            x2[k] = a * colsp
+        elif abs(a) == 1 and abs(b) == 2:
+            x1[k] = sc
+            x2[k] = a * colsp + sc
+        elif abs(a) == 2 and abs(b) == 1:
+            x1[k] = sr * colsp
+            x2[k] = sr * colsp + b
+    return off, ln, x1, x2
+
+
+class Dijkstra16:
+    """A resumable, exact 16-connected Dijkstra from one goal cell on padded weights.
+
+    The queue is a ring of buckets of width ``delta``, the least cost of any move (the least
+    finite weight, a move being at least one pixel long). Cells of the lowest non-empty bucket
+    cannot improve one another (a move adds at least ``delta``), so they are all final and may
+    be settled in any order: the distances are exactly those of a binary-heap Dijkstra, with
+    O(1) queue operations (each cell sits in one doubly linked bucket list; a decrease-key
+    moves it). Settling stops as soon as a requested cell is final (:meth:`settle`), so a
+    search can ask only for what it needs; a settled cell's value never changes afterwards.
+
+    Attributes: ``dist`` (flat padded, pixels, inf until reached), ``flag`` (0 unseen,
+    1 queued, 2 settled) and ``state`` (current bucket, queued count, bucket width, ring size)
+    are numpy arrays the compiled searches advance in place.
+    """
+
+    def __init__(self, wp: np.ndarray, colsp: int, goal: int, *, wmin: float, wmax: float) -> None:
+        if not wmin > 0:
+            raise ValueError(f"cell weights must be > 0 (least {wmin!r})")
+        n = wp.shape[0]
+        self.wp, self.colsp = wp, colsp
+        self.dist = np.full(n, np.inf)
+        self.flag = np.zeros(n, dtype=np.uint8)
+        self.nxt = np.empty(n, dtype=np.int32)
+        self.prv = np.empty(n, dtype=np.int32)
+        delta = float(wmin)
+        nb = int(math.sqrt(5.0) * wmax / delta) + 3  # a move spans fewer buckets than the ring holds
+        self.head = np.full(nb, -1, dtype=np.int64)
+        self.fstate = np.array([delta])
+        self.state = np.zeros(2, dtype=np.int64)  # current bucket, queued count
+        if np.isfinite(wp[goal]):
+            _dij_push(self.head, self.nxt, self.prv, goal, 0)
+            self.dist[goal] = 0.0
+            self.flag[goal] = 1
+            self.state[1] = 1
+
+    @property
+    def args(self) -> tuple:
+        """The arrays :func:`dijkstra16_settle` takes, in order (after ``target``)."""
+        return (self.wp, self.colsp, self.dist, self.flag, self.nxt, self.prv, self.head, self.state, self.fstate)
+
+    def settle(self, target: int) -> float:
+        """Settle padded cell ``target`` (``< 0``: every reachable cell); returns its cost-to-go."""
+        dijkstra16_settle(target, *self.args)
+        return float(self.dist[target]) if target >= 0 else 0.0
+
+
+@numba.njit(cache=True)
+def _dij_push(head, nxt, prv, j, b):
+    s = b % head.shape[0]
+    h = head[s]
+    nxt[j] = h
+    prv[j] = -1
+    if h >= 0:
+        prv[h] = j
+    head[s] = j
+
+
+@numba.njit(cache=True)
+def dijkstra16_settle(target, wp, colsp, dist, flag, nxt, prv, head, state, fstate):
+    """Advance a :class:`Dijkstra16` until padded cell ``target`` is settled (``< 0``: to the end).
+
+    A move costs its length times the mean weight of its two end cells and needs its end cell
+    and the cells its segment crosses finite.
+    """
+    off, ln, x1, x2 = _moves16(colsp)
+    for k in range(16):
+        ln[k] *= 0.5
+    nb = head.shape[0]
+    inv = 1.0 / fstate[0]
+    cur = state[0]
+    live = state[1]
+    while live > 0:
+        if target >= 0 and flag[target] == 2:
+            break
+        s = cur % nb
+        i = head[s]
+        if i < 0:
+            cur += 1
+            continue
+        j0 = nxt[i]
+        head[s] = j0
+        if j0 >= 0:
+            prv[j0] = -1
+        live -= 1
+        flag[i] = 2
+        d = dist[i]
+        wi = wp[i]
+        for k in range(16):
+            j = i + off[k]
+            fj = flag[j]
+            if fj == 2:
+                continue
+            wj = wp[j]
+            if wj == np.inf or wp[i + x1[k]] == np.inf or wp[i + x2[k]] == np.inf:
+                continue
+            nd = d + ln[k] * (wi + wj)
+            if fj == 0:
+                flag[j] = 1
+                dist[j] = nd
+                _dij_push(head, nxt, prv, j, int(nd * inv))
+                live += 1
+            elif nd < dist[j]:
+                ob = int(dist[j] * inv)
+                b = int(nd * inv)
+                dist[j] = nd
+                if b != ob:
+                    p = prv[j]
+                    q = nxt[j]
+                    if p >= 0:
+                        nxt[p] = q
+                    else:
+                        head[ob % nb] = q
+                    if q >= 0:
+                        prv[q] = p
+                    _dij_push(head, nxt, prv, j, b)
+    state[0] = cur
+    state[1] = live
+
+
 def dijkstra16(w, rows, cols, goal):
     """Cost-to-go (pixels) from every cell to cell ``goal``, 16-connected; inf where unreachable.
 
-    ``w`` is the flat per-cell weight (inf on untraversable cells); a move costs its length
-    times the mean weight of its two end cells and needs the cells its segment crosses free.
+    ``w`` is the flat per-cell weight (inf on untraversable cells), ``goal`` a flat cell index
+    ``row * cols + col``; returns a flat (rows * cols) array. A move costs its length times the
+    mean weight of its two end cells and needs the cells its segment crosses free.
     """
-    n = rows * cols
-    dist = np.full(n, np.inf)
-    done = np.zeros(n, dtype=np.uint8)
-    keys = np.empty(4096, dtype=np.float64)
-    vals = np.empty(4096, dtype=np.int64)
-    # (dr, dc) and the cells the centre-to-centre segment crosses (two per move; repeated if one)
-    dr = np.array([0, 0, 1, -1, 1, 1, -1, -1, 1, 1, -1, -1, 2, 2, -2, -2])
-    dc = np.array([1, -1, 0, 0, 1, -1, 1, -1, 2, -2, 2, -2, 1, -1, 1, -1])
-    ln = np.empty(16)
-    for k in range(16):
-        ln[k] = math.hypot(dr[k], dc[k])
-    if not np.isfinite(w[goal]):
-        return dist
-    dist[goal] = 0.0
-    size = _core.heap_push(keys, vals, 0, 0.0, goal)
-    while size > 0:
-        d, i, size = _core.heap_pop(keys, vals, size)
-        if done[i]:
-            continue
-        done[i] = 1
-        r = i // cols
-        c = i % cols
-        wi = w[i]
-        for k in range(16):
-            nr = r + dr[k]
-            nc = c + dc[k]
-            if nr < 0 or nc < 0 or nr >= rows or nc >= cols:
-                continue
-            j = nr * cols + nc
-            if done[j] or not np.isfinite(w[j]):
-                continue
-            a = abs(dr[k])
-            b = abs(dc[k])
-            sr = 1 if dr[k] > 0 else -1
-            sc = 1 if dc[k] > 0 else -1
-            if a == 1 and b == 1:
-                if not np.isfinite(w[r * cols + nc]) or not np.isfinite(w[nr * cols + c]):
-                    continue
-            elif a == 1 and b == 2:
-                if not np.isfinite(w[r * cols + c + sc]) or not np.isfinite(w[nr * cols + c + sc]):
-                    continue
-            elif a == 2 and b == 1:
-                if not np.isfinite(w[(r + sr) * cols + c]) or not np.isfinite(w[(r + sr) * cols + nc]):
-                    continue
-            nd = d + ln[k] * 0.5 * (wi + w[j])
-            if nd < dist[j]:
-                dist[j] = nd
-                if size == keys.shape[0]:
-                    keys, vals = _core.heap_grow(keys, vals)
-                size = _core.heap_push(keys, vals, size, nd, j)
-    return dist
+    colsp = cols + 2 * PAD
+    wp = padded_weights(w, rows, cols)
+    fin = w[np.isfinite(w)]
+    gp = (goal // cols + PAD) * colsp + goal % cols + PAD
+    dij = Dijkstra16(wp, colsp, gp, wmin=fin.min() if fin.size else 1.0, wmax=fin.max() if fin.size else 1.0)
+    dij.settle(-1)
+    return dij.dist.reshape(rows + 2 * PAD, colsp)[PAD:-PAD, PAD:-PAD].ravel().copy()
 
 
 @numba.njit(cache=True)
-def _lattice_search(w, trav, rows, cols, h2d, use_h2d, su, sv, gu, gv, gyaw, yaw0, n,
+def _lattice_search(w, trav, rows, cols, dwp, dcolsp, ddist, dflag, dnxt, dprv, dhead, dstate, dfstate, use_h2d, su, sv, gu, gv, gyaw, yaw0, n,
                     du, dv, mu, mv, dk, pcost, moves, tol_xy, kgoal_ok, turns, h2d_weight,
                     max_exp, time_budget):
     t_start = _core.clock()
@@ -301,10 +424,14 @@ def _lattice_search(w, trav, rows, cols, h2d, use_h2d, su, sv, gu, gv, gyaw, yaw
                     mcv = int(math.floor(y + mv[k, p]))
                     if mcu < 0 or mcv < 0 or mcu >= cols or mcv >= rows or trav[(rows - 1 - mcv) * cols + mcu] == 0:
                         continue
-                cell2 = (rows - 1 - int(math.floor(y2))) * cols + int(math.floor(x2))
+                r2 = rows - 1 - int(math.floor(y2))
+                c2 = int(math.floor(x2))
+                cell2 = r2 * cols + c2
             else:
                 x2 = x
                 y2 = y
+                r2 = rows - 1 - int(math.floor(y))
+                c2 = int(math.floor(x))
                 cell2 = cell
             b2 = cell2 * n + k2
             if flag[b2] == 2:
@@ -312,7 +439,10 @@ def _lattice_search(w, trav, rows, cols, h2d, use_h2d, su, sv, gu, gv, gyaw, yaw
             g2 = gi + pcost[p] * w[cell2]
             if flag[b2] == 1 and g2 >= best[b2]:
                 continue
-            hd = h2d[cell2]
+            pc = (r2 + PAD) * dcolsp + c2 + PAD  # the obstacle heuristic, settled on demand
+            if dflag[pc] != 2:
+                dijkstra16_settle(pc, dwp, dcolsp, ddist, dflag, dnxt, dprv, dhead, dstate, dfstate)
+            hd = ddist[pc]
             if not np.isfinite(hd):
                 continue
             flag[b2] = 1
@@ -388,6 +518,21 @@ class LatticePlanner:
         self.params = params
         self._w = cell_weights(costmap.cost, params.cost_penalty)
         self._trav = np.ascontiguousarray((costmap.cost < INSCRIBED).ravel().astype(np.uint8))
+        rows, cols = costmap.grid.shape
+        self._colsp = cols + 2 * PAD
+        self._wp = padded_weights(self._w, rows, cols)
+        fin = self._w[np.isfinite(self._w)]
+        self._wrange = (float(fin.min()), float(fin.max())) if fin.size else (1.0, 1.0)
+
+    def _dijkstra(self, goal_cell: int) -> Dijkstra16:
+        """A fresh obstacle-heuristic Dijkstra from flat cell ``goal_cell`` (nothing settled)."""
+        cols = self.costmap.grid.cols
+        gp = (goal_cell // cols + PAD) * self._colsp + goal_cell % cols + PAD
+        return Dijkstra16(self._wp, self._colsp, gp, wmin=self._wrange[0], wmax=self._wrange[1])
+
+    def _padded(self, cell: int) -> int:
+        cols = self.costmap.grid.cols
+        return (cell // cols + PAD) * self._colsp + cell % cols + PAD
 
     def _pixel_of(self, pose: Pose, error) -> tuple[float, float, int]:
         grid = self.costmap.grid
@@ -404,7 +549,9 @@ class LatticePlanner:
         """The obstacle heuristic: cost-to-go to the goal's cell, pixels, as a (rows, cols) array."""
         u, v, g = self._pixel_of(goal, GoalOccupied)
         rows, cols = self.costmap.grid.shape
-        return dijkstra16(self._w, rows, cols, g).reshape(rows, cols)
+        dij = self._dijkstra(g)
+        dij.settle(-1)
+        return dij.dist.reshape(rows + 2 * PAD, self._colsp)[PAD:-PAD, PAD:-PAD].copy()
 
     def plan(self, start: Pose, goal: Pose) -> Path:
         """Plan from ``start`` to ``goal`` (map frame ``(x, y, yaw)``, metres, radians).
@@ -424,13 +571,14 @@ class LatticePlanner:
         yaw0 = wrap_angle(start[2] - oyaw)
         gyaw = wrap_angle(goal[2] - oyaw)
         prims = make_primitives(yaw0, params=prm)
-        h2d = dijkstra16(self._w, rows, cols, g_cell)
+        dij = self._dijkstra(g_cell)  # settled lazily: up to the start now, the rest as the search asks
+        h_start = dij.settle(self._padded(s_cell))
         t_h = time.perf_counter() - t0
-        if not np.isfinite(h2d[s_cell]):
+        if not np.isfinite(h_start):
             raise NoPathFound(f"no path from ({start[0]:.3f}, {start[1]:.3f}) to ({goal[0]:.3f}, {goal[1]:.3f}): "
                               "the goal is not connected to the start in the costmap")
         status, us, vs, ks, ps, expansions, cost_px = _lattice_search(
-            self._w, self._trav, rows, cols, h2d, prm.obstacle_heuristic, su, sv, gu, gv, gyaw, yaw0, prims.n,
+            self._w, self._trav, rows, cols, *dij.args, prm.obstacle_heuristic, su, sv, gu, gv, gyaw, yaw0, prims.n,
             prims.du, prims.dv, prims.mu, prims.mv, prims.dk, prims.cost, prims.moves,
             prm.goal_tolerance_xy / res, *heading_tables(prims, gyaw, prm.yaw_tolerance),
             prm.obstacle_heuristic_weight,
@@ -447,7 +595,8 @@ class LatticePlanner:
         last = poses[-1]
         return Path(poses=poses, cost=float(cost_px * res), expansions=int(expansions),
                     planning_time_s=time.perf_counter() - t0, planner=self.name,
-                    info={"heuristic_time_s": t_h, "headings": prm.headings,
+                    info={"heuristic_time_s": t_h, "heuristic_cells": int(np.count_nonzero(dij.flag == 2)),
+                          "headings": prm.headings,
                           "primitives": "".join(prims.names[p][0] if p < 3 else ("+" if prims.names[p] == "CCW" else "-")
                                                 for p in ps[1:]),
                           "goal_error_xy_m": float(math.hypot(last[0] - goal[0], last[1] - goal[1])),

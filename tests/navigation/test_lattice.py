@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from navigation import baselines
+from navigation import baselines, lattice
 from navigation.costmap import inflate
 from navigation.errors import GoalOccupied, NoPathFound, PlanningTimedOut, StartOccupied
 from navigation.grid import OCCUPIED, OccupancyGrid
@@ -113,3 +113,58 @@ def test_close_to_the_textbook_baseline_and_networkx_agrees_with_it():
     assert ours.cost <= tb["cost"] * 1.02
     assert nxr["cost"] <= tb["cost"] * 1.02 and tb["cost"] <= nxr["cost"] * 1.02
     assert ours.expansions < tb["expansions"]
+
+
+def _scipy_dijkstra16(w, rows, cols, goal):
+    """Independent reference: the same 16-connected move set as a sparse graph, scipy's Dijkstra."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    W = w.reshape(rows, cols)
+    free = np.isfinite(W)
+    src, dst, cost = [], [], []
+    for dr, dc in [(0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (1, -2), (2, 1), (2, -1)]:
+        for r in range(rows):
+            for c in range(cols):
+                r2, c2 = r + dr, c + dc
+                if not (0 <= r2 < rows and 0 <= c2 < cols) or not (free[r, c] and free[r2, c2]):
+                    continue
+                sr, sc = np.sign(dr), np.sign(dc)
+                if abs(dr) == 1 and abs(dc) == 1:
+                    crossed = [(r, c2), (r2, c)]
+                elif abs(dc) == 2:
+                    crossed = [(r, c + sc), (r2, c + sc)]
+                elif abs(dr) == 2:
+                    crossed = [(r + sr, c), (r + sr, c2)]
+                else:
+                    crossed = []
+                if all(free[p] for p in crossed):
+                    cst = math.hypot(dr, dc) * 0.5 * (W[r, c] + W[r2, c2])
+                    src += [r * cols + c, r2 * cols + c2]
+                    dst += [r2 * cols + c2, r * cols + c]
+                    cost += [cst, cst]
+    g = coo_matrix((cost, (src, dst)), shape=(rows * cols, rows * cols)).tocsr()
+    return dijkstra(g, indices=goal)
+
+
+def test_obstacle_heuristic_equals_an_independent_dijkstra_and_lazy_settling_changes_nothing():
+    rng = np.random.default_rng(3)
+    data = np.where(rng.random((40, 50)) < 0.006, OCCUPIED, 0).astype(np.int8)
+    data[0, :] = data[-1, :] = data[:, 0] = data[:, -1] = OCCUPIED
+    cm = inflate(OccupancyGrid(data=data, resolution=RES))
+    planner = LatticePlanner(cm)
+    rows, cols = cm.grid.shape
+    free = np.flatnonzero(np.isfinite(planner._w))
+    goal = int(free[len(free) // 2])
+    ref = _scipy_dijkstra16(planner._w, rows, cols, goal)
+    ours = lattice.dijkstra16(planner._w, rows, cols, goal)
+    assert (np.isfinite(ours) == np.isfinite(ref)).all() and np.isfinite(ours).sum() > 200
+    np.testing.assert_allclose(ours[np.isfinite(ref)], ref[np.isfinite(ref)], rtol=1e-12)
+    # settling only up to one cell: every value settled so far is already the final one
+    dij = planner._dijkstra(goal)
+    target = int(free[np.argsort(ref[free])[len(free) // 3]])
+    dij.settle(planner._padded(target))
+    part = dij.dist.reshape(rows + 4, cols + 4)[2:-2, 2:-2].ravel()
+    settled = dij.flag.reshape(rows + 4, cols + 4)[2:-2, 2:-2].ravel() == 2
+    assert settled[target] and 0 < settled.sum() < np.isfinite(ref).sum()
+    np.testing.assert_array_equal(part[settled], ours[settled])
