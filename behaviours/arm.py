@@ -170,7 +170,10 @@ class PickRing(_ArmSequence):
         right, fwd = right_offset(pose, target)
         ext = right + p.ring_past - TIP_REACH
         lim = self.robot.arm.limits()
-        if not (lim["arm_extend"][0] <= ext <= lim["arm_extend"][1]) or abs(fwd) > 0.03:
+        lo, hi = lim["arm_extend"]
+        if hi < ext <= hi + p.ring_past / 2:  # a little far: the tine still passes the ring's plane
+            ext = hi
+        if not (lo <= ext <= hi) or abs(fwd) > 0.03:
             self.feedback_message = f"ring out of reach: {right:.2f} m right, {fwd:.2f} m ahead"
             return None
         z = target[2]

@@ -13,6 +13,9 @@ LOCALIZED = "/robot/localized"  #: bool, the filter converged after the localiza
 FACES = "/world/faces"  #: list of confirmed face TrackedObjects. [w] Sense
 RINGS = "/world/rings"  #: list of confirmed ring TrackedObjects. [w] Sense
 CYLINDERS = "/world/cylinders"  #: list of confirmed cylinder TrackedObjects. [w] Sense
+SIGHTINGS = "/world/sightings"  #: list of unconfirmed TrackedObjects seen at least once. [w] Sense
+CHECKED = "/world/checked"  #: set of track ids already looked at closely. [w] look-closer job
+LOOK_TARGET = "/world/look_target"  #: the sighting being looked at closely, or None. [w] look-closer job
 EXPLORED = "/world/explored"  #: bool, every exploration point visited. [w] Wander
 EXPLORE_INDEX = "/explore/index"  #: int, next exploration point (Wander resumes here). [w] Wander
 EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit. [w] Wander
@@ -29,12 +32,12 @@ ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propos
 OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [w] story, budget
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 
-ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, PREFS, WOMAN,
+ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, SIGHTINGS, CHECKED, LOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, PREFS, WOMAN,
        REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, EVENTS)
 
 
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
-            CYLINDERS: [], EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, PREFS: None, WOMAN: None, REJECTED: {},
+            CYLINDERS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, PREFS: None, WOMAN: None, REJECTED: {},
             FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, EVENTS: []}

@@ -20,13 +20,14 @@ class Sense(py_trees.behaviour.Behaviour):
     Detectors run only once the robot is localized (the camera streams from then on).
 
     Blackboard:
-        POSE [w], POSE_SPREAD [w], FACES [w], RINGS [w], CYLINDERS [w], LOCALIZED [r], EVENTS [w]
+        POSE [w], POSE_SPREAD [w], FACES [w], RINGS [w], CYLINDERS [w], SIGHTINGS [w], LOCALIZED [r],
+        EVENTS [w]
     """
 
     def __init__(self, name: str = "Sense"):
         super().__init__(name)
         self.bb = self.attach_blackboard_client(name=name)
-        for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EVENTS):
+        for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.SIGHTINGS, keys.EVENTS):
             self.bb.register_key(key=k, access=Access.WRITE)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
         self.robot = None
@@ -88,6 +89,8 @@ class Sense(py_trees.behaviour.Behaviour):
     def _publish(self, now: float) -> None:
         s = self.services
         events = self.bb.get(keys.EVENTS)
+        if hasattr(s.tracker, "tracks"):
+            self.bb.set(keys.SIGHTINGS, [t for t in s.tracker.tracks() if not t.confirmed])
         for key, kind in ((keys.FACES, "face"), (keys.RINGS, "ring"), (keys.CYLINDERS, "cylinder")):
             objs = list(s.tracker.confirmed(kind))
             self.bb.set(key, objs)

@@ -14,7 +14,8 @@ Status = py_trees.common.Status
 
 class NextPoint(py_trees.behaviour.Behaviour):
     """SUCCESS while an exploration point is left (computing the tour from the static map at the
-    first call); FAILURE, with EXPLORED set, once every point has been visited.
+    first call); once every point has been visited: RUNNING for the tick that sets EXPLORED, then
+    FAILURE.
 
     Blackboard:
         POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORED [w], EVENTS [w]
@@ -44,8 +45,12 @@ class NextPoint(py_trees.behaviour.Behaviour):
         i = self.bb.get(keys.EXPLORE_INDEX)
         if i >= len(tour.points):
             if not self.bb.get(keys.EXPLORED):
+                # RUNNING for this one tick: the jobs that wait for a fully explored arena get
+                # their turn on the next tick before anything falls through to giving up
                 self.bb.set(keys.EXPLORED, True)
                 self.bb.get(keys.EVENTS).append((self.robot.now(), "arena fully explored"))
+                self.feedback_message = "all points visited"
+                return Status.RUNNING
             self.feedback_message = "all points visited"
             return Status.FAILURE
         self.feedback_message = f"point {i + 1} of {len(tour.points)}"

@@ -19,7 +19,7 @@ from behaviours import keys
 from behaviours.arm import PickRing, StowArm, TossCoin
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
-from behaviours.motion import Approach
+from behaviours.motion import Approach, Look
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -28,7 +28,7 @@ WELL_STANDOFF = 0.36  # m from a well's centre to the base centre for the coin t
 ATTEMPTS = 3  # failures of one job for one target before giving that target up
 STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
               keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
-              keys.EVENTS, keys.LOCALIZED)
+              keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET)
 
 
 # ------------------------------------------------------------------ what the robot knows
@@ -418,3 +418,69 @@ def give_up_reason(bb, robot) -> str:
     if reasons:
         return "no willing woman"
     return "no matching woman found"
+
+
+# ------------------------------------------------------------------ active perception
+
+VIEW_DISTANCES = (1.0, 0.8, 1.3)  # m in front of a sighting to look at it from
+
+
+def _open_sightings(bb):
+    checked = bb.get(keys.CHECKED)
+    return [t for t in bb.get(keys.SIGHTINGS) if t.id not in checked and t.approach is not None]
+
+
+def view_pose(obj, services, pose=None):
+    """A pose in front of a sighting, facing it: along the direction from the object to its
+    approach pose (the object's free side), at the first of VIEW_DISTANCES with clearance."""
+    ox, oy = obj.position[0], obj.position[1]
+    ax, ay = obj.approach[0], obj.approach[1]
+    n = math.hypot(ax - ox, ay - oy)
+    if n < 1e-6:
+        return None
+    nx, ny = (ax - ox) / n, (ay - oy) / n
+    for d in VIEW_DISTANCES:
+        x, y = ox + nx * d, oy + ny * d
+        if services.clearance(x, y) >= 0.18 + 0.08:
+            return (x, y, math.atan2(oy - y, ox - x))
+    return None
+
+
+def look_closer_job() -> py_trees.behaviour.Behaviour:
+    """An object seen once or twice but not confirmed: go and look at it from the front, still,
+    so that it is confirmed (or rejected) instead of missed."""
+    def pick(bb, robot):
+        pose = bb.get(keys.POSE)
+        t = nearest(_open_sightings(bb), pose)
+        if t is None:
+            return False
+        bb.set(keys.LOOK_TARGET, t)
+        return True
+
+    def goal(bb, services):
+        t = bb.get(keys.LOOK_TARGET)
+        return None if t is None else view_pose(t, services)
+
+    def heading(bb):
+        t, pose = bb.get(keys.LOOK_TARGET), bb.get(keys.POSE)
+        return (math.atan2(t.position[1] - pose[1], t.position[0] - pose[0]),) if t is not None else ()
+
+    def done(bb, robot):
+        t = bb.get(keys.LOOK_TARGET)
+        if t is not None:
+            bb.get(keys.CHECKED).add(t.id)
+            bb.set(keys.LOOK_TARGET, None)
+
+    def give_up(bb, robot, target, reason):
+        done(bb, robot)
+
+    seq = py_trees.composites.Sequence("Closer look", memory=True, children=[
+        Decide("Nearest sighting", pick),
+        Approach("Go in front of it", goal, extra_keys=(keys.LOOK_TARGET,)),
+        Look("Look at it", heading, dwell=2.0, extra_keys=(keys.LOOK_TARGET,)),
+        Decide("Looked", done),
+    ])
+    action = Attempts("Look closer", seq, target=lambda bb: getattr(bb.get(keys.LOOK_TARGET), "id", None),
+                      give_up=give_up, limit=1)
+    return py_trees.composites.Sequence("Check a sighting", memory=False,
+                                        children=[Guard("Unconfirmed sighting?", lambda bb: bool(_open_sightings(bb))), action])

@@ -16,6 +16,7 @@
         ├── Learn her colour        she is chosen: approach, ask
         ├── Choose a woman          his taste known: the nearest matching woman not yet out
         ├── Learn his taste         Gargamel seen: approach, ask hair length and colour
+        ├── Check a sighting        something seen but not confirmed: look at it from the front
         ├── Wander                  exploration points in order (the fallback; resumable)
         └── Give up                 explored and stuck: failure with the reason
 
@@ -100,6 +101,7 @@ def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
         story.ask_colour_job(),
         story.choose_woman_job(),
         story.ask_gargamel_job(),
+        story.look_closer_job(),
         wander_subtree(),
         give_up_job(),
     ])

@@ -202,6 +202,8 @@ class RingParams:
         robot_radius, clearance_margin: the pick pose needs ``robot_radius + clearance_margin``
             of clearance to every non-free map cell.
         wall: parameters of the wall search (``faces.wall_normal``).
+        max_wall_gap: a ring hangs on a wall: a detection whose centre is farther than this (m)
+            from the wall behind it is dropped (the opening of a well, a gap between objects).
         classify: label the mean colour with the colour classifier.
     """
 
@@ -227,6 +229,7 @@ class RingParams:
     robot_radius: float = 0.18
     clearance_margin: float = 0.05
     wall: WallParams = WallParams(search_radius=0.35)
+    max_wall_gap: float = 0.2  # m from the ring's centre to the wall behind it; farther is no ring
     classify: bool = True
 
     def __post_init__(self) -> None:
@@ -473,6 +476,9 @@ class RingDetector:
             if self.grid is not None:
                 approach, extra["pick"] = pick_pose((centre[0], centre[1]), cam_xy, (pose[0], pose[1]), self.grid,
                                                     self.free, params=p)
+                gap = extra["pick"]["wall_distance"]
+                if gap is None or gap > p.max_wall_gap:  # rings hang on walls: a 'ring' in the open is not one
+                    continue
             label = None
             if colour is not None and self.classifier is not None:
                 label, frac = self.classifier.classify(colour)

@@ -1,0 +1,259 @@
+"""Test doubles of the Robot protocol and of the robot side's localization and tracker.
+
+``FakeRobot`` is a kinematic unicycle on a small occupancy grid with a clock the test advances;
+its odometry is exact, it has no camera frames or scans (perception is faked by ``FakeTracker``),
+its arm moves joints toward their targets at a fixed speed, and people answer from a script when
+the robot stands in front of them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import py_trees
+
+from behaviours.services import RobotServices
+from navigation.grid import OccupancyGrid
+from perception.types import ArmState, CameraInfo, GalleryEntry, Odometry, Utterance
+
+
+def room_grid(cols: int = 120, rows: int = 80, res: float = 0.05) -> OccupancyGrid:
+    """A 6 m x 4 m room (walls at x = 0.1 and 5.9, y = 0.1 and 3.9), origin (0, 0)."""
+    d = np.zeros((rows, cols), dtype=np.int8)
+    d[:2, :] = d[-2:, :] = d[:, :2] = d[:, -2:] = 100
+    return OccupancyGrid(d, res, (0.0, 0.0, 0.0))
+
+
+class FakeArm:
+    SPEED = 0.2  # m/s
+
+    def __init__(self, robot: "FakeRobot", *, coins: int = 3, stuck: bool = False):
+        self.robot = robot
+        self.pos = {"arm_lift": 0.3, "arm_extend": 0.0}
+        self.target = dict(self.pos)
+        self.coins = coins
+        self.stuck = stuck
+        self.load = 0.0
+        self.released = []
+        self.commands = []
+
+    def limits(self):
+        return {"arm_lift": (0.15, 0.6), "arm_extend": (0.0, 0.25)}
+
+    def command(self, *, lift=None, extend=None):
+        self.commands.append((lift, extend))
+        if lift is not None:
+            self.target["arm_lift"] = lift
+        if extend is not None:
+            self.target["arm_extend"] = extend
+
+    def step(self, dt):
+        if self.stuck:
+            return
+        for k in self.pos:
+            d = self.target[k] - self.pos[k]
+            self.pos[k] += max(-self.SPEED * dt, min(self.SPEED * dt, d))
+
+    def state(self):
+        return ArmState(self.robot.t, dict(self.pos), {k: 0.0 for k in self.pos}, self.load, self.coins)
+
+    def release_coin(self):
+        if self.coins <= 0:
+            return False
+        self.coins -= 1
+        self.released.append(self.robot.pose)
+        return True
+
+
+@dataclass
+class Person:
+    name: str
+    face_xy: tuple[float, float]
+    normal: tuple[float, float]
+    answers: dict = field(default_factory=dict)  # topic -> answer text
+
+
+class FakeRobot:
+    """Implements behaviours.robot.Robot for tests."""
+
+    def __init__(self, pose=(1.0, 1.0, 0.0), grid: OccupancyGrid | None = None, gallery=(), people=()):
+        self.grid = grid or room_grid()
+        self.pose = tuple(pose)
+        self.start = tuple(pose)
+        self.t = 0.0
+        self.cmd = (0.0, 0.0)
+        self.cmds: list[tuple[float, float]] = []
+        self.arm = FakeArm(self)
+        self._gallery = tuple(gallery)
+        self.people = list(people)
+        self.said: list[str] = []
+        self.shown = []
+        self._heard: list[Utterance] = []
+        self._odom: list[Odometry] = []
+        self.blocked = False  # when True the base does not move (stuck against something)
+
+    # ---- protocol
+    def now(self):
+        return self.t
+
+    def cmd_vel(self, v, omega):
+        self.cmd = (float(v), float(omega))
+        self.cmds.append(self.cmd)
+
+    def read_odometry(self):
+        out, self._odom = self._odom, []
+        return out
+
+    def read_scans(self):
+        return []
+
+    def camera_info(self):
+        return CameraInfo(320, 240, math.radians(60), 0.05, 12.0, 5.0, (0.1, 0.0, 0.35))
+
+    def set_camera_rate(self, hz):
+        self.camera_rate = hz
+
+    def read_images(self):
+        return []
+
+    def say(self, text):
+        self.said.append(text)
+        p = self._listener()
+        if p is not None:
+            ans = self._answer(p, text)
+            if ans is not None:
+                self._heard.append(Utterance(self.t + 1.0, ans))
+
+    def show(self, image):
+        self.shown.append(image)
+
+    def listen(self):
+        if self._heard and self._heard[0].stamp <= self.t + 1e-9:
+            return self._heard.pop(0)
+        return None
+
+    def static_map(self):
+        return self.grid
+
+    def gallery(self):
+        return self._gallery
+
+    def initial_pose_guess(self):
+        return self.start
+
+    # ---- test side
+    def _listener(self):
+        x, y, yaw = self.pose
+        for p in self.people:
+            dx, dy = x - p.face_xy[0], y - p.face_xy[1]
+            d = math.hypot(dx, dy)
+            if d <= 1.0 and (dx * p.normal[0] + dy * p.normal[1]) > 0.5 * d:
+                return p
+        return None
+
+    @staticmethod
+    def _answer(p: Person, text: str):
+        t = text.lower()
+        for topic in ("marry", "favourite colour", "long or short", "dark or bright", "like her"):
+            if topic in t:
+                return p.answers.get(topic)
+        return p.answers.get("other")
+
+    def step(self, dt: float = 0.1, n: int = 1):
+        for _ in range(n):
+            v, w = self.cmd
+            x, y, th = self.pose
+            if not self.blocked:
+                x += v * math.cos(th) * dt
+                y += v * math.sin(th) * dt
+                th = math.remainder(th + w * dt, 2 * math.pi)
+            self.pose = (x, y, th)
+            self.t = round(self.t + dt, 9)
+            self.arm.step(dt)
+            sx, sy, st = self.start
+            c, s = math.cos(-st), math.sin(-st)
+            ox, oy = c * (x - sx) - s * (y - sy), s * (x - sx) + c * (y - sy)
+            self._odom.append(Odometry(self.t, ox, oy, math.remainder(th - st, 2 * math.pi), v, w))
+
+
+class FakeLocalizer:
+    """Stands in for the particle filter: the estimate is the odometry composed with the
+    initial guess (exact for FakeRobot), with a fixed small spread."""
+
+    def __init__(self, spread=(0.01, math.radians(0.5), 1.0)):
+        self._spread = spread
+        self._origin = (0.0, 0.0, 0.0)
+        self._odom = (0.0, 0.0, 0.0)
+        self.particles = np.zeros((1, 3))
+
+    def initialise(self, pose, **kw):
+        self._origin = tuple(pose)
+
+    def predict(self, odom_pose):
+        self._odom = tuple(odom_pose)
+
+    def update(self, *a, **kw):
+        return True
+
+    def estimate(self):
+        from behaviours.services import compose
+
+        return compose(self._origin, self._odom)
+
+    def spread(self):
+        return self._spread
+
+
+@dataclass
+class Obj:
+    """A confirmed object as the robustifier would hand it out."""
+
+    id: int
+    type: str
+    position: tuple
+    approach: tuple | None = None
+    identity: str | None = None
+    colour: str | None = None
+    image: object = None
+
+
+class FakeTracker:
+    def __init__(self, objects=()):
+        self.objects = list(objects)
+
+    def add(self, detection):
+        pass
+
+    def confirmed(self, kind):
+        return [o for o in self.objects if o.type == kind]
+
+
+def services_for(robot, *, tracker=None, localizer=None) -> RobotServices:
+    s = RobotServices(robot, rng=np.random.default_rng(0), detectors=[], tracker=tracker or FakeTracker())
+    s.pf = localizer or FakeLocalizer()
+    return s
+
+
+def fresh_blackboard():
+    from mission.tree import init_blackboard
+
+    init_blackboard()
+    client = py_trees.blackboard.Client(name="test")
+    from behaviours import keys
+
+    for k in keys.ALL:
+        client.register_key(key=k, access=py_trees.common.Access.WRITE)
+    return client
+
+
+def tick(behaviour, robot, n=1, dt=0.1):
+    """Tick a behaviour (or tree root) n times, stepping the fake robot after each tick; returns
+    the statuses."""
+    statuses = []
+    for _ in range(n):
+        behaviour.tick_once()
+        statuses.append(behaviour.status)
+        robot.step(dt)
+    return statuses

@@ -1,0 +1,110 @@
+"""Approach and Look in isolation against a fake robot on a real costmap and planners."""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+
+from behaviours import keys
+from behaviours.motion import Approach, ApproachParams, Look
+from fakes import FakeRobot, fresh_blackboard, services_for
+
+S = py_trees.common.Status
+
+
+def drive(bb, b, robot, n, on_tick=None):
+    out = []
+    for i in range(n):
+        bb.set(keys.POSE, robot.pose)
+        b.tick_once()
+        out.append(b.status)
+        if b.status != S.RUNNING:
+            break
+        if on_tick:
+            on_tick(i)
+        robot.step(0.1)
+    return out
+
+
+def make(goal, mode="coarse", pose=(1.0, 1.0, 0.0), params=None):
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=pose)
+    services = services_for(robot)
+    a = Approach("approach", lambda bb, s: goal, mode=mode, params=params)
+    a.setup(robot=robot, services=services)
+    return bb, robot, a
+
+
+def test_coarse_approach_reaches_the_goal():
+    bb, robot, a = make((4.5, 3.0, math.pi / 2))
+    st = drive(bb, a, robot, 600)
+    assert st[-1] == S.SUCCESS and all(s == S.RUNNING for s in st[:-1])
+    x, y, yaw = robot.pose
+    assert math.hypot(x - 4.5, y - 3.0) <= 0.10
+    assert abs(math.remainder(yaw - math.pi / 2, 2 * math.pi)) <= math.radians(8)
+    assert robot.cmd == (0.0, 0.0)
+
+
+def test_fine_approach_ends_within_two_centimetres_and_two_degrees():
+    goal = (3.0, 0.52, 0.0)  # 0.42 m from the south wall, right side to it
+    bb, robot, a = make(goal, mode="fine", pose=(1.5, 2.5, 1.0))
+    st = drive(bb, a, robot, 900)
+    assert st[-1] == S.SUCCESS
+    x, y, yaw = robot.pose
+    assert math.hypot(x - goal[0], y - goal[1]) <= 0.02
+    assert abs(math.remainder(yaw - goal[2], 2 * math.pi)) <= math.radians(2)
+
+
+def test_unreachable_goal_fails_with_the_typed_reason():
+    bb, robot, a = make((0.05, 0.05, 0.0))  # inside the wall
+    st = drive(bb, a, robot, 5)
+    assert st == [S.FAILURE]
+    assert "GoalOccupied" in a.feedback_message
+    bb, robot, a = make(None)
+    assert drive(bb, a, robot, 5) == [S.FAILURE] and a.feedback_message == "no goal"
+
+
+def test_budget_expires_to_failure():
+    bb, robot, a = make((5.0, 3.0, 0.0), params=ApproachParams(budget=3.0))
+    st = drive(bb, a, robot, 100)
+    assert st[-1] == S.FAILURE and len(st) in (31, 32)
+    assert "budget" in a.feedback_message and robot.cmd == (0.0, 0.0)
+
+
+def test_blocked_robot_climbs_the_recovery_ladder_then_fails():
+    bb, robot, a = make((5.0, 3.0, 0.0), params=ApproachParams(budget=200.0, no_progress=3.0))
+    robot.blocked = True  # wheels turn, the base does not move
+    st = drive(bb, a, robot, 2000)
+    assert st[-1] == S.FAILURE and "every recovery" in a.feedback_message
+    ladder = [e for _, e in bb.get(keys.EVENTS) if "recovery" in e]
+    assert [e.split("recovery: ")[1] for e in ladder] == ["replan", "back up", "spin", "wait"]
+    assert any(v < 0 for v, w in robot.cmds)  # it did try backing up
+
+
+def test_preemption_stops_motion_and_terminates_once():
+    bb, robot, a = make((5.0, 3.0, 0.0))
+    calls = []
+    orig = a.terminate
+    a.terminate = lambda s: (calls.append(s), orig(s))
+    drive(bb, a, robot, 20)
+    assert robot.cmd != (0.0, 0.0)
+    a.stop(S.INVALID)
+    assert calls == [S.INVALID] and robot.cmd == (0.0, 0.0)
+
+
+def test_look_turns_to_each_heading_and_holds_still():
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(2.0, 2.0, 0.0))
+    look = Look("look", lambda bb: (math.pi / 2, math.pi, -math.pi / 2), dwell=0.5)
+    look.setup(robot=robot)
+    reached = []
+
+    def note(i):
+        if robot.cmd == (0.0, 0.0):
+            reached.append(round(robot.pose[2], 1))
+
+    st = drive(bb, look, robot, 400, note)
+    assert st[-1] == S.SUCCESS
+    for h in (math.pi / 2, math.pi, -math.pi / 2):
+        assert any(abs(math.remainder(r - h, 2 * math.pi)) < 0.15 for r in reached)
