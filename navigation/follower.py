@@ -166,15 +166,28 @@ class FinalPoseParams:
     k_beta: float = -0.6
     v_max: float = 0.15
     omega_max: float = 1.0
-    xy_tolerance: float = 0.012
+    xy_tolerance: float = 0.012  # m: success needs the position within this
     yaw_tolerance: float = math.radians(1.2)
     min_v: float = 0.02
+    arrive_xy: float = 0.006  # m: translation stops within this; beyond xy_tolerance it resumes
+    min_omega: float = 0.15  # rad/s: least turn rate of the final rotation (static friction)
+    near_xy: float = 0.05  # m: within this, point at the goal and drive straight (no polar law)
+    near_align: float = math.radians(15)  # ... turning in place first while the goal is further off
 
 
 class FinalPose:
     """Drive precisely to a goal pose: polar-coordinate control, then a final rotation.
 
     Stable for k_rho > 0, k_beta < 0, k_alpha > k_rho; drives backwards when the goal is behind.
+    Translation stops within ``arrive_xy`` of the goal and the robot turns to the goal heading;
+    success needs the heading within ``yaw_tolerance`` *and* the position still within
+    ``xy_tolerance`` (the estimate may move while turning), else the approach resumes. The
+    hysteresis between the two keeps it from dithering, and the success bound is the one the
+    caller relies on (before, success was declared up to 2.5 ``xy_tolerance`` = 3 cm away).
+
+    Within ``near_xy`` the polar law gives way to turn-then-drive toward the goal point: with
+    ``min_v`` and ``omega_max`` the polar law alone can orbit a goal that is beside the robot at
+    a radius of ``min_v / omega_max`` (2 cm) for ever.
     """
 
     def __init__(self, goal, params: FinalPoseParams | None = None):
@@ -188,25 +201,32 @@ class FinalPose:
         gx, gy, gyaw = self.goal
         dx, dy = gx - x, gy - y
         rho = math.hypot(dx, dy)
-        if self._at_xy or rho <= p.xy_tolerance:
-            self._at_xy = rho <= 2.5 * p.xy_tolerance  # hysteresis: drift back out re-engages
+        if rho <= p.arrive_xy:
+            self._at_xy = True
+        elif rho > p.xy_tolerance:
+            self._at_xy = False  # hysteresis: drifting back out re-engages the approach
+        if self._at_xy:
             err = _wrap(gyaw - yaw)
-            if abs(err) <= p.yaw_tolerance and rho <= 2.5 * p.xy_tolerance:
+            if abs(err) <= p.yaw_tolerance:
                 return Command(0.0, 0.0, Status.SUCCEEDED)
-            if self._at_xy:
-                w = float(np.clip(2.0 * err, -p.omega_max, p.omega_max))
-                if abs(w) < 0.15:
-                    w = math.copysign(0.15, err)
-                return Command(0.0, w)
+            w = float(np.clip(2.0 * err, -p.omega_max, p.omega_max))
+            if abs(w) < p.min_omega:
+                w = math.copysign(p.min_omega, err)
+            return Command(0.0, w)
         alpha = _wrap(math.atan2(dy, dx) - yaw)
         direction = 1.0
         if abs(alpha) > math.pi / 2:  # the goal is behind: drive backwards
             direction = -1.0
             alpha = _wrap(alpha + math.pi)
+        v = direction * max(min(p.k_rho * rho, p.v_max), p.min_v)
+        if rho < p.near_xy:  # near: point at the goal (turning in place if needed), then straight in
+            w = float(np.clip(p.k_alpha * alpha, -p.omega_max, p.omega_max))
+            if abs(alpha) > p.near_align:
+                if abs(w) < p.min_omega:
+                    w = math.copysign(p.min_omega, alpha)
+                return Command(0.0, w)
+            return Command(float(v), w)
         beta = _wrap(gyaw - yaw - alpha)
-        v = direction * min(p.k_rho * rho, p.v_max)
-        if abs(v) < p.min_v:
-            v = direction * p.min_v
         w = p.k_alpha * alpha + p.k_beta * beta
         return Command(float(v), float(np.clip(w, -p.omega_max, p.omega_max)))
 

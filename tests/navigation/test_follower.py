@@ -124,3 +124,49 @@ def test_final_pose_in_the_simulator_beside_a_wall(tmp_path):
                 ok += 1
             assert sim.truth.contacts == 0
     assert ok == 3
+
+
+def test_final_pose_succeeds_only_within_its_position_tolerance():
+    """Success needs the position within xy_tolerance when the heading is reached: an estimate
+    that moved while turning (a filter update) resumes the approach instead."""
+    goal = (1.0, 0.0, 0.0)
+    fp = FinalPose(goal)
+    tol = fp.p.xy_tolerance
+    cmd = fp.step((1.0 - 0.5 * fp.p.arrive_xy, 0.0, 0.5))  # arrived, heading off: turn in place
+    assert cmd.status is Status.RUNNING and cmd.v == 0.0 and cmd.omega < 0.0
+    cmd = fp.step((1.0, 0.8 * tol, 0.3))  # within the tolerance: still turning
+    assert cmd.status is Status.RUNNING and cmd.v == 0.0
+    cmd = fp.step((1.0, 1.7 * tol, 0.0))  # heading right, but 2 cm off now: no success, approach again
+    assert cmd.status is Status.RUNNING
+    # from beside the goal: the polar law with its least speed would orbit it at 2 cm for ever
+    end, _, status, _ = simulate(fp, (1.0, 1.7 * tol, 0.0), dt=0.05, t_max=20.0)
+    assert status is Status.SUCCEEDED
+    assert math.hypot(end[0] - goal[0], end[1] - goal[1]) <= tol
+    assert abs(math.remainder(end[2] - goal[2], 2 * math.pi)) <= fp.p.yaw_tolerance
+
+
+def test_lattice_goals_beside_walls_on_the_filter_estimate():
+    """Two trials of `mission bench lattice-goals`: goals 0.40-0.42 m from a wall with the wall on
+    the right (checked by a ray cast to the right), reached within 2 cm and 2 degrees of the TRUE
+    pose while steering on the particle filter's estimate, without touching a wall."""
+    from mission.bench import lattice_goal_tasks, run_lattice_goal
+    from sim.assets import default_world_path
+    from sim.world import load_world
+
+    world = load_world(default_world_path())
+    tasks, _, cm = lattice_goal_tasks(world, 2, np.random.default_rng(7))
+    assert len(tasks) == 2
+    g = world.grid
+    for i, task in enumerate(tasks):
+        gx, gy, gyaw = task["goal"]
+        d = np.arange(0.0, 1.0, 0.002)
+        r, c = g.world_to_cell(gx + d * math.sin(gyaw), gy - d * math.cos(gyaw))  # the robot's right
+        inside = g.in_bounds(r, c)
+        blocked = ~inside
+        blocked[inside] = g.occupied[r[inside], c[inside]]
+        hit = d[np.argmax(blocked)]
+        assert 0.39 <= hit <= 0.45
+        assert 1.0 <= math.hypot(task["start"][0] - gx, task["start"][1] - gy) <= 3.0
+        res = run_lattice_goal(world, cm, task, seed=100 + i)
+        assert res["succeeded"] and res["contacts"] == 0
+        assert res["err_cm"] <= 2.0 and res["err_deg"] <= 2.0
