@@ -196,7 +196,7 @@ class Look(py_trees.behaviour.Behaviour):
         POSE [r]
     """
 
-    def __init__(self, name: str, headings: Callable[[object], tuple], *, dwell: float = 0.8,
+    def __init__(self, name: str, headings: Callable[[object], tuple], *, dwell: float = 1.2,
                  tolerance: float = math.radians(6), budget: float = 40.0, extra_keys: tuple[str, ...] = ()):
         super().__init__(name)
         self.headings_fn = headings

@@ -4,6 +4,7 @@ detectors -> robustifier -> the objects the robot knows."""
 from __future__ import annotations
 
 import bisect
+import math
 
 import py_trees
 
@@ -78,6 +79,10 @@ class Sense(py_trees.behaviour.Behaviour):
         pairs = s.sync.pop_pairs()
         if localized and s.tracker is not None:
             for pair in pairs:
+                (x0, y0, a0), (x1, y1, a1) = pair.pose, pair.depth_pose
+                if (math.hypot(x1 - x0, y1 - y0) > s.params.max_pair_motion
+                        or abs(math.remainder(a1 - a0, 2 * math.pi)) > s.params.max_pair_turn):
+                    continue  # the camera moved between its RGB and depth exposures: they do not register
                 for det in s.detectors:
                     for d in det.detect(pair.rgb.data, pair.depth.data, pair.pose, stamp=pair.rgb.stamp,
                                         seq=pair.rgb.seq):

@@ -39,7 +39,9 @@ class ServiceParams:
     lattice: LatticeParams = field(default_factory=LatticeParams)
     localization: ParticleFilterParams = field(default_factory=ParticleFilterParams)
     camera_rate: float = 5.0  # Hz while the base stands still (sharp, cheap: the scene does not move)
-    camera_rate_moving: float = 1.0  # Hz while it drives or turns
+    camera_rate_moving: float = 0.0  # Hz while it drives or turns (its RGB and depth would not register)
+    max_pair_motion: float = 0.005  # m the camera may move between a pair's RGB and depth stamps
+    max_pair_turn: float = 0.005  # rad it may turn between them
     still_v: float = 0.02  # m/s: slower counts as standing still
     still_omega: float = 0.05  # rad/s
     mark_min_hits: int = 3  # laser hits before an unmapped obstacle enters the costmap

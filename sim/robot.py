@@ -399,7 +399,7 @@ class SimRobot:
         out = []
         for r in self._sim.scene.rings:
             if r.peg is None:
-                out.extend(pb.getBasePositionAndOrientation(r._body, physicsClientId=c)[0])
+                out.extend(pb.getBasePositionAndOrientation(r.body, physicsClientId=c)[0])
         for b in self._sim.scene.coins:
             out.extend(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0])
         return tuple(out)

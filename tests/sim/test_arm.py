@@ -127,3 +127,16 @@ def test_arm_joint_states_follow_commands_within_limits(world):
         st = arm.state()
         assert st.positions["arm_lift"] == pytest.approx(0.4, abs=0.01)
         assert st.positions["arm_extend"] == pytest.approx(0.1, abs=0.005)
+
+
+def test_camera_renders_after_a_ring_is_taken(world):
+    """A taken ring moves with the hook: the renderer's cache must see it (regression)."""
+    _, colour, _ = pick(world)
+    assert colour == "green"
+    with Simulation(world, seed=0, noise="none") as sim:
+        ring = sim.scene.rings[0]
+        pb.removeConstraint(ring.peg, physicsClientId=sim.client)
+        ring.peg = None  # as after a pick
+        sim.robot.set_camera_rate(5)
+        sim.step(0.5)
+        assert any(i.data.ndim == 3 for i in sim.robot.read_images())
