@@ -68,6 +68,8 @@ class Sense(py_trees.behaviour.Behaviour):
         self.bb.set(keys.POSE, est)
         self.bb.set(keys.POSE_SPREAD, s.pf.spread())
 
+        if localized:
+            s.pf.recovery = False  # localized: no random particles any more (unmapped wells lower the likelihood)
         if localized:  # detectors run once localized: the camera streams, faster when standing still
             still = abs(self._odom.v) < s.params.still_v and abs(self._odom.omega) < s.params.still_omega
             rate = s.params.camera_rate if still else s.params.camera_rate_moving

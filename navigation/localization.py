@@ -164,6 +164,10 @@ class ParticleFilter:
         self._w_fast = 0.0
         self._updates = 0
         self.updates = 0  # measurement updates done
+        #: augmented-MCL recovery (random particles when the likelihood drops). On for the first
+        #: localization; a converged robot among unmapped obstacles (wells) is better without it,
+        #: since their beams lower the likelihood and random particles could take over.
+        self.recovery = True
 
     # ------------------------------------------------------------------ initialisation
     def initialise(self, pose, *, sigma_xy: float | None = None, sigma_yaw: float | None = None,
@@ -322,7 +326,7 @@ class ParticleFilter:
         idx = np.searchsorted(cum, (rng.random() + np.arange(n)) / n)
         new = self.particles[idx].copy()
         weights = np.ones(n)
-        if self._w_slow > 0:
+        if self.recovery and self._w_slow > 0:
             frac = max(0.0, 1.0 - self._w_fast / self._w_slow)
             k = int(round(frac * n))
             if k > 0:
