@@ -190,9 +190,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     from mission.bench import add_bench_parser
     from mission.plan_cmd import add_plan_parser
+    from mission.eval_cmd import add_eval_parser
     from mission.run_cmd import add_run_parser
 
     add_run_parser(sub)
+    add_eval_parser(sub)
     add_plan_parser(sub)
     add_bench_parser(sub)
     return p

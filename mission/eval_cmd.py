@@ -1,0 +1,125 @@
+"""``mission eval``: generated worlds run in parallel processes, with a progress bar and figures."""
+
+from __future__ import annotations
+
+import json
+import statistics
+import tempfile
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def add_eval_parser(sub) -> None:
+    e = sub.add_parser("eval", help="run missions on generated worlds in parallel and summarize",
+                       description="Generate a world for each seed, run the mission on each (in parallel processes), "
+                                   "and print the success rate, failure reasons, sim time, real-time factor and "
+                                   "perception figures.")
+    e.add_argument("--seeds", required=True, help="seed range A-B (inclusive) or a comma list")
+    e.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+    e.add_argument("--noise", choices=("none", "default", "harsh"), default="default")
+    e.add_argument("-o", "--output", help="write all reports and the summary as JSON here")
+    e.add_argument("--keep-worlds", metavar="DIR", help="keep the generated worlds in DIR")
+    e.set_defaults(func=cmd_eval)
+
+
+def parse_seeds(text: str) -> list[int]:
+    from mission.cli import InputError
+
+    try:
+        if "-" in text and "," not in text:
+            a, b = (int(v) for v in text.split("-", 1))
+            if b < a:
+                raise ValueError
+            return list(range(a, b + 1))
+        return [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"--seeds {text}: expected a range A-B with A <= B, or a comma list of integers") from None
+
+
+def _one(seed: int, noise: str, root: str) -> dict:
+    from mission.run import run_mission
+    from sim.generator import generate_world
+    from sim.world import load_world
+
+    path = generate_world(seed, Path(root) / f"world-{seed}")
+    world = load_world(path)
+    try:
+        return run_mission(world, seed=seed, noise=noise)
+    except Exception as exc:  # a crash is a result too: it must show, not stop the evaluation
+        return {"world": world.name, "seed": seed, "success": False, "reason": f"crash: {type(exc).__name__}: {exc}",
+                "sim_time_s": None, "real_time_factor": None, "perception": {}}
+
+
+def summarize(reports: list[dict]) -> dict:
+    n = len(reports)
+    ok = [r for r in reports if r.get("success")]
+    reasons = Counter(r["reason"] for r in reports if not r.get("success"))
+    sim_times = [r["sim_time_s"] for r in reports if r.get("sim_time_s") is not None]
+    rtf = [r["real_time_factor"] for r in reports if r.get("real_time_factor")]
+    perception = {}
+    for kind in ("faces", "rings", "cylinders"):
+        rows = [r["perception"][kind] for r in reports if r.get("perception", {}).get(kind)]
+        if not rows:
+            continue
+        tot = {k: sum(row[k] for row in rows) for k in ("true", "confirmed", "matched", "false", "missed")}
+        errs = [row["position_error_median_m"] for row in rows if row["position_error_median_m"] is not None]
+        acc_key = "identity_accuracy" if kind == "faces" else "colour_accuracy"
+        accs = [row[acc_key] for row in rows if row.get(acc_key) is not None]
+        perception[kind] = {**tot, "median_of_median_errors_m": round(statistics.median(errs), 4) if errs else None,
+                            acc_key: round(statistics.mean(accs), 4) if accs else None}
+    return {"missions": n, "succeeded": len(ok), "success_rate": round(len(ok) / n, 4) if n else None,
+            "failure_reasons": dict(reasons),
+            "median_sim_time_s": round(statistics.median(sim_times), 1) if sim_times else None,
+            "median_real_time_factor": round(statistics.median(rtf), 2) if rtf else None,
+            "perception": perception}
+
+
+def cmd_eval(args) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.table import Table
+
+    from mission.cli import InputError
+
+    seeds = parse_seeds(args.seeds)
+    if not seeds:
+        raise InputError(f"--seeds {args.seeds}: no seeds")
+    if args.jobs < 1:
+        raise InputError(f"--jobs {args.jobs}: expected an integer >= 1")
+    if args.output and not Path(args.output).parent.exists():
+        raise InputError(f"-o {args.output}: directory {Path(args.output).parent} does not exist")
+    console = Console(stderr=True)
+    tmp = tempfile.TemporaryDirectory(prefix="mission-eval-") if not args.keep_worlds else None
+    root = args.keep_worlds or tmp.name
+    reports = []
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+                  TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task("missions", total=len(seeds))
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            futures = {pool.submit(_one, s, args.noise, root): s for s in seeds}
+            for f in as_completed(futures):
+                r = f.result()
+                reports.append(r)
+                bar.update(task, advance=1, description=f"seed {futures[f]}: {'ok' if r['success'] else r['reason']}"[:60])
+    if tmp is not None:
+        tmp.cleanup()
+    reports.sort(key=lambda r: r["seed"])
+    summary = summarize(reports)
+    out = Console()
+    t = Table("seed", "result", "sim time (s)", "RTF", "reason")
+    for r in reports:
+        t.add_row(str(r["seed"]), "ok" if r["success"] else "FAIL", str(r.get("sim_time_s")), str(r.get("real_time_factor")),
+                  r["reason"])
+    out.print(t)
+    out.print(f"success {summary['succeeded']}/{summary['missions']}; median sim time {summary['median_sim_time_s']} s; "
+              f"median real-time factor {summary['median_real_time_factor']}")
+    for reason, count in summary["failure_reasons"].items():
+        out.print(f"  {count} x {reason}")
+    for kind, p in summary["perception"].items():
+        out.print(f"  {kind}: {p}")
+    if args.output:
+        Path(args.output).write_text(json.dumps({"summary": summary, "reports": reports}, indent=2))
+    return EXIT_OK if summary["succeeded"] == summary["missions"] else EXIT_FAILURE
