@@ -38,6 +38,7 @@ class FakeArm:
         self.load = 0.0
         self.released = []
         self.commands = []
+        self.hook_height: float | None = None  # a ring hangs here (tine height) where the fake picks it
 
     def limits(self):
         return {"arm_lift": (0.15, 0.6), "arm_extend": (0.0, 0.25)}
@@ -55,6 +56,9 @@ class FakeArm:
         for k in self.pos:
             d = self.target[k] - self.pos[k]
             self.pos[k] += max(-self.SPEED * dt, min(self.SPEED * dt, d))
+        h = self.hook_height
+        if h is not None and self.pos["arm_extend"] > 0.2 and self.pos["arm_lift"] > h + 0.03:
+            self.load = 0.49  # the tine went through the ring and lifted it
 
     def state(self):
         return ArmState(self.robot.t, dict(self.pos), {k: 0.0 for k in self.pos}, self.load, self.coins)

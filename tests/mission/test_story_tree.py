@@ -1,0 +1,115 @@
+"""The whole mission tree against fakes: each branch of the story, tick by tick to its outcome.
+
+The fake robot is kinematic, its localizer exact and its tracker hands out the objects of a
+script; people answer from the script when the robot stands in front of them. What is under test
+is the tree: the order of the jobs, the guards, the preemption, the bookkeeping of the story.
+"""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+import pytest
+
+from behaviours import keys
+from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for
+from mission.tree import create_root
+from perception.types import GalleryEntry
+
+import numpy as np
+
+FACE = np.zeros((25, 25), dtype=np.uint8)
+GALLERY = (GalleryEntry("gargamel", FACE, "gargamel"), GalleryEntry("anna", FACE, "woman", "long", "dark"),
+           GalleryEntry("bella", FACE, "woman", "long", "dark"), GalleryEntry("cora", FACE, "woman", "short", "bright"))
+
+
+def face(i, name, x, y, nx, ny):
+    return Obj(i, "face", (x, y, 0.35), (x + 0.5 * nx, y + 0.5 * ny, math.atan2(-ny, -nx)), identity=name, image=FACE)
+
+
+def world_objects(colours=("green", "blue")):
+    objs = [face(1, "gargamel", 1.5, 3.9, 0, -1), face(2, "anna", 4.5, 3.9, 0, -1), face(3, "bella", 5.9, 2.0, -1, 0),
+            face(4, "cora", 0.1, 2.0, 1, 0)]
+    i = 10
+    for k, c in enumerate(colours):  # a ring on the south wall and a well in the room, per colour
+        x = 2.0 + 1.6 * k
+        objs.append(Obj(i, "ring", (x, 0.18, 0.4), (x, 0.52, 0.0), colour=c))
+        objs.append(Obj(i + 1, "cylinder", (x, 2.0, 0.2), (x, 1.5, math.pi / 2), colour=c))
+        i += 2
+    return objs
+
+
+def people(anna: dict, bella: dict | None = None, gargamel: dict | None = None):
+    g = {"long or short": "The longer the better.", "dark or bright": "Raven hair, like the night.",
+         "like her": "Yes, she is lovely."}
+    g.update(gargamel or {})
+    ps = [Person("gargamel", (1.5, 3.9), (0, -1), g), Person("anna", (4.5, 3.9), (0, -1), anna)]
+    if bella is not None:
+        ps.append(Person("bella", (5.9, 2.0), (-1, 0), bella))
+    return ps
+
+
+def run_story(objs, ps, *, max_ticks=8000, budget=900.0):
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY, people=ps)
+    robot.arm.hook_height = 0.38
+    services = services_for(robot, tracker=FakeTracker(objs))
+    root = create_root(time_budget=budget)
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(timeout=15, robot=robot, services=services)
+    for _ in range(max_ticks):
+        tree.tick()
+        if bb.get(keys.OUTCOME) is not None:
+            break
+        robot.step(0.1)
+    return bb, robot
+
+
+def test_success_path():
+    bb, robot = run_story(world_objects(), people({"favourite colour": "Emerald, like the forest.", "marry": "Yes!"}))
+    assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    assert bb.get(keys.COIN) == "green" and bb.get(keys.RING) == "green"
+    assert len(robot.arm.released) == 1 and robot.shown  # a coin, and her picture shown to Gargamel
+    said = " ".join(robot.said)
+    assert said.index("long or short") < said.index("favourite colour") < said.index("like her") < said.index("marry")
+
+
+def test_refusal_moves_on_to_the_next_woman():
+    bb, robot = run_story(world_objects(), people({"favourite colour": "Green.", "marry": "No, I don't know him well enough."},
+                                                  {"favourite colour": "Blue.", "marry": "I know it's sudden, but yes."}))
+    assert bb.get(keys.OUTCOME) == ("success", "bella said yes")
+    assert bb.get(keys.REJECTED) == {"anna": "she refused"}
+    assert len(robot.arm.released) == 2  # a coin for each: green, then blue
+
+
+def test_gargamels_no_removes_her():
+    ps = people({"favourite colour": "Green.", "marry": "Yes."}, {"favourite colour": "Blue.", "marry": "Yes."},
+                gargamel={"like her": "Nope, find me someone else."})
+    bb, robot = run_story(world_objects(), ps, max_ticks=4000)
+    assert bb.get(keys.OUTCOME)[0] == "failure"
+    assert bb.get(keys.REJECTED) == {"anna": "gargamel does not like her", "bella": "gargamel does not like her"}
+    assert bb.get(keys.OUTCOME)[1] == "gargamel approves of no woman"
+    assert not robot.arm.released  # no coin for a woman he does not want
+
+
+def test_missing_ring_colour_is_said_and_the_story_goes_on():
+    objs = world_objects(colours=("green",))
+    ps = people({"favourite colour": "Crimson, like a rose.", "marry": "Yes."}, {"favourite colour": "Green.", "marry": "Yes!"})
+    bb, robot = run_story(objs, ps)
+    assert bb.get(keys.REJECTED) == {"anna": "no ring of colour red in the arena"}
+    assert bb.get(keys.OUTCOME) == ("success", "bella said yes")
+    assert any("no ring of colour red in the arena" in e for _, e in bb.get(keys.EVENTS))
+
+
+def test_nobody_willing_ends_in_failure_with_the_reason():
+    ps = people({"favourite colour": "Green.", "marry": "Never!"}, {"favourite colour": "Blue.", "marry": "Certainly not."})
+    bb, robot = run_story(world_objects(), ps)
+    assert bb.get(keys.OUTCOME) == ("failure", "no willing woman")
+    assert set(bb.get(keys.REJECTED).values()) == {"she refused"}
+
+
+def test_time_budget_ends_the_mission():
+    bb, robot = run_story(world_objects(), people({"favourite colour": "Green.", "marry": "Yes!"}), budget=20.0)
+    assert bb.get(keys.OUTCOME) == ("failure", "time budget exceeded")
+    assert robot.t <= 21.0 and robot.cmd == (0.0, 0.0)
