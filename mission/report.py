@@ -18,11 +18,9 @@ ROBOT_RADIUS = 0.18
 def true_objects(sim) -> dict[str, list[dict]]:
     t = sim.truth
     faces = [{"label": f["name"], "position": tuple(f["position"]), "normal": tuple(f["normal"])} for f in t.faces()]
-    rings = [{"label": r["colour"], "position": tuple(r["position"]), "normal": tuple(r["normal"])}
-             for r, w in zip(t.rings(), sim.scene.rings)]
     # rings are scored where they hung (a taken ring has moved with the hook)
-    for r, body in zip(rings, sim.scene.rings):
-        r["position"] = tuple(body.centre)
+    rings = [{"label": r["colour"], "position": tuple(body.centre), "normal": tuple(r["normal"])}
+             for r, body in zip(t.rings(), sim.scene.rings)]
     wells = [{"label": w["colour"], "position": tuple(w["position"]), "normal": None} for w in t.wells()]
     return {"face": faces, "ring": rings, "cylinder": wells}
 

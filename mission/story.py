@@ -238,14 +238,7 @@ def choose_woman(bb, robot):
     return True
 
 
-def candidates_exist(bb, robot_gallery) -> bool:
-    prefs = bb.get(keys.PREFS)
-    if prefs is None or None in prefs or bb.get(keys.WOMAN) is not None:
-        return False
-    return True
-
-
-def choose_woman_job(robot_gallery_fn=None) -> py_trees.behaviour.Behaviour:
+def choose_woman_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         prefs = bb.get(keys.PREFS)
         return prefs is not None and None not in prefs and bb.get(keys.WOMAN) is None
@@ -412,7 +405,7 @@ def give_up_reason(bb, robot) -> str:
         return "no willing woman"
     for r in reasons:
         if r.startswith("no ring of colour") or r.startswith("no well of colour"):
-            return r.replace("no well", "no well", 1)
+            return r
     if any(r == "gargamel does not like her" for r in reasons):
         return "gargamel approves of no woman"
     if reasons:
