@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import py_trees
 
 from behaviours import keys
@@ -88,9 +90,31 @@ def _goal(bb, services=None):
     return (p.x, p.y, yaw)
 
 
+MAX_LOOK_GAP = math.radians(60)  # headings at most this far apart: the camera (77 deg wide) sees all around
+
+
 def _headings(bb):
+    """The point's look headings (walls to see), with headings added so that no gap between
+    neighbours exceeds MAX_LOOK_GAP: wells stand in the open, not only by the walls."""
     p = _current(bb)
-    return p.headings if p is not None else ()
+    if p is None:
+        return ()
+    return fill_headings(p.headings, MAX_LOOK_GAP)
+
+
+def fill_headings(headings, max_gap: float) -> tuple[float, ...]:
+    """Headings sorted counter-clockwise from the first, with extra ones in every gap wider
+    than ``max_gap``."""
+    if not headings:
+        return tuple(math.remainder(k * max_gap, 2 * math.pi) for k in range(int(math.ceil(2 * math.pi / max_gap))))
+    start = headings[0]
+    rel = sorted(math.remainder(h - start, 2 * math.pi) % (2 * math.pi) for h in headings)
+    out = []
+    for a, b in zip(rel, rel[1:] + [rel[0] + 2 * math.pi]):
+        out.append(a)
+        n = int(math.ceil((b - a) / max_gap - 1e-9))
+        out.extend(a + (b - a) * k / n for k in range(1, n))
+    return tuple(math.remainder(start + r, 2 * math.pi) for r in out)
 
 
 def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None) -> py_trees.behaviour.Behaviour:

@@ -108,3 +108,15 @@ def test_look_turns_to_each_heading_and_holds_still():
     assert st[-1] == S.SUCCESS
     for h in (math.pi / 2, math.pi, -math.pi / 2):
         assert any(abs(math.remainder(r - h, 2 * math.pi)) < 0.15 for r in reached)
+
+
+def test_look_headings_leave_no_gap_wider_than_sixty_degrees():
+    from behaviours.wander import fill_headings
+
+    for given in [(), (0.3,), (0.0, 0.5), (1.0, -2.0, 2.5)]:
+        hs = fill_headings(given, math.radians(60))
+        assert all(any(abs(math.remainder(g - h, 2 * math.pi)) < 1e-9 for h in hs) for g in given)  # kept
+        ang = sorted(h % (2 * math.pi) for h in hs)
+        gaps = [b - a for a, b in zip(ang, ang[1:] + [ang[0] + 2 * math.pi])]
+        assert max(gaps) <= math.radians(60) + 1e-9
+        assert len(hs) <= len(given) + 6
