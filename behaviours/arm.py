@@ -32,7 +32,7 @@ class ArmParams:
     ring_past: float = 0.04  # tine tip this far past the ring's plane
     min_ring_load: float = 0.2  # N on the hook that means a ring hangs there
     stow_lift: float = 0.30
-
+    stow_lift_loaded: float = 0.46  # with a ring on the hook: it hangs clear of the base
 
 def right_offset(pose, point) -> tuple[float, float]:
     """(distance to the right, distance forward) of a map point from the base pose."""
@@ -144,7 +144,8 @@ class TossCoin(_ArmSequence):
             return None
 
         return [("move", {"lift": p.coin_lift, "extend": 0.0}), ("move", {"extend": ext}), ("do", release),
-                ("wait", p.coin_settle), ("do", check), ("move", {"extend": 0.0}), ("move", {"lift": p.stow_lift})]
+                ("wait", p.coin_settle), ("do", check), ("move", {"extend": 0.0}),
+                ("move", {"lift": stow_height(self.robot, p)})]
 
 
 class PickRing(_ArmSequence):
@@ -189,8 +190,36 @@ class PickRing(_ArmSequence):
                 ("move", {"lift": z - p.ring_below + p.ring_lift}), ("move", {"extend": 0.0}), ("do", check)]
 
 
+def stow_height(robot, params: ArmParams) -> float:
+    """Travel height of the tine: higher when a ring hangs on it (the ring must clear the base)."""
+    return params.stow_lift_loaded if robot.arm.state().hook_load >= params.min_ring_load else params.stow_lift
+
+
 class StowArm(_ArmSequence):
     """Retract and lower the arm to its travel position."""
 
     def steps(self):
-        return [("move", {"extend": 0.0}), ("move", {"lift": self.params.stow_lift})]
+        return [("move", {"extend": 0.0}), ("move", {"lift": stow_height(self.robot, self.params)})]
+
+
+class DropRing(_ArmSequence):
+    """Put the ring down: reach out, lower the tine until the ring nearly touches the floor, open
+    the hook, pull the tine out of the ring; then check the hook feels nothing."""
+
+    def steps(self):
+        p = self.params
+        lo, hi = self.robot.arm.limits()["arm_lift"]
+        out = self.robot.arm.limits()["arm_extend"][1]
+
+        def drop():
+            self.robot.arm.drop_ring()
+
+        def check():
+            load = self.robot.arm.state().hook_load
+            if load >= p.min_ring_load:
+                return f"the ring is still on the hook ({load:.2f} N)"
+            self.bb.get(keys.EVENTS).append((self.robot.now(), "ring dropped"))
+            return None
+
+        return [("move", {"lift": p.stow_lift_loaded}), ("move", {"extend": out}), ("move", {"lift": lo + 0.01}),
+                ("do", drop), ("wait", 0.5), ("move", {"extend": 0.0}), ("do", check), ("move", {"lift": p.stow_lift})]

@@ -39,6 +39,9 @@ class Arm(Protocol):
     def release_coin(self) -> bool:
         """Drop one coin from the tine tip; False when none are left."""
 
+    def drop_ring(self) -> bool:
+        """Open the hook: what hangs on it falls; False when nothing did."""
+
     def limits(self) -> dict[str, tuple[float, float]]:
         """Joint limits by name (metres)."""
 

@@ -16,7 +16,7 @@ import numpy as np
 import py_trees
 
 from behaviours import keys
-from behaviours.arm import PickRing, StowArm, TossCoin
+from behaviours.arm import DropRing, PickRing, StowArm, TossCoin
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
 from behaviours.motion import Approach, Look
@@ -477,3 +477,20 @@ def look_closer_job() -> py_trees.behaviour.Behaviour:
                       give_up=give_up, limit=1)
     return py_trees.composites.Sequence("Check a sighting", memory=False,
                                         children=[Guard("Unconfirmed sighting?", lambda bb: bool(_open_sightings(bb))), action])
+
+
+def drop_ring_job() -> py_trees.behaviour.Behaviour:
+    """A ring on the hook that the woman now courted does not want (the last one refused): drop
+    it, so the hook is free for her ring."""
+    def ready(bb):
+        ring = bb.get(keys.RING)
+        return ring is not None and bb.get(keys.WOMAN) is not None and _fav(bb) is not None and ring != _fav(bb)
+
+    def done(bb, robot):
+        bb.set(keys.RING, None)
+
+    seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),
+                                                                              Decide("Hook free", done)])
+    action = Attempts("Drop the ring", seq, target=lambda bb: bb.get(keys.RING),
+                      give_up=lambda bb, robot, t, reason: fail(bb, robot, f"could not drop the {t} ring ({reason})"))
+    return py_trees.composites.Sequence("Drop the old ring", memory=False, children=[Guard("Wrong ring on the hook?", ready), action])

@@ -9,6 +9,7 @@
         ├── Time budget             past the budget: failure "time budget exceeded"
         ├── Localize                spin until the particle filter converges (first of all)
         ├── Propose                 ring in hand: ask her
+        ├── Drop the old ring       the ring on the hook is not her colour (the last one said no)
         ├── Get the ring            coin in her well: fine approach, pick her ring
         ├── Toss a coin             Gargamel approved her: fine approach, coin into her well
         ├── Gargamel approves?      her colour known: show him her picture, ask
@@ -94,6 +95,7 @@ def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
         TimeBudget(budget=time_budget),
         localize_job(),
         story.propose_job(),
+        story.drop_ring_job(),
         story.ring_job(),
         story.coin_job(),
         story.approval_job(),

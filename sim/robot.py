@@ -76,6 +76,18 @@ class SimArm:
         r._event(f"coin released at ({tip[0]:.2f}, {tip[1]:.2f}, {tip[2]:.2f})")
         return True
 
+    def drop_ring(self) -> bool:
+        r = self._robot
+        if not self._held:
+            return False
+        for ring in self._held:
+            pb.removeConstraint(ring.hook_constraint, physicsClientId=r._client)
+            ring.hook_constraint = None
+            ring.held_by_hook = False
+            r._event(f"ring {ring.colour} dropped from the hook")
+        self._held = []
+        return True
+
     # -- internals
     def _apply(self) -> None:
         r = self._robot

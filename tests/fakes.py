@@ -53,15 +53,23 @@ class FakeArm:
     def step(self, dt):
         if self.stuck:
             return
+        before = self.pos["arm_lift"]
         for k in self.pos:
             d = self.target[k] - self.pos[k]
             self.pos[k] += max(-self.SPEED * dt, min(self.SPEED * dt, d))
         h = self.hook_height
-        if h is not None and self.pos["arm_extend"] > 0.2 and self.pos["arm_lift"] > h + 0.03:
-            self.load = 0.49  # the tine went through the ring and lifted it
+        # the tine, reaching out to where the ring hangs, rose through the ring's hole height
+        if h is not None and 0.22 <= self.pos["arm_extend"] <= 0.26 and before < h + 0.03 <= self.pos["arm_lift"]:
+            self.load = 0.49
 
     def state(self):
         return ArmState(self.robot.t, dict(self.pos), {k: 0.0 for k in self.pos}, self.load, self.coins)
+
+    def drop_ring(self):
+        had = self.load > 0
+        self.load = 0.0
+        self.dropped = getattr(self, "dropped", 0) + had
+        return had
 
     def release_coin(self):
         if self.coins <= 0:

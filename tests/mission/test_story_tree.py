@@ -81,6 +81,7 @@ def test_refusal_moves_on_to_the_next_woman():
     assert bb.get(keys.OUTCOME) == ("success", "bella said yes")
     assert bb.get(keys.REJECTED) == {"anna": "she refused"}
     assert len(robot.arm.released) == 2  # a coin for each: green, then blue
+    assert robot.arm.dropped == 1 and bb.get(keys.RING) == "blue"  # her green ring dropped for bella's blue
 
 
 def test_gargamels_no_removes_her():

@@ -140,3 +140,35 @@ def test_camera_renders_after_a_ring_is_taken(world):
         sim.robot.set_camera_rate(5)
         sim.step(0.5)
         assert any(i.data.ndim == 3 for i in sim.robot.read_images())
+
+
+def test_drop_ring_lets_it_fall(world):
+    with Simulation(world, seed=0, noise="none") as sim:
+        r = sim.robot
+        assert r.arm.drop_ring() is False  # nothing on the hook
+        ring = sim.truth.rings()[0]
+        rx, ry, rz = ring["position"]
+        a = sim.config.robot.arm
+        place(sim, rx, ry + a.tip_reach + 0.20 - 0.04, 0.0)
+        r.arm.command(lift=rz - 0.02, extend=0.0)
+        sim.step(1.0)
+        r.arm.command(extend=0.20)
+        sim.step(2.0)
+        r.arm.command(lift=rz + 0.08)
+        sim.step(1.0)
+        r.arm.command(extend=0.0)
+        sim.step(2.0)
+        assert sim.truth.held_ring_colour() == "green" and r.arm.state().hook_load > 0.3
+        # put it down as behaviours.arm.DropRing does: out, down, open, pull the tine out
+        r.arm.command(lift=0.46)
+        sim.step(1.5)
+        r.arm.command(extend=0.25)
+        sim.step(2.0)
+        r.arm.command(lift=0.16)
+        sim.step(2.5)
+        assert r.arm.drop_ring() is True
+        sim.step(0.5)
+        r.arm.command(extend=0.0)
+        sim.step(2.5)
+        assert sim.truth.held_ring_colour() is None and r.arm.state().hook_load == 0.0
+        assert sim.truth.rings()[0]["position"][2] < 0.1  # on the floor, off the tine
