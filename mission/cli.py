@@ -197,6 +197,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_eval_parser(sub)
     add_plan_parser(sub)
     add_bench_parser(sub)
+
+    from mission.perceive_cmd import add_perceive_parser
+
+    add_perceive_parser(sub)
     return p
 
 

@@ -3,7 +3,11 @@ identity (normalized cross-correlation against the gallery).
 
 The pipeline for one RGB-D pair (``detect_faces``):
 
-1. ``cv2.CascadeClassifier.detectMultiScale`` on the grey RGB image (``FaceParams``).
+1. ``cv2.CascadeClassifier.detectMultiScale`` on the grey RGB image (``FaceParams``), searched
+   per depth band: only textured regions whose depth lies in the band and whose surface lies at
+   picture heights, only at the box sizes a picture at that depth has, shrunk so that the
+   smallest of them spans ``min_window`` px (``FaceDetector.boxes``). The full search over the
+   whole image cost 14-24 ms per 320x240 frame, most of it on bare walls and floor.
 2. Depth: the valid depth pixels of the inner part of the box are back-projected; after a
    median/MAD outlier cut, a plane is fitted to them (the picture hangs flat on a wall) and the
    ray through the face centre is intersected with it. With too few points or a degenerate plane
@@ -53,6 +57,26 @@ class FaceParams:
         scale_factor: detectMultiScale's image pyramid step.
         min_neighbors: detectMultiScale's minimum overlapping detections.
         min_size, max_size: face box size limits (px); None for no upper limit.
+        depth_bands: with a depth image the cascade searches each depth band (m, overlapping)
+            separately: only the image region whose depth lies in the band and whose surface lies
+            within ``height_range``, only at the box sizes a picture at that depth can have, on the
+            region shrunk so that the smallest such box spans ``min_window`` px. A full-image
+            search over all scales cost 14-24 ms per 320x240 frame; the banded one a few ms.
+        box_fraction: the Haar box edge as a fraction of the picture's image size
+            ``fy * picture_size / depth`` (measured 0.85-0.97 on our renders).
+        height_range: heights (m above the floor) a face picture's surface can have (the
+            arena hangs 0.3 m pictures with their centres at 0.35 m).
+        min_window: the smallest box (px) searched after shrinking (the cascade's window is 20).
+        roi_stride: depth pixels sampled every ``roi_stride`` rows and columns for the regions.
+        roi_depth_margin: a band's region takes depths up to this fraction beyond the band (an
+            oblique picture spans several depths).
+        roi_box_margin, roi_margin_depth: the region is padded by this fraction of the band's
+            largest box (taken at no nearer than ``roi_margin_depth`` m): the Haar box can reach
+            past the picture, above the top of the wall.
+        texture_std: grid cells whose grey standard deviation is below this hold no face (a
+            bare wall or floor; the renderer's noise is 2 grey levels).
+        blob_fraction: a region's textured blob must be this fraction of the smallest picture
+            of its band wide and high (thinner blobs are wall edges and the like).
         inner_box: fraction of the box (centred) whose depth pixels are used.
         min_depth_pixels: fewer valid depth pixels than this: no detection.
         max_depth: faces farther than this (m) are ignored (depth noise, small boxes).
@@ -69,6 +93,16 @@ class FaceParams:
     min_neighbors: int = 3
     min_size: tuple[int, int] = (20, 20)
     max_size: tuple[int, int] | None = None
+    depth_bands: tuple[tuple[float, float], ...] = ((0.2, 1.1), (1.0, 1.9), (1.8, 3.0))
+    box_fraction: tuple[float, float] = (0.7, 1.15)
+    height_range: tuple[float, float] = (0.08, 0.7)
+    min_window: float = 24.0
+    roi_stride: int = 4
+    roi_depth_margin: float = 0.2
+    roi_box_margin: float = 0.25
+    roi_margin_depth: float = 0.5
+    texture_std: float = 4.0
+    blob_fraction: float = 0.4
     inner_box: float = 0.5
     min_depth_pixels: int = 12
     max_depth: float = 3.0
@@ -402,6 +436,24 @@ def match_gallery(grey: np.ndarray, centre_uv: tuple[float, float], size_px: flo
     return scores, best[1], best[2]
 
 
+def _dedupe_boxes(boxes, *, iou: float = 0.4) -> np.ndarray:
+    """Boxes ``(x, y, w, h)`` with those overlapping an earlier one by more than ``iou`` dropped."""
+    keep: list = []
+    for b in boxes:
+        x, y, w, h = b
+        dup = False
+        for k in keep:
+            ix = max(0.0, min(x + w, k[0] + k[2]) - max(x, k[0]))
+            iy = max(0.0, min(y + h, k[1] + k[3]) - max(y, k[1]))
+            inter = ix * iy
+            if inter > iou * (w * h + k[2] * k[3] - inter):
+                dup = True
+                break
+        if not dup:
+            keep.append(b)
+    return np.asarray(keep, dtype=float).reshape(-1, 4)
+
+
 # ================================================================================ the detector
 class FaceDetector:
     """Finds faces in an RGB-D pair and turns them into ``ObjectDetection``s (map frame).
@@ -425,14 +477,99 @@ class FaceDetector:
         if self._cascade.empty():
             raise ValueError(f"cascade: cannot load {path}")
 
-    def boxes(self, grey: np.ndarray) -> np.ndarray:
-        """Haar cascade boxes ``(x, y, w, h)`` (px) in a grey uint8 image, shape (N, 4)."""
+    def boxes(self, grey: np.ndarray, depth: np.ndarray | None = None) -> np.ndarray:
+        """Haar cascade boxes ``(x, y, w, h)`` (px) in a grey uint8 image, shape (N, 4).
+
+        Without ``depth`` the whole image is searched at every scale from ``min_size``; with the
+        registered depth image, each of ``depth_bands`` is searched on its own region and scales
+        (see ``FaceParams``) and overlapping boxes of neighbouring bands are merged."""
         p = self.params
-        kw = {"scaleFactor": p.scale_factor, "minNeighbors": p.min_neighbors, "minSize": tuple(p.min_size)}
-        if p.max_size is not None:
-            kw["maxSize"] = tuple(p.max_size)
+        if depth is None:
+            return self._cascade_boxes(grey, tuple(p.min_size), None if p.max_size is None else tuple(p.max_size))
+        found = []
+        for sub, (x0, y0), f, lo, hi in self._band_regions(grey, depth):
+            for x, y, w, h in self._cascade_boxes(sub, lo, hi):
+                found.append((x0 + x * f, y0 + y * f, w * f, h * f))
+        return _dedupe_boxes(found)
+
+    def _cascade_boxes(self, grey: np.ndarray, min_size, max_size) -> np.ndarray:
+        p = self.params
+        kw = {"scaleFactor": p.scale_factor, "minNeighbors": p.min_neighbors, "minSize": tuple(min_size)}
+        if max_size is not None:
+            kw["maxSize"] = tuple(max_size)
         det = self._cascade.detectMultiScale(grey, **kw)
         return np.asarray(det, dtype=int).reshape(-1, 4)
+
+    def _heights(self, shape: tuple[int, int]) -> np.ndarray:
+        """Base-frame height per unit optical depth of the strided pixel grid (cached)."""
+        key = (shape, self.params.roi_stride)
+        if getattr(self, "_height_key", None) != key:
+            s = self.params.roi_stride
+            rows, cols = np.mgrid[s // 2:shape[0]:s, s // 2:shape[1]:s]
+            rays = camera.back_project(cols, rows, np.ones(rows.shape), self.info)
+            self._height_rays = rays @ camera.base_from_optical(self.info)[2, :3]
+            self._height_key = key
+        return self._height_rays
+
+    def _band_regions(self, grey: np.ndarray, depth: np.ndarray):
+        """The regions the cascade searches: ``(sub_image, (x0, y0), shrink, min_size, max_size)``.
+
+        On a grid of ``roi_stride`` px cells: cells with depth and a surface within
+        ``height_range``; textured cells (grey standard deviation in the cell at least
+        ``texture_std``: a bare wall or floor holds no face); per depth band, the textured cells
+        in the band are closed (holes in a face) and opened with a square of the smallest
+        picture the band can hold (thin lines such as wall edges go), and each connected blob,
+        padded, is one region, searched at the band's box sizes, shrunk to ``min_window``."""
+        p = self.params
+        s = p.roi_stride
+        H, W = grey.shape
+        gh, gw = H // s, W // s
+        z = np.asarray(depth)[s // 2::s, s // 2::s][:gh, :gw]
+        hz = self._heights(depth.shape)[:gh, :gw]
+        g = grey[:gh * s, :gw * s].astype(np.float32)
+        mean = cv2.resize(g, (gw, gh), interpolation=cv2.INTER_AREA)
+        mean2 = cv2.resize(g * g, (gw, gh), interpolation=cv2.INTER_AREA)
+        textured = (mean2 - mean * mean) >= p.texture_std ** 2
+        with np.errstate(invalid="ignore"):
+            h = hz * z + self.info.mount_xyz[2]
+            ok = np.isfinite(z) & (h >= p.height_range[0]) & (h <= p.height_range[1]) & textured
+        pic = self.info.fy * p.picture_size
+        out = []
+        for d0, d1 in p.depth_bands:
+            with np.errstate(invalid="ignore"):  # a picture seen obliquely spans a range of depths
+                m = ok & (z >= d0 * (1.0 - p.roi_depth_margin)) & (z <= d1 * (1.0 + p.roi_depth_margin))
+            if not m.any():
+                continue
+            lo_px = max(float(p.min_size[0]), p.box_fraction[0] * pic / d1)
+            hi_px = p.box_fraction[1] * pic / max(d0, 1e-3)
+            if p.max_size is not None:
+                hi_px = min(hi_px, float(p.max_size[0]))
+            if hi_px < lo_px:
+                continue
+            k = max(1, int(p.blob_fraction * pic / d1 / s))
+            kc = max(3, k | 1)
+            m8 = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((kc, kc), np.uint8))
+            if k > 1:
+                m8 = cv2.morphologyEx(m8, cv2.MORPH_OPEN, np.ones((k, k), np.uint8))
+            n, _, stats, _ = cv2.connectedComponentsWithStats(m8, connectivity=8)
+            # the box may reach past the picture (and past the top of the wall): a margin around
+            pad = s + int(math.ceil(p.roi_box_margin * p.box_fraction[1] * pic / max(d0, p.roi_margin_depth)))
+            f = max(1.0, lo_px / p.min_window)
+            for x, y, w, hh, _area in stats[1:n]:
+                r0, r1 = max(0, y * s - pad), min(H, (y + hh) * s + pad)
+                c0, c1 = max(0, x * s - pad), min(W, (x + w) * s + pad)
+                sub = grey[r0:r1, c0:c1]
+                fx = 1.0
+                if f > 1.05:
+                    sub = cv2.resize(sub, (max(1, int(round(sub.shape[1] / f))), max(1, int(round(sub.shape[0] / f)))),
+                                     interpolation=cv2.INTER_AREA)
+                    fx = (c1 - c0) / sub.shape[1]
+                lo = int(max(20, math.floor(lo_px / fx)))
+                hi = int(math.ceil(hi_px / fx))
+                if min(sub.shape) < lo:
+                    continue
+                out.append((sub, (c0, r0), fx, (lo, lo), (hi, hi)))
+        return out
 
     def detect(self, rgb: np.ndarray, depth: np.ndarray, pose: tuple[float, float, float], *,
                stamp: float = 0.0, seq: int = 0) -> list[ObjectDetection]:
@@ -456,8 +593,8 @@ class FaceDetector:
         grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
         t_map = camera.map_from_optical(info, pose)
         out = []
-        for x, y, w, h in self.boxes(grey):
-            box = (int(x), int(y), int(w), int(h))
+        for x, y, w, h in self.boxes(grey, depth):
+            box = (int(round(x)), int(round(y)), int(round(w)), int(round(h)))
             centre = (x + w / 2.0 - 0.5, y + h / 2.0 - 0.5)
             sp = surface_point(depth, box, centre, info, inner=p.inner_box, min_pixels=p.min_depth_pixels)
             if sp is None:

@@ -460,7 +460,7 @@ class RingDetector:
         cam_xy = (float(t_map[0, 3]), float(t_map[1, 3]))
         found = []
         for cand in hole_candidates(z, edges, min_pixels=p.min_hole_pixels):
-            det = self._measure(cand, z, raw, edges, rgb, t_map)
+            det = self._measure(cand, z, raw, edges, rgb, t_map, depth)
             if det is not None:
                 found.append(det)
         # one ring, one detection: of candidates within a hole radius of each other (in the map),
@@ -514,8 +514,13 @@ class RingDetector:
         out = mask[1:-1, 1:-1] == 2
         return out if out.any() else None
 
-    def _measure(self, cand: HoleCandidate, z: np.ndarray, raw: np.ndarray, edges: np.ndarray, rgb, t_map):
-        """Filters and measurements of one hole candidate; None where it is no ring."""
+    def _measure(self, cand: HoleCandidate, z: np.ndarray, raw: np.ndarray, edges: np.ndarray, rgb, t_map,
+                 uncut: np.ndarray | None = None):
+        """Filters and measurements of one hole candidate; None where it is no ring.
+
+        ``uncut`` is the depth before the ``max_depth`` cut: a hole with no depth left after the
+        cut must show something farther than the ring in it (a wall just beyond the cut, its
+        noise straddling it, leaves speckle 'holes' in itself that show the same wall)."""
         p = self.params
         info = self.info
         H, W = z.shape
@@ -544,6 +549,11 @@ class RingDetector:
             return None
         if cand.hole_depth - z_edge < p.min_gap:  # a flat picture: what the hole shows is no farther
             return None
+        if not math.isfinite(cand.hole_depth) and uncut is not None:
+            seen = np.asarray(uncut)[y:y + bh, x:x + bw][cand.mask]
+            seen = seen[np.isfinite(seen)]
+            if seen.size >= max(3, cand.mask.sum() // 4) and float(np.median(seen)) - z_edge < p.min_gap:
+                return None  # what lies beyond the cut in the hole is no farther than the 'ring'
         expect_h = 2.0 * hole_r * info.fy / z_edge
         if abs(bh - expect_h) > p.size_tolerance * expect_h + 1.5:
             return None

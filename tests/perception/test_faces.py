@@ -126,3 +126,41 @@ def test_pasted_face_position_and_identity():
     det2 = FaceDetector(info, grid, [gallery[0], gallery[2]])
     (d2,) = det2.detect(img, depth, (0.0, 0.0, 0.0))
     assert d2.identity == "unknown"
+
+
+# ----------------------------------------------------------------------------- the banded search
+def _pasted(z, *, cu=180, cv=None, face=11):
+    """A grey wall at optical depth z with LFW face ``face`` pasted as a 0.3 m picture centred at
+    height 0.35 m (row ``cv`` when given), as the camera at 0.35 m sees it."""
+    info = CameraInfo(320, 240, math.radians(60), 0.05, 12.0, 5.0, (0.10, 0.0, 0.35))
+    size = int(round(info.fy * 0.30 / z))
+    cv = int(round(info.cy)) if cv is None else cv
+    img = np.full((240, 320), 120, np.uint8)
+    big = cv2.resize(lfw()[face], (size, size), interpolation=cv2.INTER_CUBIC)
+    r0, c0 = cv - size // 2, cu - size // 2
+    rs, cs = slice(max(r0, 0), min(r0 + size, 240)), slice(max(c0, 0), min(c0 + size, 320))
+    img[rs, cs] = big[rs.start - r0:rs.stop - r0, cs.start - c0:cs.stop - c0]
+    return info, img, np.full((240, 320), z, np.float32)
+
+
+@pytest.mark.parametrize("z", [0.6, 1.0, 1.5, 2.2])
+def test_banded_search_finds_what_the_full_search_finds(z):
+    info, img, depth = _pasted(z)
+    det = FaceDetector(info, None)
+    full = det.boxes(img)
+    banded = det.boxes(img, depth)
+    assert len(full) == 1 and len(banded) == 1
+    (x, y, w, h), (fx, fy, fw, fh) = np.asarray(banded[0], float), np.asarray(full[0], float)
+    # the same face: centres within a tenth of its size, sizes within 15% (other pyramid scales)
+    assert math.hypot(x + w / 2 - fx - fw / 2, y + h / 2 - fy - fh / 2) <= max(2.0, 0.1 * fw)
+    assert abs(w / fw - 1.0) <= 0.15
+
+
+def test_banded_search_skips_bare_walls_and_out_of_band_depth():
+    info, img, depth = _pasted(1.2)
+    det = FaceDetector(info, None)
+    bare = np.full_like(img, 120)
+    assert det._band_regions(bare, depth) == []  # no texture: nothing to search
+    regions = det._band_regions(img, depth)
+    assert regions and sum(s.size for s, *_ in regions) < 0.25 * img.size
+    assert len(det.boxes(img, np.full_like(depth, np.nan))) == 0  # no depth: no picture on a wall

@@ -85,6 +85,25 @@ def test_far_ring_is_cut():
     assert len(detector(max_depth=3.5).detect(rgb, depth, (0.0, 0.0, 0.0))) == 1
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_a_bare_wall_at_the_depth_cut_gives_no_ring(seed):
+    # Kinect noise straddling max_depth leaves speckle 'holes' of cut pixels in the wall; what
+    # lies beyond the cut in them is the same wall, no farther (found on a generated world)
+    rng = np.random.default_rng(seed)
+    depth = np.full((INFO.height, INFO.width), 2.505) + (0.0012 + 0.0019 * 2.1 ** 2) * rng.standard_normal(
+        (INFO.height, INFO.width))
+    rgb = np.full((INFO.height, INFO.width, 3), 150, np.uint8)
+    assert detector().detect(rgb, depth.astype(np.float32), (0.0, 0.0, 0.0)) == []
+
+
+def test_a_ring_just_inside_the_depth_cut_with_its_wall_beyond_is_found():
+    rng = np.random.default_rng(5)
+    rgb, depth, want = draw_ring(2.55, (0.0, 0.4), rng=rng, sigma=0.0012 + 0.0019 * 2.15 ** 2)
+    dets = detector().detect(rgb, depth, (0.0, 0.0, 0.0))
+    assert len(dets) == 1 and np.linalg.norm(np.array(dets[0].position) - want) < 0.02
+    assert dets[0].extra["hole_gap"] == math.inf  # the wall behind it is cut
+
+
 def test_wrong_sized_hole_is_rejected():
     # a torus twice the size: its hole is far too big for a ring at that depth
     global R
