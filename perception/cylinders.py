@@ -130,8 +130,9 @@ def voxel_downsample(points: np.ndarray, size: float) -> tuple[np.ndarray, np.nd
 def fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
     """Least-squares plane of points: unit normal n and offset d with n . p = d."""
     c = points.mean(axis=0)
-    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
-    n = vt[2]
+    q = points - c
+    _, v = np.linalg.eigh(q.T @ q)  # the 3x3 scatter's least eigenvector (an SVD of the N x 3 costs more)
+    n = v[:, 0]
     return n, float(n @ c)
 
 
@@ -412,13 +413,13 @@ class CylinderDetector:
         d = np.asarray(depth, dtype=np.float32)
         rays, pix = self._rays(d.shape)
         z = d[::p.stride, ::p.stride]
-        with np.errstate(invalid="ignore"):
-            ok = np.isfinite(z) & (z <= p.max_depth)
-        zz = z[ok].astype(np.float64)
-        pts = rays[ok] * zz[:, None] + self._t_base[:3, 3]
-        pix = pix[ok]
-        keep = pts[:, 2] <= p.max_height
-        pts, pix = pts[keep], pix[keep]
+        t = self._t_base[:3, 3]
+        with np.errstate(invalid="ignore"):  # depth in range and the point no higher than max_height
+            ok = (np.isfinite(z) & (z <= p.max_depth)) & (rays[..., 2] * z + t[2] <= p.max_height)
+        idx = np.flatnonzero(ok)
+        zz = z.ravel()[idx].astype(np.float64)
+        pts = rays.reshape(-1, 3)[idx] * zz[:, None] + t
+        pix = pix.reshape(-1, 2)[idx]
         vox, first = voxel_downsample(pts, p.voxel)
         return vox, pix[first]
 
