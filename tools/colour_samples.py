@@ -75,26 +75,6 @@ def light_directions(rng: np.random.Generator, n: int) -> np.ndarray:
     return np.array(out)
 
 
-def paint_well_links(sim: Simulation) -> int:
-    """Give the wells' tube links the well's paint; returns how many links were repainted.
-
-    The simulator builds a well's tube from 24 box links with no visual shape of their own, and
-    pybullet then draws their collision boxes in white over the coloured cylinder (the wells
-    render grey with coloured slits). Until sim/simulator.py paints those links itself, the
-    samples are rendered with them painted, which is how a well is meant to look.
-    """
-    from sim.meshes import PAINT
-
-    n = 0
-    for w in sim.scene.wells:
-        for j, shape in enumerate(pb.getVisualShapeData(w.body, physicsClientId=sim.client)):
-            link, rgba = shape[1], shape[7]
-            if link >= 0 and tuple(round(v, 3) for v in rgba[:3]) != tuple(round(v, 3) for v in PAINT[w.colour]):
-                pb.changeVisualShape(w.body, link, rgbaColor=(*PAINT[w.colour], 1.0), physicsClientId=sim.client)
-                n += 1
-    return n
-
-
 def render_with_mask(sim: Simulation):
     r = sim.robot
     eye, fwd, up, _ = r._camera_pose()
@@ -127,7 +107,6 @@ def main(argv=None) -> int:
         rows = []
         for li, light in enumerate(lights):
             with Simulation(world, seed=args.seed, noise="none", config=SimConfig(light_direction=tuple(light))) as sim:
-                painted = paint_well_links(sim)
                 objects = ([(0, COLOURS.index(rb.colour), rb.body, rb.centre) for rb in sim.scene.rings]
                            + [(1, COLOURS.index(wb.colour), wb.body, (wb.x, wb.y, wb.height / 2)) for wb in sim.scene.wells])
                 done = 0
@@ -163,10 +142,9 @@ def main(argv=None) -> int:
     np.savez_compressed(out, rgb=arr[:, :3].astype(np.float32), label=arr[:, 3].astype(np.int8),
                         kind=arr[:, 4].astype(np.int8), light=arr[:, 5].astype(np.int8),
                         distance=arr[:, 6].astype(np.float32), pixels=arr[:, 7].astype(np.int32),
-                        lights=lights.astype(np.float32), colours=np.array(COLOURS),
-                        well_links_painted=np.array(painted > 0))
+                        lights=lights.astype(np.float32), colours=np.array(COLOURS))
     counts = {c: int((arr[:, 3] == i).sum()) for i, c in enumerate(COLOURS)}
-    print(f"{len(arr)} samples -> {out}: {counts}" + (" (well tube links repainted)" if painted else ""))
+    print(f"{len(arr)} samples -> {out}: {counts}")
     return 0
 
 

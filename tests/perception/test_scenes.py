@@ -114,14 +114,12 @@ def colour_world(tmp_path_factory):
     return tool, load_world(path)
 
 
-def _rendered_means(tool, world, light, *, paint_wells):
+def _rendered_means(tool, world, light):
     """Mean colours of each ring and well (ground-truth masks) from a few fresh poses."""
     from sim.config import SimConfig
 
     out = []
     with Simulation(world, seed=0, noise="none", config=SimConfig(light_direction=light)) as sim:
-        if paint_wells:
-            tool.paint_well_links(sim)
         targets = [(rb.colour, rb.body, rb.centre, rb.normal) for rb in sim.scene.rings]
         targets += [(wb.colour, wb.body, (wb.x, wb.y, 0.2), (-1.0, 0.0)) for wb in sim.scene.wells]
         for colour, body, c, n in targets:
@@ -138,12 +136,5 @@ def test_rendered_rings_and_wells_get_their_colours(colour_world):
     tool, world = colour_world
     clf = ColourClassifier.from_samples()
     # a light direction not among the training samples' (the tool's seed-0 draws)
-    for colour, mean in _rendered_means(tool, world, (-0.5, -0.6, 0.6), paint_wells=True):
+    for colour, mean in _rendered_means(tool, world, (-0.5, -0.6, 0.6)):
         assert clf.classify(mean)[0] == colour
-
-
-def test_wells_as_the_simulator_renders_them_get_their_colours(colour_world):
-    tool, world = colour_world
-    clf = ColourClassifier.from_samples()
-    got = _rendered_means(tool, world, (0.4, 0.3, 1.0), paint_wells=False)
-    assert all(clf.classify(mean)[0] == colour for colour, mean in got)
