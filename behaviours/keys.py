@@ -30,14 +30,17 @@ COIN = "/story/coin"  #: str colour of the well the coin went into, or None. [w]
 RING = "/story/ring"  #: str colour of the ring on the hook, or None. [w] PickRing
 ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propose
 OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [w] story, budget
+DROPPED = "/story/dropped"  #: list of (x, y) where the robot put rings down (not to be picked again). [w] story
+RETRY = "/story/retry"  #: sim time of the last job failure (a job that will try again). [w] Attempts
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 
 ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, SIGHTINGS, CHECKED, LOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, PREFS, WOMAN,
-       REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, EVENTS)
+       REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, DROPPED, RETRY, EVENTS)
 
 
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
             CYLINDERS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, PREFS: None, WOMAN: None, REJECTED: {},
-            FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, EVENTS: []}
+            FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], RETRY: None,
+            EVENTS: []}

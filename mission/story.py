@@ -28,7 +28,7 @@ WELL_STANDOFF = 0.36  # m from a well's centre to the base centre for the coin t
 ATTEMPTS = 3  # failures of one job for one target before giving that target up
 STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
               keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
-              keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET)
+              keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.DROPPED, keys.RETRY)
 
 
 # ------------------------------------------------------------------ what the robot knows
@@ -42,7 +42,11 @@ def face_of(bb, name: str):
 
 
 def objects_of(bb, key: str, colour: str) -> list:
-    return [o for o in bb.get(key) if getattr(o, "colour", None) == colour]
+    objs = [o for o in bb.get(key) if getattr(o, "colour", None) == colour]
+    if key == keys.RINGS:  # not the rings the robot put down itself
+        drops = bb.get(keys.DROPPED)
+        objs = [o for o in objs if all(math.hypot(o.position[0] - x, o.position[1] - y) > 0.5 for x, y in drops)]
+    return objs
 
 
 def nearest(objs, pose):
@@ -107,6 +111,7 @@ class Attempts(py_trees.decorators.Decorator):
     def update(self) -> Status:
         status = self.decorated.status
         if status == Status.FAILURE:
+            self.bb.set(keys.RETRY, self.robot.now())
             t = self.target(self.bb)
             self.counts[t] = self.counts.get(t, 0) + 1
             reason = self._reason(self.decorated)
@@ -357,8 +362,8 @@ def ring_job() -> py_trees.behaviour.Behaviour:
 
     seq = py_trees.composites.Sequence("Ring", memory=True, children=[
         StowArm("Stow"),
-        Approach("Go to the ring", ring_goal, mode="fine", extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE)),
-        PickRing("Pick the ring", ring_centre, extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE)),
+        Approach("Go to the ring", ring_goal, mode="fine", extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED)),
+        PickRing("Pick the ring", ring_centre, extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED)),
         Decide("Ring done", done),
     ])
     action = Attempts("Pick the ring", seq, target=_fav,
@@ -483,11 +488,18 @@ def drop_ring_job() -> py_trees.behaviour.Behaviour:
     """A ring on the hook that the woman now courted does not want (the last one refused): drop
     it, so the hook is free for her ring."""
     def ready(bb):
-        ring = bb.get(keys.RING)
-        return ring is not None and bb.get(keys.WOMAN) is not None and _fav(bb) is not None and ring != _fav(bb)
+        ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), _fav(bb)
+        # only once the ring for her is within reach: approved, her ring known
+        return (ring is not None and w is not None and c is not None and ring != c and bb.get(keys.APPROVED) == w
+                and bool(objects_of(bb, keys.RINGS, c)))
 
     def done(bb, robot):
         bb.set(keys.RING, None)
+        pose = bb.get(keys.POSE)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        drops = list(bb.get(keys.DROPPED))
+        drops.append((pose[0] + 0.39 * s, pose[1] - 0.39 * c))  # it lies under the tine, right of the base
+        bb.set(keys.DROPPED, drops)
 
     seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),
                                                                               Decide("Hook free", done)])

@@ -85,7 +85,13 @@ def localize_job() -> py_trees.behaviour.Behaviour:
 
 
 def give_up_job() -> py_trees.behaviour.Behaviour:
-    return story.Decide("Give up", lambda bb, robot: story.fail(bb, robot, story.give_up_reason(bb, robot)))
+    """Explored, and no job applies: the story cannot go on. (Not on a tick where a job failed
+    and will try again.)"""
+    def give_up(bb, robot):
+        if bb.get(keys.RETRY) == robot.now():
+            return False
+        story.fail(bb, robot, story.give_up_reason(bb, robot))
+    return story.Decide("Give up", give_up)
 
 
 def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:

@@ -89,7 +89,7 @@ class FaceParams:
     """
 
     cascade: str = "haarcascade_frontalface_alt.xml"
-    scale_factor: float = 1.1
+    scale_factor: float = 1.05  # 1.1 missed off-axis faces (a smiling face 16 deg off-axis at 1.3 m)
     min_neighbors: int = 3
     min_size: tuple[int, int] = (20, 20)
     max_size: tuple[int, int] | None = None
