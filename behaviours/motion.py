@@ -192,14 +192,22 @@ class Look(py_trees.behaviour.Behaviour):
     """Turn in place to each heading in turn and hold still there for ``dwell`` seconds (so the
     camera sees the scene without motion). Headings come from a callable at initialise.
 
+    ``resume``: a callable of the blackboard giving a key for the heading list (the exploration
+    point, say); a look preempted and started again under the same key goes on from the heading
+    it was at instead of turning through the ones it has seen already.
+
     Blackboard:
         POSE [r]
     """
 
     def __init__(self, name: str, headings: Callable[[object], tuple], *, dwell: float = 1.2,
-                 tolerance: float = math.radians(6), budget: float = 40.0, extra_keys: tuple[str, ...] = ()):
+                 tolerance: float = math.radians(6), budget: float = 40.0, extra_keys: tuple[str, ...] = (),
+                 resume: Callable[[object], object] | None = None, turn_rate: float = 1.5):
         super().__init__(name)
+        self.turn_rate = turn_rate
         self.headings_fn = headings
+        self.resume_fn = resume
+        self._resume_key, self._resume_i = None, 0
         self.dwell, self.tolerance, self.budget = dwell, tolerance, budget
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
@@ -213,6 +221,11 @@ class Look(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self._heads = list(self.headings_fn(self.bb) or ())
         self._i = 0
+        if self.resume_fn is not None:
+            key = self.resume_fn(self.bb)
+            if key is not None and key == self._resume_key:
+                self._i = min(self._resume_i, len(self._heads))
+            self._resume_key = key
         self._held = None
         self._t0 = self.robot.now()
 
@@ -228,7 +241,7 @@ class Look(py_trees.behaviour.Behaviour):
         yaw = self.bb.get(keys.POSE)[2]
         err = math.remainder(self._heads[self._i] - yaw, 2 * math.pi)
         if self._held is None and abs(err) > self.tolerance:
-            w = float(np.clip(2.0 * err, -1.2, 1.2))
+            w = float(np.clip(2.0 * err, -self.turn_rate, self.turn_rate))
             if abs(w) < 0.25:
                 w = math.copysign(0.25, err)
             self.robot.cmd_vel(0.0, w)
@@ -242,5 +255,9 @@ class Look(py_trees.behaviour.Behaviour):
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
+        # done: a later look under the same key starts afresh; preempted: it goes on from here
+        self._resume_i = 0 if new_status == Status.SUCCESS else getattr(self, "_i", 0)
+        if new_status == Status.SUCCESS:
+            self._resume_key = None
         if self.robot is not None:
             self.robot.cmd_vel(0.0, 0.0)

@@ -90,6 +90,7 @@ def _goal(bb, services=None):
     return (p.x, p.y, yaw)
 
 
+LOOK_DWELL = 0.8  # s still at each heading: 4 frames at the camera's 5 Hz
 MAX_LOOK_GAP = math.radians(60)  # headings at most this far apart: the camera (77 deg wide) sees all around
 
 
@@ -124,5 +125,6 @@ def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None
         name="Reach (or skip)",
         child=Approach("Go to point", _goal, mode="coarse", extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX)))
     look = py_trees.decorators.FailureIsSuccess(
-        name="Look (best effort)", child=Look("Look around", _headings, extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX)))
+        name="Look (best effort)", child=Look("Look around", _headings, dwell=LOOK_DWELL, extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX),
+                                          resume=lambda bb: bb.get(keys.EXPLORE_INDEX)))
     return py_trees.composites.Sequence(name, memory=True, children=[NextPoint(params=params), reach, look, AdvancePoint()])

@@ -42,7 +42,7 @@ def _wrap(a: float) -> float:
 
 @dataclass(frozen=True)
 class PurePursuitParams:
-    v_max: float = 0.4
+    v_max: float = 0.5
     omega_max: float = 1.5
     lookahead_time: float = 1.0  # s: lookahead = v * this, clipped to [min, max]
     min_lookahead: float = 0.25

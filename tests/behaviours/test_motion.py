@@ -120,3 +120,39 @@ def test_look_headings_leave_no_gap_wider_than_sixty_degrees():
         gaps = [b - a for a, b in zip(ang, ang[1:] + [ang[0] + 2 * math.pi])]
         assert max(gaps) <= math.radians(60) + 1e-9
         assert len(hs) <= len(given) + 6
+
+
+def _look_until_held(bb, look, robot, heading_index):
+    """Tick until the look holds still at its ``heading_index``-th heading."""
+    for _ in range(400):
+        bb.set(keys.POSE, robot.pose)
+        look.tick_once()
+        if look._i == heading_index and look._held is not None:
+            return
+        robot.step(0.1)
+    raise AssertionError("the look never reached that heading")
+
+
+def test_a_preempted_look_resumes_at_its_heading_under_the_same_key_and_restarts_under_another():
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(2.0, 2.0, 0.0))
+    point = {"key": 7}
+    heads = (math.pi / 2, math.pi, -math.pi / 2)
+    look = Look("look", lambda bb: heads, dwell=0.5, resume=lambda bb: point["key"])
+    look.setup(robot=robot)
+    _look_until_held(bb, look, robot, 2)  # the first two headings seen
+    look.stop(S.INVALID)
+    assert robot.cmd == (0.0, 0.0)
+    bb.set(keys.POSE, robot.pose)
+    look.tick_once()  # started again for the same point: on at the third heading
+    assert look._i == 2
+    look.stop(S.INVALID)
+    point["key"] = 8  # another point: all three again
+    bb.set(keys.POSE, robot.pose)
+    look.tick_once()
+    assert look._i == 0
+    st = drive(bb, look, robot, 400)
+    assert st[-1] == S.SUCCESS
+    bb.set(keys.POSE, robot.pose)
+    look.tick_once()  # a finished look under the same key starts afresh
+    assert look._i == 0
