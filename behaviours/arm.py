@@ -28,7 +28,7 @@ class ArmParams:
     coin_lift: float = 0.52  # tine height over a well (m)
     coin_settle: float = 1.5  # s for the coin to fall
     ring_below: float = 0.02  # tine this far below the ring's centre when it goes in
-    ring_lift: float = 0.08  # then lifted this much
+    ring_lift: float = 0.10  # then lifted this much (the tine meets the hole's top 7.5 cm up; 2.5 cm spare for a low estimate)
     ring_past: float = 0.04  # tine tip this far past the ring's plane
     min_ring_load: float = 0.2  # N on the hook that means a ring hangs there
     stow_lift: float = 0.30
@@ -105,7 +105,7 @@ class _ArmSequence(py_trees.behaviour.Behaviour):
 
 class TossCoin(_ArmSequence):
     """Put the tine over the well (from the well's estimated position relative to the base) and
-    release a coin; SUCCESS when the dispenser counted one coin out.
+    release a coin; SUCCESS when the dispenser counted one coin out. Needs a free hook.
 
     Args:
         well: callable of the blackboard client -> well centre (x, y) in the map frame, or None.
@@ -130,7 +130,14 @@ class TossCoin(_ArmSequence):
             self.feedback_message = f"well out of reach: {right:.2f} m right, {fwd:.2f} m ahead"
             return None
         p = self.params
-        before = self.robot.arm.state().coins_left
+        state = self.robot.arm.state()
+        if state.hook_load >= p.min_ring_load:
+            # the coin leaves at the tine's tip, where a ring on the hook hangs: it would land in
+            # the ring's lower arc (and the ring sweep into the well's rim), not in the well
+            self.feedback_message = f"a ring is on the hook ({state.hook_load:.2f} N): the coin would fall into it"
+            return None
+        before = state.coins_left
+        lift = p.coin_lift
 
         def release():
             if not self.robot.arm.release_coin():
@@ -143,7 +150,7 @@ class TossCoin(_ArmSequence):
             self.bb.get(keys.EVENTS).append((self.robot.now(), "coin released over the well"))
             return None
 
-        return [("move", {"lift": p.coin_lift, "extend": 0.0}), ("move", {"extend": ext}), ("do", release),
+        return [("move", {"lift": lift, "extend": 0.0}), ("move", {"extend": ext}), ("do", release),
                 ("wait", p.coin_settle), ("do", check), ("move", {"extend": 0.0}),
                 ("move", {"lift": stow_height(self.robot, p)})]
 

@@ -30,7 +30,7 @@ COIN = "/story/coin"  #: str colour of the well the coin went into, or None. [w]
 RING = "/story/ring"  #: str colour of the ring on the hook, or None. [w] PickRing
 ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propose
 OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [w] story, budget
-DROPPED = "/story/dropped"  #: list of (x, y) where the robot put rings down (not to be picked again). [w] story
+DROPPED = "/story/dropped"  #: list of (x, y) of rings the robot took off the wall or put down (not to be picked again there). [w] story
 RETRY = "/story/retry"  #: sim time of the last job failure (a job that will try again). [w] Attempts
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
 import py_trees
 
 from behaviours import keys
-from navigation.errors import PlanningError
+from navigation.errors import PlanningError, StartOccupied
 from navigation.follower import (BackUp, Command, FinalPose, ProgressChecker, ProgressParams, PurePursuit,
                                  PurePursuitParams, Spin, Status as Ctrl, Wait)
 
@@ -25,6 +25,7 @@ class ApproachParams:
     coarse_xy_tolerance: float = 0.10
     coarse_yaw_tolerance: float = math.radians(8)
     no_progress: float = 6.0  # s without progress before a recovery
+    escape_radius: float = 0.3  # m: a start within the robot radius of an obstacle plans from a free cell this near
 
 
 class Approach(py_trees.behaviour.Behaviour):
@@ -90,18 +91,27 @@ class Approach(py_trees.behaviour.Behaviour):
             self._error = "no pose estimate"
             return
         kind = "lattice" if self.mode == "fine" else "grid"
+        start = tuple(pose)
         try:
-            self.path = self.services.planner(kind, self.robot.now()).plan(tuple(pose), tuple(self.goal))
-        except PlanningError as exc:
-            if self.mode == "fine":  # the lattice may not reach every pose: a grid path then the final controller
-                try:
-                    self.path = self.services.planner("grid", self.robot.now()).plan(tuple(pose), tuple(self.goal))
-                except PlanningError as exc2:
-                    self._error = f"{type(exc2).__name__}: {exc2}"
-                    return
-            else:
+            self.path = self._plan_from(kind, start)
+        except StartOccupied as exc:
+            # standing within the robot radius of an obstacle (a well or a laser mark seen after
+            # the robot got there): plan from the nearest free cell and drive out to it first
+            escape = self._escape_point(start)
+            if escape is None:
                 self._error = f"{type(exc).__name__}: {exc}"
                 return
+            try:
+                self.path = self._plan_from(kind, escape)
+            except PlanningError as exc2:
+                self._error = f"{type(exc2).__name__}: {exc2}"
+                return
+            self.path = replace(self.path, poses=np.vstack([np.asarray(start, dtype=float)[None, :], self.path.poses]))
+            self.bb.get(keys.EVENTS).append((self.robot.now(), f"{self.name}: start within the robot radius of an "
+                                                                f"obstacle, out via ({escape[0]:.2f}, {escape[1]:.2f})"))
+        except PlanningError as exc:
+            self._error = f"{type(exc).__name__}: {exc}"
+            return
         self.replans += 1
         self._cm_version = self.services.costmap_version
         params = PurePursuitParams(goal_xy_tolerance=self.params.coarse_xy_tolerance,
@@ -111,6 +121,39 @@ class Approach(py_trees.behaviour.Behaviour):
         poses[-1, 2] = self.goal[2]
         self._ctrl = PurePursuit(poses, params, clearance=self.services.clearance)
         self._stage = "follow"
+
+    def _plan_from(self, kind: str, start: tuple):
+        try:
+            return self.services.planner(kind, self.robot.now()).plan(start, tuple(self.goal))
+        except StartOccupied:
+            raise
+        except PlanningError:
+            if self.mode != "fine":
+                raise
+            # the lattice may not reach every pose: a grid path, then the final controller
+            return self.services.planner("grid", self.robot.now()).plan(start, tuple(self.goal))
+
+    def _escape_point(self, pose) -> tuple | None:
+        """The nearest free cell (cost below inscribed) within ``escape_radius`` of the pose, with
+        the pose's heading; None when there is none."""
+        from navigation.costmap import INSCRIBED
+
+        cm = self.services.costmap(self.robot.now())
+        g = cm.grid
+        k = int(math.ceil(self.params.escape_radius / g.resolution))
+        r0, c0 = g.world_to_cell(pose[0], pose[1])
+        rr, cc = np.mgrid[r0 - k:r0 + k + 1, c0 - k:c0 + k + 1]
+        ok = g.in_bounds(rr, cc)
+        rr, cc = rr[ok], cc[ok]
+        free = cm.cost[rr, cc] < INSCRIBED
+        if not free.any():
+            return None
+        x, y = g.cell_to_world(rr[free], cc[free])
+        d = np.hypot(x - pose[0], y - pose[1])
+        i = int(np.argmin(d))
+        if d[i] > self.params.escape_radius:
+            return None
+        return (float(x[i]), float(y[i]), float(pose[2]))
 
     def update(self) -> Status:
         now = self.robot.now()

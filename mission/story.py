@@ -324,8 +324,10 @@ def coin_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
         c = _fav(bb)
+        # the hook must be free (the coin leaves where a held ring hangs); a ring of her colour on
+        # the hook means her well has a coin already (the ring is picked only after the coin)
         return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) != c
-                and bool(objects_of(bb, keys.CYLINDERS, c)))
+                and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)))
 
     def well_centre(bb):
         well = nearest(objects_of(bb, keys.CYLINDERS, _fav(bb)), bb.get(keys.POSE))
@@ -359,9 +361,29 @@ def ring_job() -> py_trees.behaviour.Behaviour:
 
     def done(bb, robot):
         bb.set(keys.RING, _fav(bb))
+        r = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
+        if r is not None:  # that ring has left the wall: never to be picked there again
+            bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
 
+    def view_goal(bb, services):
+        r = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
+        return None if r is None or r.approach is None else view_pose(r, services, distances=RING_VIEW_DISTANCES)
+
+    def toward(bb):
+        r, pose = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE)), bb.get(keys.POSE)
+        return () if r is None else (math.atan2(r.position[1] - pose[1], r.position[0] - pose[0]),)
+
+    ring_keys = (keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED)
+    # the hole is 11 cm across: the pick needs the ring's centre to about 2 cm, so the robot first
+    # looks at it from close in front, still, and the close, frontal detections (weighted by
+    # quality) refine the estimate the pick pose comes from
+    close_look = py_trees.decorators.FailureIsSuccess(name="Close look (best effort)", child=py_trees.composites.Sequence(
+        "Close look", memory=True, children=[
+            Approach("Go before the ring", view_goal, extra_keys=ring_keys),
+            Look("Look at the ring", toward, dwell=RING_LOOK_DWELL, extra_keys=ring_keys)]))
     seq = py_trees.composites.Sequence("Ring", memory=True, children=[
         StowArm("Stow"),
+        close_look,
         Approach("Go to the ring", ring_goal, mode="fine", extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED)),
         PickRing("Pick the ring", ring_centre, extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED)),
         Decide("Ring done", done),
@@ -421,6 +443,8 @@ def give_up_reason(bb, robot) -> str:
 # ------------------------------------------------------------------ active perception
 
 VIEW_DISTANCES = (1.0, 0.8, 1.3)  # m in front of a sighting to look at it from
+RING_VIEW_DISTANCES = (0.7, 0.85, 1.0)  # m: the close look at a ring before picking it
+RING_LOOK_DWELL = 2.0  # s still there: 10 frames at the camera's 5 Hz
 
 
 def _open_sightings(bb):
@@ -428,16 +452,17 @@ def _open_sightings(bb):
     return [t for t in bb.get(keys.SIGHTINGS) if t.id not in checked and t.approach is not None]
 
 
-def view_pose(obj, services, pose=None):
+def view_pose(obj, services, pose=None, distances=None):
     """A pose in front of a sighting, facing it: along the direction from the object to its
-    approach pose (the object's free side), at the first of VIEW_DISTANCES with clearance."""
+    approach pose (the object's free side), at the first of ``distances`` (VIEW_DISTANCES)
+    with clearance."""
     ox, oy = obj.position[0], obj.position[1]
     ax, ay = obj.approach[0], obj.approach[1]
     n = math.hypot(ax - ox, ay - oy)
     if n < 1e-6:
         return None
     nx, ny = (ax - ox) / n, (ay - oy) / n
-    for d in VIEW_DISTANCES:
+    for d in distances or VIEW_DISTANCES:
         x, y = ox + nx * d, oy + ny * d
         if services.clearance(x, y) >= 0.18 + 0.08:
             return (x, y, math.atan2(oy - y, ox - x))
@@ -489,8 +514,11 @@ def drop_ring_job() -> py_trees.behaviour.Behaviour:
     it, so the hook is free for her ring."""
     def ready(bb):
         ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), _fav(bb)
-        # only once the ring for her is within reach: approved, her ring known
+        # only once she can be courted to the end: approved, her well and her ring both known (the
+        # coin needs a free hook). Dropped any earlier and she may turn out infeasible while a later
+        # woman wants the very ring now on the floor, where the hook cannot take it again
         return (ring is not None and w is not None and c is not None and ring != c and bb.get(keys.APPROVED) == w
+                and (bb.get(keys.COIN) == c or bool(objects_of(bb, keys.CYLINDERS, c)))
                 and bool(objects_of(bb, keys.RINGS, c)))
 
     def done(bb, robot):

@@ -37,6 +37,7 @@ class FakeArm:
         self.stuck = stuck
         self.load = 0.0
         self.released = []
+        self.dropped = 0  # rings put down
         self.commands = []
         self.hook_height: float | None = None  # a ring hangs here (tine height) where the fake picks it
 
@@ -68,7 +69,7 @@ class FakeArm:
     def drop_ring(self):
         had = self.load > 0
         self.load = 0.0
-        self.dropped = getattr(self, "dropped", 0) + had
+        self.dropped += had
         return had
 
     def release_coin(self):

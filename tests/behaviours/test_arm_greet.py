@@ -41,6 +41,16 @@ def test_toss_coin_moves_over_the_well_and_releases_one_coin():
     assert robot.arm.pos["arm_extend"] == 0.0  # retracted afterwards
 
 
+def test_toss_coin_refuses_with_a_ring_on_the_hook():
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(2.0, 2.0, 0.0))
+    robot.arm.load = 0.49  # a ring hangs at the tine's tip, where the coin leaves
+    b = TossCoin("toss", lambda bb: (2.0, 1.64))
+    b.setup(robot=robot)
+    assert run(bb, b, robot, 5) == [S.FAILURE] and "ring is on the hook" in b.feedback_message
+    assert robot.arm.coins == 3 and not robot.arm.released
+
+
 def test_toss_coin_fails_out_of_reach_and_when_the_arm_is_stuck():
     bb = fresh_blackboard()
     robot = FakeRobot(pose=(2.0, 2.0, 0.0))
@@ -70,7 +80,10 @@ def test_pick_ring_checks_the_hook_load():
     assert st[-1] == S.SUCCESS
     lifts = [round(l, 3) for l, e in robot.arm.commands[before:] if l is not None]
     exts = [round(e, 3) for l, e in robot.arm.commands[before:] if e is not None]
-    assert lifts == [0.38, 0.46]  # in below the ring's centre, then up against it
+    p = ArmParams()
+    # in below the ring's centre, then up past where the tine meets the hole's top
+    assert lifts == [round(0.4 - p.ring_below, 3), round(0.4 - p.ring_below + p.ring_lift, 3)]
+    assert 0.4 - p.ring_below + p.ring_lift > 0.4 + 0.055 - 0.01 + 0.015  # 1.5 cm of push at least
     assert exts == [0.0, 0.24, 0.0]  # out 4 cm past the ring's plane (0.34 + 0.04 - 0.14), back in
 
 

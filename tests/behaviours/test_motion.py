@@ -65,6 +65,25 @@ def test_unreachable_goal_fails_with_the_typed_reason():
     assert drive(bb, a, robot, 5) == [S.FAILURE] and a.feedback_message == "no goal"
 
 
+def test_a_start_within_the_robot_radius_of_a_wall_drives_out_first_then_reaches_the_goal():
+    from navigation.costmap import INSCRIBED
+    from navigation.errors import StartOccupied
+
+    start = (0.2, 2.0, 0.0)  # 0.15 m from the west wall's cells: inside the inscribed radius
+    bb, robot, a = make((3.0, 2.0, 0.0), pose=start)
+    cm = a.services.costmap()
+    assert cm.cost_at(0.2, 2.0) >= INSCRIBED
+    try:  # the planners themselves refuse such a start
+        a.services.planner("grid").plan(start, (3.0, 2.0, 0.0))
+        raise AssertionError("expected StartOccupied")
+    except StartOccupied:
+        pass
+    st = drive(bb, a, robot, 600)
+    assert st[-1] == S.SUCCESS
+    assert math.hypot(robot.pose[0] - 3.0, robot.pose[1] - 2.0) <= 0.10
+    assert any("start within the robot radius" in e for _, e in bb.get(keys.EVENTS))
+
+
 def test_budget_expires_to_failure():
     bb, robot, a = make((5.0, 3.0, 0.0), params=ApproachParams(budget=3.0))
     st = drive(bb, a, robot, 100)

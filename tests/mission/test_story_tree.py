@@ -21,7 +21,8 @@ import numpy as np
 
 FACE = np.zeros((25, 25), dtype=np.uint8)
 GALLERY = (GalleryEntry("gargamel", FACE, "gargamel"), GalleryEntry("anna", FACE, "woman", "long", "dark"),
-           GalleryEntry("bella", FACE, "woman", "long", "dark"), GalleryEntry("cora", FACE, "woman", "short", "bright"))
+           GalleryEntry("bella", FACE, "woman", "long", "dark"), GalleryEntry("cora", FACE, "woman", "short", "bright"),
+           GalleryEntry("dora", FACE, "woman", "long", "dark"))
 
 
 def face(i, name, x, y, nx, ny):
@@ -82,6 +83,22 @@ def test_refusal_moves_on_to_the_next_woman():
     assert bb.get(keys.REJECTED) == {"anna": "she refused"}
     assert len(robot.arm.released) == 2  # a coin for each: green, then blue
     assert robot.arm.dropped == 1 and bb.get(keys.RING) == "blue"  # her green ring dropped for bella's blue
+
+
+def test_a_held_ring_is_kept_while_the_next_woman_may_still_prove_infeasible():
+    # anna (green) refuses with the green ring on the hook; bella wants blue, and there is a blue
+    # ring but no blue well; dora wants green. The green ring must still be on the hook for dora:
+    # dropped for bella (approved, her ring known) it would lie on the floor, out of the hook's reach
+    objs = [o for o in world_objects() if not (o.type == "cylinder" and o.colour == "blue")]
+    objs.append(face(5, "dora", 5.9, 0.8, -1, 0))
+    ps = people({"favourite colour": "Green.", "marry": "No, I don't know him well enough."},
+                {"favourite colour": "Blue.", "marry": "Yes."})
+    ps.append(Person("dora", (5.9, 0.8), (-1, 0), {"favourite colour": "Green, like grass.", "marry": "Yes, gladly."}))
+    bb, robot = run_story(objs, ps)
+    assert bb.get(keys.OUTCOME) == ("success", "dora said yes")
+    assert bb.get(keys.REJECTED) == {"anna": "she refused", "bella": "no well of colour blue in the arena"}
+    assert robot.arm.dropped == 0 and bb.get(keys.RING) == "green"
+    assert len(robot.arm.released) == 1  # the coin in the green well counts for dora too
 
 
 def test_gargamels_no_removes_her():
