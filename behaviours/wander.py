@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import py_trees
 
 from behaviours import keys
@@ -82,12 +83,70 @@ def _current(bb):
     return tour.points[i] if tour is not None and i < len(tour.points) else None
 
 
+POINT_CLEARANCE = 0.18 + 0.10  # m from obstacles a viewpoint needs (robot radius + margin)
+POINT_SHIFT = 0.6  # m a viewpoint may move to get that clearance
+
+
 def _goal(bb, services=None):
+    """The current point's pose. The points come from the static map: a well (or another
+    obstacle) found since may stand on or beside one; then the nearest place within
+    POINT_SHIFT with POINT_CLEARANCE on the current costmap stands in for it."""
     p = _current(bb)
     if p is None:
         return None
     yaw = p.headings[0] if p.headings else bb.get(keys.POSE)[2]
-    return (p.x, p.y, yaw)
+    if services is None:
+        return (p.x, p.y, yaw)
+    x, y = free_near(services.costmap(), p.x, p.y, POINT_CLEARANCE, POINT_SHIFT)
+    return (x, y, yaw) if x is not None else None
+
+
+def free_near(costmap, x: float, y: float, clearance: float, radius: float):
+    """The point nearest (x, y), within ``radius``, whose distance to the nearest obstacle of the
+    costmap is at least ``clearance``; (x, y) itself when it qualifies; (None, None) when none does."""
+    g = costmap.grid
+    r0, c0 = g.world_to_cell(x, y)
+    if g.in_bounds(r0, c0) and costmap.distance[r0, c0] >= clearance:
+        return x, y
+    k = int(math.ceil(radius / g.resolution))
+    rr, cc = np.mgrid[r0 - k:r0 + k + 1, c0 - k:c0 + k + 1]
+    ok = g.in_bounds(rr, cc)
+    rr, cc = rr[ok], cc[ok]
+    good = costmap.distance[rr, cc] >= clearance
+    if not good.any():
+        return None, None
+    wx, wy = g.cell_to_world(rr[good], cc[good])
+    d = np.hypot(wx - x, wy - y)
+    i = int(np.argmin(d))
+    if d[i] > radius:
+        return None, None
+    return float(wx[i]), float(wy[i])
+
+
+class SkipPoint(py_trees.behaviour.Behaviour):
+    """The current point could not be reached: say so (an event) and succeed, so that the
+    exploration goes on with the next point.
+
+    Blackboard:
+        EXPLORE_INDEX [r], EVENTS [w]
+    """
+
+    def __init__(self, name: str = "Skip the point", reason_from: py_trees.behaviour.Behaviour | None = None):
+        super().__init__(name)
+        self.reason_from = reason_from
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
+        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        self.robot = None
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def update(self) -> Status:
+        why = getattr(self.reason_from, "feedback_message", "") or "unreachable"
+        self.bb.get(keys.EVENTS).append((self.robot.now(), f"exploration point {self.bb.get(keys.EXPLORE_INDEX) + 1} "
+                                                           f"skipped: {why}"))
+        return Status.SUCCESS
 
 
 LOOK_DWELL = 0.8  # s still at each heading: 4 frames at the camera's 5 Hz
@@ -120,11 +179,14 @@ def fill_headings(headings, max_gap: float) -> tuple[float, ...]:
 
 def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None) -> py_trees.behaviour.Behaviour:
     """Visit the next exploration point and look around there; a point that cannot be reached is
-    skipped. Preemptible at any tick; resumes at the same point (the index is on the blackboard)."""
-    reach = py_trees.decorators.FailureIsSuccess(
-        name="Reach (or skip)",
-        child=Approach("Go to point", _goal, mode="coarse", extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX)))
+    skipped (no look from wherever the robot stopped: it would see the wrong walls). Preemptible
+    at any tick; resumes at the same point, and at the same heading of its look (the index is on
+    the blackboard)."""
+    go = Approach("Go to point", _goal, mode="coarse", extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX))
     look = py_trees.decorators.FailureIsSuccess(
         name="Look (best effort)", child=Look("Look around", _headings, dwell=LOOK_DWELL, extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX),
                                           resume=lambda bb: bb.get(keys.EXPLORE_INDEX)))
-    return py_trees.composites.Sequence(name, memory=True, children=[NextPoint(params=params), reach, look, AdvancePoint()])
+    visit = py_trees.composites.Selector("Visit (or skip)", memory=True, children=[
+        py_trees.composites.Sequence("Visit", memory=True, children=[go, look]),
+        SkipPoint(reason_from=go)])
+    return py_trees.composites.Sequence(name, memory=True, children=[NextPoint(params=params), visit, AdvancePoint()])

@@ -227,7 +227,14 @@ class ParticleFilter:
         self._odom_last = odom
         dx, dy = x1 - x0, y1 - y0
         trans = math.hypot(dx, dy)
-        rot1 = 0.0 if trans < 0.01 else float(_angle_diff(math.atan2(dy, dx), t0))
+        if trans < 0.01:
+            # a short step: its direction is noise, so no first rotation, and the translation is
+            # the signed step along the heading (unsigned, creeping backwards at 8 mm per update
+            # moved the particles forwards: the estimate left the robot 30 cm behind)
+            rot1 = 0.0
+            trans = dx * math.cos(t0) + dy * math.sin(t0)
+        else:
+            rot1 = float(_angle_diff(math.atan2(dy, dx), t0))
         rot2 = float(_angle_diff(_angle_diff(t1, t0), rot1))
         if trans == 0.0 and rot2 == 0.0 and rot1 == 0.0:
             return

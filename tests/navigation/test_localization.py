@@ -63,6 +63,22 @@ def test_motion_model_without_noise_moves_particles_exactly():
     assert np.allclose(np.remainder(pf.particles[:, 2] - before[:, 2] - 0.4 + np.pi, 2 * np.pi) - np.pi, 0, atol=1e-12)
 
 
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_creeping_in_short_steps_moves_the_particles_the_same_way(direction):
+    # 50 steps of 8 mm (below the 1 cm where the step's own direction is ignored), forwards or
+    # backwards along the heading: the particles follow the sign of the motion
+    g = room()
+    p = ParticleFilterParams(alpha1=0, alpha2=0, alpha3=0, alpha4=0)
+    pf = ParticleFilter(g, np.random.default_rng(0), p)
+    yaw = 0.7
+    pf.initialise((1.5, 1.0, yaw), sigma_xy=0.0, sigma_yaw=0.0, n=10)
+    pf.predict((0.0, 0.0, 0.0))
+    for k in range(1, 51):
+        pf.predict((direction * 0.008 * k, 0.0, 0.0))  # odometry frame: along its x axis
+    moved = pf.particles[:, :2] - np.array([1.5, 1.0])
+    assert np.allclose(moved, direction * 0.4 * np.array([math.cos(yaw), math.sin(yaw)]), atol=1e-9)
+
+
 def test_motion_noise_grows_with_motion():
     g = room()
     pf = ParticleFilter(g, np.random.default_rng(1))

@@ -1,0 +1,133 @@
+"""Wander in isolation against a fake robot on a real costmap and planners: the points in order,
+a look at each, preemption and resumption, points moved off new obstacles or skipped."""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+
+from behaviours import keys
+from behaviours.wander import POINT_CLEARANCE, wander_subtree
+from fakes import FakeRobot, fresh_blackboard, services_for
+from navigation.exploration import ExplorationPoint, Tour
+
+S = py_trees.common.Status
+
+
+def tour(*points):
+    pts = tuple(ExplorationPoint(x, y, tuple(h), covers=1) for x, y, h in points)
+    return Tour(points=pts, wall_cells=len(pts), covered=len(pts), length=0.0)
+
+
+def make(points, pose=(1.0, 1.0, 0.0)):
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=pose)
+    services = services_for(robot)
+    w = wander_subtree()
+    for node in w.iterate():
+        node.setup(robot=robot, services=services)
+    bb.set(keys.EXPLORE_TOUR, tour(*points))
+    return bb, robot, services, w
+
+
+def looking(w):
+    tip = w.tip()
+    return tip is not None and tip.name == "Look around"
+
+
+def run(bb, robot, w, n, on_tick=None):
+    statuses = []
+    for i in range(n):
+        bb.set(keys.POSE, robot.pose)
+        w.tick_once()
+        statuses.append(w.status)
+        if on_tick is not None:
+            on_tick(i)
+        if bb.get(keys.EXPLORED) and w.status == S.FAILURE:
+            break
+        robot.step(0.1)
+    return statuses
+
+
+POINTS = ((2.0, 1.0, (0.0, math.pi / 2)), (4.5, 1.2, (math.pi,)), (4.5, 3.0, (-math.pi / 2,)))
+
+
+def test_visits_the_points_in_order_and_looks_around_at_each():
+    bb, robot, services, w = make(POINTS)
+    seen = []  # (index, pose) at every tick spent looking
+
+    def note(i):
+        if looking(w):
+            seen.append((bb.get(keys.EXPLORE_INDEX), robot.pose, robot.cmd == (0.0, 0.0)))
+
+    st = run(bb, robot, w, 3000, note)
+    assert st[-1] == S.FAILURE and bb.get(keys.EXPLORED)  # all visited: FAILURE hands over
+    assert bb.get(keys.EXPLORE_INDEX) == 3
+    order = [i for k, (i, _, _) in enumerate(seen) if k == 0 or seen[k - 1][0] != i]
+    assert order == [0, 1, 2]
+    for i, (x, y, given) in enumerate(POINTS):
+        poses = [p for j, p, _ in seen if j == i]
+        assert all(math.hypot(p[0] - x, p[1] - y) <= 0.12 for p in poses)  # looked from the point itself
+        held = sorted(p[2] % (2 * math.pi) for j, p, still in seen if j == i and still)
+        for g in given:  # the point's own headings were held still
+            assert any(abs(math.remainder(g - a, 2 * math.pi)) <= math.radians(8) for a in held)
+        # all around: held headings at most 60 degrees apart (the look fills the gaps), give or
+        # take the heading tolerance at either end; the camera is 77 degrees wide
+        gaps = [b - a for a, b in zip(held, held[1:] + [held[0] + 2 * math.pi])]
+        assert max(gaps) <= math.radians(60 + 2 * 7)
+    assert robot.cmd == (0.0, 0.0)
+
+
+def test_preempted_it_stops_and_resumes_at_the_same_point_and_heading():
+    bb, robot, services, w = make(POINTS)
+    for _ in range(3000):  # until it has looked at some headings of the second point
+        bb.set(keys.POSE, robot.pose)
+        w.tick_once()
+        look = next(n for n in w.iterate() if n.name == "Look around")
+        if bb.get(keys.EXPLORE_INDEX) == 1 and looking(w) and look._i >= 2:
+            break
+        robot.step(0.1)
+    heading_at = look._i
+    w.stop(S.INVALID)  # a job of higher priority takes over
+    assert robot.cmd == (0.0, 0.0) and w.status == S.INVALID
+    robot.pose = (1.0, 3.0, 0.0)  # it drove elsewhere meanwhile
+    starts = []
+
+    def note(i):
+        if looking(w) and not starts:
+            starts.append((bb.get(keys.EXPLORE_INDEX), robot.pose, look._i))
+
+    run(bb, robot, w, 3000, note)
+    index, pose, i = starts[0]
+    assert index == 1 and math.hypot(pose[0] - 4.5, pose[1] - 1.2) <= 0.12  # back to that point first
+    assert i == heading_at  # and on from the heading it was at
+    assert bb.get(keys.EXPLORED)
+
+
+def test_a_point_on_a_new_obstacle_moves_off_it_and_an_unreachable_one_is_skipped():
+    pts = ((2.0, 1.0, (0.0,)), (3.0, 2.0, (0.0,)), (4.5, 1.2, (math.pi,)))
+    bb, robot, services, w = make(pts)
+    services.mark_disc(3.05, 2.0, 0.13)  # a well found beside the second point
+    cm = services.costmap()
+    assert cm.cost_at(3.0, 2.0) >= 253  # the point itself is now within the robot radius of it
+    looked = {}
+
+    def note(i):
+        if looking(w):
+            looked.setdefault(bb.get(keys.EXPLORE_INDEX), robot.pose)
+
+    run(bb, robot, w, 3000, note)
+    p = looked[1]
+    assert 0.0 < math.hypot(p[0] - 3.0, p[1] - 2.0) <= 0.6 + 0.12  # moved off, nearby
+    assert math.hypot(p[0] - 3.05, p[1] - 2.0) >= POINT_CLEARANCE + 0.13 - 0.12
+
+    bb, robot, services, w = make(pts)
+    for x in (2.6, 3.0, 3.4):  # the second point buried under obstacles well beyond the shift
+        for y in (1.6, 2.0, 2.4):
+            services.mark_disc(x, y, 0.35)
+    looked = {}
+    run(bb, robot, w, 3000, note)
+    assert set(looked) == {0, 2}  # no look at the skipped point (not from wherever the robot stopped)
+    assert any("exploration point 2 skipped" in e for _, e in bb.get(keys.EVENTS))
+    assert bb.get(keys.EXPLORED)
