@@ -134,26 +134,11 @@ class Approach(py_trees.behaviour.Behaviour):
             return self.services.planner("grid", self.robot.now()).plan(start, tuple(self.goal))
 
     def _escape_point(self, pose) -> tuple | None:
-        """The nearest free cell (cost below inscribed) within ``escape_radius`` of the pose, with
-        the pose's heading; None when there is none."""
-        from navigation.costmap import INSCRIBED
-
+        """The nearest free place (beyond the inscribed radius) within ``escape_radius`` of the
+        pose, with the pose's heading; None when there is none."""
         cm = self.services.costmap(self.robot.now())
-        g = cm.grid
-        k = int(math.ceil(self.params.escape_radius / g.resolution))
-        r0, c0 = g.world_to_cell(pose[0], pose[1])
-        rr, cc = np.mgrid[r0 - k:r0 + k + 1, c0 - k:c0 + k + 1]
-        ok = g.in_bounds(rr, cc)
-        rr, cc = rr[ok], cc[ok]
-        free = cm.cost[rr, cc] < INSCRIBED
-        if not free.any():
-            return None
-        x, y = g.cell_to_world(rr[free], cc[free])
-        d = np.hypot(x - pose[0], y - pose[1])
-        i = int(np.argmin(d))
-        if d[i] > self.params.escape_radius:
-            return None
-        return (float(x[i]), float(y[i]), float(pose[2]))
+        at = cm.nearest_clear(pose[0], pose[1], clearance=cm.params.robot_radius + 0.01, radius=self.params.escape_radius)
+        return None if at is None else (at[0], at[1], float(pose[2]))
 
     def update(self) -> Status:
         now = self.robot.now()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import py_trees
 
 from behaviours import keys
@@ -97,30 +96,8 @@ def _goal(bb, services=None):
     yaw = p.headings[0] if p.headings else bb.get(keys.POSE)[2]
     if services is None:
         return (p.x, p.y, yaw)
-    x, y = free_near(services.costmap(), p.x, p.y, POINT_CLEARANCE, POINT_SHIFT)
-    return (x, y, yaw) if x is not None else None
-
-
-def free_near(costmap, x: float, y: float, clearance: float, radius: float):
-    """The point nearest (x, y), within ``radius``, whose distance to the nearest obstacle of the
-    costmap is at least ``clearance``; (x, y) itself when it qualifies; (None, None) when none does."""
-    g = costmap.grid
-    r0, c0 = g.world_to_cell(x, y)
-    if g.in_bounds(r0, c0) and costmap.distance[r0, c0] >= clearance:
-        return x, y
-    k = int(math.ceil(radius / g.resolution))
-    rr, cc = np.mgrid[r0 - k:r0 + k + 1, c0 - k:c0 + k + 1]
-    ok = g.in_bounds(rr, cc)
-    rr, cc = rr[ok], cc[ok]
-    good = costmap.distance[rr, cc] >= clearance
-    if not good.any():
-        return None, None
-    wx, wy = g.cell_to_world(rr[good], cc[good])
-    d = np.hypot(wx - x, wy - y)
-    i = int(np.argmin(d))
-    if d[i] > radius:
-        return None, None
-    return float(wx[i]), float(wy[i])
+    at = services.costmap().nearest_clear(p.x, p.y, clearance=POINT_CLEARANCE, radius=POINT_SHIFT)
+    return (at[0], at[1], yaw) if at is not None else None
 
 
 class SkipPoint(py_trees.behaviour.Behaviour):

@@ -85,6 +85,25 @@ class Costmap:
         """Boolean mask of cells the robot centre may occupy (cost below INSCRIBED)."""
         return self.cost < INSCRIBED
 
+    def nearest_clear(self, x: float, y: float, *, clearance: float, radius: float) -> tuple[float, float] | None:
+        """The cell centre nearest ``(x, y)``, within ``radius`` m, at least ``clearance`` m from
+        the nearest lethal cell; ``(x, y)`` itself when its cell qualifies; None when none does."""
+        g = self.grid
+        r0, c0 = g.world_to_cell(x, y)
+        if g.in_bounds(r0, c0) and self.distance[r0, c0] >= clearance:
+            return (float(x), float(y))
+        k = int(np.ceil(radius / g.resolution))
+        rr, cc = np.mgrid[r0 - k:r0 + k + 1, c0 - k:c0 + k + 1]
+        ok = g.in_bounds(rr, cc)
+        rr, cc = rr[ok], cc[ok]
+        good = self.distance[rr, cc] >= clearance
+        if not good.any():
+            return None
+        wx, wy = g.cell_to_world(rr[good], cc[good])
+        d = np.hypot(wx - x, wy - y)
+        i = int(np.argmin(d))
+        return (float(wx[i]), float(wy[i])) if d[i] <= radius else None
+
     def cost_at(self, x: float, y: float) -> int:
         """Cost at a world point ``(x, y)`` in the map frame; LETHAL outside the grid."""
         r, c = self.grid.world_to_cell(x, y)

@@ -83,3 +83,29 @@ def test_parameters_are_validated_and_frozen():
     with pytest.raises(AttributeError):
         p.robot_radius = 0.3  # type: ignore[misc]
     assert (p.robot_radius, p.inflation_radius, p.cost_scaling_factor) == (0.18, 0.55, 10.0)
+
+
+def test_nearest_clear_point_against_a_brute_force_search():
+    rng = np.random.default_rng(3)
+    data = np.zeros((40, 40), dtype=np.int8)
+    data[rng.random((40, 40)) < 0.08] = OCCUPIED
+    g = OccupancyGrid(data, 0.05, (0.0, 0.0, 0.0))
+    cm = inflate(g)
+    rows, cols = np.mgrid[0:40, 0:40]
+    wx, wy = g.cell_to_world(rows.ravel(), cols.ravel())
+    dist = cm.distance.ravel()
+    for _ in range(30):
+        x, y = rng.uniform(0.2, 1.8, 2)
+        got = cm.nearest_clear(x, y, clearance=0.12, radius=0.4)
+        r0, c0 = g.world_to_cell(x, y)
+        if cm.distance[r0, c0] >= 0.12:
+            assert got == (x, y)
+            continue
+        d = np.hypot(wx - x, wy - y)
+        ok = (dist >= 0.12) & (d <= 0.4)
+        if not ok.any():
+            assert got is None
+            continue
+        assert got is not None
+        assert cm.distance[g.world_to_cell(*got)] >= 0.12
+        assert math.hypot(got[0] - x, got[1] - y) == pytest.approx(d[ok].min())
