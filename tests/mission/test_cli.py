@@ -78,3 +78,46 @@ def test_unknown_world_and_bad_arguments_exit_2(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     r = run("world", "render", "default", "-o", str(tmp_path / "missing_dir" / "top.png"))
     assert r.returncode == 2 and "does not exist" in r.stderr
+
+
+def _tree_without(tmp_path, *args, hide_dot=False):
+    """`mission tree` in a fresh interpreter that asserts pybullet is never imported; with
+    ``hide_dot`` graphviz's `dot` is off the PATH."""
+    import os
+
+    code = ("import sys\n"
+            "from mission.cli import main\n"
+            f"rc = main({list(args)!r})\n"
+            "assert 'pybullet' not in sys.modules, 'mission tree pulled in pybullet'\n"
+            "sys.exit(rc)\n")
+    env = dict(os.environ)
+    if hide_dot:
+        env["PATH"] = str(tmp_path)  # nothing there: no dot
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env,
+                          cwd=tmp_path)
+
+
+def test_tree_dot_and_ascii_need_neither_graphviz_nor_pybullet(tmp_path):
+    r = _tree_without(tmp_path, "tree", "--format", "dot", hide_dot=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("digraph") and "Priorities -> Propose;" in r.stdout and "Priorities -> Wander;" in r.stdout
+    r = _tree_without(tmp_path, "tree", "--format", "ascii", hide_dot=True)
+    assert r.returncode == 0 and "Priorities" in r.stdout and "Sense" in r.stdout
+    r = _tree_without(tmp_path, "tree", "--format", "svg", "-o", str(tmp_path / "t.svg"), hide_dot=True)
+    assert r.returncode == 2 and "graphviz" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "t.svg").exists()
+
+
+def test_tree_svg_with_graphviz_and_py_trees_render_from_the_factory(tmp_path):
+    import shutil
+
+    if shutil.which("dot") is None:
+        pytest.skip("graphviz's dot is not installed")
+    r = _tree_without(tmp_path, "tree", "--format", "svg", "-o", str(tmp_path / "t.svg"))
+    assert r.returncode == 0, r.stderr
+    assert "<svg" in (tmp_path / "t.svg").read_text()
+    render = shutil.which("py-trees-render") or str(__import__("pathlib").Path(sys.executable).parent / "py-trees-render")
+    r = subprocess.run([render, "mission.tree.create_root"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    dot = (tmp_path / "matchmaker.dot").read_text()
+    assert "Priorities" in dot and "Propose" in dot
