@@ -519,7 +519,8 @@ class FaceDetector:
         ``texture_std``: a bare wall or floor holds no face); per depth band, the textured cells
         in the band are closed (holes in a face) and opened with a square of the smallest
         picture the band can hold (thin lines such as wall edges go), and each connected blob,
-        padded, is one region, searched at the band's box sizes, shrunk to ``min_window``."""
+        padded, is one region, searched at the box sizes of the blob's own depths (5th to 95th
+        percentile, widened by ``roi_depth_margin``, within the band's), shrunk to ``min_window``."""
         p = self.params
         s = p.roi_stride
         H, W = grey.shape
@@ -551,11 +552,22 @@ class FaceDetector:
             m8 = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((kc, kc), np.uint8))
             if k > 1:
                 m8 = cv2.morphologyEx(m8, cv2.MORPH_OPEN, np.ones((k, k), np.uint8))
-            n, _, stats, _ = cv2.connectedComponentsWithStats(m8, connectivity=8)
+            n, labels, stats, _ = cv2.connectedComponentsWithStats(m8, connectivity=8)
             # the box may reach past the picture (and past the top of the wall): a margin around
             pad = s + int(math.ceil(p.roi_box_margin * p.box_fraction[1] * pic / max(d0, p.roi_margin_depth)))
-            f = max(1.0, lo_px / p.min_window)
-            for x, y, w, hh, _area in stats[1:n]:
+            for i, (x, y, w, hh, _area) in enumerate(stats[1:n], start=1):
+                # the blob's own depths narrow the band's box sizes (fewer pyramid levels): a
+                # picture spans only the depths of its stretch of wall
+                zb = z[(labels == i) & m]
+                if len(zb):
+                    zlo, zhi = np.percentile(zb, (5.0, 95.0))
+                    b_lo = max(lo_px, p.box_fraction[0] * pic / (zhi * (1.0 + p.roi_depth_margin)))
+                    b_hi = min(hi_px, p.box_fraction[1] * pic / max(zlo * (1.0 - p.roi_depth_margin), 1e-3))
+                    if b_hi < b_lo:
+                        b_lo, b_hi = lo_px, hi_px
+                else:
+                    b_lo, b_hi = lo_px, hi_px
+                f = max(1.0, b_lo / p.min_window)
                 r0, r1 = max(0, y * s - pad), min(H, (y + hh) * s + pad)
                 c0, c1 = max(0, x * s - pad), min(W, (x + w) * s + pad)
                 sub = grey[r0:r1, c0:c1]
@@ -564,8 +576,8 @@ class FaceDetector:
                     sub = cv2.resize(sub, (max(1, int(round(sub.shape[1] / f))), max(1, int(round(sub.shape[0] / f)))),
                                      interpolation=cv2.INTER_AREA)
                     fx = (c1 - c0) / sub.shape[1]
-                lo = int(max(20, math.floor(lo_px / fx)))
-                hi = int(math.ceil(hi_px / fx))
+                lo = int(max(20, math.floor(b_lo / fx)))
+                hi = int(math.ceil(b_hi / fx))
                 if min(sub.shape) < lo:
                     continue
                 out.append((sub, (c0, r0), fx, (lo, lo), (hi, hi)))
