@@ -261,6 +261,27 @@ def fresh_blackboard():
     return client
 
 
+def drive(bb, behaviour, robot, n, on_tick=None, *, done=None, dt=0.1):
+    """Tick a behaviour with the fake robot's pose on the blackboard, stepping the robot after
+    each tick, for at most ``n`` ticks; stops once ``done(status)`` holds (by default: the status
+    is no longer RUNNING). ``on_tick(i)`` runs after each tick that did not stop. Returns the
+    statuses."""
+    from behaviours import keys
+
+    done = done or (lambda st: st != py_trees.common.Status.RUNNING)
+    out = []
+    for i in range(n):
+        bb.set(keys.POSE, robot.pose)
+        behaviour.tick_once()
+        out.append(behaviour.status)
+        if done(behaviour.status):
+            break
+        if on_tick:
+            on_tick(i)
+        robot.step(dt)
+    return out
+
+
 def tick(behaviour, robot, n=1, dt=0.1):
     """Tick a behaviour (or tree root) n times, stepping the fake robot after each tick; returns
     the statuses."""

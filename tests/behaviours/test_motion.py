@@ -8,23 +8,11 @@ import py_trees
 
 from behaviours import keys
 from behaviours.motion import Approach, ApproachParams, Look
-from fakes import FakeRobot, fresh_blackboard, services_for
+from fakes import FakeRobot, drive, fresh_blackboard, services_for
 
 S = py_trees.common.Status
 
 
-def drive(bb, b, robot, n, on_tick=None):
-    out = []
-    for i in range(n):
-        bb.set(keys.POSE, robot.pose)
-        b.tick_once()
-        out.append(b.status)
-        if b.status != S.RUNNING:
-            break
-        if on_tick:
-            on_tick(i)
-        robot.step(0.1)
-    return out
 
 
 def make(goal, mode="coarse", pose=(1.0, 1.0, 0.0), params=None):

@@ -9,7 +9,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.wander import POINT_CLEARANCE, wander_subtree
-from fakes import FakeRobot, fresh_blackboard, services_for
+from fakes import FakeRobot, drive, fresh_blackboard, services_for
 from navigation.exploration import ExplorationPoint, Tour
 
 S = py_trees.common.Status
@@ -37,17 +37,8 @@ def looking(w):
 
 
 def run(bb, robot, w, n, on_tick=None):
-    statuses = []
-    for i in range(n):
-        bb.set(keys.POSE, robot.pose)
-        w.tick_once()
-        statuses.append(w.status)
-        if on_tick is not None:
-            on_tick(i)
-        if bb.get(keys.EXPLORED) and w.status == S.FAILURE:
-            break
-        robot.step(0.1)
-    return statuses
+    """Until the exploration is over (every point visited: FAILURE hands over)."""
+    return drive(bb, w, robot, n, on_tick, done=lambda st: bool(bb.get(keys.EXPLORED)) and st == S.FAILURE)
 
 
 POINTS = ((2.0, 1.0, (0.0, math.pi / 2)), (4.5, 1.2, (math.pi,)), (4.5, 3.0, (-math.pi / 2,)))
