@@ -448,8 +448,11 @@ RING_LOOK_DWELL = 2.0  # s still there: 10 frames at the camera's 5 Hz
 
 
 def _open_sightings(bb):
+    """Objects worth a closer look, once each: tracks seen but not confirmed, and confirmed faces
+    whose identity is not known (seen only obliquely or far: a frontal look names them)."""
     checked = bb.get(keys.CHECKED)
-    return [t for t in bb.get(keys.SIGHTINGS) if t.id not in checked and t.approach is not None]
+    unnamed = [f for f in bb.get(keys.FACES) if getattr(f, "identity", None) in (None, "unknown")]
+    return [t for t in list(bb.get(keys.SIGHTINGS)) + unnamed if t.id not in checked and t.approach is not None]
 
 
 def view_pose(obj, services, pose=None, distances=None):
