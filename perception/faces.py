@@ -519,8 +519,9 @@ class FaceDetector:
         ``texture_std``: a bare wall or floor holds no face); per depth band, the textured cells
         in the band are closed (holes in a face) and opened with a square of the smallest
         picture the band can hold (thin lines such as wall edges go), and each connected blob,
-        padded, is one region, searched at the box sizes of the blob's own depths (5th to 95th
-        percentile, widened by ``roi_depth_margin``, within the band's), shrunk to ``min_window``."""
+        padded, is one region, searched at the box sizes of the blob's own depths (all of them: a
+        face at one end of a long blob must not fall outside; widened by ``roi_depth_margin``,
+        within the band's), shrunk to ``min_window``."""
         p = self.params
         s = p.roi_stride
         H, W = grey.shape
@@ -557,10 +558,11 @@ class FaceDetector:
             pad = s + int(math.ceil(p.roi_box_margin * p.box_fraction[1] * pic / max(d0, p.roi_margin_depth)))
             for i, (x, y, w, hh, _area) in enumerate(stats[1:n], start=1):
                 # the blob's own depths narrow the band's box sizes (fewer pyramid levels): a
-                # picture spans only the depths of its stretch of wall
+                # picture spans only the depths of its stretch of wall (percentiles cut a face at
+                # the near end of a long oblique blob: Gargamel went unseen in one world)
                 zb = z[(labels == i) & m]
                 if len(zb):
-                    zlo, zhi = np.percentile(zb, (5.0, 95.0))
+                    zlo, zhi = float(zb.min()), float(zb.max())
                     b_lo = max(lo_px, p.box_fraction[0] * pic / (zhi * (1.0 + p.roi_depth_margin)))
                     b_hi = min(hi_px, p.box_fraction[1] * pic / max(zlo * (1.0 - p.roi_depth_margin), 1e-3))
                     if b_hi < b_lo:
