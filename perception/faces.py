@@ -569,7 +569,7 @@ class FaceDetector:
                         b_lo, b_hi = lo_px, hi_px
                 else:
                     b_lo, b_hi = lo_px, hi_px
-                f = max(1.0, b_lo / p.min_window)
+                f = max(1.0, lo_px / p.min_window)  # the band's resolution: a face at a blob's far end is not shrunk below it
                 r0, r1 = max(0, y * s - pad), min(H, (y + hh) * s + pad)
                 c0, c1 = max(0, x * s - pad), min(W, (x + w) * s + pad)
                 sub = grey[r0:r1, c0:c1]
