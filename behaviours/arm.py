@@ -137,7 +137,6 @@ class TossCoin(_ArmSequence):
             self.feedback_message = f"a ring is on the hook ({state.hook_load:.2f} N): the coin would fall into it"
             return None
         before = state.coins_left
-        lift = p.coin_lift
 
         def release():
             if not self.robot.arm.release_coin():
@@ -150,7 +149,7 @@ class TossCoin(_ArmSequence):
             self.bb.get(keys.EVENTS).append((self.robot.now(), "coin released over the well"))
             return None
 
-        return [("move", {"lift": lift, "extend": 0.0}), ("move", {"extend": ext}), ("do", release),
+        return [("move", {"lift": p.coin_lift, "extend": 0.0}), ("move", {"extend": ext}), ("do", release),
                 ("wait", p.coin_settle), ("do", check), ("move", {"extend": 0.0}),
                 ("move", {"lift": stow_height(self.robot, p)})]
 

@@ -556,6 +556,7 @@ class FaceDetector:
             n, labels, stats, _ = cv2.connectedComponentsWithStats(m8, connectivity=8)
             # the box may reach past the picture (and past the top of the wall): a margin around
             pad = s + int(math.ceil(p.roi_box_margin * p.box_fraction[1] * pic / max(d0, p.roi_margin_depth)))
+            f = max(1.0, lo_px / p.min_window)  # the band's resolution: a face at a blob's far end is not shrunk below it
             for i, (x, y, w, hh, _area) in enumerate(stats[1:n], start=1):
                 # the blob's own depths narrow the band's box sizes (fewer pyramid levels): a
                 # picture spans only the depths of its stretch of wall (percentiles cut a face at
@@ -569,7 +570,6 @@ class FaceDetector:
                         b_lo, b_hi = lo_px, hi_px
                 else:
                     b_lo, b_hi = lo_px, hi_px
-                f = max(1.0, lo_px / p.min_window)  # the band's resolution: a face at a blob's far end is not shrunk below it
                 r0, r1 = max(0, y * s - pad), min(H, (y + hh) * s + pad)
                 c0, c1 = max(0, x * s - pad), min(W, (x + w) * s + pad)
                 sub = grey[r0:r1, c0:c1]
