@@ -33,9 +33,10 @@ OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [
 DROPPED = "/story/dropped"  #: list of (x, y) of rings the robot took off the wall or put down (not to be picked again there). [w] story
 RETRY = "/story/retry"  #: sim time of the last job failure (a job that will try again). [w] Attempts
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
+RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
 ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, SIGHTINGS, CHECKED, LOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, PREFS, WOMAN,
-       REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, DROPPED, RETRY, EVENTS)
+       REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, DROPPED, RETRY, EVENTS, RECOVERIES)
 
 
 def defaults() -> dict:
@@ -43,4 +44,4 @@ def defaults() -> dict:
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
             CYLINDERS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, PREFS: None, WOMAN: None, REJECTED: {},
             FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], RETRY: None,
-            EVENTS: []}
+            EVENTS: [], RECOVERIES: ()}

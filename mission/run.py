@@ -18,7 +18,7 @@ from typing import Callable
 import numpy as np
 import py_trees
 
-from behaviours import keys
+from behaviours import keys, recovery
 from behaviours.services import RobotServices
 from mission import report as scoring
 from mission.tree import create_root, init_blackboard
@@ -121,6 +121,8 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
             "perception": scoring.score_perception(sim, confirmed),
             "detections": services.detections,
             "events": [[round(t, 2), e] for t, e in bb.get(keys.EVENTS)],
+            "recoveries": {"counts": recovery.counts(bb.get(keys.RECOVERIES)),
+                           "list": [[round(t, 2), kind, trigger] for t, kind, trigger in bb.get(keys.RECOVERIES)]},
             "transcript": [[round(t, 2), who, text] for t, who, text in sim.truth.transcript],
         }
         if report_dir is not None:

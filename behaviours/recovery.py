@@ -1,0 +1,34 @@
+"""Recoveries are explicit and counted (as in Nav2's behaviour-tree tests): every recovery the
+robot side runs is recorded on the blackboard as ``(sim time, kind, trigger)`` through ``set()``,
+so py_trees' activity stream (and the report) sees each one.
+
+Kinds (one word each, so they can be counted):
+
+``replan``, ``back_up``, ``spin``, ``wait``, ``clear_costmap`` (the approach's ladder);
+``alternative_goal`` (another approach, viewing or pick pose); ``retry_later`` (a failed job waits,
+then tries again); ``set_aside`` / ``reconsider`` (a target put aside for a while, and taken up
+again when something new is known); ``relocalize`` (the scan stopped matching the map);
+``re_look`` / ``re_pick`` (a pick that missed); ``ring_lost`` (the hook's load went); ``re_toss``
+(a coin outside the well); ``re_ask`` (an unclear or missing answer).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from behaviours import keys
+
+KINDS = ("replan", "back_up", "spin", "wait", "clear_costmap", "alternative_goal", "retry_later", "set_aside",
+         "reconsider", "relocalize", "re_look", "re_pick", "ring_lost", "re_toss", "re_ask")
+
+
+def record(bb, now: float, kind: str, trigger: str) -> None:
+    """Append one recovery to ``keys.RECOVERIES`` (the client needs WRITE access to it)."""
+    if kind not in KINDS:
+        raise ValueError(f"recovery kind: expected one of {', '.join(KINDS)}, got {kind!r}")
+    bb.set(keys.RECOVERIES, tuple(bb.get(keys.RECOVERIES)) + ((float(now), kind, str(trigger)),))
+
+
+def counts(recoveries) -> dict[str, int]:
+    """How many recoveries of each kind (kinds that never ran are left out)."""
+    return dict(sorted(Counter(kind for _, kind, _ in recoveries).items()))
