@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from navigation.costmap import Costmap, InflationParams, inflate
+from navigation.costmap import Costmap, InflationParams, ObstacleLayer, ObstacleLayerParams, inflate
 from navigation.grid import OCCUPIED, OccupancyGrid
 from navigation.lattice import LatticeParams, LatticePlanner
 from navigation.localization import ParticleFilter, ParticleFilterParams
@@ -44,9 +44,9 @@ class ServiceParams:
     max_pair_turn: float = 0.005  # rad it may turn between them
     still_v: float = 0.02  # m/s: slower counts as standing still
     still_omega: float = 0.05  # rad/s
-    mark_min_hits: int = 3  # laser hits before an unmapped obstacle enters the costmap
-    mark_max_range: float = 3.0  # m
-    mark_min_wall_distance: float = 0.12  # m from mapped walls: closer hits are the walls themselves
+    #: the scan obstacle layer: 3 net hits mark a cell, beams through it clear it, hits within
+    #: 0.12 m of mapped walls are the walls themselves, marks up to 3 m, clears up to 4 m
+    obstacles: ObstacleLayerParams = field(default_factory=ObstacleLayerParams)
     costmap_refresh: float = 1.0  # s between costmap rebuilds when the obstacle layer changed
 
 
@@ -72,8 +72,8 @@ class RobotServices:
         self.detectors = list(detectors)
         self.tracker = tracker
         self.detections = 0
-        self._hits = np.zeros(self.grid.shape, dtype=np.int32)
-        self._marked = np.zeros(self.grid.shape, dtype=bool)
+        self.obstacles = ObstacleLayer(self.grid, self.params.obstacles)  # what scans see (cleared by them)
+        self.wells = np.zeros(self.grid.shape, dtype=bool)  # detected wells: persistent, never cleared by scans
         self._dirty = False
         self._costmap: Costmap | None = None
         self._costmap_time = -math.inf
@@ -98,7 +98,7 @@ class RobotServices:
         stale = self._dirty and (now is None or now - self._costmap_time >= self.params.costmap_refresh)
         if self._costmap is None or stale:
             data = np.array(self.grid.data, copy=True)
-            data[self._marked] = OCCUPIED
+            data[self.obstacles.marked | self.wells] = OCCUPIED
             grid = OccupancyGrid(data, self.grid.resolution, self.grid.origin, source="costmap")
             self._costmap = inflate(grid, params=self.params.inflation)
             self._costmap_time = now if now is not None else 0.0
@@ -135,7 +135,7 @@ class RobotServices:
         return float(cm.distance[r, c])
 
     def mark_disc(self, x: float, y: float, radius: float) -> None:
-        """Put a disc obstacle (a detected well) into the costmap's obstacle layer."""
+        """Put a disc obstacle (a detected well) into the costmap's well layer (scans never clear it)."""
         g = self.grid
         k = int(math.ceil(radius / g.resolution)) + 1
         r0, c0 = g.world_to_cell(x, y)
@@ -144,36 +144,27 @@ class RobotServices:
         wx, wy = g.cell_to_world(rr[ok], cc[ok])
         inside = np.hypot(wx - x, wy - y) <= radius
         sel_r, sel_c = rr[ok][inside], cc[ok][inside]
-        new = ~self._marked[sel_r, sel_c]
+        new = ~self.wells[sel_r, sel_c]
         if new.any():
-            self._marked[sel_r, sel_c] = True
+            self.wells[sel_r, sel_c] = True
             self._dirty = True
 
     def mark_scan(self, scan, pose) -> None:
-        """Laser hits far from mapped walls become obstacles after ``mark_min_hits`` hits."""
-        p = self.params
-        r = np.asarray(scan.ranges, dtype=float)
-        ok = np.isfinite(r) & (r < p.mark_max_range)
-        if not ok.any():
-            return
-        a = scan.angles[ok] + pose[2]
+        """One scan into the obstacle layer from the robot's ``pose`` (x, y, yaw): every beam clears
+        the cells it crossed, hits away from mapped walls mark after ``min_hits`` scans (see
+        ``navigation.costmap.ObstacleLayer``)."""
         mx, my = scan.mount_xy
-        lx = pose[0] + math.cos(pose[2]) * mx - math.sin(pose[2]) * my
-        ly = pose[1] + math.sin(pose[2]) * mx + math.cos(pose[2]) * my
-        # the surface point, pushed 2 cm into the obstacle so it lands in the obstacle's cell
-        ex = lx + (r[ok] + 0.02) * np.cos(a)
-        ey = ly + (r[ok] + 0.02) * np.sin(a)
-        g = self.grid
-        rr, cc = g.world_to_cell(ex, ey)
-        inb = g.in_bounds(rr, cc)
-        rr, cc = rr[inb], cc[inb]
-        far = self.static_distance()[rr, cc] >= p.mark_min_wall_distance
-        rr, cc = rr[far], cc[far]
-        np.add.at(self._hits, (rr, cc), 1)
-        new = (self._hits[rr, cc] >= p.mark_min_hits) & ~self._marked[rr, cc]
-        if new.any():
-            self._marked[rr[new], cc[new]] = True
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        origin = (pose[0] + c * mx - s * my, pose[1] + s * mx + c * my)
+        if self.obstacles.update(origin, np.asarray(scan.angles, dtype=float) + pose[2], scan.ranges,
+                                 range_max=scan.range_max, range_min=scan.range_min):
             self._dirty = True
+
+    def clear_obstacles(self) -> None:
+        """Forget the scan obstacle layer (detected wells stay)."""
+        if self.obstacles.marked.any():
+            self._dirty = True
+        self.obstacles.clear()
 
     # ------------------------------------------------------------------ poses
     def pose(self):

@@ -12,13 +12,19 @@ in the same ``(row, col)`` order (row 0 is the largest y):
 
 Distances ``d`` are Euclidean, in metres, between cell centres (costmap_2d's cell distance),
 computed with ``scipy.ndimage.distance_transform_edt``.
+
+:class:`ObstacleLayer` is costmap_2d's obstacle layer: laser hits away from mapped walls are
+marked, and every beam clears the cells it crossed (ray-trace clearing), so an obstacle that goes
+away is unmarked again.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
 from navigation.grid import OCCUPIED, UNKNOWN, OccupancyGrid
@@ -149,3 +155,166 @@ def inflate(grid: OccupancyGrid, *, params: InflationParams = InflationParams())
     cost.setflags(write=False)
     distance.setflags(write=False)
     return Costmap(grid=grid, cost=cost, distance=distance, params=params)
+
+
+# ---------------------------------------------------------------------------- obstacle layer
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObstacleLayerParams:
+    """Parameters of the scan obstacle layer (costmap_2d's obstacle layer with ray-trace clearing).
+
+    Args:
+        min_hits: scans that must hit a cell (net of the scans that saw through it) before it is
+            marked (a hysteresis: a marked cell is unmarked only when its count is back at 0).
+        max_hits: the count saturates here, so an obstacle that goes away is cleared after at most
+            this many scans through its cells.
+        mark_range: beams longer than this (m) mark nothing (costmap_2d's ``obstacle_range``).
+        clear_range: beams clear at most this far (m); max-range readings clear up to it
+            (costmap_2d's ``raytrace_range``).
+        min_wall_distance: hits closer than this (m) to a mapped wall are the wall itself and mark
+            nothing.
+        push: the hit point is pushed this far (m) along the beam, into the obstacle's cell.
+    """
+
+    min_hits: int = 3
+    max_hits: int = 3
+    mark_range: float = 3.0
+    clear_range: float = 4.0
+    min_wall_distance: float = 0.12
+    push: float = 0.02
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.min_hits <= self.max_hits:
+            raise ValueError(f"min_hits, max_hits: expected 1 <= min_hits <= max_hits, got {self.min_hits!r}, {self.max_hits!r}")
+
+
+@njit(cache=True)
+def _obstacle_update(hits, marked, markable, stamp_hit, stamp_clear, scan_id, u0, v0, du, dv, clear_len,
+                     hit_u, hit_v, do_mark, min_hits, max_hits):  # pragma: no cover - compiled
+    """One scan into the obstacle layer (local grid pixel coordinates: ``u`` along the columns,
+    ``v = rows - row``; lengths in pixels). Marks first, then clears every cell a beam fully
+    crossed before ``clear_len`` unless some beam of this scan hit it. Returns True when a
+    cell's marked state changed."""
+    rows, cols = hits.shape
+    changed = False
+    m = du.shape[0]
+    for k in range(m):
+        if not do_mark[k]:
+            continue
+        c = int(math.floor(hit_u[k]))
+        r = rows - 1 - int(math.floor(hit_v[k]))
+        if r < 0 or r >= rows or c < 0 or c >= cols or not markable[r, c] or stamp_hit[r, c] == scan_id:
+            continue
+        stamp_hit[r, c] = scan_id
+        if hits[r, c] < max_hits:
+            hits[r, c] += 1
+        if hits[r, c] >= min_hits and not marked[r, c]:
+            marked[r, c] = True
+            changed = True
+    for k in range(m):
+        L = clear_len[k]
+        if L <= 0.0:
+            continue
+        cu = int(math.floor(u0))
+        cv = int(math.floor(v0))
+        su = 1 if du[k] > 0 else -1
+        sv = 1 if dv[k] > 0 else -1
+        t_du = math.inf
+        t_mu = math.inf
+        t_dv = math.inf
+        t_mv = math.inf
+        if du[k] != 0.0:
+            t_du = abs(1.0 / du[k])
+            t_mu = ((cu + 1 - u0) if du[k] > 0 else (u0 - cu)) * t_du
+        if dv[k] != 0.0:
+            t_dv = abs(1.0 / dv[k])
+            t_mv = ((cv + 1 - v0) if dv[k] > 0 else (v0 - cv)) * t_dv
+        while True:
+            if min(t_mu, t_mv) > L:  # the beam ends (or stops clearing) inside this cell
+                break
+            r = rows - 1 - cv
+            if r < 0 or r >= rows or cu < 0 or cu >= cols:
+                break
+            if stamp_hit[r, cu] != scan_id and stamp_clear[r, cu] != scan_id:
+                stamp_clear[r, cu] = scan_id
+                if hits[r, cu] > 0:
+                    hits[r, cu] -= 1
+                    if hits[r, cu] == 0 and marked[r, cu]:
+                        marked[r, cu] = False
+                        changed = True
+            if t_mu < t_mv:
+                cu += su
+                t_mu += t_du
+            else:
+                cv += sv
+                t_mv += t_dv
+    return changed
+
+
+class ObstacleLayer:
+    """Unmapped obstacles seen by the laser, marked and cleared scan by scan.
+
+    Like costmap_2d's obstacle layer: every beam clears the cells it crossed before its hit
+    (max-range beams up to ``clear_range``) and marks the cell of its hit; a cell becomes an
+    obstacle after ``min_hits`` scans hit it and stops being one once as many scans saw through it
+    (``max_hits`` at most). Hits near mapped walls mark nothing. The layer holds only what scans
+    see: other obstacles (detected wells) belong in a layer of their own.
+
+    Args:
+        grid: the static map (owns the world/cell conversions).
+        params: the layer's parameters.
+    """
+
+    def __init__(self, grid: OccupancyGrid, params: ObstacleLayerParams = ObstacleLayerParams()):
+        self.grid = grid
+        self.params = params
+        occ = grid.occupied
+        dist = (ndimage.distance_transform_edt(~occ) * grid.resolution if occ.any()
+                else np.full(occ.shape, np.inf))
+        self.markable = np.ascontiguousarray(dist >= params.min_wall_distance)
+        self.hits = np.zeros(grid.shape, dtype=np.int16)
+        self.marked = np.zeros(grid.shape, dtype=np.bool_)
+        self._stamp_hit = np.zeros(grid.shape, dtype=np.int64)
+        self._stamp_clear = np.zeros(grid.shape, dtype=np.int64)
+        self._scan_id = 0
+
+    def clear(self) -> None:
+        """Forget everything marked (costmap_2d's clear_costmap)."""
+        self.hits[:] = 0
+        self.marked[:] = False
+
+    def update(self, origin_xy, angles, ranges, *, range_max: float, range_min: float = 0.0) -> bool:
+        """Mark and clear with one scan.
+
+        Args:
+            origin_xy: the laser's position (x, y) in the map frame (m).
+            angles: the beams' directions in the map frame (rad).
+            ranges: measured ranges (m); ``inf``, NaN or >= ``range_max`` are max-range readings.
+            range_max, range_min: the laser's limits (m); readings at or below ``range_min`` are
+                ignored.
+
+        Returns:
+            True when a cell was marked or unmarked.
+        """
+        p = self.params
+        g = self.grid
+        a = np.asarray(angles, dtype=float)
+        r = np.asarray(ranges, dtype=float)
+        with np.errstate(invalid="ignore"):
+            finite = np.isfinite(r) & (r < range_max) & (r > range_min)
+            no_echo = np.isposinf(r) | (r >= range_max)  # max-range readings (NaN: no reading at all)
+        clear_m = np.where(finite, np.minimum(r, p.clear_range), np.where(no_echo, p.clear_range, 0.0))
+        do_mark = finite & (r < p.mark_range)
+        ox, oy = float(origin_xy[0]), float(origin_xy[1])
+        oyaw = g.origin[2]
+        row0, col0 = g.world_to_grid_continuous(ox, oy)
+        u0, v0 = float(col0), float(g.rows - row0)
+        du, dv = np.cos(a - oyaw), np.sin(a - oyaw)
+        reach = np.where(do_mark, r + p.push, 0.0) / g.resolution
+        self._scan_id += 1
+        return bool(_obstacle_update(self.hits, self.marked, self.markable, self._stamp_hit, self._stamp_clear,
+                                     self._scan_id, u0, v0, np.ascontiguousarray(du), np.ascontiguousarray(dv),
+                                     np.ascontiguousarray(clear_m / g.resolution),
+                                     np.ascontiguousarray(u0 + reach * du), np.ascontiguousarray(v0 + reach * dv),
+                                     np.ascontiguousarray(do_mark), p.min_hits, p.max_hits))
