@@ -13,7 +13,7 @@ from typing import Callable
 
 import py_trees
 
-from behaviours import keys
+from behaviours import keys, recovery
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -210,7 +210,23 @@ class StowArm(_ArmSequence):
 
 class DropRing(_ArmSequence):
     """Put the ring down: reach out, lower the tine until the ring nearly touches the floor, open
-    the hook, pull the tine out of the ring; then check the hook feels nothing."""
+    the hook, pull the tine out of the ring; then check the hook feels nothing.
+
+    Blackboard:
+        RELEASING [w] (True while it runs: the hook's load goes on purpose)
+    """
+
+    def __init__(self, name: str, params: ArmParams | None = None):
+        super().__init__(name, params)
+        self.bb.register_key(key=keys.RELEASING, access=Access.WRITE)
+
+    def initialise(self) -> None:
+        self.bb.set(keys.RELEASING, True)
+        super().initialise()
+
+    def terminate(self, new_status: Status) -> None:
+        self.bb.set(keys.RELEASING, False)
+        super().terminate(new_status)
 
     def steps(self):
         p = self.params
@@ -229,3 +245,54 @@ class DropRing(_ArmSequence):
 
         return [("move", {"lift": p.stow_lift_loaded}), ("move", {"extend": out}), ("move", {"lift": lo + 0.01}),
                 ("do", drop), ("wait", 0.5), ("move", {"extend": 0.0}), ("do", check), ("move", {"lift": p.stow_lift})]
+
+
+class HookWatch(py_trees.behaviour.Behaviour):
+    """Notices a ring lost from the hook: the story holds a ring (``RING``) but the hook has felt
+    no load for ``ticks`` ticks in a row while nothing put it down (``RELEASING``). Then the ring
+    is no longer held (``RING`` None), the place where it fell (under the tine, right of the
+    base) is not to be picked from, a ``ring_lost`` recovery is recorded, and SUCCESS for that
+    tick; FAILURE otherwise (the selector goes on to the jobs).
+
+    Blackboard:
+        RING [w], DROPPED [w], POSE [r], RELEASING [r], EVENTS [w], RECOVERIES [w]
+    """
+
+    def __init__(self, name: str = "Ring still on the hook?", params: ArmParams | None = None, ticks: int = 3):
+        super().__init__(name)
+        self.params = params or ArmParams()
+        self.ticks = ticks
+        self.bb = self.attach_blackboard_client(name=name)
+        for k in (keys.RING, keys.DROPPED, keys.EVENTS, keys.RECOVERIES):
+            self.bb.register_key(key=k, access=Access.WRITE)
+        for k in (keys.POSE, keys.RELEASING):
+            self.bb.register_key(key=k, access=Access.READ)
+        self.robot = None
+        self._light = 0
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def update(self) -> Status:
+        ring = self.bb.get(keys.RING)
+        if ring is None or self.bb.get(keys.RELEASING):
+            self._light = 0
+            return Status.FAILURE
+        load = self.robot.arm.state().hook_load
+        self._light = self._light + 1 if load < self.params.min_ring_load else 0
+        if self._light < self.ticks:
+            self.feedback_message = f"{ring} ring on the hook ({load:.2f} N)"
+            return Status.FAILURE
+        self._light = 0
+        now = self.robot.now()
+        pose = self.bb.get(keys.POSE)
+        self.bb.set(keys.RING, None)
+        if pose is not None:
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            reach = TIP_REACH + self.robot.arm.state().positions.get("arm_extend", 0.0)
+            self.bb.set(keys.DROPPED, list(self.bb.get(keys.DROPPED)) + [(pose[0] + reach * s, pose[1] - reach * c)])
+        self.bb.get(keys.EVENTS).append((now, f"the {ring} ring is no longer on the hook (load {load:.2f} N)"))
+        recovery.record(self.bb, now, "ring_lost", f"hook load {load:.2f} N < {self.params.min_ring_load:g} N "
+                                                    f"with the {ring} ring held")
+        self.feedback_message = f"the {ring} ring fell off the hook"
+        return Status.SUCCESS

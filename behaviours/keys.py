@@ -16,6 +16,7 @@ CYLINDERS = "/world/cylinders"  #: list of confirmed cylinder TrackedObjects. [w
 SIGHTINGS = "/world/sightings"  #: list of unconfirmed TrackedObjects seen at least once. [w] Sense
 CHECKED = "/world/checked"  #: set of track ids already looked at closely. [w] look-closer job
 LOOK_TARGET = "/world/look_target"  #: the sighting being looked at closely, or None. [w] look-closer job
+RELOOK_TARGET = "/world/relook_target"  #: the ATTEMPTS key of the set-aside target being looked at again, or None. [w] look-again job
 EXPLORED = "/world/explored"  #: bool, every exploration point visited. [w] Wander
 EXPLORE_INDEX = "/explore/index"  #: int, next exploration point (Wander resumes here). [w] Wander
 EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit. [w] Wander
@@ -31,17 +32,18 @@ RING = "/story/ring"  #: str colour of the ring on the hook, or None. [w] PickRi
 ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propose
 OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [w] story, budget
 DROPPED = "/story/dropped"  #: list of (x, y) of rings the robot took off the wall or put down (not to be picked again there). [w] story
-RETRY = "/story/retry"  #: sim time of the last job failure (a job that will try again). [w] Attempts
+ATTEMPTS = "/story/attempts"  #: dict "job|target" -> failures, reasons, next try, rounds, set aside (mission.story.Attempts). [w] Attempts, Give up
+RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpose (DropRing). [w] DropRing
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
-ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, SIGHTINGS, CHECKED, LOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, PREFS, WOMAN,
-       REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, DROPPED, RETRY, EVENTS, RECOVERIES)
+ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, PREFS, WOMAN,
+       REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RELEASING, EVENTS, RECOVERIES)
 
 
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
-            CYLINDERS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, PREFS: None, WOMAN: None, REJECTED: {},
-            FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], RETRY: None,
+            CYLINDERS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, PREFS: None, WOMAN: None, REJECTED: {},
+            FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RELEASING: False,
             EVENTS: [], RECOVERIES: ()}

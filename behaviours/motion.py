@@ -9,7 +9,7 @@ from typing import Callable
 import numpy as np
 import py_trees
 
-from behaviours import keys
+from behaviours import keys, recovery
 from navigation.errors import PlanningError, StartOccupied
 from navigation.follower import (BackUp, Command, FinalPose, ProgressChecker, ProgressParams, PurePursuit,
                                  PurePursuitParams, Spin, Status as Ctrl, Wait)
@@ -42,15 +42,17 @@ class Approach(py_trees.behaviour.Behaviour):
     Args:
         name: behaviour name.
         goal: called at initialise with the blackboard client and the services; returns the goal
-            (x, y, yaw) or None (FAILURE: nothing to approach).
+            (x, y, yaw), or a list of candidate goals best first (the first one a path reaches
+            is taken; taking another than the first is an ``alternative_goal`` recovery), or
+            None / an empty list (FAILURE: nothing to approach).
         mode: ``coarse`` or ``fine``.
         params: budget and tolerances.
 
     Blackboard:
-        POSE [r], EVENTS [w]
+        POSE [r], EVENTS [w], RECOVERIES [w]
     """
 
-    def __init__(self, name: str, goal: Callable[[object], tuple | None], *, mode: str = "coarse",
+    def __init__(self, name: str, goal: Callable[[object], tuple | list | None], *, mode: str = "coarse",
                  params: ApproachParams | None = None, extra_keys: tuple[str, ...] = ()):
         super().__init__(name)
         if mode not in ("coarse", "fine"):
@@ -61,11 +63,13 @@ class Approach(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
         self.robot = None
         self.services = None
         self.goal = None
+        self.candidates: list = []
         self.path = None
         self.replans = 0
 
@@ -75,7 +79,8 @@ class Approach(py_trees.behaviour.Behaviour):
 
     def initialise(self) -> None:
         self._t0 = self.robot.now()
-        self.goal = self.goal_fn(self.bb, self.services)
+        self.candidates = _as_candidates(self.goal_fn(self.bb, self.services))
+        self.goal = self.candidates[0] if self.candidates else None
         self._ctrl = None
         self._recovery = None
         self._ladder = 0
@@ -86,6 +91,28 @@ class Approach(py_trees.behaviour.Behaviour):
             self._plan()
 
     def _plan(self) -> None:
+        """Plan to the current goal; where no path reaches it, to the other candidates in order."""
+        order = [self.goal] + [c for c in self.candidates if c is not self.goal]
+        errors = []
+        for i, goal in enumerate(order):
+            self.goal = goal
+            self._error = None
+            self._plan_one()
+            if self._error is None:
+                if goal is not self.candidates[0]:
+                    k = self.candidates.index(goal) + 1
+                    recovery.record(self.bb, self.robot.now(), "alternative_goal",
+                                    f"{self.name}: candidate {k} of {len(self.candidates)} "
+                                    f"({errors[-1] if errors else 'the first is unreachable'})")
+                return
+            if self._error == "no pose estimate":
+                return
+            errors.append(self._error.split(":")[0])
+        if len(order) > 1:
+            common = sorted(set(errors), key=errors.index)
+            self._error = f"no path to any of {len(order)} candidate poses ({', '.join(common)})"
+
+    def _plan_one(self) -> None:
         pose = self.bb.get(keys.POSE)
         if pose is None:
             self._error = "no pose estimate"
@@ -143,7 +170,7 @@ class Approach(py_trees.behaviour.Behaviour):
     def update(self) -> Status:
         now = self.robot.now()
         if self.goal is None:
-            self.feedback_message = "no goal"
+            self.feedback_message = "no goal (no candidate pose with clearance)"
             return Status.FAILURE
         if self._error is not None:
             self.feedback_message = self._error
@@ -192,19 +219,24 @@ class Approach(py_trees.behaviour.Behaviour):
         self.feedback_message = f"{self._stage}: {math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]):.2f} m to go"
         return Status.RUNNING
 
+    LADDER = ("replan", "clear_costmap", "back_up", "spin", "wait")
+
     def _recover(self, now: float) -> Status:
+        """Nav2's ladder: replan, clear the costmap's laser marks and replan, back up, spin, wait."""
         self._ladder += 1
-        ladder = {1: ("replan", None), 2: ("back up", BackUp(0.15, 0.1)), 3: ("spin", Spin(math.pi / 2)),
-                  4: ("wait", Wait(2.0))}
-        if self._ladder not in ladder:
-            self.feedback_message = "no progress after every recovery"
+        if self._ladder > len(self.LADDER):
+            self.feedback_message = f"no progress after every recovery ({', '.join(self.LADDER)})"
             self.robot.cmd_vel(0.0, 0.0)
             return Status.FAILURE
-        what, prim = ladder[self._ladder]
+        what = self.LADDER[self._ladder - 1]
+        prim = {"back_up": BackUp(0.15, 0.1), "spin": Spin(math.pi / 2), "wait": Wait(2.0)}.get(what)
         self.bb.get(keys.EVENTS).append((now, f"{self.name}: no progress, recovery: {what}"))
+        recovery.record(self.bb, now, what, f"{self.name}: no progress for {self.params.no_progress:g} s")
         self.robot.cmd_vel(0.0, 0.0)
         self._progress.reset()
         if prim is None:
+            if what == "clear_costmap" and hasattr(self.services, "clear_obstacles"):
+                self.services.clear_obstacles()
             self.services.costmap(now)
             self._plan()
             return Status.RUNNING if self._error is None else Status.FAILURE
@@ -214,6 +246,15 @@ class Approach(py_trees.behaviour.Behaviour):
     def terminate(self, new_status: Status) -> None:
         if self.robot is not None:
             self.robot.cmd_vel(0.0, 0.0)
+
+
+def _as_candidates(goal) -> list:
+    """A goal function's answer as a list of candidate poses (tuples), best first."""
+    if goal is None:
+        return []
+    if len(goal) == 3 and all(isinstance(v, (int, float, np.floating)) for v in goal):
+        return [tuple(float(v) for v in goal)]
+    return [tuple(float(v) for v in g) for g in goal if g is not None]
 
 
 class Look(py_trees.behaviour.Behaviour):

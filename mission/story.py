@@ -3,8 +3,13 @@
 Each job is ``Sequence[guard, action]``: the guard (a condition on the blackboard) says whether
 the job is what the story needs now; the action approaches, talks, uses the arm. Jobs are tried in
 priority order every tick (later story stages first), so the robot always does the most advanced
-step it can, and falls back to exploring when what it needs is still unknown. A job that keeps
-failing for the same target gives that target up after a few attempts, so nothing loops forever.
+step it can, and falls back to exploring when what it needs is still unknown.
+
+No single failed step ends a target (``Attempts``): a failed job tries again later (spaced in
+simulated time, never on the next tick), meanwhile the robot does whatever else it can; after a
+few failures the target is set aside, and it comes back when something new is known (new
+detections of it, more of the arena explored, a closer look at it) or when nothing else is left to
+try. Only after several such rounds is it given up, with a reason that names what was tried.
 """
 
 from __future__ import annotations
@@ -15,20 +20,24 @@ from typing import Callable
 import numpy as np
 import py_trees
 
-from behaviours import keys
+from behaviours import keys, recovery
 from behaviours.arm import DropRing, PickRing, StowArm, TossCoin
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
 from behaviours.motion import Approach, Look
+from mission import goals
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
 
-WELL_STANDOFF = 0.36  # m from a well's centre to the base centre for the coin toss (right side to it)
-ATTEMPTS = 3  # failures of one job for one target before giving that target up
+ATTEMPTS = 3  # failures of one job for one target in a round before it is set aside
+ROUNDS = 3  # rounds (set aside, taken up again) before a target is given up for good
+BACKOFF = (3.0, 20.0)  # s before the next try: first, at most (doubling)
+ASIDE_MIN = 10.0  # s a target stays set aside at least, whatever new is known
 STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
               keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
-              keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.DROPPED, keys.RETRY)
+              keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.RELOOK_TARGET, keys.DROPPED, keys.ATTEMPTS,
+              keys.EXPLORE_INDEX, keys.RECOVERIES)
 
 
 # ------------------------------------------------------------------ what the robot knows
@@ -39,6 +48,10 @@ def face_of(bb, name: str):
         if getattr(f, "identity", None) == name:
             return f
     return None
+
+
+def subject_face(name_fn: Callable):
+    return lambda bb: face_of(bb, name_fn(bb))
 
 
 def objects_of(bb, key: str, colour: str) -> list:
@@ -92,33 +105,118 @@ class Decide(py_trees.behaviour.Behaviour):
 
 
 class Attempts(py_trees.decorators.Decorator):
-    """Counts the child's failures per target (``target(bb)``); after ``limit`` failures calls
-    ``give_up(bb, robot, target, reason)`` (which changes the story so the job's guard no longer
-    holds). The child's FAILURE passes through."""
+    """Retries the child for its target (``target(bb)``), spaced in simulated time; sets the target
+    aside after ``limit`` failures; takes it up again when something new is known; gives it up
+    (``give_up(bb, robot, target, reason)``, which changes the story so that the job's guard no
+    longer holds) after ``rounds`` rounds, the reason naming what was tried.
 
-    def __init__(self, name: str, child, target: Callable, give_up: Callable, limit: int = ATTEMPTS):
+    The bookkeeping lives on the blackboard (``keys.ATTEMPTS``, one entry per job and target):
+    failures in this round and in all, the reasons, the time of the next try, the round, whether
+    the target is set aside and what was known then (``signature``). While a try must wait or the
+    target is set aside, the decorator is FAILURE without ticking the child, so lower jobs
+    (exploring, looking again) run meanwhile. Each failure records a recovery: ``retry_later``
+    (or ``re_pick`` after a pick that found no ring on the hook), ``set_aside``, ``reconsider``.
+
+    Args:
+        subject: callable of the blackboard -> the tracked object the target is about (its new
+            detections bring a set-aside target back; a closer look goes there), or None.
+    """
+
+    def __init__(self, name: str, child, target: Callable, give_up: Callable, limit: int = ATTEMPTS,
+                 rounds: int = ROUNDS, subject: Callable | None = None, backoff: tuple[float, float] = BACKOFF):
         super().__init__(name=name, child=child)
-        self.target, self.give_up, self.limit = target, give_up, limit
+        self.target, self.give_up, self.limit, self.rounds = target, give_up, limit, rounds
+        self.subject = subject
+        self.backoff = backoff
         self.bb = self.attach_blackboard_client(name=name)
         for k in STORY_KEYS:
             self.bb.register_key(key=k, access=Access.WRITE)
-        self.counts: dict = {}
         self.robot = None
 
     def setup(self, **kwargs) -> None:
         self.robot = kwargs["robot"]
 
+    def key(self, target) -> str:
+        return f"{self.name}|{target}"
+
+    def signature(self) -> tuple:
+        """What the robot knows that could make a set-aside target worth another try."""
+        bb = self.bb
+        subj = self.subject(bb) if self.subject is not None else None
+        return (len(bb.get(keys.FACES)), len(bb.get(keys.RINGS)), len(bb.get(keys.CYLINDERS)),
+                bb.get(keys.EXPLORE_INDEX), bool(bb.get(keys.EXPLORED)), getattr(subj, "count", None))
+
+    def tick(self):
+        gate = self._gate()
+        if gate is not None:
+            self.feedback_message = gate
+            if self.status == Status.RUNNING:
+                self.stop(Status.FAILURE)
+            self.status = Status.FAILURE
+            yield self
+            return
+        yield from super().tick()
+
+    def _gate(self) -> str | None:
+        """Why the child must not run now (waiting to retry, set aside), or None."""
+        if self.status == Status.RUNNING or self.robot is None:
+            return None
+        t = self.target(self.bb)
+        entries = self.bb.get(keys.ATTEMPTS)
+        e = entries.get(self.key(t))
+        if e is None:
+            return None
+        now = self.robot.now()
+        if e["aside"]:
+            new = self.signature() != tuple(e["signature"])
+            if not (new and now - e["aside_since"] >= ASIDE_MIN):
+                return f"set aside since {e['aside_since']:.0f} s ({e['reasons'][-1]}): waits for something new"
+            _update(self.bb, self.key(t), aside=False, failures=0, not_before=now)
+            recovery.record(self.bb, now, "reconsider", f"{self.name} for {t}: something new is known")
+            log(self.bb, self.robot, f"{self.name} for {t}: taken up again (something new is known)")
+            return None
+        if now < e["not_before"]:
+            return f"next try at {e['not_before']:.0f} s (after: {e['reasons'][-1]})"
+        return None
+
     def update(self) -> Status:
         status = self.decorated.status
         if status == Status.FAILURE:
-            self.bb.set(keys.RETRY, self.robot.now())
-            t = self.target(self.bb)
-            self.counts[t] = self.counts.get(t, 0) + 1
-            reason = self._reason(self.decorated)
-            log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}")
-            if self.counts[t] >= self.limit:
-                self.give_up(self.bb, self.robot, t, reason)
+            self._failed(self.target(self.bb), self._reason(self.decorated))
         return status
+
+    def _failed(self, t, reason: str) -> None:
+        now = self.robot.now()
+        k = self.key(t)
+        e = dict(self.bb.get(keys.ATTEMPTS).get(k) or {"failures": 0, "total": 0, "reasons": [], "rounds": 0,
+                                                        "aside": False, "aside_since": None, "signature": None,
+                                                        "not_before": now, "misses": 0, "relooked": -1})
+        e["failures"] += 1
+        e["total"] += 1
+        e["reasons"] = e["reasons"] + [reason]
+        if "no ring on the hook" in reason:
+            e["misses"] += 1
+        log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}")
+        if e["failures"] >= self.limit:
+            e["rounds"] += 1
+            if e["rounds"] >= self.rounds:
+                entries = dict(self.bb.get(keys.ATTEMPTS))
+                entries.pop(k, None)
+                self.bb.set(keys.ATTEMPTS, entries)
+                self.give_up(self.bb, self.robot, t, tried(e))
+                return
+            subj = self.subject(self.bb) if self.subject is not None else None
+            e.update(aside=True, aside_since=now, signature=list(self.signature()),
+                     where=None if subj is None else (tuple(subj.position), None if subj.approach is None
+                                                      else tuple(subj.approach)))
+            recovery.record(self.bb, now, "set_aside", f"{self.name} for {t}: {e['failures']} failures ({reason})")
+            log(self.bb, self.robot, f"{self.name} for {t}: set aside after {e['failures']} failures")
+        else:
+            wait = min(self.backoff[0] * 2 ** (e["failures"] - 1), self.backoff[1])
+            e["not_before"] = now + wait
+            kind = "re_pick" if "no ring on the hook" in reason else "retry_later"
+            recovery.record(self.bb, now, kind, f"{self.name} for {t}: {reason}; next try in {wait:g} s")
+        _update(self.bb, k, **e)
 
     @staticmethod
     def _reason(node) -> str:
@@ -126,6 +224,54 @@ class Attempts(py_trees.decorators.Decorator):
             if n.status == Status.FAILURE and n.feedback_message and not n.children:
                 return n.feedback_message
         return node.feedback_message or "failed"
+
+
+def _update(bb, key: str, **fields) -> None:
+    entries = dict(bb.get(keys.ATTEMPTS))
+    e = dict(entries.get(key) or {})
+    e.update(fields)
+    entries[key] = e
+    bb.set(keys.ATTEMPTS, entries)
+
+
+def tried(entry: dict) -> str:
+    """What was tried, for a give-up reason: 'tried 9 times in 3 rounds: no ring on the hook x5, ...'."""
+    reasons = entry["reasons"]
+    counts: dict[str, int] = {}
+    for r in reasons:
+        short = r.split(" (")[0]
+        counts[short] = counts.get(short, 0) + 1
+    what = ", ".join(f"{r} x{n}" if n > 1 else r for r, n in counts.items())
+    return f"tried {entry['total']} times in {entry['rounds']} rounds: {what}"
+
+
+def pending(bb, now: float) -> list[str]:
+    """Jobs waiting to try again (not set aside): the story is not stuck while there are any."""
+    return [k for k, e in bb.get(keys.ATTEMPTS).items() if not e["aside"] and e["not_before"] > now]
+
+
+def set_aside(bb) -> list[str]:
+    return [k for k, e in bb.get(keys.ATTEMPTS).items() if e["aside"]]
+
+
+def is_aside(bb, job: str, target) -> bool:
+    e = bb.get(keys.ATTEMPTS).get(f"{job}|{target}")
+    return bool(e and e["aside"])
+
+
+def reconsider_all(bb, robot, why: str) -> int:
+    """Take every set-aside target up again (nothing else is left to try); how many."""
+    entries = dict(bb.get(keys.ATTEMPTS))
+    n = 0
+    for k, e in entries.items():
+        if e["aside"]:
+            entries[k] = {**e, "aside": False, "failures": 0, "not_before": robot.now()}
+            recovery.record(bb, robot.now(), "reconsider", f"{k.replace('|', ' for ')}: {why}")
+            n += 1
+    bb.set(keys.ATTEMPTS, entries)
+    if n:
+        log(bb, robot, f"{n} set-aside target(s) taken up again: {why}")
+    return n
 
 
 def fail(bb, robot, reason: str) -> None:
@@ -149,40 +295,69 @@ def reject(bb, robot, name: str, reason: str) -> None:
 
 
 def face_goal(name_fn: Callable):
+    """Candidate poses in front of the face of ``name_fn(bb)`` (mission.goals.face_candidates)."""
     def goal(bb, services=None):
         f = face_of(bb, name_fn(bb))
-        return tuple(f.approach) if f is not None and f.approach is not None else None
+        return None if f is None else goals.face_candidates(f, services, bb.get(keys.POSE))
     return goal
 
 
+def her_well(bb):
+    return nearest(objects_of(bb, keys.CYLINDERS, _fav(bb)), bb.get(keys.POSE))
+
+
+def her_ring(bb):
+    return nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
+
+
 def well_goal(bb, services):
-    """Pose beside the well of her favourite colour: base centre WELL_STANDOFF from the well's
-    centre, right side toward it, on the free side nearest the robot."""
-    colour = _fav(bb)
-    well = nearest(objects_of(bb, keys.CYLINDERS, colour), bb.get(keys.POSE))
-    if well is None:
+    """Poses beside the well of her favourite colour, right side toward it, from the robot's side
+    around (mission.goals.well_candidates)."""
+    well = her_well(bb)
+    return None if well is None else goals.well_candidates(well.position, services, bb.get(keys.POSE))
+
+
+#: After a pick that found no ring on the hook, the next tries shift the tine: (m along the wall,
+#: m deeper past the ring's plane, m higher); a miss is an estimate off by a few cm.
+PICK_SEARCH = ((0.0, 0.0, 0.0), (0.0, 0.02, 0.0), (0.02, 0.01, 0.0), (-0.02, 0.01, 0.0), (0.0, 0.01, 0.015),
+               (0.035, 0.01, 0.0), (-0.035, 0.01, 0.0), (0.0, 0.01, -0.015))
+PICK_JOB = "Pick the ring"
+
+
+def pick_offset(bb) -> tuple[float, float, float]:
+    e = bb.get(keys.ATTEMPTS).get(f"{PICK_JOB}|{_fav(bb)}")
+    misses = e.get("misses", 0) if e else 0
+    return PICK_SEARCH[misses % len(PICK_SEARCH)]
+
+
+def pick_target(bb, services=None):
+    """Her ring's centre (x, y, z) to put the tine through, shifted by the search after misses,
+    and the wall normal it hangs on; None when unknown."""
+    r = her_ring(bb)
+    if r is None:
         return None
     pose = bb.get(keys.POSE)
-    wx, wy = well.position[0], well.position[1]
-    base = math.atan2(pose[1] - wy, pose[0] - wx)
-    best = None
-    for k in range(16):  # from the robot's side around the well
-        a = base + (k + 1) // 2 * (1 if k % 2 else -1) * math.pi / 8
-        x, y = wx + WELL_STANDOFF * math.cos(a), wy + WELL_STANDOFF * math.sin(a)
-        if services.clearance(x, y) >= 0.18 + 0.03 and _clear_of_well(services, x, y, wx, wy):
-            best = (x, y, math.remainder(a + math.pi + math.pi / 2, 2 * math.pi))  # right side to the well
-            break
-    return best
-
-
-def _clear_of_well(services, x, y, wx, wy) -> bool:
-    # the well itself is in the costmap; the base clears the static walls by the costmap distance
-    return services.static_distance()[services.grid.world_to_cell(x, y)] >= 0.18 + 0.05
+    if r.approach is not None:
+        n = (-math.sin(r.approach[2]), math.cos(r.approach[2]))  # the pick pose's right vector is -normal
+    elif services is not None:
+        n = goals.object_normal(r, services.grid, pose[:2])
+    else:
+        n = None
+    along, deeper, up = pick_offset(bb)
+    x, y, z = (float(v) for v in r.position)
+    if n is not None:
+        t = (-n[1], n[0])
+        x, y = x + along * t[0] - deeper * n[0], y + along * t[1] - deeper * n[1]
+    return (x, y, z + up), n
 
 
 def ring_goal(bb, services=None):
-    ring = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
-    return tuple(ring.approach) if ring is not None and ring.approach is not None else None
+    """Pick poses for her ring (mission.goals.ring_candidates), shifted with the search."""
+    r = her_ring(bb)
+    if r is None or services is None:
+        return None
+    along, _, _ = pick_offset(bb)
+    return goals.ring_candidates(r.position, services, bb.get(keys.POSE), approach=r.approach, along=along)
 
 
 def _woman(bb):
@@ -218,7 +393,7 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
 
     action = Attempts("Talk to Gargamel", py_trees.composites.Sequence("Gargamel", memory=True,
                                                                          children=[approach, ask_len, ask_col]),
-                      target=lambda bb: "gargamel", give_up=give_up)
+                      target=lambda bb: "gargamel", give_up=give_up, subject=subject_face(lambda bb: "gargamel"))
     return py_trees.composites.Sequence("Learn his taste", memory=False,
                                         children=[Guard("Gargamel seen, taste unknown?", known), action])
 
@@ -267,7 +442,7 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
         Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?", parse_colour,
             got, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,)),
     ])
-    action = Attempts("Ask her favourite colour", seq, target=_woman,
+    action = Attempts("Ask her favourite colour", seq, target=_woman, subject=subject_face(_woman),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not ask her ({reason})"))
     return py_trees.composites.Sequence("Learn her colour", memory=False, children=[Guard("Chosen, colour unknown?", ready), action])
 
@@ -315,7 +490,7 @@ def approval_job() -> py_trees.behaviour.Behaviour:
         Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
             write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,)),
     ])
-    action = Attempts("Gargamel's approval", seq, target=_woman,
+    action = Attempts("Gargamel's approval", seq, target=_woman, subject=subject_face(lambda bb: "gargamel"),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
     return py_trees.composites.Sequence("Gargamel approves?", memory=False, children=[Guard("Her colour known, not approved?", ready), action])
 
@@ -330,7 +505,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
                 and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)))
 
     def well_centre(bb):
-        well = nearest(objects_of(bb, keys.CYLINDERS, _fav(bb)), bb.get(keys.POSE))
+        well = her_well(bb)
         return None if well is None else (well.position[0], well.position[1])
 
     def done(bb, robot):
@@ -343,8 +518,9 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         TossCoin("Toss a coin", well_centre, extra_keys=(keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE)),
         Decide("Coin done", done),
     ])
-    action = Attempts("Toss the coin", seq, target=_fav,
-                      give_up=lambda bb, robot, t, reason: fail(bb, robot, f"could not toss a coin into the {t} well ({reason})"))
+    action = Attempts("Toss the coin", seq, target=_fav, subject=her_well,
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                                  f"could not toss a coin into the {t} well ({reason})"))
     return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])
 
 
@@ -356,27 +532,27 @@ def ring_job() -> py_trees.behaviour.Behaviour:
                 and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
 
     def ring_centre(bb):
-        r = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
-        return None if r is None else tuple(r.position)
+        got = pick_target(bb)
+        return None if got is None else got[0]
 
     def done(bb, robot):
         bb.set(keys.RING, _fav(bb))
-        r = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
+        r = her_ring(bb)
         if r is not None:  # that ring has left the wall: never to be picked there again
             bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
 
     def view_goal(bb, services):
-        r = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
-        return None if r is None or r.approach is None else view_pose(r, services, distances=RING_VIEW_DISTANCES)
+        r = her_ring(bb)
+        return None if r is None else goals.view_candidates(r, services, bb.get(keys.POSE), distances=RING_VIEW_DISTANCES)
 
     def toward(bb):
-        r, pose = nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE)), bb.get(keys.POSE)
+        r, pose = her_ring(bb), bb.get(keys.POSE)
         return () if r is None else (math.atan2(r.position[1] - pose[1], r.position[0] - pose[0]),)
 
-    ring_keys = (keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED)
+    ring_keys = (keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED, keys.ATTEMPTS)
     # the hole is 11 cm across: the pick needs the ring's centre to about 2 cm, so the robot first
     # looks at it from close in front, still, and the close, frontal detections (weighted by
-    # quality) refine the estimate the pick pose comes from
+    # quality) refine the estimate the pick pose comes from; after a miss it looks again
     close_look = py_trees.decorators.FailureIsSuccess(name="Close look (best effort)", child=py_trees.composites.Sequence(
         "Close look", memory=True, children=[
             Approach("Go before the ring", view_goal, extra_keys=ring_keys),
@@ -384,12 +560,13 @@ def ring_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Ring", memory=True, children=[
         StowArm("Stow"),
         close_look,
-        Approach("Go to the ring", ring_goal, mode="fine", extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED)),
-        PickRing("Pick the ring", ring_centre, extra_keys=(keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED)),
+        Approach("Go to the ring", ring_goal, mode="fine", extra_keys=ring_keys),
+        PickRing("Pick the ring", ring_centre, extra_keys=ring_keys),
         Decide("Ring done", done),
     ])
-    action = Attempts("Pick the ring", seq, target=_fav,
-                      give_up=lambda bb, robot, t, reason: fail(bb, robot, f"could not pick the {t} ring ({reason})"))
+    action = Attempts(PICK_JOB, seq, target=_fav, subject=her_ring,
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                                  f"could not pick the {t} ring ({reason})"))
     return py_trees.composites.Sequence("Get the ring", memory=False, children=[Guard("Coin in, ring not held?", ready), action])
 
 
@@ -415,13 +592,13 @@ def propose_job() -> py_trees.behaviour.Behaviour:
         Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got,
             write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED)),
     ])
-    action = Attempts("Propose", seq, target=_woman,
+    action = Attempts("Propose", seq, target=_woman, subject=subject_face(_woman),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
     return py_trees.composites.Sequence("Propose", memory=False, children=[Guard("Ring in hand?", ready), action])
 
 
 def give_up_reason(bb, robot) -> str:
-    """Why the story cannot go on once everything is explored."""
+    """Why the story cannot go on once everything is explored and nothing is left to try."""
     if face_of(bb, "gargamel") is None:
         return "gargamel not found"
     if bb.get(keys.PREFS) is None or None in bb.get(keys.PREFS):
@@ -435,8 +612,8 @@ def give_up_reason(bb, robot) -> str:
             return r
     if any(r == "gargamel does not like her" for r in reasons):
         return "gargamel approves of no woman"
-    if reasons:
-        return "no willing woman"
+    if reasons:  # every candidate out for a technical reason: say each, with what was tried
+        return "could not court any woman: " + "; ".join(f"{n}: {r}" for n, r in rejected.items())
     return "no matching woman found"
 
 
@@ -447,37 +624,37 @@ RING_VIEW_DISTANCES = (0.7, 0.85, 1.0)  # m: the close look at a ring before pic
 RING_LOOK_DWELL = 2.0  # s still there: 10 frames at the camera's 5 Hz
 
 
+LOOK_JOB = "Look closer"
+
+
 def _open_sightings(bb):
     """Objects worth a closer look, once each: tracks seen but not confirmed, and confirmed faces
     whose identity is not known (seen only obliquely or far: a frontal look names them)."""
     checked = bb.get(keys.CHECKED)
     unnamed = [f for f in bb.get(keys.FACES) if getattr(f, "identity", None) in (None, "unknown")]
-    return [t for t in list(bb.get(keys.SIGHTINGS)) + unnamed if t.id not in checked and t.approach is not None]
+    return [t for t in list(bb.get(keys.SIGHTINGS)) + unnamed if t.id not in checked]
 
 
-def view_pose(obj, services, pose=None, distances=None):
-    """A pose in front of a sighting, facing it: along the direction from the object to its
-    approach pose (the object's free side), at the first of ``distances`` (VIEW_DISTANCES)
-    with clearance."""
-    ox, oy = obj.position[0], obj.position[1]
-    ax, ay = obj.approach[0], obj.approach[1]
-    n = math.hypot(ax - ox, ay - oy)
-    if n < 1e-6:
+def _next_sighting(bb):
+    """The sighting to look at next: the nearest one not set aside, else the nearest one."""
+    pose = bb.get(keys.POSE)
+    opens = _open_sightings(bb)
+    if not opens or pose is None:
         return None
-    nx, ny = (ax - ox) / n, (ay - oy) / n
-    for d in distances or VIEW_DISTANCES:
-        x, y = ox + nx * d, oy + ny * d
-        if services.clearance(x, y) >= 0.18 + 0.08:
-            return (x, y, math.atan2(oy - y, ox - x))
-    return None
+    return min(opens, key=lambda o: (is_aside(bb, LOOK_JOB, o.id),
+                                     math.hypot(o.position[0] - pose[0], o.position[1] - pose[1])))
+
+
+def _sighting(bb, track_id):
+    return next((o for o in _open_sightings(bb) if o.id == track_id), None)
 
 
 def look_closer_job() -> py_trees.behaviour.Behaviour:
     """An object seen once or twice but not confirmed: go and look at it from the front, still,
-    so that it is confirmed (or rejected) instead of missed."""
+    so that it is confirmed (or rejected) instead of missed. One that cannot be looked at is set
+    aside, and looked at again when something new is known."""
     def pick(bb, robot):
-        pose = bb.get(keys.POSE)
-        t = nearest(_open_sightings(bb), pose)
+        t = _next_sighting(bb)
         if t is None:
             return False
         bb.set(keys.LOOK_TARGET, t)
@@ -485,7 +662,7 @@ def look_closer_job() -> py_trees.behaviour.Behaviour:
 
     def goal(bb, services):
         t = bb.get(keys.LOOK_TARGET)
-        return None if t is None else view_pose(t, services)
+        return None if t is None else goals.view_candidates(t, services, bb.get(keys.POSE))
 
     def heading(bb):
         t, pose = bb.get(keys.LOOK_TARGET), bb.get(keys.POSE)
@@ -494,11 +671,16 @@ def look_closer_job() -> py_trees.behaviour.Behaviour:
     def done(bb, robot):
         t = bb.get(keys.LOOK_TARGET)
         if t is not None:
-            bb.get(keys.CHECKED).add(t.id)
+            bb.set(keys.CHECKED, set(bb.get(keys.CHECKED)) | {t.id})
             bb.set(keys.LOOK_TARGET, None)
 
     def give_up(bb, robot, target, reason):
-        done(bb, robot)
+        bb.set(keys.CHECKED, set(bb.get(keys.CHECKED)) | {target})
+        log(bb, robot, f"sighting {target} not looked at: {reason}")
+
+    def target(bb):
+        t = _next_sighting(bb)
+        return None if t is None else t.id
 
     seq = py_trees.composites.Sequence("Closer look", memory=True, children=[
         Decide("Nearest sighting", pick),
@@ -506,10 +688,64 @@ def look_closer_job() -> py_trees.behaviour.Behaviour:
         Look("Look at it", heading, dwell=2.0, extra_keys=(keys.LOOK_TARGET,)),
         Decide("Looked", done),
     ])
-    action = Attempts("Look closer", seq, target=lambda bb: getattr(bb.get(keys.LOOK_TARGET), "id", None),
-                      give_up=give_up, limit=1)
+    action = Attempts(LOOK_JOB, seq, target=target, give_up=give_up, limit=1,
+                      subject=lambda bb: _sighting(bb, target(bb)))
     return py_trees.composites.Sequence("Check a sighting", memory=False,
                                         children=[Guard("Unconfirmed sighting?", lambda bb: bool(_open_sightings(bb))), action])
+
+
+def look_again_job() -> py_trees.behaviour.Behaviour:
+    """A target set aside (its approach, pick or toss failed): go and look at it again from the
+    front, so that fresh detections re-estimate it; once per round. New detections of it then
+    bring it back (``Attempts``)."""
+    def candidates(bb):
+        out = []
+        for k, e in bb.get(keys.ATTEMPTS).items():
+            if e["aside"] and e.get("where") is not None and e.get("relooked", -1) < e["rounds"]:
+                out.append(k)
+        return out
+
+    def pick(bb, robot):
+        ks = candidates(bb)
+        if not ks:
+            return False
+        pose = bb.get(keys.POSE)
+        entries = bb.get(keys.ATTEMPTS)
+        k = min(ks, key=lambda k: math.hypot(entries[k]["where"][0][0] - pose[0], entries[k]["where"][0][1] - pose[1]))
+        bb.set(keys.RELOOK_TARGET, k)
+        _update(bb, k, relooked=entries[k]["rounds"])
+        recovery.record(bb, robot.now(), "re_look", f"{k.replace('|', ' for ')}: set aside, looking at it again")
+        return True
+
+    def where(bb):
+        e = bb.get(keys.ATTEMPTS).get(bb.get(keys.RELOOK_TARGET))
+        return None if e is None else _Seen(tuple(e["where"][0]), e["where"][1])
+
+    def goal(bb, services):
+        obj = where(bb)
+        return None if obj is None else goals.view_candidates(obj, services, bb.get(keys.POSE))
+
+    def heading(bb):
+        obj, pose = where(bb), bb.get(keys.POSE)
+        return () if obj is None else (math.atan2(obj.position[1] - pose[1], obj.position[0] - pose[0]),)
+
+    seq = py_trees.composites.Sequence("Look again", memory=True, children=[
+        Decide("A set-aside target", pick),
+        py_trees.decorators.FailureIsSuccess(name="Best effort", child=py_trees.composites.Sequence(
+            "Go and look", memory=True, children=[
+                Approach("Go in front of it", goal, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
+                Look("Look at it again", heading, dwell=2.0, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS))])),
+    ])
+    return py_trees.composites.Sequence("Look again at a set-aside target", memory=False,
+                                        children=[Guard("Set aside, not looked at again?", lambda bb: bool(candidates(bb))),
+                                                  seq])
+
+
+class _Seen:
+    """Where a set-aside target was (a stand-in with the fields the goal functions read)."""
+
+    def __init__(self, position, approach):
+        self.position, self.approach = position, approach
 
 
 def drop_ring_job() -> py_trees.behaviour.Behaviour:

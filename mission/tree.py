@@ -7,6 +7,7 @@
     └── Priorities (Selector, reactive: re-decided every tick)
         ├── Mission over?           the story has an outcome
         ├── Time budget             past the budget: failure "time budget exceeded"
+        ├── Ring still on the hook? the hook's load went while carrying: the ring is lost
         ├── Localize                spin until the particle filter converges (first of all)
         ├── Propose                 ring in hand: ask her
         ├── Drop the old ring       the ring on the hook is not her colour (the last one said no)
@@ -18,6 +19,7 @@
         ├── Choose a woman          his taste known: the nearest matching woman not yet out
         ├── Learn his taste         Gargamel seen: approach, ask hair length and colour
         ├── Check a sighting        something seen but not confirmed: look at it from the front
+        ├── Look again              a target set aside (its step failed): fresh detections of it
         ├── Wander                  exploration points in order (the fallback; resumable)
         └── Give up                 explored and stuck: failure with the reason
 
@@ -30,6 +32,7 @@ from __future__ import annotations
 import py_trees
 
 from behaviours import keys
+from behaviours.arm import HookWatch
 from behaviours.localize import Localize
 from behaviours.sense import Sense
 from behaviours.wander import wander_subtree
@@ -85,10 +88,12 @@ def localize_job() -> py_trees.behaviour.Behaviour:
 
 
 def give_up_job() -> py_trees.behaviour.Behaviour:
-    """Explored, and no job applies: the story cannot go on. (Not on a tick where a job failed
-    and will try again.)"""
+    """Explored, and no job applies: the story cannot go on. Not while a job waits to try again;
+    and a target set aside is taken up again first (nothing else is left to try)."""
     def give_up(bb, robot):
-        if bb.get(keys.RETRY) == robot.now():
+        if story.pending(bb, robot.now()):
+            return False
+        if story.reconsider_all(bb, robot, "nothing else left to try"):
             return False
         story.fail(bb, robot, story.give_up_reason(bb, robot))
     return story.Decide("Give up", give_up)
@@ -99,6 +104,7 @@ def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
     priorities = py_trees.composites.Selector("Priorities", memory=False, children=[
         story.Guard("Mission over?", lambda bb: bb.get(keys.OUTCOME) is not None),
         TimeBudget(budget=time_budget),
+        HookWatch(),
         localize_job(),
         story.propose_job(),
         story.drop_ring_job(),
@@ -110,6 +116,7 @@ def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
         story.choose_woman_job(),
         story.ask_gargamel_job(),
         story.look_closer_job(),
+        story.look_again_job(),
         wander_subtree(),
         give_up_job(),
     ])

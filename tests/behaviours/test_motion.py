@@ -50,7 +50,7 @@ def test_unreachable_goal_fails_with_the_typed_reason():
     assert st == [S.FAILURE]
     assert "GoalOccupied" in a.feedback_message
     bb, robot, a = make(None)
-    assert drive(bb, a, robot, 5) == [S.FAILURE] and a.feedback_message == "no goal"
+    assert drive(bb, a, robot, 5) == [S.FAILURE] and a.feedback_message.startswith("no goal")
 
 
 def test_a_start_within_the_robot_radius_of_a_wall_drives_out_first_then_reaches_the_goal():
@@ -85,7 +85,11 @@ def test_blocked_robot_climbs_the_recovery_ladder_then_fails():
     st = drive(bb, a, robot, 2000)
     assert st[-1] == S.FAILURE and "every recovery" in a.feedback_message
     ladder = [e for _, e in bb.get(keys.EVENTS) if "recovery" in e]
-    assert [e.split("recovery: ")[1] for e in ladder] == ["replan", "back up", "spin", "wait"]
+    assert [e.split("recovery: ")[1] for e in ladder] == ["replan", "clear_costmap", "back_up", "spin", "wait"]
+    # Nav2's TestAllFailure style: which recoveries ran, how often (each rung once, in order)
+    from behaviours.recovery import counts
+    assert counts(bb.get(keys.RECOVERIES)) == {"back_up": 1, "clear_costmap": 1, "replan": 1, "spin": 1, "wait": 1}
+    assert [k for _, k, _ in bb.get(keys.RECOVERIES)] == ["replan", "clear_costmap", "back_up", "spin", "wait"]
     assert any(v < 0 for v, w in robot.cmds)  # it did try backing up
 
 
