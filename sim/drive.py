@@ -12,7 +12,7 @@ from sim.world import World
 
 
 def drive(world: World, commands, *, seed: int = 0, noise: str = "default", frames_dir: Path | None = None,
-          camera_rate: float = 5.0, gui: bool = False, control_dt: float = 0.1) -> dict:
+          camera_rate: float = 5.0, gui: bool = False, control_dt: float = 0.1, faults="none") -> dict:
     """Drive the robot open loop.
 
     Args:
@@ -23,6 +23,7 @@ def drive(world: World, commands, *, seed: int = 0, noise: str = "default", fram
             as ``rgb_NNNN.png`` and every depth frame as ``depth_NNNN.png`` (16-bit, millimetres,
             0 = no return).
         control_dt: how often sensors are drained (s).
+        faults: a fault spec for the simulator (``sim/faults.py``); ``none`` changes nothing.
 
     Returns:
         A JSON-ready dict: final true pose, final odometry pose, contact count, number of frames,
@@ -37,7 +38,7 @@ def drive(world: World, commands, *, seed: int = 0, noise: str = "default", fram
     digest = hashlib.sha256()
     counts = {"rgb": 0, "depth": 0, "scans": 0, "odometry": 0}
     last_odo = None
-    with Simulation(world, seed=seed, noise=noise, gui=gui) as sim:
+    with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults) as sim:
         robot = sim.robot
         if frames_dir is not None:
             robot.set_camera_rate(camera_rate)
@@ -92,4 +93,6 @@ def drive(world: World, commands, *, seed: int = 0, noise: str = "default", fram
             "renders": robot.renders,
             "sensor_sha256": digest.hexdigest(),
         }
+        if sim.faults is not None:
+            result["faults"] = sim.truth.fault_report()
     return result

@@ -101,39 +101,48 @@ class Dialogue:
 
     def reply(self, person: Person, text: str, *, shown_recently: bool, ring_colour: str | None) -> str:
         """What ``person`` answers to the robot's sentence ``text``."""
+        return self.answer(person, text, shown_recently=shown_recently, ring_colour=ring_colour)[0]
+
+    def answer(self, person: Person, text: str, *, shown_recently: bool,
+               ring_colour: str | None) -> tuple[str, tuple | None]:
+        """What ``person`` answers, and what the answer means: a tuple of ``(topic, value)`` pairs
+        (topics ``hair_length``, ``hair_colour``, ``favourite_colour``, ``marry``, ``approve``), or
+        None for anything that is not an answer (greetings, requests, "pardon?")."""
         toks = set(_tokens(text))
         if person.role == "woman":
             if "marry" in toks:
                 if ring_colour is None:
-                    return self._pick(NO_RING)
+                    return self._pick(NO_RING), None
                 if ring_colour != person.favourite_colour:
-                    return WRONG_RING
-                return self._pick(YES_MARRY if person.will_marry else NO_MARRY)
+                    return WRONG_RING, None
+                return self._pick(YES_MARRY if person.will_marry else NO_MARRY), (("marry", bool(person.will_marry)),)
             if toks & {"colour", "color"} and toks & {"favourite", "favorite"}:
-                return self._pick(COLOUR_PHRASES[person.favourite_colour])
+                return (self._pick(COLOUR_PHRASES[person.favourite_colour]),
+                        (("favourite_colour", person.favourite_colour),))
         else:
             names = toks & self.women
             if names and toks & {"like", "approve", "want", "her", "she"}:
                 if not shown_recently:
-                    return self._pick(NO_PICTURE)
+                    return self._pick(NO_PICTURE), None
                 name = sorted(names)[0]
                 if person.approves is not None:
                     ok = name in person.approves
                 else:
                     ok = self.world.person(name).hair == person.prefers
-                return self._pick(YES_APPROVE if ok else NO_APPROVE)
+                return self._pick(YES_APPROVE if ok else NO_APPROVE), (("approve", bool(ok)),)
             if toks & {"hair", "woman", "women", "wife", "prefer", "like"}:
                 length, colour = person.prefers
                 ask_len = bool(toks & {"long", "short", "length"})
                 ask_col = bool(toks & {"dark", "bright", "blonde", "blond"}) or ("colour" in toks or "color" in toks)
                 if ask_len and not ask_col:
-                    return self._pick(LENGTH_PHRASES[length])
+                    return self._pick(LENGTH_PHRASES[length]), (("hair_length", length),)
                 if ask_col and not ask_len:
-                    return self._pick(HAIR_COLOUR_PHRASES[colour])
-                return f"{self._pick(LENGTH_PHRASES[length])} {self._pick(HAIR_COLOUR_PHRASES[colour])}"
+                    return self._pick(HAIR_COLOUR_PHRASES[colour]), (("hair_colour", colour),)
+                return (f"{self._pick(LENGTH_PHRASES[length])} {self._pick(HAIR_COLOUR_PHRASES[colour])}",
+                        (("hair_length", length), ("hair_colour", colour)))
         if toks & {"hello", "hi", "greetings", "hey"}:
-            return self._pick(GREETINGS)
-        return self._pick(NOT_UNDERSTOOD)
+            return self._pick(GREETINGS), None
+        return self._pick(NOT_UNDERSTOOD), None
 
     def delay(self) -> float:
         lo, hi = self.reply_delay

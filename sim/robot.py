@@ -146,6 +146,7 @@ class SimRobot:
         pb.resetJointState(self._body, self._j_lift, a.stow_lift - self._z0, physicsClientId=c)
         self.arm._apply()
         self._obstacles = set(sim.scene.walls) | {w.body for w in sim.scene.wells}
+        self._faults = sim.faults  # the simulator's fault injector (sim/faults.py), or None
 
         # --- drive state
         self._cmd = (0.0, 0.0)
@@ -215,6 +216,8 @@ class SimRobot:
         v = float(v) if math.isfinite(v) else 0.0
         omega = float(omega) if math.isfinite(omega) else 0.0
         self._cmd = (max(-cfg.v_max, min(cfg.v_max, v)), max(-cfg.omega_max, min(cfg.omega_max, omega)))
+        if self._faults is not None:
+            self._faults.command(self.now(), self._cmd)
 
     def read_odometry(self) -> list[Odometry]:
         out = list(self._odo_q)
@@ -257,8 +260,13 @@ class SimRobot:
         if person is None:
             return
         shown = any(now - t <= 60.0 for t, _ in self._shown)
-        reply = self._dialogue.reply(person, text, shown_recently=shown, ring_colour=self.arm._held_colour())
-        self._pending.append((self._speaking_until + self._dialogue.delay(), person.name, reply))
+        reply, meaning = self._dialogue.answer(person, text, shown_recently=shown, ring_colour=self.arm._held_colour())
+        due = self._speaking_until + self._dialogue.delay()
+        if self._faults is not None:
+            reply = self._faults.reply(now, person.name, reply, meaning)
+            if reply is None:
+                return
+        self._pending.append((due, person.name, reply))
         self._pending.sort(key=lambda p: p[0])
 
     def show(self, image: np.ndarray) -> None:
@@ -286,8 +294,9 @@ class SimRobot:
 
     def _before_physics(self) -> None:
         cfg, c, dt = self._cfg, self._client, self._sim.dt
-        v_ref = _approach(self._ref[0], self._cmd[0], cfg.a_max * dt)
-        w_ref = _approach(self._ref[1], self._cmd[1], cfg.alpha_max * dt)
+        cmd = self._cmd if self._faults is None else self._faults.motor_target(self.now(), self._cmd)
+        v_ref = _approach(self._ref[0], cmd[0], cfg.a_max * dt)
+        w_ref = _approach(self._ref[1], cmd[1], cfg.alpha_max * dt)
         self._ref = (v_ref, w_ref)
         (lx, ly, lz), (ax, ay, az) = pb.getBaseVelocity(self._body, physicsClientId=c)
         pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
@@ -313,6 +322,8 @@ class SimRobot:
 
     def _after_physics(self) -> None:
         c, dt = self._client, self._sim.dt
+        if self._faults is not None:
+            self._faults.step(self)
         pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
         roll, pitch, yaw = pb.getEulerFromQuaternion(orn)
         if abs(roll) > 0.01 or abs(pitch) > 0.01:  # a base never tips; keep it upright
@@ -348,6 +359,8 @@ class SimRobot:
         if nz.angular_noise > 0 or nz.angular_per_metre > 0:
             sd = math.sqrt(nz.angular_noise ** 2 * abs(dth) + nz.angular_per_metre ** 2 * abs(ds))
             dth_m += sd * float(rng.standard_normal())
+        if self._faults is not None:
+            ds_m, dth_m = self._faults.odometry(self.now(), ds_m, dth_m)
         ox, oy, oth = self._odo
         mid = oth + dth_m / 2
         self._odo = [ox + ds_m * math.cos(mid), oy + ds_m * math.sin(mid), wrap_angle(oth + dth_m)]
@@ -366,10 +379,10 @@ class SimRobot:
             self._scan_q.append(self._scan(t))
             self._next_scan += 1.0 / self._cfg.scan.rate
         if t + eps >= self._next_rgb:
-            self._img_q.append(self._capture("rgb", t))
+            self._emit(self._capture("rgb", t))
             self._next_rgb += 1.0 / self._cam_rate
         if t + eps >= self._next_depth:
-            self._img_q.append(self._capture("depth", t))
+            self._emit(self._capture("depth", t))
             self._next_depth += 1.0 / self._cam_rate
         self._deliver_speech()
 
@@ -391,6 +404,8 @@ class SimRobot:
         if self._noise.scan_sigma > 0:
             ranges = ranges + self._noise.scan_sigma * self._sim.rngs["scan"].standard_normal(len(ranges))
         ranges = np.where(frac >= 1.0, np.inf, np.maximum(ranges, sc.range_min))
+        if self._faults is not None:
+            ranges = self._faults.scan(self, t, ranges)
         return LaserScan(t, float(-math.pi), float(2 * math.pi / sc.beams), ranges.astype(np.float32),
                          sc.range_min, sc.range_max, tuple(sc.mount_xy))
 
@@ -414,7 +429,16 @@ class SimRobot:
                 out.extend(pb.getBasePositionAndOrientation(r.body, physicsClientId=c)[0])
         for b in self._sim.scene.coins:
             out.extend(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0])
+        for b in self._sim.scene.boxes:  # boxes of the blocked_path fault (none without faults)
+            out.extend(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0])
         return tuple(out)
+
+    def _emit(self, img) -> None:
+        """Deliver a captured frame (through the fault injector when there is one)."""
+        if self._faults is None:
+            self._img_q.append(img)
+        else:
+            self._faults.image(self, img)
 
     def _render(self):
         eye, fwd, up, yaw = self._camera_pose()
@@ -519,6 +543,45 @@ class SimRobot:
             ring.held_by_hook = True
             arm._held.append(ring)
             self._event(f"ring {ring.colour} taken by the hook")
+
+    # =============================================================== fault internals (sim/faults.py)
+    def _teleport(self, x: float, y: float, yaw: float) -> None:
+        """Put the robot down at (x, y, yaw), at rest, with whatever hangs on its hook (the kidnap
+        fault). Odometry is not told; the distance travelled does not count the jump."""
+        c = self._client
+        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
+        new_pos, new_orn = (x, y, self._z0), pb.getQuaternionFromEuler((0, 0, wrap_angle(yaw)))
+        inv_p, inv_o = pb.invertTransform(pos, orn)
+        carried = []
+        for ring in self.arm._held:
+            rp, ro = pb.getBasePositionAndOrientation(ring.body, physicsClientId=c)
+            carried.append((ring.body, pb.multiplyTransforms(inv_p, inv_o, rp, ro)))
+        pb.resetBasePositionAndOrientation(self._body, new_pos, new_orn, physicsClientId=c)
+        pb.resetBaseVelocity(self._body, (0, 0, 0), (0, 0, 0), physicsClientId=c)
+        for body, (rel_p, rel_o) in carried:
+            wp, wo = pb.multiplyTransforms(new_pos, new_orn, rel_p, rel_o)
+            pb.resetBasePositionAndOrientation(body, wp, wo, physicsClientId=c)
+            pb.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=c)
+        self._prev_xy = (x, y)
+
+    def _slip_ring_off(self, ring) -> tuple[float, float, float]:
+        """A held ring slides off the tine's tip and falls (the grasp_slip fault)."""
+        c = self._client
+        pb.removeConstraint(ring.hook_constraint, physicsClientId=c)
+        ring.hook_constraint = None
+        ring.held_by_hook = False
+        self.arm._held.remove(ring)
+        tip, vel = self._tine_tip()
+        _, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
+        yaw = pb.getEulerFromQuaternion(orn)[2]
+        out = (math.sin(yaw), -math.cos(yaw))  # the robot's right, along the tine
+        pos = (tip[0] + out[0] * (RING_RADIUS + 0.03), tip[1] + out[1] * (RING_RADIUS + 0.03), tip[2])
+        _, rorn = pb.getBasePositionAndOrientation(ring.body, physicsClientId=c)
+        pb.resetBasePositionAndOrientation(ring.body, pos, rorn, physicsClientId=c)
+        pb.resetBaseVelocity(ring.body, (vel[0] + 0.2 * out[0], vel[1] + 0.2 * out[1], -0.2), (0, 0, 0),
+                             physicsClientId=c)
+        self._event(f"ring {ring.colour} slipped off the hook")
+        return pos
 
     # =============================================================== speech internals
     def _deliver_speech(self) -> None:

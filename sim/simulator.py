@@ -78,6 +78,7 @@ class Scene:
     rings: list[RingBody] = field(default_factory=list)
     wells: list[WellBody] = field(default_factory=list)
     coins: list[int] = field(default_factory=list)
+    boxes: list[int] = field(default_factory=list)  # the blocked_path fault's boxes, while they stand
 
 
 class Simulation:
@@ -89,11 +90,17 @@ class Simulation:
         noise: ``none``, ``default`` or ``harsh`` (overrides ``config.noise``), or None to keep it.
         config: robot, sensor and physics parameters.
         gui: open a pybullet window (needs a display).
+        faults: a fault spec (``sim/faults.py``: a preset or ``name=intensity[@start[+duration]],...``)
+            or a parsed ``FaultPlan``; ``none`` (the default) injects nothing and changes nothing.
+            A malformed spec raises ``FaultSpecError`` before anything is built.
     """
 
     def __init__(self, world: World, *, seed: int = 0, noise: str | None = "default",
-                 config: SimConfig | None = None, gui: bool = False):
+                 config: SimConfig | None = None, gui: bool = False, faults="none"):
+        from sim.faults import FaultInjector, FaultPlan, parse_faults
         from sim.robot import SimRobot
+
+        plan = faults if isinstance(faults, FaultPlan) else parse_faults(faults)
 
         self.world = world
         config = config or SimConfig()
@@ -118,6 +125,8 @@ class Simulation:
                 pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=self.client)
             self.scene = Scene()
             self._build_world()
+            self.fault_plan = plan
+            self.faults = FaultInjector(plan, self) if plan else None
             self.robot = SimRobot(self)
             self.truth = SimTruth(self)
         except Exception:
@@ -259,6 +268,17 @@ class Simulation:
         self.scene.coins.append(body)
         return body
 
+    def add_box(self, xy, half: float, yaw: float, height: float = 0.4) -> int:
+        """A static cardboard box (the blocked_path fault): an obstacle for contacts, laser, camera."""
+        c = self.client
+        ext = (half, half, height / 2)
+        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=ext, physicsClientId=c)
+        vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=ext, rgbaColor=(0.62, 0.46, 0.28, 1), physicsClientId=c)
+        body = pb.createMultiBody(0.0, col, vis, basePosition=(xy[0], xy[1], height / 2),
+                                  baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=c)
+        self.scene.boxes.append(body)
+        return body
+
 
 class SimTruth:
     """Ground truth of a running simulation. For scoring and test harnesses only: the robot side
@@ -324,6 +344,24 @@ class SimTruth:
 
     def held_ring_colour(self) -> str | None:
         return self._sim.robot.arm._held_colour()
+
+    @property
+    def faults(self) -> list[tuple[float, str, str]]:
+        """Every fault injection so far: (sim time, fault name, detail), in time order."""
+        inj = self._sim.faults
+        return sorted(inj.log, key=lambda e: e[0]) if inj is not None else []
+
+    def fault_report(self) -> dict:
+        """The report's ``faults`` entry: the spec, the injections and the counts per fault."""
+        inj = self._sim.faults
+        if inj is None:
+            return {"spec": self._sim.fault_plan.spec, "injections": [], "counts": {}}
+        return inj.report()
+
+    def boxes(self) -> list[tuple[float, float, float]]:
+        """Positions of the blocked_path fault's boxes standing now."""
+        c = self._sim.client
+        return [tuple(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0]) for b in self._sim.scene.boxes]
 
     @property
     def transcript(self) -> list[tuple[float, str, str]]:
