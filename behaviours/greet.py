@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Callable
 
 import py_trees
 
 from behaviours import keys
+from behaviours.recovery import record
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -56,35 +58,75 @@ class Show(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-class Ask(py_trees.behaviour.Behaviour):
-    """Ask a question and understand the answer.
+#: Prefixes of a re-asked question when the caller gives no rephrasings, by what went wrong; the
+#: k-th re-ask uses the k-th variant (cycling).
+REASK_PREFIXES: dict[str, tuple[str, ...]] = {
+    "unclear": ("Sorry, I did not catch that. ", "Sorry, I did not understand. ", "Let me ask once more. "),
+    "silence": ("Sorry, I did not hear you. ", "Sorry, I did not catch that. ", "Let me ask once more. "),
+}
 
-    Says ``question``, listens up to ``listen_budget`` s (simulated) for a reply, parses it with
-    ``parse`` (text -> value or None). A reply that is not understood makes it ask again, at most
-    ``retries`` times; then FAILURE ("not understood"). No reply at all within the budget is
-    FAILURE ("no answer"). On success ``on_answer(bb, value, text)`` records the answer.
+
+class Ask(py_trees.behaviour.Behaviour):
+    """Ask a question and understand the answer; ask again, rephrased, when it is not understood.
+
+    Says ``question``, listens up to ``listen_budget`` s (simulated time) after it has said it (its
+    own voice takes ``len(text) / speech_rate`` s) for a reply and parses it with ``parse`` (text
+    -> value, or None when the reply does not say). An unclear reply (None) or silence (no reply
+    within the budget) makes it ask again, at most ``retries`` times (so
+    ``retries + 1`` asks in all); each re-ask is recorded as a ``re_ask`` recovery whose trigger
+    is ``"unclear: '<reply>'"`` or ``"silence"``. A re-ask uses the next of ``rephrasings`` (texts
+    or callables of the blackboard client, cycling) or, without them, the question behind a
+    "Sorry, I did not catch that."-style prefix. After the last ask FAILURE, with a feedback
+    message that names what was tried: ``"no answer after 3 asks (silence, unclear 'hmm',
+    silence)"``. On success ``on_answer(bb, value, text)`` records the answer.
+
+    Args:
+        name: the behaviour's name.
+        question: the text, or a callable of the blackboard client.
+        parse: text -> value or None.
+        on_answer: ``(bb, value, text)`` called once on an understood answer.
+        retries: re-asks after the first ask.
+        listen_budget: seconds (simulated) to wait for a reply after each ask has been said.
+        speech_rate: characters per second of the robot's own voice (the wait for a reply starts
+            once the question is said); None: the wait starts when the question starts.
+        rephrasings: the question asked differently, for the re-asks.
 
     Blackboard:
-        EVENTS [w], plus ``write_keys`` [w] and ``extra_keys`` [r] for the callbacks.
+        EVENTS [w], RECOVERIES [w], plus ``write_keys`` [w] and ``extra_keys`` [r] for the callbacks.
     """
 
     def __init__(self, name: str, question, parse: Callable[[str], object], on_answer: Callable,
-                 *, retries: int = 2, listen_budget: float = 8.0, write_keys: tuple[str, ...] = (),
-                 extra_keys: tuple[str, ...] = ()):
+                 *, retries: int = 2, listen_budget: float = 8.0, rephrasings: Sequence = (),
+                 speech_rate: float | None = 14.0,
+                 write_keys: tuple[str, ...] = (), extra_keys: tuple[str, ...] = ()):
         super().__init__(name)
+        if retries < 0:
+            raise ValueError(f"retries: expected >= 0, got {retries}")
+        if not listen_budget > 0:
+            raise ValueError(f"listen_budget: expected > 0 s, got {listen_budget}")
         self.question = question
         self.parse = parse
         self.on_answer = on_answer
-        self.retries = retries
-        self.listen_budget = listen_budget
+        self.retries = int(retries)
+        self.listen_budget = float(listen_budget)
+        self.rephrasings = tuple(rephrasings)
+        if speech_rate is not None and not speech_rate > 0:
+            raise ValueError(f"speech_rate: expected > 0 characters/s or None, got {speech_rate}")
+        self.speech_rate = speech_rate
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         for k in write_keys:
-            self.bb.register_key(key=k, access=Access.WRITE)
+            if k not in (keys.EVENTS, keys.RECOVERIES):
+                self.bb.register_key(key=k, access=Access.WRITE)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
         self.robot = None
         self.heard: list[str] = []
+        self.tried: list[str] = []  # what each finished ask got: "silence" or "unclear '<reply>'"
+        self._asked = 0
+        self._t_ask = 0.0
+        self._deadline = 0.0
 
     def setup(self, **kwargs) -> None:
         self.robot = kwargs["robot"]
@@ -92,33 +134,58 @@ class Ask(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self._asked = 0
         self.heard = []
-        self._ask()
+        self.tried = []
+        self._ask(None)
 
-    def _ask(self) -> None:
-        q = self.question(self.bb) if callable(self.question) else self.question
-        if self._asked > 0:
-            q = "Sorry, I did not understand. " + q
+    def _text(self, why: str | None) -> str:
+        """The question for the next ask (``why`` went wrong with the last one, None: the first)."""
+        def render(q):
+            return q(self.bb) if callable(q) else q
+        if why is None:
+            return render(self.question)
+        k = self._asked - 1  # 0 for the first re-ask
+        if self.rephrasings:
+            return render(self.rephrasings[k % len(self.rephrasings)])
+        prefixes = REASK_PREFIXES[why]
+        return prefixes[k % len(prefixes)] + render(self.question)
+
+    def _ask(self, why: str | None) -> None:
+        q = self._text(why)
         while self.robot.listen() is not None:  # drop anything heard before the question
             pass
         self.robot.say(q)
         self._asked += 1
         self._t_ask = self.robot.now()
+        self._deadline = self._t_ask + self.listen_budget + (len(q) / self.speech_rate if self.speech_rate else 0.0)
+
+    def _retry_or_fail(self, why: str, trigger: str) -> Status:
+        """After an ask that went wrong: ask again (recorded), or FAILURE once the asks are spent."""
+        self.tried.append(trigger.replace(": ", " ", 1))
+        if self._asked > self.retries:
+            n = self._asked
+            self.feedback_message = f"no answer after {n} ask{'s' if n != 1 else ''} ({', '.join(self.tried)})"
+            return Status.FAILURE
+        record(self.bb, self.robot.now(), "re_ask", trigger)
+        self._ask(why)
+        self.feedback_message = f"asked again ({trigger})"
+        return Status.RUNNING
 
     def update(self) -> Status:
         u = self.robot.listen()
         if u is None:
-            if self.robot.now() - self._t_ask > self.listen_budget:
-                self.feedback_message = "no answer"
-                return Status.FAILURE
+            if self.robot.now() > self._deadline:
+                return self._retry_or_fail("silence", "silence")
             return Status.RUNNING
         self.heard.append(u.text)
         value = self.parse(u.text)
         if value is None:
-            if self._asked > self.retries:
-                self.feedback_message = f"not understood: {u.text!r}"
-                return Status.FAILURE
-            self._ask()
-            return Status.RUNNING
+            return self._retry_or_fail("unclear", f"unclear: {_short(u.text)!r}")
         self.on_answer(self.bb, value, u.text)
         self.feedback_message = f"understood {value!r}"
         return Status.SUCCESS
+
+
+def _short(text: str, n: int = 40) -> str:
+    """The reply as it goes into a trigger or a message: stripped, cut to ``n`` characters."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= n else text[:n - 3] + "..."

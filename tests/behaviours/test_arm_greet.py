@@ -111,17 +111,20 @@ def test_ask_again_twice_then_give_up_with_a_reason():
     robot = FakeRobot(pose=(2.0, 3.3, math.pi / 2), people=[person({"favourite colour": "Pardon?"})])
     b, got = ask(robot, parse_colour, retries=2)
     st = run(bb, b, robot, 200)
-    assert st[-1] == S.FAILURE and "not understood" in b.feedback_message
+    assert st[-1] == S.FAILURE
+    assert b.feedback_message == "no answer after 3 asks (unclear 'Pardon?', unclear 'Pardon?', unclear 'Pardon?')"
     assert len(robot.said) == 3 and robot.said[1].startswith("Sorry")  # asked, then twice again
+    assert [k for _, k, _ in bb.get(keys.RECOVERIES)] == ["re_ask", "re_ask"]
     assert not got
 
 
 def test_no_answer_fails_after_the_listen_budget():
     bb = fresh_blackboard()
     robot = FakeRobot(pose=(2.0, 1.0, 0.0), people=[person({"favourite colour": "Red."})])  # too far to hear
-    b, got = ask(robot, parse_colour, listen_budget=5.0)
+    b, got = ask(robot, parse_colour, listen_budget=5.0, retries=0, speech_rate=None)
     st = run(bb, b, robot, 200)
-    assert st[-1] == S.FAILURE and b.feedback_message == "no answer" and len(st) in (51, 52)
+    assert st[-1] == S.FAILURE and b.feedback_message == "no answer after 1 ask (silence)" and len(st) in (51, 52)
+    assert bb.get(keys.RECOVERIES) == ()
 
 
 def test_ask_preempted_terminates_once():
