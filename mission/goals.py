@@ -34,7 +34,7 @@ WELL_MARGIN_STATIC = 0.05  # m beyond the robot radius to the static walls besid
 #: (distance m, angle off the normal rad) in front of a face, within hearing (1 m, 50 degrees)
 FACE_OFFSETS = ((0.5, 0.0), (0.6, 0.0), (0.45, 0.0), (0.7, 0.0), (0.55, math.radians(15)), (0.55, -math.radians(15)),
                 (0.55, math.radians(30)), (0.55, -math.radians(30)), (0.8, 0.0), (0.7, math.radians(25)),
-                (0.7, -math.radians(25)), (0.4, 0.0))
+                (0.7, -math.radians(25)), (0.6, math.radians(40)), (0.6, -math.radians(40)), (0.4, 0.0))
 VIEW_DISTANCES = (1.0, 0.8, 1.3)  # m in front of a sighting to look at it from
 VIEW_ANGLES = (0.0, math.radians(20), -math.radians(20), math.radians(40), -math.radians(40))
 
@@ -96,7 +96,7 @@ def face_candidates(face, services, pose) -> list[tuple[float, float, float]]:
     front of it at other distances and angles within hearing."""
     first = []
     ap = getattr(face, "approach", None)
-    if ap is not None and services.clearance(ap[0], ap[1]) >= ROBOT_RADIUS + FACE_MARGIN:
+    if ap is not None:  # first even where blocked: the planner says why, and the next one is taken
         first.append(tuple(float(v) for v in ap))
     return _dedupe(first + in_front_candidates(face, services, pose, FACE_OFFSETS, FACE_MARGIN))
 

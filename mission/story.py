@@ -183,6 +183,12 @@ class Attempts(py_trees.decorators.Decorator):
         status = self.decorated.status
         if status == Status.FAILURE:
             self._failed(self.target(self.bb), self._reason(self.decorated))
+        elif status == Status.SUCCESS:  # done: a later job for the same target starts afresh
+            k = self.key(self.target(self.bb))
+            if k in self.bb.get(keys.ATTEMPTS):
+                entries = dict(self.bb.get(keys.ATTEMPTS))
+                entries.pop(k)
+                self.bb.set(keys.ATTEMPTS, entries)
         return status
 
     def _failed(self, t, reason: str) -> None:

@@ -1,0 +1,240 @@
+"""Recovery in the story, against fakes: no single failed step ends a target.
+
+Nav2's behaviour-tree tests count which recoveries ran (``TestAllFailure``); these do the same
+with the report's recovery kinds (``behaviours.recovery``): each test makes one step fail the way
+it fails in the simulator and asserts which recoveries fired, how often, and that the story
+still ends where it should.
+"""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+
+from behaviours import keys
+from behaviours.arm import HookWatch
+from behaviours.recovery import counts
+from fakes import FakeRobot, FakeTracker, Obj, fresh_blackboard, services_for, tick
+from mission import story
+from test_story_tree import GALLERY, face, people, run_story, world_objects
+
+S = py_trees.common.Status
+
+
+def _kinds(bb):
+    return counts(bb.get(keys.RECOVERIES))
+
+
+# ------------------------------------------------------------------ Attempts in isolation
+
+
+class Flaky(py_trees.behaviour.Behaviour):
+    """FAILURE for the first ``fails`` ticks it is started, then SUCCESS."""
+
+    def __init__(self, fails: int):
+        super().__init__("Flaky")
+        self.fails, self.starts = fails, []
+        self.robot = None
+
+    def setup(self, **kwargs):
+        self.robot = kwargs["robot"]
+
+    def update(self):
+        self.starts.append(self.robot.now())
+        if len(self.starts) <= self.fails:
+            self.feedback_message = "no goal"
+            return S.FAILURE
+        return S.SUCCESS
+
+
+def _attempts(fails: int):
+    bb = fresh_blackboard()
+    robot = FakeRobot()
+    child = Flaky(fails)
+    gave_up = []
+    node = story.Attempts("Job", child, target=lambda bb: "t", give_up=lambda bb, r, t, why: gave_up.append(why))
+    node.setup(robot=robot)
+    child.setup(robot=robot)
+    return bb, robot, node, child, gave_up
+
+
+def _run(node, robot, seconds, on_tick=None):
+    statuses = []
+    for _ in range(int(seconds * 10)):
+        node.tick_once()
+        statuses.append(node.status)
+        if on_tick:
+            on_tick()
+        robot.step(0.1)
+    return statuses
+
+
+def test_retries_are_spaced_in_simulated_time_then_the_target_is_set_aside():
+    bb, robot, node, child, gave_up = _attempts(fails=100)
+    _run(node, robot, 60.0)
+    # three tries in the first round: at 0 s, after 3 s, after 6 s more; never on consecutive ticks
+    assert child.starts[:3] == [0.0, 3.0, 9.0]
+    assert len(child.starts) == 3  # then set aside: nothing new is known, so no more tries
+    e = bb.get(keys.ATTEMPTS)["Job|t"]
+    assert e["aside"] and e["rounds"] == 1 and e["total"] == 3
+    assert _kinds(bb) == {"retry_later": 2, "set_aside": 1}
+    assert not gave_up
+
+
+def test_a_set_aside_target_comes_back_when_something_new_is_known():
+    bb, robot, node, child, gave_up = _attempts(fails=3)
+    _run(node, robot, 15.0)
+    assert len(child.starts) == 3 and bb.get(keys.ATTEMPTS)["Job|t"]["aside"]
+    bb.set(keys.EXPLORE_INDEX, 4)  # more of the arena explored
+    st = _run(node, robot, 15.0)
+    assert S.SUCCESS in st and st[:st.index(S.SUCCESS)].count(S.FAILURE) == st.index(S.SUCCESS)
+    assert child.starts[3] >= 9.0 + story.ASIDE_MIN  # taken up again after ASIDE_MIN, and it works now
+    assert "Job|t" not in bb.get(keys.ATTEMPTS)  # done: forgotten
+    assert _kinds(bb) == {"reconsider": 1, "retry_later": 2, "set_aside": 1}
+    assert not gave_up
+
+
+def test_given_up_only_after_every_round_with_what_was_tried():
+    bb, robot, node, child, gave_up = _attempts(fails=100)
+
+    def news():  # something new every few seconds (exploration goes on)
+        bb.set(keys.EXPLORE_INDEX, int(robot.t // 5))
+
+    for _ in range(2000):
+        node.tick_once()
+        news()
+        if gave_up:
+            break
+        robot.step(0.1)
+    assert len(child.starts) == story.ATTEMPTS * story.ROUNDS
+    assert gave_up == ["tried 9 times in 3 rounds: no goal x9"]
+    assert _kinds(bb) == {"reconsider": 2, "retry_later": 6, "set_aside": 2}
+    assert "Job|t" not in bb.get(keys.ATTEMPTS)  # a fresh start, should the target come up again
+
+
+# ------------------------------------------------------------------ the whole tree
+
+
+def test_a_ring_without_a_pick_pose_gets_one_from_the_map():
+    # the detector found no pick pose for the green ring: the story computes one from the wall
+    objs = [o if not (o.type == "ring" and o.colour == "green") else Obj(o.id, "ring", o.position, None, colour="green")
+            for o in world_objects()]
+    bb, robot = run_story(objs, people({"favourite colour": "Green.", "marry": "Yes!"}))
+    assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
+
+
+def test_an_unreachable_approach_pose_gives_way_to_another():
+    # a well stands right where the robot would stand to talk to anna: another pose in front of
+    # her (off her normal, within hearing) is taken
+    objs = world_objects() + [Obj(30, "cylinder", (4.5, 3.4, 0.2), None, colour="white")]
+    bb, robot = run_story(objs, people({"favourite colour": "Green.", "marry": "Yes!"}))
+    assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    assert _kinds(bb).get("alternative_goal", 0) >= 1
+    assert "set_aside" not in _kinds(bb)
+
+
+class PickyArm:
+    """Takes the ring only when the tine reaches at least ``min_extend`` (the estimate is 1 cm short)."""
+
+    def __init__(self, arm, min_extend):
+        self.arm, self.min_extend = arm, min_extend
+        orig = arm.step
+
+        def step(dt):
+            before = arm.pos["arm_lift"]
+            orig(dt)
+            if arm.load and arm.pos["arm_extend"] < self.min_extend and before < arm.pos["arm_lift"]:
+                arm.load = 0.0  # the tine did not pass the hole: no ring
+        arm.step = step
+
+
+def test_a_missed_pick_is_retried_deeper_and_succeeds():
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
+                      people=people({"favourite colour": "Green.", "marry": "Yes!"}))
+    robot.arm.hook_height = 0.38
+    PickyArm(robot.arm, min_extend=0.245)
+    services = services_for(robot, tracker=FakeTracker(world_objects()))
+    bb_out, _ = _run_tree(bb, robot, services)
+    assert bb_out.get(keys.OUTCOME) == ("success", "anna said yes")
+    k = _kinds(bb_out)
+    assert k["re_pick"] == 1  # one miss, then the deeper try of the search took the ring
+    assert any("no ring on the hook" in e for _, e in bb_out.get(keys.EVENTS))
+
+
+def _run_tree(bb, robot, services, max_ticks=8000, on_tick=None):
+    from mission.tree import create_root
+
+    tree = py_trees.trees.BehaviourTree(create_root())
+    tree.setup(timeout=15, robot=robot, services=services)
+    for _ in range(max_ticks):
+        tree.tick()
+        if on_tick:
+            on_tick()
+        if bb.get(keys.OUTCOME) is not None:
+            break
+        robot.step(0.1)
+    return bb, robot
+
+
+def test_a_ring_lost_in_transport_is_noticed_and_another_is_fetched():
+    objs = world_objects()
+    objs.append(Obj(20, "ring", (5.2, 0.18, 0.4), (5.2, 0.52, 0.0), colour="green"))  # a second green ring
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
+                      people=people({"favourite colour": "Green.", "marry": "Yes!"}))
+    robot.arm.hook_height = 0.38
+    services = services_for(robot, tracker=FakeTracker(objs))
+    lost = []
+
+    def slip():  # the ring falls off once, a while after it was taken
+        if bb.get(keys.RING) == "green" and not lost and robot.arm.pos["arm_extend"] == 0.0 and robot.cmd[0] > 0.2:
+            robot.arm.load = 0.0
+            lost.append(robot.t)
+
+    _run_tree(bb, robot, services, on_tick=slip)
+    assert lost and bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    assert _kinds(bb)["ring_lost"] == 1
+    assert len(bb.get(keys.DROPPED)) == 3  # both rings' wall places, and where the first one fell
+
+
+def test_hook_watch_ignores_a_ring_put_down_on_purpose():
+    bb = fresh_blackboard()
+    robot = FakeRobot()
+    w = HookWatch()
+    w.setup(robot=robot)
+    bb.set(keys.POSE, (1.0, 1.0, 0.0))
+    bb.set(keys.RING, "red")
+    bb.set(keys.RELEASING, True)
+    assert tick(w, robot, 5) == [S.FAILURE] * 5 and bb.get(keys.RING) == "red"
+    bb.set(keys.RELEASING, False)
+    st = tick(w, robot, 3)
+    assert st == [S.FAILURE, S.FAILURE, S.SUCCESS] and bb.get(keys.RING) is None
+    assert _kinds(bb) == {"ring_lost": 1}
+
+
+def test_an_unreachable_gargamel_is_set_aside_then_taken_up_when_nothing_else_is_left():
+    # Gargamel's face: every pose in front of him is blocked at first (a marked obstacle); the
+    # story sets him aside, explores, and when nothing else is left takes him up again: by then
+    # the obstacle is gone (cleared), and the story ends well
+    objs = world_objects()
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
+                      people=people({"favourite colour": "Green.", "marry": "Yes!"}))
+    robot.arm.hook_height = 0.38
+    services = services_for(robot, tracker=FakeTracker(objs))
+    services.mark_disc(1.5, 3.3, 0.45)  # a box in front of him
+    services.costmap(0.0)
+    cleared = []
+
+    def clear():
+        if "set_aside" in _kinds(bb) and not cleared:
+            services.wells[:] = False  # the box went away
+            services._dirty = True
+            cleared.append(robot.t)
+
+    _run_tree(bb, robot, services, on_tick=clear)
+    assert cleared and bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    k = _kinds(bb)
+    assert k["set_aside"] == 1 and k["reconsider"] >= 1
