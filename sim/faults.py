@@ -443,6 +443,8 @@ class FaultInjector:
             self.inject(t, "camera_freeze", f"{kind} frame {img.seq}: stale frame {stale.seq} repeated", count=False)
         else:
             self._last_image[kind] = img
+            if self._frozen is not None:  # frozen before this stream had a frame: this one sticks
+                self._frozen[kind] = img
         if drop:
             self.inject(t, "camera_drop", f"{kind} frame {img.seq} lost")
             return
