@@ -139,6 +139,9 @@ class _Track:
     position: np.ndarray | None = None
     spread: float = 0.0
     counted: np.ndarray | None = None
+    # bumped whenever the track changes; the snapshot is cached per version
+    version: int = 0
+    snap: tuple | None = None  # (version, TrackedObject)
 
     @property
     def count(self) -> int:
@@ -208,6 +211,7 @@ class Robustifier:
         newly = False
         if not track.confirmed and track.count >= tp.confirm_count:
             track.confirmed = True
+            track.version += 1
             newly = True
         return self._snapshot(track), newly
 
@@ -301,12 +305,13 @@ class Robustifier:
         mean = (p[keep] * wk[:, None]).sum(axis=0) / wk.sum()
         t.position = mean
         t.counted = keep
+        t.version += 1  # every change of a track ends in an estimate
         t.spread = float(np.sqrt((wk * ((p[keep] - mean) ** 2).sum(axis=1)).sum() / wk.sum()))
 
     def _merge_duplicates(self, t: _Track, tp: TypeParams) -> _Track:
         for o in list(self._tracks):
-            if o is t or o.type != t.type or o.position is None:
-                continue
+            if o is t or o.type != t.type or o.position is None or not any(o is x for x in self._tracks):
+                continue  # (a track dropped earlier in this loop is gone)
             if float(np.hypot(*(o.position[:2] - t.position[:2]))) >= tp.merge_distance:
                 continue
             if t.type == "face":
@@ -325,6 +330,7 @@ class Robustifier:
             keep.first_seen = min(keep.first_seen, drop.first_seen)
             keep.last_seen = max(keep.last_seen, drop.last_seen)
             keep.confirmed = keep.confirmed or drop.confirmed
+            keep.version += 1
             if drop.best_quality > keep.best_quality:
                 keep.best_quality, keep.image = drop.best_quality, drop.image
             self._tracks.remove(drop)
@@ -333,6 +339,15 @@ class Robustifier:
         return t
 
     def _snapshot(self, t: _Track) -> TrackedObject:
+        """The track's snapshot, rebuilt only when the track changed since the last one (snapshots
+        are frozen; their vote dicts are copies that callers must not mutate)."""
+        if t.snap is not None and t.snap[0] == t.version:
+            return t.snap[1]
+        snap = self._build_snapshot(t)
+        t.snap = (t.version, snap)
+        return snap
+
+    def _build_snapshot(self, t: _Track) -> TrackedObject:
         approach = None
         # the approach poses of the samples that count in the position (outliers left out)
         rows = [(*a, w) for a, w, k in zip(t.approaches, t.weights, t.counted) if a is not None and k]

@@ -131,3 +131,25 @@ def test_bad_input_is_refused():
         rb.add(det("poster", (0, 0, 0)))
     with pytest.raises(ValueError):
         rb.add(det("ring", (float("nan"), 0, 0)))
+
+
+def test_snapshots_are_cached_until_the_track_changes():
+    rb = Robustifier()
+    for k in range(3):
+        rb.add(det("ring", (1.0 + 0.01 * k, 2.0, 0.5), t=k, seq=k, colour="red"))
+    a = rb.tracks("ring")[0]
+    assert rb.tracks("ring")[0] is a and rb.get(a.id) is a  # nothing changed: the same snapshot
+    fresh = rb._build_snapshot(rb._tracks[0])
+    assert fresh.position == a.position and fresh.approach == a.approach and fresh.colour_votes == a.colour_votes
+    rb.add(det("ring", (1.1, 2.0, 0.5), t=9, seq=9, colour="blue"))
+    b = rb.tracks("ring")[0]
+    assert b is not a and b.count == 4 and b.colour_votes["blue"] > 0 and b.position != a.position
+    # a merge of duplicates changes the kept track too
+    rb2 = Robustifier()
+    rb2.add(det("face", (0.0, 0.0, 0.3), t=0, seq=0))
+    rb2.add(det("face", (0.8, 0.0, 0.3), t=1, seq=1))
+    before = {t.id: t for t in rb2.tracks()}
+    rb2.add(det("face", (0.4, 0.0, 0.3), t=2, seq=2))
+    rb2.add(det("face", (0.45, 0.0, 0.3), t=3, seq=3))
+    after = rb2.tracks()
+    assert all(t is not before.get(t.id) for t in after)
