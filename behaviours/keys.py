@@ -22,6 +22,7 @@ EXPLORE_INDEX = "/explore/index"  #: int, next exploration point (Wander resumes
 EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit. [w] Wander
 
 # ---- the story (written by the story behaviours in mission/story.py)
+GARGAMEL = "/story/gargamel"  #: str name of the person whose gallery role is gargamel, or None before the first tick. [w] Who is who
 PREFS = "/story/prefs"  #: tuple (hair_length, hair_colour) Gargamel likes, or None. [w] AskGargamel
 WOMAN = "/story/woman"  #: str name of the woman being courted, or None. [w] ChooseWoman
 REJECTED = "/story/rejected"  #: dict name -> reason she is out of the story. [w] story steps
@@ -37,13 +38,13 @@ RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpo
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
-ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, PREFS, WOMAN,
+ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
        REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RELEASING, EVENTS, RECOVERIES)
 
 
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
-            CYLINDERS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, PREFS: None, WOMAN: None, REJECTED: {},
+            CYLINDERS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
             FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RELEASING: False,
             EVENTS: [], RECOVERIES: ()}

@@ -47,13 +47,17 @@ def build_perception(robot):
 
 def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = False, report_dir: Path | None = None,
                 params: RunParams | None = None, progress: Callable[[dict], None] | None = None,
-                perception: Callable | None = build_perception) -> dict:
-    """Run one mission; returns the report dict."""
+                perception: Callable | None = build_perception, faults="none") -> dict:
+    """Run one mission; returns the report dict.
+
+    ``faults`` is a fault spec for the simulator (``sim/faults.py``); the robot side never sees
+    it. A malformed spec raises ``sim.faults.FaultSpecError`` before anything runs or is written.
+    """
     from sim.simulator import Simulation
 
     p = params or RunParams()
     wall0 = time.perf_counter()
-    with Simulation(world, seed=seed, noise=noise, gui=gui) as sim:
+    with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults) as sim:
         robot = sim.robot
         detectors, tracker = perception(robot) if perception is not None else ((), None)
         services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
@@ -89,7 +93,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
         wall = time.perf_counter() - wall0
         confirmed = {"face": bb.get(keys.FACES), "ring": bb.get(keys.RINGS), "cylinder": bb.get(keys.CYLINDERS)}
         story_belief = {
-            "gargamel_found": any(getattr(f, "identity", None) == "gargamel" for f in bb.get(keys.FACES)),
+            "gargamel_found": any(getattr(f, "identity", None) == bb.get(keys.GARGAMEL) for f in bb.get(keys.FACES)),
             "woman": bb.get(keys.WOMAN) or _last_woman(bb),
             "favourite_colour": bb.get(keys.FAVOURITE).get(bb.get(keys.WOMAN) or _last_woman(bb)),
             "approved": bb.get(keys.APPROVED) is not None,
@@ -124,6 +128,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
             "recoveries": {"counts": recovery.counts(bb.get(keys.RECOVERIES)),
                            "list": [[round(t, 2), kind, trigger] for t, kind, trigger in bb.get(keys.RECOVERIES)]},
             "transcript": [[round(t, 2), who, text] for t, who, text in sim.truth.transcript],
+            "faults": sim.truth.fault_report(),
         }
         if report_dir is not None:
             _write_outputs(Path(report_dir), report, sim, root, true_traj, est_traj, confirmed)

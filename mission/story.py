@@ -37,7 +37,7 @@ ASIDE_MIN = 10.0  # s a target stays set aside at least, whatever new is known
 STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
               keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
               keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.RELOOK_TARGET, keys.DROPPED, keys.ATTEMPTS,
-              keys.EXPLORE_INDEX, keys.RECOVERIES)
+              keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL)
 
 
 # ------------------------------------------------------------------ what the robot knows
@@ -48,6 +48,36 @@ def face_of(bb, name: str):
         if getattr(f, "identity", None) == name:
             return f
     return None
+
+
+def gargamel(bb) -> str:
+    """Gargamel's name: the gallery entry whose role is gargamel (``keys.GARGAMEL``)."""
+    return bb.get(keys.GARGAMEL) or "gargamel"
+
+
+class WhoIsWho(py_trees.behaviour.Behaviour):
+    """Reads the gallery once: who is Gargamel (by role, not by name). Always FAILURE (the
+    selector goes on to the jobs).
+
+    Blackboard:
+        GARGAMEL [w]
+    """
+
+    def __init__(self, name: str = "Who is who"):
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.GARGAMEL, access=Access.WRITE)
+        self.robot = None
+
+    def setup(self, **kwargs) -> None:
+        self.robot = kwargs["robot"]
+
+    def update(self) -> Status:
+        if self.bb.get(keys.GARGAMEL) is None:
+            names = [g.name for g in self.robot.gallery() if g.role == "gargamel"]
+            self.bb.set(keys.GARGAMEL, names[0] if names else "gargamel")
+            self.feedback_message = f"gargamel is {self.bb.get(keys.GARGAMEL)}"
+        return Status.FAILURE
 
 
 def subject_face(name_fn: Callable):
@@ -380,7 +410,7 @@ def _fav(bb):
 def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
     def known(bb):
         prefs = bb.get(keys.PREFS)
-        return (prefs is None or None in prefs) and face_of(bb, "gargamel") is not None
+        return (prefs is None or None in prefs) and face_of(bb, gargamel(bb)) is not None
 
     def got_length(bb, value, text):
         bb.set(keys.PREFS, (value, None))
@@ -388,7 +418,7 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
     def got_colour(bb, value, text):
         bb.set(keys.PREFS, (bb.get(keys.PREFS)[0], value))
 
-    approach = Approach("Go to Gargamel", face_goal(lambda bb: "gargamel"), extra_keys=(keys.FACES,))
+    approach = Approach("Go to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL))
     ask_len = Ask("Ask hair length", "Hello Gargamel! I am your matchmaker. Do you like women with long or short hair?",
                   parse_hair_length, got_length, write_keys=(keys.PREFS,))
     ask_col = Ask("Ask hair colour", "And do you like dark or bright hair?", parse_hair_colour, got_colour,
@@ -399,7 +429,7 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
 
     action = Attempts("Talk to Gargamel", py_trees.composites.Sequence("Gargamel", memory=True,
                                                                          children=[approach, ask_len, ask_col]),
-                      target=lambda bb: "gargamel", give_up=give_up, subject=subject_face(lambda bb: "gargamel"))
+                      target=gargamel, give_up=give_up, subject=subject_face(gargamel))
     return py_trees.composites.Sequence("Learn his taste", memory=False,
                                         children=[Guard("Gargamel seen, taste unknown?", known), action])
 
@@ -474,7 +504,7 @@ def approval_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
         return (w is not None and _fav(bb) is not None and bb.get(keys.APPROVED) != w
-                and face_of(bb, "gargamel") is not None)
+                and face_of(bb, gargamel(bb)) is not None)
 
     def picture(bb):
         f = face_of(bb, bb.get(keys.WOMAN))
@@ -491,12 +521,12 @@ def approval_job() -> py_trees.behaviour.Behaviour:
             bb.set(keys.WOMAN, None)
 
     seq = py_trees.composites.Sequence("Show Gargamel", memory=True, children=[
-        Approach("Back to Gargamel", face_goal(lambda bb: "gargamel"), extra_keys=(keys.FACES,)),
+        Approach("Back to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL)),
         Show("Show her picture", picture, extra_keys=(keys.FACES, keys.WOMAN)),
         Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
             write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,)),
     ])
-    action = Attempts("Gargamel's approval", seq, target=_woman, subject=subject_face(lambda bb: "gargamel"),
+    action = Attempts("Gargamel's approval", seq, target=_woman, subject=subject_face(gargamel),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
     return py_trees.composites.Sequence("Gargamel approves?", memory=False, children=[Guard("Her colour known, not approved?", ready), action])
 
@@ -605,7 +635,7 @@ def propose_job() -> py_trees.behaviour.Behaviour:
 
 def give_up_reason(bb, robot) -> str:
     """Why the story cannot go on once everything is explored and nothing is left to try."""
-    if face_of(bb, "gargamel") is None:
+    if face_of(bb, gargamel(bb)) is None:
         return "gargamel not found"
     if bb.get(keys.PREFS) is None or None in bb.get(keys.PREFS):
         return "could not learn what gargamel likes"

@@ -33,7 +33,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.arm import HookWatch
-from behaviours.localize import Localize
+from behaviours.localize import Localize, LocalizeParams
 from behaviours.sense import Sense
 from behaviours.wander import wander_subtree
 from mission import story
@@ -73,17 +73,24 @@ class TimeBudget(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-def localize_job() -> py_trees.behaviour.Behaviour:
+def localize_job(params: LocalizeParams = LocalizeParams(attempts=4, retry_delay=3.0)) -> py_trees.behaviour.Behaviour:
+    """Localize first, and again whenever Sense finds that the scans no longer match the map: spin
+    until the filter converges. An attempt that does not converge is retried a few seconds later,
+    the robot standing still meanwhile (a lower job would drive on a wrong pose), the later
+    attempts from particles over the whole free space; only when every attempt failed does the
+    mission fail, the reason naming what was tried."""
     def not_localized(bb):
         return not bb.get(keys.LOCALIZED)
 
-    def give_up(bb, robot, target, reason):
-        story.fail(bb, robot, f"could not localize ({reason})")
+    localize = Localize("Localize", params)
+
+    def give_up(bb, robot):
+        story.fail(bb, robot, f"could not localize ({localize.feedback_message})")
 
     return py_trees.composites.Sequence("Localize first", memory=False, children=[
         story.Guard("Not localized?", not_localized),
-        story.Attempts("Localize (retry)", Localize("Localize"), target=lambda bb: "localization", give_up=give_up,
-                       limit=2),
+        py_trees.composites.Selector("Localize or give up", memory=False, children=[
+            localize, story.Decide("Give up localizing", give_up)]),
     ])
 
 
@@ -103,6 +110,7 @@ def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
     """The whole mission tree (no robot needed to build or render it)."""
     priorities = py_trees.composites.Selector("Priorities", memory=False, children=[
         story.Guard("Mission over?", lambda bb: bb.get(keys.OUTCOME) is not None),
+        story.WhoIsWho(),
         TimeBudget(budget=time_budget),
         HookWatch(),
         localize_job(),

@@ -238,3 +238,21 @@ def test_an_unreachable_gargamel_is_set_aside_then_taken_up_when_nothing_else_is
     assert cleared and bb.get(keys.OUTCOME) == ("success", "anna said yes")
     k = _kinds(bb)
     assert k["set_aside"] == 1 and k["reconsider"] >= 1
+
+
+def test_gargamel_is_found_by_his_role_not_his_name():
+    from fakes import Person
+    from perception.types import GalleryEntry
+    import test_story_tree as T
+
+    gallery = (GalleryEntry("azrael", T.FACE, "gargamel"),) + T.GALLERY[1:]
+    objs = [face(1, "azrael", 1.5, 3.9, 0, -1) if getattr(o, "identity", None) == "gargamel" else o
+            for o in world_objects()]
+    ps = people({"favourite colour": "Green.", "marry": "Yes!"})
+    ps = [Person("azrael", p.face_xy, p.normal, p.answers) if p.name == "gargamel" else p for p in ps]
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=gallery, people=ps)
+    robot.arm.hook_height = 0.38
+    _run_tree(bb, robot, services_for(robot, tracker=FakeTracker(objs)))
+    assert bb.get(keys.GARGAMEL) == "azrael"
+    assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
