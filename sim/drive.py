@@ -31,8 +31,10 @@ def drive(world: World, commands, *, seed: int = 0, noise: str = "default", fram
     """
     import cv2
 
+    from sim.faults import parse_faults
     from sim.simulator import Simulation
 
+    faults = parse_faults(faults) if isinstance(faults, (str, type(None))) else faults  # a bad spec: before any file
     if frames_dir is not None:
         frames_dir.mkdir(parents=True, exist_ok=True)
     digest = hashlib.sha256()
