@@ -128,7 +128,11 @@ def cmd_drive(args) -> int:
     frames = Path(args.frames) if args.frames else None
     if frames is not None and frames.exists() and not frames.is_dir():
         raise InputError(f"--frames {args.frames}: exists and is not a directory")
-    result = drive(world, commands, seed=args.seed, noise=args.noise, frames_dir=frames, gui=args.gui)
+    from mission.fault_matrix import parse_faults_arg
+
+    parse_faults_arg(args.faults)
+    result = drive(world, commands, seed=args.seed, noise=args.noise, frames_dir=frames, gui=args.gui,
+                   faults=args.faults)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -185,6 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=0, help="random seed for sensor noise (default 0)")
     d.add_argument("--noise", choices=("none", "default", "harsh"), default="default", help="sensor noise profile")
     d.add_argument("--gui", action="store_true", help="open a pybullet window (needs a display)")
+    d.add_argument("--faults", default="none", metavar="SPEC", help="simulator faults (as for mission run; default none)")
     d.add_argument("--json", action="store_true", help="print JSON")
     d.set_defaults(func=cmd_drive)
 

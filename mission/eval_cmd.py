@@ -22,6 +22,14 @@ def add_eval_parser(sub) -> None:
     e.add_argument("--noise", choices=("none", "default", "harsh"), default="default")
     e.add_argument("-o", "--output", help="write all reports and the summary as JSON here")
     e.add_argument("--keep-worlds", metavar="DIR", help="keep the generated worlds in DIR")
+    e.add_argument("--faults", default="none", metavar="SPEC",
+                   help="simulator faults for every mission: a preset (none, mild, moderate, severe) or "
+                        "name=intensity[@start[+duration]],... (README: Faults; default none)")
+    e.add_argument("--matrix", action="store_true",
+                   help="the fault matrix: nominal, each fault alone at intensity 0.5, and the presets mild, "
+                        "moderate, severe, on every seed; per cell success rate with a Wilson 95%% interval, "
+                        "failure reasons, hangs, crashes, extra sim time against nominal, recoveries")
+    e.add_argument("--cells", metavar="A,B,...", help="with --matrix: only these cells (nominal always runs)")
     e.set_defaults(func=cmd_eval)
 
 
@@ -39,7 +47,7 @@ def parse_seeds(text: str) -> list[int]:
         raise InputError(f"--seeds {text}: expected a range A-B with A <= B, or a comma list of integers") from None
 
 
-def _one(seed: int, noise: str, root: str) -> dict:
+def _one(seed: int, noise: str, root: str, faults: str = "none") -> dict:
     from mission.run import run_mission
     from sim.generator import generate_world
     from sim.world import load_world
@@ -47,9 +55,10 @@ def _one(seed: int, noise: str, root: str) -> dict:
     path = generate_world(seed, Path(root) / f"world-{seed}")
     world = load_world(path)
     try:
-        return run_mission(world, seed=seed, noise=noise)
+        return run_mission(world, seed=seed, noise=noise, faults=faults)
     except Exception as exc:  # a crash is a result too: it must show, not stop the evaluation
-        return {"world": world.name, "seed": seed, "success": False, "reason": f"crash: {type(exc).__name__}: {exc}",
+        return {"world": world.name, "seed": seed, "success": False, "crash": True,
+                "reason": f"crash: {type(exc).__name__}: {exc}",
                 "sim_time_s": None, "real_time_factor": None, "perception": {}}
 
 
@@ -91,7 +100,18 @@ def cmd_eval(args) -> int:
         raise InputError(f"--jobs {args.jobs}: expected an integer >= 1")
     if args.output and not Path(args.output).parent.exists():
         raise InputError(f"-o {args.output}: directory {Path(args.output).parent} does not exist")
+    from mission.fault_matrix import parse_cells, parse_faults_arg, run_matrix
+
+    plan = parse_faults_arg(args.faults)
+    if args.matrix:
+        if plan:
+            raise InputError(f"--faults {args.faults}: not with --matrix (the matrix chooses each cell's faults)")
+        parse_cells(args.cells)
+    elif args.cells is not None:
+        raise InputError(f"--cells {args.cells}: only with --matrix")
     console = Console(stderr=True)
+    if args.matrix:
+        return run_matrix(args, seeds, console)
     tmp = tempfile.TemporaryDirectory(prefix="mission-eval-") if not args.keep_worlds else None
     root = args.keep_worlds or tmp.name
     reports = []
@@ -99,7 +119,7 @@ def cmd_eval(args) -> int:
                   TimeElapsedColumn(), console=console) as bar:
         task = bar.add_task("missions", total=len(seeds))
         with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {pool.submit(_one, s, args.noise, root): s for s in seeds}
+            futures = {pool.submit(_one, s, args.noise, root, args.faults): s for s in seeds}
             for f in as_completed(futures):
                 r = f.result()
                 reports.append(r)
@@ -108,6 +128,7 @@ def cmd_eval(args) -> int:
         tmp.cleanup()
     reports.sort(key=lambda r: r["seed"])
     summary = summarize(reports)
+    summary["faults"] = args.faults
     out = Console()
     t = Table("seed", "result", "sim time (s)", "RTF", "reason")
     for r in reports:

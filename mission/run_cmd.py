@@ -18,6 +18,9 @@ def add_run_parser(sub) -> None:
     r.add_argument("--world", default="default", help="world YAML file, or 'default' (the bundled world)")
     r.add_argument("--seed", type=int, default=0, help="random seed (sensor noise, filter) (default 0)")
     r.add_argument("--noise", choices=("none", "default", "harsh"), default="default", help="sensor noise profile")
+    r.add_argument("--faults", default="none", metavar="SPEC",
+                   help="simulator faults: a preset (none, mild, moderate, severe) or "
+                        "name=intensity[@start[+duration]],... (README: Faults; default none)")
     r.add_argument("--gui", action="store_true", help="open a pybullet window (needs a display)")
     r.add_argument("--report", metavar="DIR", help="write report.json, map.png, tree.dot and the face shown to Gargamel here")
     r.add_argument("--quiet", action="store_true", help="no status line, no summary table")
@@ -78,6 +81,9 @@ def cmd_run(args) -> int:
         rd = Path(args.report)
         if rd.exists() and not rd.is_dir():
             raise InputError(f"--report {args.report}: exists and is not a directory")
+    from mission.fault_matrix import parse_faults_arg
+
+    parse_faults_arg(args.faults)
     world = load_world_arg(args.world)
     live = None
     progress = None
@@ -98,7 +104,7 @@ def cmd_run(args) -> int:
                 console.print(line, end="\r", highlight=False, soft_wrap=True)
             elif int(s["sim_time"]) % 30 == 0:
                 console.print(line, highlight=False)
-    report = run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui,
+    report = run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
                          report_dir=Path(args.report) if args.report else None, progress=progress)
     if args.json:
         print(json.dumps(report, indent=2))
