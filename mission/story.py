@@ -495,7 +495,11 @@ def infeasible_job() -> py_trees.behaviour.Behaviour:
     def act(bb, robot):
         c = _fav(bb)
         what = "ring" if not objects_of(bb, keys.RINGS, c) and bb.get(keys.RING) != c else "well"
-        reject(bb, robot, bb.get(keys.WOMAN), f"no {what} of colour {c} in the arena")
+        lost = any(kind == "ring_lost" and f"the {c} ring" in why for _, kind, why in bb.get(keys.RECOVERIES))
+        if what == "ring" and lost:
+            reject(bb, robot, bb.get(keys.WOMAN), f"her {c} ring fell off the hook and no other {c} ring is in the arena")
+        else:
+            reject(bb, robot, bb.get(keys.WOMAN), f"no {what} of colour {c} in the arena")
     return py_trees.composites.Sequence("Cannot court her", memory=False,
                                         children=[Guard("Explored, her ring or well missing?", stuck), Decide("Next candidate", act)])
 
@@ -807,5 +811,6 @@ def drop_ring_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),
                                                                               Decide("Hook free", done)])
     action = Attempts("Drop the ring", seq, target=lambda bb: bb.get(keys.RING),
-                      give_up=lambda bb, robot, t, reason: fail(bb, robot, f"could not drop the {t} ring ({reason})"))
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                                  f"could not free the hook of the {t} ring ({reason})"))
     return py_trees.composites.Sequence("Drop the old ring", memory=False, children=[Guard("Wrong ring on the hook?", ready), action])
