@@ -1,4 +1,5 @@
-"""Localization: spin in place (one full turn) while the particle filter converges."""
+"""Localization: spin in place (one full turn) while the particle filter converges; retried a few
+seconds apart when it does not, the later attempts from particles spread over the whole free space."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from dataclasses import dataclass
 
 import py_trees
 
-from behaviours import keys
+from behaviours import keys, recovery
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -22,18 +23,24 @@ class LocalizeParams:
     converged_yaw: float = math.radians(4)
     converged_mass: float = 0.9
     settle: float = 0.6  # s standing still after the turn (a last look without motion blur)
+    attempts: int = 1  # spins of up to ``budget`` s each before FAILURE
+    retry_delay: float = 3.0  # s standing still between two attempts
+    global_retry: bool = True  # attempts after the first start from particles over the whole free space
 
 
 class Localize(py_trees.behaviour.Behaviour):
-    """Turn in place at least one full turn; SUCCESS once the filter has converged, FAILURE when
-    the budget (simulated time) runs out.
+    """Turn in place at least one full turn; SUCCESS once the filter has converged. An attempt
+    that has not converged within its budget (simulated time) is retried ``retry_delay`` s later,
+    standing still, up to ``attempts`` attempts (each retry is a ``retry_later`` recovery; with
+    ``global_retry`` and the robot's services, a retry first spreads the particles over the whole
+    free space); then FAILURE, the feedback naming what was tried.
 
     Args:
         name: behaviour name.
-        params: turn rate, budget and convergence thresholds.
+        params: turn rate, budget, attempts and convergence thresholds.
 
     Blackboard:
-        POSE [r], POSE_SPREAD [r], LOCALIZED [w], EVENTS [w]
+        POSE [r], POSE_SPREAD [r], LOCALIZED [w], EVENTS [w], RECOVERIES [w]
     """
 
     def __init__(self, name: str = "Localize", params: LocalizeParams | None = None):
@@ -44,16 +51,36 @@ class Localize(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.POSE_SPREAD, access=Access.READ)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)
         self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         self.robot = None
+        self.services = None
 
     def setup(self, **kwargs) -> None:
         self.robot = kwargs["robot"]
+        self.services = kwargs.get("services")
 
     def initialise(self) -> None:
+        self._attempt = 1
+        self._first_t0 = self.robot.now()
+        self._wait_until = None
+        self._global = False
+        self._start_attempt()
+
+    def _start_attempt(self) -> None:
         self._t0 = self.robot.now()
         self._turned = 0.0
         self._last = None
         self._stopped_at = None
+
+    def _tried(self) -> str:
+        p = self.params
+        spent = self.robot.now() - self._first_t0
+        what = f"{self._attempt} spin{'s' if self._attempt > 1 else ''} of up to {p.budget:g} s"
+        if self._attempt > 1:
+            what += f", {p.retry_delay:g} s apart"
+            if self._global:
+                what += ", the later ones from particles over the whole free space"
+        return f"{what}, {spent:.0f} s in all"
 
     def update(self) -> Status:
         p = self.params
@@ -63,9 +90,29 @@ class Localize(py_trees.behaviour.Behaviour):
             if self._last is not None:
                 self._turned += abs(math.remainder(pose[2] - self._last, 2 * math.pi))
             self._last = pose[2]
-        if now - self._t0 > p.budget:
-            self.feedback_message = f"not converged within {p.budget:g} s"
+        if self._wait_until is not None:  # between two attempts: standing still
             self.robot.cmd_vel(0.0, 0.0)
+            if now < self._wait_until:
+                return Status.RUNNING
+            self._wait_until = None
+            self._attempt += 1
+            pf = getattr(self.services, "pf", None)
+            if p.global_retry and hasattr(pf, "initialise_global"):
+                pf.initialise_global()
+                pf.recovery = True
+                self._global = True
+            self._start_attempt()
+        if now - self._t0 > p.budget:
+            self.robot.cmd_vel(0.0, 0.0)
+            xy, yaw, mass = self.bb.get(keys.POSE_SPREAD)
+            why = f"not converged within {p.budget:g} s (spread {xy:.2f} m, {math.degrees(yaw):.0f} deg, mode {mass:.0%})"
+            if self._attempt < p.attempts:
+                self._wait_until = now + p.retry_delay
+                recovery.record(self.bb, now, "retry_later", f"localization attempt {self._attempt} of {p.attempts} "
+                                                              f"{why}: next in {p.retry_delay:g} s")
+                self.feedback_message = f"{why}: attempt {self._attempt + 1} in {p.retry_delay:g} s"
+                return Status.RUNNING
+            self.feedback_message = f"{why}; tried {self._tried()}"
             return Status.FAILURE
         if self._turned < p.turn:
             self.robot.cmd_vel(0.0, p.omega)

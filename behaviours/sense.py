@@ -8,7 +8,7 @@ import math
 
 import py_trees
 
-from behaviours import keys
+from behaviours import keys, recovery
 from behaviours.services import compose, inverse
 
 Access = py_trees.common.Access
@@ -18,11 +18,15 @@ Status = py_trees.common.Status
 class Sense(py_trees.behaviour.Behaviour):
     """Reads every sensor message since the last tick and updates the robot's beliefs.
 
-    Detectors run only once the robot is localized (the camera streams from then on).
+    Detectors run only once the robot is localized (the camera streams from then on). While
+    localized, every scan is scored against the map from the estimate; when the scans stop
+    matching (kidnapped, or the filter lost track) the robot is no longer localized: the particles
+    spread with the filter's recovery on, a ``relocalize`` recovery is recorded and the tree's
+    localize job spins again.
 
     Blackboard:
-        POSE [w], POSE_SPREAD [w], FACES [w], RINGS [w], CYLINDERS [w], SIGHTINGS [w], LOCALIZED [r],
-        EVENTS [w]
+        POSE [w], POSE_SPREAD [w], FACES [w], RINGS [w], CYLINDERS [w], SIGHTINGS [w], LOCALIZED [w],
+        EVENTS [w], RECOVERIES [w]
     """
 
     def __init__(self, name: str = "Sense"):
@@ -30,7 +34,8 @@ class Sense(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.SIGHTINGS, keys.EVENTS):
             self.bb.register_key(key=k, access=Access.WRITE)
-        self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
+        self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)  # cleared when the scans stop matching the map
+        self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         self.robot = None
         self.services = None
         self._camera_rate = 0.0
@@ -56,7 +61,12 @@ class Sense(py_trees.behaviour.Behaviour):
                 s.pf.update(scan.ranges, scan.angles, range_max=scan.range_max, range_min=scan.range_min,
                             mount_xy=scan.mount_xy)
                 if localized:
-                    s.mark_scan(scan, s.pf.estimate())
+                    est = s.pf.estimate()
+                    if s.check_localization(scan, est):
+                        self._lost(r.now(), est)
+                        localized = False
+                    else:
+                        s.mark_scan(scan, est)
             self._odom = odoms[-1]
             s.pf.predict(self._odom.pose)
         if self._odom is None:
@@ -92,6 +102,16 @@ class Sense(py_trees.behaviour.Behaviour):
                         s.detections += 1
             self._publish(r.now())
         return Status.SUCCESS
+
+    def _lost(self, now: float, est) -> None:
+        """The scans stopped matching the map: re-localize."""
+        s = self.services
+        trigger = s.lost.trigger()
+        s.start_relocalization()
+        self.bb.set(keys.LOCALIZED, False)
+        recovery.record(self.bb, now, "relocalize", trigger)
+        self.bb.get(keys.EVENTS).append((now, f"lost localization at ({est[0]:.2f}, {est[1]:.2f}, {est[2]:.2f}): "
+                                              f"{trigger}; re-localizing"))
 
     def _publish(self, now: float) -> None:
         s = self.services

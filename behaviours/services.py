@@ -16,7 +16,7 @@ import numpy as np
 from navigation.costmap import Costmap, InflationParams, ObstacleLayer, ObstacleLayerParams, inflate
 from navigation.grid import OCCUPIED, OccupancyGrid
 from navigation.lattice import LatticeParams, LatticePlanner
-from navigation.localization import ParticleFilter, ParticleFilterParams
+from navigation.localization import LostDetector, LostParams, ParticleFilter, ParticleFilterParams
 from navigation.planner2d import GridPlanner
 from perception.sync import FrameSync
 
@@ -38,6 +38,10 @@ class ServiceParams:
     inflation: InflationParams = field(default_factory=lambda: InflationParams(robot_radius=0.18, inflation_radius=0.55))
     lattice: LatticeParams = field(default_factory=LatticeParams)
     localization: ParticleFilterParams = field(default_factory=ParticleFilterParams)
+    lost: LostParams = field(default_factory=LostParams)  # when the scans stop matching the map
+    relocalize_sigma_xy: float = 1.0  # m: lost, half the particles around the last estimate ...
+    relocalize_sigma_yaw: float = math.radians(60)
+    relocalize_global: float = 0.5  # ... and this fraction uniform over the free space
     camera_rate: float = 5.0  # Hz while the base stands still (sharp, cheap: the scene does not move)
     camera_rate_moving: float = 0.0  # Hz while it drives or turns (its RGB and depth would not register)
     max_pair_motion: float = 0.005  # m the camera may move between a pair's RGB and depth stamps
@@ -68,6 +72,7 @@ class RobotServices:
         self.grid: OccupancyGrid = robot.static_map()
         scan_max = 8.0
         self.pf = ParticleFilter(self.grid, rng, self.params.localization, range_max=scan_max)
+        self.lost = LostDetector(self.pf.field, self.grid.occupied, self.params.lost)
         self.sync = FrameSync()
         self.detectors = list(detectors)
         self.tracker = tracker
@@ -165,6 +170,23 @@ class RobotServices:
         if self.obstacles.marked.any():
             self._dirty = True
         self.obstacles.clear()
+
+    # ------------------------------------------------------------------ localization
+    def check_localization(self, scan, pose) -> bool:
+        """Score one scan against the map from ``pose`` (the localized estimate); True when the
+        scans have stopped matching the map (see ``navigation.localization.LostDetector``)."""
+        m = self.lost.score(pose, scan.ranges, scan.angles, range_min=scan.range_min, range_max=scan.range_max,
+                            mount_xy=scan.mount_xy)
+        return self.lost.update(m)
+
+    def start_relocalization(self) -> None:
+        """Lost: spread the particles (around the last estimate and over the free space) with the
+        filter's recovery on, and forget the scan obstacles marked from the wrong pose."""
+        p = self.params
+        self.pf.start_recovery(self.pf.estimate(), sigma_xy=p.relocalize_sigma_xy, sigma_yaw=p.relocalize_sigma_yaw,
+                               global_fraction=p.relocalize_global)
+        self.lost.reset()
+        self.clear_obstacles()
 
     # ------------------------------------------------------------------ poses
     def pose(self):
