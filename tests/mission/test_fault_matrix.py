@@ -88,3 +88,19 @@ def test_bad_faults_arguments_one_line_exit_2_nothing_written(argv, words, tmp_p
     for w in words:
         assert w in err, (w, err)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_report_carries_the_faults(tmp_path):
+    """A 6 s mission (no perception): the report's faults entry; none by default."""
+    from mission.run import run_mission
+    from simworlds import box_world
+
+    world = box_world(tmp_path, time_budget=6.0)
+    r = run_mission(world, seed=1, noise="none", perception=None, faults="kidnap=0.5@2+1,scan_drop=0.2")
+    f = r["faults"]
+    assert f["spec"] == "kidnap=0.5@2+1,scan_drop=0.2" and f["counts"]["kidnap"] == 1 and f["counts"]["scan_drop"] > 30
+    assert [e[1] for e in f["injections"]].count("kidnap") == 1
+    assert all(len(e) == 3 and isinstance(e[0], float) for e in f["injections"])
+    assert "recoveries" in r
+    nominal = run_mission(world, seed=1, noise="none", perception=None)
+    assert nominal["faults"] == {"spec": "none", "injections": [], "counts": {}}

@@ -385,6 +385,7 @@ def test_blocked_path_puts_a_box_the_laser_sees_ahead(world):
     seed = seed_with_early("blocked_path", 1 / 90, 0.3)
     with Simulation(world, seed=seed, noise="none", faults="blocked_path=1") as sim:
         before = sim.robot.read_scans()[-1]
+        depth_before = sim.robot._capture("depth", 0.0).data
         sim.step(0.6)
         boxes = sim.truth.boxes()
         assert len(boxes) == 1 and len(sim.scene.boxes) == 1
@@ -399,6 +400,9 @@ def test_blocked_path_puts_a_box_the_laser_sees_ahead(world):
                                     + math.pi, 2 * math.pi) - math.pi) < 0.05
         assert (scan.ranges[front] < before.ranges[front] - 0.3).all()  # the laser sees it
         assert scan.ranges[front].min() < ahead
+        depth = sim.robot._capture("depth", sim.time).data  # the camera sees it too
+        near = lambda z: np.count_nonzero(np.nan_to_num(z, nan=99.0) < ahead + 0.3)
+        assert near(depth) > near(depth_before) + 500
         log = [e for e in sim.truth.faults if e[1] == "blocked_path"]
         assert len(log) == 1 and "ahead" in log[0][2]
 
