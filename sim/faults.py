@@ -112,6 +112,7 @@ PRESETS: dict[str, str] = {
 
 ITEM_FORM = "name=intensity[@start[+duration]]"
 KIDNAP_OPEN_WINDOW = 300.0  # s: an open-ended kidnap window draws its time from its first 300 s
+MAX_WORDS = 64  # mishear garbles at most this many words of a reply
 NOISE_WORDS = ("uh", "um", "er", "hmm", "mm", "the", "a", "so", "and", "then", "well", "it")
 
 
@@ -437,6 +438,7 @@ class FaultInjector:
         if "camera_drop" in self.s:
             u = float(self.s["camera_drop"].rng.random())
             drop = u < 0.5 * self._i("camera_drop", t)
+        lag_u = float(self.s["rgbd_lag"].rng.uniform(0.5, 1.5)) if kind == "depth" and "rgbd_lag" in self.s else 0.0
         if self._frozen is not None and kind in self._frozen:
             stale = self._frozen[kind]
             img = type(img)(img.stamp, stale.data.copy(), img.seq)
@@ -449,8 +451,7 @@ class FaultInjector:
             self.inject(t, "camera_drop", f"{kind} frame {img.seq} lost")
             return
         if kind == "depth" and "rgbd_lag" in self.s:
-            u = float(self.s["rgbd_lag"].rng.uniform(0.5, 1.5))
-            extra = 0.1 * self._i("rgbd_lag", t) * u
+            extra = 0.1 * self._i("rgbd_lag", t) * lag_u
             if extra > 0:
                 due = max(t + extra, self._depth_last_due)
                 self._depth_last_due = due
@@ -765,20 +766,22 @@ class FaultInjector:
                 text = new
         if "mishear" in self.s:
             rng = self.s["mishear"].rng
-            u = float(rng.random())
+            # a fixed number of draws per reply, whatever its length (another fault may have changed it)
+            u, forced_u = float(rng.random()), float(rng.random())
+            r1, r2 = rng.random(MAX_WORDS), rng.random(MAX_WORDS)
+            noise = rng.integers(len(NOISE_WORDS), size=MAX_WORDS)
             words = text.split()
-            r1, r2 = rng.random(len(words)), rng.random(len(words))
-            noise = rng.integers(len(NOISE_WORDS), size=len(words))
-            forced = int(rng.integers(max(1, len(words))))
             if u < self._i("mishear", t) and words:
                 out = []
-                changed = (r1 < 0.4)
+                n = min(len(words), MAX_WORDS)
+                changed = np.zeros(len(words), dtype=bool)
+                changed[:n] = r1[:n] < 0.4
                 if not changed.any():
-                    changed[forced] = True
+                    changed[int(forced_u * n)] = True
                 for j, w in enumerate(words):
                     if not changed[j]:
                         out.append(w)
-                    elif r2[j] >= 0.5:
+                    elif r2[j] >= 0.5:  # else dropped
                         out.append(NOISE_WORDS[noise[j]])
                 new = " ".join(out) or NOISE_WORDS[noise[0]]
                 self.inject(t, "mishear", f"{who}: {text!r} heard as {new!r}")

@@ -483,6 +483,25 @@ def ask(sim, text, wait=6.0):
 QUESTION = "What is your favourite colour?"
 
 
+def test_chained_faults_keep_their_own_draws(world):
+    """A fault applied after another (mishear after paraphrase, rgbd_lag after camera_drop) draws
+    the same whatever the first one did."""
+    def speech(spec):
+        with Simulation(world, seed=2, noise="none", faults=spec) as sim:
+            face_front(sim, "anna")
+            for _ in range(6):
+                ask(sim, QUESTION)
+            return [e[0] for e in sim.truth.faults if e[1] == "mishear"]
+    alone = speech("mishear=0.5")
+    assert 0 < len(alone) < 6 and speech("mishear=0.5,paraphrase=1") == alone
+
+    def lags(spec):
+        out = run(world, spec, [(0.0, 1.0, 1.5)], camera=5.0)["faults"]
+        return {e[2].split()[2]: e[2] for e in out if e[1] == "rgbd_lag"}
+    a, b = lags("rgbd_lag=1"), lags("rgbd_lag=1,camera_drop=1")
+    assert len(b) < len(a) and all(a[k] == v for k, v in b.items())
+
+
 def test_silence_no_reply(world):
     with Simulation(world, seed=0, noise="none", faults="silence=1") as sim:
         face_front(sim, "anna")
