@@ -86,6 +86,7 @@ class Approach(py_trees.behaviour.Behaviour):
         self._ladder = 0
         self._progress = ProgressChecker(ProgressParams(time_allowance=self.params.no_progress))
         self._error = None
+        self._cleared = False
         self.replans = 0
         if self.goal is not None:
             self._plan()
@@ -111,6 +112,16 @@ class Approach(py_trees.behaviour.Behaviour):
         if len(order) > 1:
             common = sorted(set(errors), key=errors.index)
             self._error = f"no path to any of {len(order)} candidate poses ({', '.join(common)})"
+        obstacles = getattr(self.services, "obstacles", None)
+        if (not self._cleared and obstacles is not None and obstacles.marked.any()
+                and any(e.startswith(("NoPathFound", "GoalOccupied")) for e in errors)):
+            # as Nav2 does on a planner failure: the marks may be old (an obstacle gone since,
+            # seen from a wrong pose): forget the scan obstacles and plan once more
+            self._cleared = True
+            recovery.record(self.bb, self.robot.now(), "clear_costmap", f"{self.name}: {self._error}")
+            self.services.clear_obstacles()
+            self.services.costmap(None)
+            self._plan()
 
     def _plan_one(self) -> None:
         pose = self.bb.get(keys.POSE)

@@ -167,3 +167,20 @@ def test_a_preempted_look_resumes_at_its_heading_under_the_same_key_and_restarts
     bb.set(keys.POSE, robot.pose)
     look.tick_once()  # a finished look under the same key starts afresh
     assert look._i == 0
+
+
+def test_an_old_obstacle_mark_is_cleared_when_no_path_is_left():
+    # a laser mark walls the room in two (an obstacle seen a while ago, gone since): planning
+    # fails, the approach clears the obstacle layer once (as Nav2 does) and plans again
+    from behaviours.recovery import counts
+
+    bb, robot, a = make((4.5, 2.0, 0.0))
+    s = a.services
+    r, c = s.grid.world_to_cell(3.0, 2.0)
+    s.obstacles.marked[:, c - 1:c + 2] = True  # a full-height band of marks at x = 3 m
+    s._dirty = True
+    s.costmap(None)
+    st = drive(bb, a, robot, 600)
+    assert st[-1] == S.SUCCESS
+    assert counts(bb.get(keys.RECOVERIES)) == {"clear_costmap": 1}
+    assert not s.obstacles.marked.any()
