@@ -15,6 +15,13 @@ of ROS ``message_filters``' ApproximateTime policy, specialised to two streams:
 Each pair then gets the pose estimate interpolated at the RGB stamp (and at the depth stamp)
 from a buffer of stamped poses: linear in x and y, shortest arc in yaw. A pair waits until the
 pose buffer reaches its stamps; one older than the buffer's oldest pose is dropped.
+
+Bad frames are dropped on the way (``perception.frames``), and the pipeline goes on: an unusable
+array (empty, truncated, wrong shape or dtype) on arrival; then, per pair, RGB and depth of
+different sizes, a stalled stream (the same image again although the camera moved), a pair of two
+captures (an unusual sequence-number offset: depth stamped late) and depth with (almost) no
+returns. ``dropped`` counts every drop by reason and ``drops`` keeps the latest ones with their
+stamps and details, for a report.
 """
 
 from __future__ import annotations
@@ -22,8 +29,10 @@ from __future__ import annotations
 import bisect
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from perception import frames
+from perception.frames import FrameQualityParams
 from perception.types import DepthImage, RgbImage, wrap_angle
 
 Pose = tuple[float, float, float]
@@ -41,6 +50,10 @@ class SyncParams:
         pose_max_gap: poses further apart than this (s) are not interpolated between.
         pose_extrapolation: how far (s) past the newest pose a stamp may lie and still get it
             (held, not extrapolated); 0 waits for a newer pose.
+        quality: thresholds of the frame checks (``perception.frames``).
+        shape: the camera's ``(H, W)``; frames of another size are dropped (None: any size, as
+            long as RGB and depth agree).
+        drop_log: how many of the latest drops ``FrameSync.drops`` keeps.
     """
 
     tolerance: float = 0.05
@@ -48,6 +61,9 @@ class SyncParams:
     pose_buffer: float = 5.0
     pose_max_gap: float = 0.5
     pose_extrapolation: float = 0.0
+    quality: FrameQualityParams = field(default_factory=FrameQualityParams)
+    shape: tuple[int, int] | None = None
+    drop_log: int = 50
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,8 +145,13 @@ class FrameSync:
     """Pairs RGB and depth frames (ApproximateTime, two streams) and attaches interpolated poses.
 
     Feed it with ``add_rgb``, ``add_depth`` and ``add_pose`` in any interleaving (each stream's
-    own stamps must increase), then call ``pop_pairs()`` for the pairs that are ready.
-    ``dropped`` counts frames dropped per stream and pairs dropped for want of a pose.
+    own stamps must increase), then call ``pop_pairs()`` for the pairs that are ready; every pair
+    it returns has passed the frame checks.
+
+    ``dropped`` counts by reason: ``rgb`` / ``depth`` (frames of that stream that could not be
+    paired: out of order, over the queue, no partner within the tolerance), ``no_pose``, and the
+    frame checks' ``bad_frame``, ``frozen``, ``misregistered``, ``nan_depth``; callers add their
+    own reasons with ``drop()``. ``paired`` counts the pairs handed out.
     """
 
     def __init__(self, params: SyncParams | None = None):
@@ -140,13 +161,38 @@ class FrameSync:
         self._depth: deque[DepthImage] = deque()
         self._ready: deque[tuple[RgbImage, DepthImage]] = deque()
         self.poses = PoseBuffer(horizon=p.pose_buffer, max_gap=p.pose_max_gap, extrapolation=p.pose_extrapolation)
-        self.dropped = {"rgb": 0, "depth": 0, "no_pose": 0}
+        self.dropped = {"rgb": 0, "depth": 0, "no_pose": 0, frames.BAD_FRAME: 0, frames.FROZEN: 0,
+                        frames.MISREGISTERED: 0, frames.NAN_DEPTH: 0}
+        self.drops: deque[tuple[float, str, str]] = deque(maxlen=p.drop_log)  # (stamp, reason, detail)
+        self.paired = 0
+        self.shape = p.shape  # the camera's (H, W); a caller that knows it may set it
+        q = p.quality
+        self._frozen = {"rgb": frames.FrozenCheck(distance=q.frozen_motion, turn=q.frozen_turn),
+                        "depth": frames.FrozenCheck(distance=q.frozen_motion, turn=q.frozen_turn)}
+        self._seq = frames.SeqOffsetCheck(expected=q.seq_offset, window=q.seq_window, min_pairs=q.seq_min_pairs)
+
+    def drop(self, reason: str, stamp: float = math.nan, detail: str = "") -> None:
+        """Count one dropped frame or pair under ``reason`` (logged with its stamp and detail)."""
+        self.dropped[reason] = self.dropped.get(reason, 0) + 1
+        self.drops.append((float(stamp), reason, detail))
+
+    def stats(self) -> dict:
+        """Pairs handed out and drops by reason (the reasons that never happened left out)."""
+        return {"paired": self.paired, "dropped": {k: v for k, v in self.dropped.items() if v}}
 
     # ------------------------------------------------------------------ input
     def add_rgb(self, image: RgbImage) -> None:
+        why = frames.rgb_problem(image.data, min_size=self.params.quality.min_size, shape=self.shape)
+        if why is not None:
+            self.drop(frames.BAD_FRAME, image.stamp, f"rgb {getattr(image, 'seq', 0)}: {why}")
+            return
         self._push(self._rgb, image, "rgb")
 
     def add_depth(self, image: DepthImage) -> None:
+        why = frames.depth_problem(image.data, min_size=self.params.quality.min_size, shape=self.shape)
+        if why is not None:
+            self.drop(frames.BAD_FRAME, image.stamp, f"depth {getattr(image, 'seq', 0)}: {why}")
+            return
         self._push(self._depth, image, "depth")
 
     def add(self, image: RgbImage | DepthImage) -> None:
@@ -188,8 +234,33 @@ class FrameSync:
             if p_rgb is None or p_depth is None:
                 self.dropped["no_pose"] += 1
                 continue
+            why = self._quality(rgb, depth, p_rgb, p_depth)
+            if why is not None:
+                self.drop(*why)
+                continue
+            self.paired += 1
             out.append(FramePair(rgb, depth, p_rgb, p_depth))
         return out
+
+    def _quality(self, rgb: RgbImage, depth: DepthImage, p_rgb: Pose, p_depth: Pose):
+        """None for a good pair, else ``(reason, stamp, detail)``. Every check sees every pair (the
+        stall and offset checks keep state)."""
+        q = self.params.quality
+        frozen = [kind for kind, im, pose in (("rgb", rgb, p_rgb), ("depth", depth, p_depth))
+                  if self._frozen[kind].check(im.data, pose)]
+        cross = self._seq.check(rgb.seq, depth.seq)
+        seqs = f"rgb {rgb.seq}, depth {depth.seq}"
+        why = frames.pair_problem(rgb.data, depth.data, min_size=q.min_size, shape=self.shape)
+        if why is not None:
+            return frames.BAD_FRAME, rgb.stamp, f"{seqs}: {why}"
+        if frozen:
+            return frames.FROZEN, rgb.stamp, f"{seqs}: {' and '.join(frozen)} repeated after the camera moved"
+        if cross:
+            return frames.MISREGISTERED, rgb.stamp, f"{seqs}: offset {depth.seq - rgb.seq}, usually {self._seq.usual}"
+        fin = frames.finite_fraction(depth.data)
+        if fin < q.min_finite:
+            return frames.NAN_DEPTH, rgb.stamp, f"{seqs}: {100 * fin:.0f} % of the depth has a return"
+        return None
 
     def _match(self) -> None:
         tol = self.params.tolerance

@@ -10,17 +10,22 @@ import pytest
 from perception.sync import FrameSync, PoseBuffer, SyncParams
 from perception.types import DepthImage, RgbImage
 
-RGB = np.zeros((2, 2, 3), np.uint8)
-DEPTH = np.zeros((2, 2), np.float32)
+def rgb(t):
+    """A small RGB frame whose content differs from stamp to stamp (a live camera)."""
+    return np.full((16, 16, 3), int(round(t * 100)) % 256, np.uint8)
+
+
+def depth(t):
+    return np.full((16, 16), 1.0 + t, np.float32)
 
 
 def feed(sync, rgb_stamps, depth_stamps, poses=True):
     events = [(t, "rgb") for t in rgb_stamps] + [(t, "depth") for t in depth_stamps]
     for t, kind in sorted(events):
         if kind == "rgb":
-            sync.add_rgb(RgbImage(t, RGB))
+            sync.add_rgb(RgbImage(t, rgb(t)))
         else:
-            sync.add_depth(DepthImage(t, DEPTH))
+            sync.add_depth(DepthImage(t, depth(t)))
     if poses:
         for k in range(0, 50):  # 0 to 4.9 s, all within the 5 s buffer
             sync.add_pose(k * 0.1, (k * 0.1, 0.0, 0.0))
@@ -41,7 +46,7 @@ def test_each_frame_is_used_once_and_the_closest_wins():
     pairs = feed(s, [0.45, 0.52, 0.9], [0.50, 0.95])
     assert pairs == [(0.52, 0.5)]
     assert s.dropped["rgb"] == 1
-    s.add_rgb(RgbImage(1.2, RGB))
+    s.add_rgb(RgbImage(1.2, rgb(1.2)))
     assert [(p.rgb.stamp, p.depth.stamp) for p in s.pop_pairs()] == [(0.9, 0.95)]
 
 
@@ -55,16 +60,16 @@ def test_frames_beyond_tolerance_are_dropped():
 def test_out_of_order_frames_are_dropped_and_queues_bounded():
     s = FrameSync(SyncParams(queue_size=3))
     for t in (1.0, 1.2, 1.4, 1.6, 1.8):
-        s.add_rgb(RgbImage(t, RGB))
-    s.add_rgb(RgbImage(1.5, RGB))  # older than the newest: unusable
+        s.add_rgb(RgbImage(t, rgb(t)))
+    s.add_rgb(RgbImage(1.5, rgb(1.5)))  # older than the newest: unusable
     assert s.pending()[0] == 3 and s.dropped["rgb"] == 3
 
 
 def test_pairs_wait_for_the_pose_and_get_it_interpolated():
     s = FrameSync()
     for t in (1.0, 1.2):
-        s.add_rgb(RgbImage(t, RGB))
-        s.add_depth(DepthImage(t + 0.03, DEPTH))
+        s.add_rgb(RgbImage(t, rgb(t)))
+        s.add_depth(DepthImage(t + 0.03, depth(t + 0.03)))
     s.add_pose(0.9, (0.0, 0.0, 0.0))
     assert s.pop_pairs() == []  # no pose at 1.0 yet
     s.add_pose(1.1, (1.0, 2.0, 0.4))
@@ -78,7 +83,7 @@ def test_pair_older_than_the_pose_buffer_is_dropped():
     s = FrameSync(SyncParams(pose_buffer=1.0))
     for k in range(40):
         s.add_pose(k * 0.1, (0.0, 0.0, 0.0))
-    s.add_rgb(RgbImage(1.0, RGB)); s.add_depth(DepthImage(1.0, DEPTH)); s.add_rgb(RgbImage(1.2, RGB))
+    s.add_rgb(RgbImage(1.0, rgb(1.0))); s.add_depth(DepthImage(1.0, depth(1.0))); s.add_rgb(RgbImage(1.2, rgb(1.2)))
     assert s.pop_pairs() == [] and s.dropped["no_pose"] == 1
 
 
