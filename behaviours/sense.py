@@ -86,15 +86,22 @@ class Sense(py_trees.behaviour.Behaviour):
             if rate != self._camera_rate:
                 r.set_camera_rate(rate)
                 self._camera_rate = rate
+        if images and s.sync.shape is None:  # frames of another size than the camera's are partial
+            info = r.camera_info()
+            s.sync.shape = (info.height, info.width)
         for im in images:
             s.sync.add(im)
-        pairs = s.sync.pop_pairs()
+        pairs = s.sync.pop_pairs()  # bad frames dropped and counted there (perception/frames.py)
         if localized and s.tracker is not None:
             for pair in pairs:
                 (x0, y0, a0), (x1, y1, a1) = pair.pose, pair.depth_pose
                 if (math.hypot(x1 - x0, y1 - y0) > s.params.max_pair_motion
                         or abs(math.remainder(a1 - a0, 2 * math.pi)) > s.params.max_pair_turn):
-                    continue  # the camera moved between its RGB and depth exposures: they do not register
+                    # the camera moved between its RGB and depth exposures: they do not register
+                    s.sync.drop("moved", pair.stamp, f"rgb {pair.rgb.seq}, depth {pair.depth.seq}: camera moved "
+                                                     f"{math.hypot(x1 - x0, y1 - y0) * 1000:.0f} mm, "
+                                                     f"{math.degrees(math.remainder(a1 - a0, 2 * math.pi)):.1f} deg")
+                    continue
                 for det in s.detectors:
                     for d in det.detect(pair.rgb.data, pair.depth.data, pair.pose, stamp=pair.rgb.stamp,
                                         seq=pair.rgb.seq):
