@@ -141,8 +141,11 @@ def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str) -> d
     return out
 
 
-def run_matrix(args, seeds: list[int], console) -> int:
-    """Run the matrix (``mission eval --matrix``); table on the terminal, JSON with ``-o``."""
+def run_matrix(args, seeds: list[int], console, *, runner=None) -> int:
+    """Run the matrix (``mission eval --matrix``); table on the terminal, JSON with ``-o``.
+
+    ``runner(cell, spec, seed, noise, world_path) -> trimmed report`` runs one mission in a worker
+    process (a module-level function; tests pass a fake)."""
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -159,7 +162,8 @@ def run_matrix(args, seeds: list[int], console) -> int:
                       TimeElapsedColumn(), console=console) as bar:
             task = bar.add_task("fault matrix", total=len(tasks))
             with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-                futures = {pool.submit(_cell_run, c, spec, s, args.noise, worlds[s]): (c, s) for c, spec, s in tasks}
+                futures = {pool.submit(runner or _cell_run, c, spec, s, args.noise, worlds[s]): (c, s)
+                           for c, spec, s in tasks}
                 for f in as_completed(futures):
                     r = f.result()
                     runs[r["cell"]].append(r)

@@ -104,3 +104,35 @@ def test_report_carries_the_faults(tmp_path):
     assert "recoveries" in r
     nominal = run_mission(world, seed=1, noise="none", perception=None)
     assert nominal["faults"] == {"spec": "none", "injections": [], "counts": {}}
+
+
+def fake_runner(cell, spec, seed, noise, world_path):
+    """Stands in for a mission: fails the kidnap cell on odd seeds, 10 s slower than nominal."""
+    ok = not (cell == "kidnap" and seed % 2)
+    return {"cell": cell, "seed": seed, "success": ok, "reason": "eva said yes" if ok else "lost",
+            "sim_time_s": 500.0 + seed + (10.0 if cell != "nominal" else 0.0), "stopped_by_run_loop": False,
+            "recoveries": {"counts": {"relocalize": 1} if cell == "kidnap" else {}},
+            "faults": {"spec": spec, "counts": {}}, "world": world_path}
+
+
+def test_run_matrix_with_a_fake_mission(tmp_path, capsys):
+    import argparse
+    import json
+
+    from mission.fault_matrix import run_matrix
+    from rich.console import Console
+
+    args = argparse.Namespace(cells="kidnap", keep_worlds=str(tmp_path / "worlds"), jobs=1, noise="none",
+                              output=str(tmp_path / "m.json"))
+    assert run_matrix(args, [1, 2], Console(stderr=True), runner=fake_runner) == 0
+    doc = json.loads((tmp_path / "m.json").read_text())
+    cells = {c["cell"]: c for c in doc["cells"]}
+    assert list(cells) == ["nominal", "kidnap"] and doc["seeds"] == [1, 2]
+    k = cells["kidnap"]
+    assert (k["missions"], k["successes"], k["failure_reasons"]) == (2, 1, {"lost": 1})
+    assert k["median_extra_sim_time_s"] == 10.0 and k["recoveries"] == {"relocalize": 2}
+    assert cells["nominal"]["success_rate"] == 1.0
+    assert [r["seed"] for r in doc["runs"]["kidnap"]] == [1, 2]
+    assert doc["runs"]["kidnap"][0]["world"].endswith("world.yaml")  # one world per seed, shared by the cells
+    assert doc["runs"]["kidnap"][0]["world"] == doc["runs"]["nominal"][0]["world"]
+    assert "fault matrix" in capsys.readouterr().out
