@@ -525,8 +525,14 @@ class LostParams:
     """When the scans stop matching the map (see :func:`scan_match`).
 
     The detector fires when ``scans`` consecutive scans each have an agreement fraction below
-    ``min_agree``. Figures behind the defaults are in the README (nominal and harsh-noise missions
-    against kidnapped scans).
+    ``min_agree``. Measured on the default world (180 beams scored per scan, 10 Hz): a whole
+    nominal mission agrees 0.95 (median) and 0.84 at worst with the default noise, 0.95 and 0.81
+    at worst with the harsh noise (best of 5 consecutive scans at worst: 0.85 and 0.83; the
+    unmapped wells hide 5-15 % of the beams); at most 1.7 % of beams pass through walls. Kidnapped
+    in the simulator by 1 m and 60 degrees the agreement falls to 0.05 (29 % through walls), by
+    0.3 m and 15 degrees to 0.27; synthetic kidnaps in a small room stay below 0.3. The
+    threshold 0.5 leaves 0.3 below the worst nominal scan; 5 scans (0.5 s) ride out a single bad
+    one.
     """
 
     min_agree: float = 0.5

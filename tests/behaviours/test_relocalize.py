@@ -19,7 +19,7 @@ from behaviours.services import RobotServices, ServiceParams
 @contextmanager
 def mission_tree(noise: str = "default", seed: int = 0):
     """The default world's mission tree on a simulated robot (no detectors, camera off): yields
-    (sim, tick, bb), where ``tick()`` ticks the tree and steps the simulator 0.1 s."""
+    (sim, tick, bb, services), where ``tick()`` ticks the tree and steps the simulator 0.1 s."""
     from mission.tree import create_root, init_blackboard
     from sim.assets import default_world_path
     from sim.simulator import Simulation
@@ -39,7 +39,7 @@ def mission_tree(noise: str = "default", seed: int = 0):
             tree.tick()
             sim.step(0.1)
 
-        yield sim, tick, bb
+        yield sim, tick, bb, services
 
 
 def localize(sim, tick, bb, limit=40.0):
@@ -82,7 +82,7 @@ def relocalizations(bb):
 
 
 def test_a_kidnapped_robot_notices_within_a_second_and_re_converges_to_the_true_pose():
-    with mission_tree() as (sim, tick, bb):
+    with mission_tree() as (sim, tick, bb, _):
         localize(sim, tick, bb)
         t_loc = sim.time
         while sim.time < t_loc + 3.0:  # wandering off
@@ -112,11 +112,15 @@ def test_a_kidnapped_robot_notices_within_a_second_and_re_converges_to_the_true_
 
 @pytest.mark.parametrize("noise", ["default", "harsh"])
 def test_thirty_seconds_of_nominal_driving_never_set_off_a_relocalization(noise):
-    with mission_tree(noise=noise, seed=3) as (sim, tick, bb):
+    with mission_tree(noise=noise, seed=3) as (sim, tick, bb, services):
         localize(sim, tick, bb)
         t_loc, d0 = sim.time, sim.truth.distance
+        worst = 1.0
         while sim.time < t_loc + 30.0:
             tick()
             assert bb.get(keys.LOCALIZED), f"relocalized while driving: {relocalizations(bb)}"
+            worst = min(worst, services.lost.last.agree_fraction)
         assert sim.truth.distance - d0 > 2.0  # it drove (between looks around at its exploration points)
         assert not relocalizations(bb)
+    # with margin: whole missions measured 0.84 (default noise) and 0.81 (harsh) at worst, threshold 0.5
+    assert worst > 0.7
