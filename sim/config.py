@@ -61,6 +61,10 @@ class ScanConfig:
     height: float = 0.20
     rate: float = 10.0
     mount_xy: tuple[float, float] = (0.0, 0.0)
+    # how beams are cast: "plane" (sim/laser.py: the true geometry's cross-section at the scan
+    # height, compiled; pybullet for a scan where an unmodelled shape cuts the plane) or "bullet"
+    # (pybullet's rayTestBatch for every scan: the reference the plane model is tested against)
+    model: str = "plane"
 
 
 @dataclass(frozen=True)
@@ -108,3 +112,7 @@ class SimConfig:
 
     def with_noise(self, name: str) -> "SimConfig":
         return replace(self, noise=NoiseConfig.profile(name))
+
+    def with_scan_model(self, model: str) -> "SimConfig":
+        """The same configuration with the laser cast by ``plane`` or ``bullet`` (``ScanConfig.model``)."""
+        return replace(self, robot=replace(self.robot, scan=replace(self.robot.scan, model=model)))

@@ -12,7 +12,8 @@ from sim.world import World
 
 
 def drive(world: World, commands, *, seed: int = 0, noise: str = "default", frames_dir: Path | None = None,
-          camera_rate: float = 5.0, gui: bool = False, control_dt: float = 0.1, faults="none") -> dict:
+          camera_rate: float = 5.0, gui: bool = False, control_dt: float = 0.1, faults="none",
+          config=None) -> dict:
     """Drive the robot open loop.
 
     Args:
@@ -24,6 +25,7 @@ def drive(world: World, commands, *, seed: int = 0, noise: str = "default", fram
             0 = no return).
         control_dt: how often sensors are drained (s).
         faults: a fault spec for the simulator (``sim/faults.py``); ``none`` changes nothing.
+        config: the simulator's ``SimConfig`` (None: the defaults).
 
     Returns:
         A JSON-ready dict: final true pose, final odometry pose, contact count, number of frames,
@@ -40,7 +42,7 @@ def drive(world: World, commands, *, seed: int = 0, noise: str = "default", fram
     digest = hashlib.sha256()
     counts = {"rgb": 0, "depth": 0, "scans": 0, "odometry": 0}
     last_odo = None
-    with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults) as sim:
+    with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults, config=config) as sim:
         robot = sim.robot
         if frames_dir is not None:
             robot.set_camera_rate(camera_rate)

@@ -177,6 +177,14 @@ class SimRobot:
         n = sc.beams
         self._scan_angles = -math.pi + 2 * math.pi * np.arange(n) / n
         self._scan_start_r = cfg.radius + 0.01
+        if sc.model not in ("plane", "bullet"):
+            raise ValueError(f"scan model: expected plane or bullet, got {sc.model!r}")
+        self._laser = None
+        if sc.model == "plane":
+            from sim.laser import PlaneLaser
+
+            self._laser = PlaneLaser(c, height=sc.height, grid=world.grid, wall_height=world.wall_height,
+                                     wall_bodies=sim.scene.walls)
 
         # --- camera
         cc = cfg.camera
@@ -396,10 +404,17 @@ class SimRobot:
         ang = self._scan_angles + yaw
         d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
         r0 = self._scan_start_r
-        starts = np.column_stack([lx + r0 * d[:, 0], ly + r0 * d[:, 1], np.full(len(ang), sc.height)])
-        ends = np.column_stack([lx + sc.range_max * d[:, 0], ly + sc.range_max * d[:, 1], np.full(len(ang), sc.height)])
-        hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), numThreads=0, physicsClientId=self._client)
-        frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
+        frac = None
+        if self._laser is not None:
+            sim = self._sim
+            self._laser.refresh((len(sim.scene.coins), tuple(sim.scene.boxes)))
+            frac = self._laser.fractions(np.column_stack([lx + r0 * d[:, 0], ly + r0 * d[:, 1]]), d, sc.range_max - r0)
+        if frac is None:  # pybullet's rays (the reference, and the fallback of the plane model)
+            starts = np.column_stack([lx + r0 * d[:, 0], ly + r0 * d[:, 1], np.full(len(ang), sc.height)])
+            ends = np.column_stack([lx + sc.range_max * d[:, 0], ly + sc.range_max * d[:, 1],
+                                    np.full(len(ang), sc.height)])
+            hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), numThreads=0, physicsClientId=self._client)
+            frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
         ranges = r0 + frac * (sc.range_max - r0)
         if self._noise.scan_sigma > 0:
             ranges = ranges + self._noise.scan_sigma * self._sim.rngs["scan"].standard_normal(len(ranges))

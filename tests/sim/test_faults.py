@@ -16,6 +16,7 @@ from sim import people
 from sim._bullet import pb
 from sim.drive import drive
 from sim.paraphrases import TOPICS, UNSURE
+from sim.config import SimConfig
 from sim.simulator import Simulation
 from simworlds import box_world
 
@@ -133,16 +134,26 @@ def streams(world, spec, commands=SHORT, *, seed=7, noise="default", camera=5.0)
 
 
 def test_faults_none_gives_the_nominal_sensor_bytes(world, tmp_path):
-    # measured on the simulator before faults existed (pybullet 3.2.7, numpy 1.x/2.x on x86-64)
+    # measured on the simulator before faults existed (pybullet 3.2.7, numpy 1.x/2.x on x86-64),
+    # with pybullet's rayTestBatch laser (scan model "bullet")
     before = {"default": "79fcae67a4c3027c95a28bd9a38f2f331f99842b99bf06e7a620ab2d07061cad",
               "none": "4b2c8bb80ebb04cdcbe98ac473e0da7c682ed7c30c7036692844a4c472db007c"}
+    # the same drive with the plane laser model (sim/laser.py, the default since issue 9): 5 of the
+    # 12,960 beams differ from rayTestBatch's, by at most 0.96 mm (pybullet's own error on grazing
+    # beams), so the scan bytes and these digests differ
+    plane = {"default": "ef3ce8f009491caaf40b545a32881c019f8a5b7f2c7f5028a7a9fcfa02077dab",
+             "none": "ec27733ac4540e8e64226fa13b923059b12d60dd5b7016d5d5ea215f9b3d6a3e"}
     a = drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "a")
     b = drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "b", faults="none")
     assert a["sensor_sha256"] == b["sensor_sha256"] and "faults" not in b
     c = drive(world, COMMANDS, seed=7, noise="none", faults="none")
     if _pybullet_version() == "3.2.7":
-        assert a["sensor_sha256"] == before["default"]
-        assert c["sensor_sha256"] == before["none"]
+        assert a["sensor_sha256"] == plane["default"]
+        assert c["sensor_sha256"] == plane["none"]
+        rays = SimConfig().with_scan_model("bullet")
+        assert drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "r",
+                     config=rays)["sensor_sha256"] == before["default"]
+        assert drive(world, COMMANDS, seed=7, noise="none", config=rays)["sensor_sha256"] == before["none"]
 
 
 def _pybullet_version() -> str:
