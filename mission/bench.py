@@ -16,7 +16,7 @@ import statistics
 import time
 from pathlib import Path
 
-from mission.cli import EXIT_OK, InputError
+from mission.cli import EXIT_OK, InputError, resolve_world_path
 
 SHARED_MAPS = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
 
@@ -131,7 +131,13 @@ def cmd_bench_planners(args) -> int:
 
     if args.runs < 5:
         raise InputError(f"--runs {args.runs}: expected at least 5 (the bench reports medians)")
-    maps_dir = Path(args.maps)
+    if not (math.isfinite(args.baseline_budget) and args.baseline_budget > 0):
+        raise InputError(f"--baseline-budget {args.baseline_budget:g}: expected a number of seconds > 0")
+    if args.nx_max_bins < 0:
+        raise InputError(f"--nx-max-bins {args.nx_max_bins}: expected an integer >= 0")
+    maps_dir = SHARED_MAPS if args.maps is None else Path(args.maps)
+    if args.maps is not None and not maps_dir.is_dir():  # the default may be absent: its maps are skipped
+        raise InputError(f"--maps {args.maps}: expected a directory of maps")
     tasks = [("s_maze", s_maze(), *s_maze_task())]
     skipped = []
     for name, (start, goal) in MAP_TASKS.items():
@@ -169,7 +175,8 @@ def add_bench_parser(sub) -> None:
                                     "ratios of our lattice A* and grid A* beside a pure-Python textbook lattice A* and "
                                     "networkx.astar_path on the same lattice, measured in the same run.")
     p.add_argument("--runs", type=int, default=5, help="runs per planner for the median (>= 5, default 5)")
-    p.add_argument("--maps", default=str(SHARED_MAPS), help=f"directory of the shared maps (default {SHARED_MAPS})")
+    p.add_argument("--maps", default=None, help=f"directory of the shared maps (default {SHARED_MAPS}; "
+                                                "maps missing there are skipped)")
     p.add_argument("--baseline-budget", type=float, default=120.0,
                    help="seconds the textbook baseline may run per task (default 120)")
     p.add_argument("--nx-max-bins", type=int, default=3_000_000,
@@ -475,6 +482,10 @@ def cmd_bench_localization(args) -> int:
 
     if args.updates < 50:
         raise InputError(f"--updates {args.updates}: expected at least 50 (the bench reports medians)")
+    if args.worlds < 0:
+        raise InputError(f"--worlds {args.worlds}: expected an integer >= 0")
+    if not (math.isfinite(args.distance) and args.distance > 0):
+        raise InputError(f"--distance {args.distance:g}: expected a number of metres > 0")
     timing = _loc_timing((500, 2000, 5000), args.updates, seed=0)
     with tempfile.TemporaryDirectory(prefix="bench-loc-") as tmp:
         spins = _loc_spins(range(1, args.worlds + 1), Path(tmp)) if args.worlds > 0 else []
@@ -734,7 +745,9 @@ def cmd_bench_lattice_goals(args) -> int:
 
     if args.trials < 1:
         raise InputError(f"--trials {args.trials}: expected at least 1")
-    world = load_world(Path(args.world) if args.world else default_world_path())
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: expected an integer >= 0")
+    world = load_world(resolve_world_path(args.world) if args.world is not None else default_world_path())
     tasks, _pgrid, cm = lattice_goal_tasks(world, args.trials, np.random.default_rng(args.seed))
     if len(tasks) < args.trials:
         print(f"only {len(tasks)} of {args.trials} lattice goal tasks found")
@@ -930,6 +943,8 @@ def cmd_bench_perception(args) -> int:
         raise InputError(f"--iterations {args.iterations}: expected at least 1")
     if args.baseline_frames < 1:
         raise InputError(f"--baseline-frames {args.baseline_frames}: expected at least 1")
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: expected an integer >= 0")
     try:
         import pyransac3d  # noqa: F401
     except ImportError:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 from pathlib import Path
 
@@ -20,9 +22,56 @@ class InputError(Exception):
     """Bad input found by the CLI itself (an argument); printed as one line, exit 2."""
 
 
+def one_line(text: str) -> str:
+    """An error message as one printable line: newlines and other control characters escaped."""
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
+
+
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # argparse's own errors: one line, exit 2
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+    def error(self, message: str):  # argparse's own errors: one line, exit 2, naming the subcommand
+        sub = self.prog.partition(" ")[2]
+        self.exit(EXIT_BAD_INPUT, f"mission: error: {one_line(f'{sub}: ' if sub else '')}{one_line(message)}\n")
+
+
+def check_output_file(option: str, arg: str) -> Path:
+    """An output file argument: a usable name whose directory exists, not a directory itself."""
+    out = _usable_path(option, arg)
+    try:
+        if out.is_dir():
+            raise InputError(f"{option} {arg}: expected a file name, got a directory")
+        if not out.parent.exists():
+            raise InputError(f"{option} {arg}: directory {out.parent} does not exist")
+        if not out.parent.is_dir():
+            raise InputError(f"{option} {arg}: {out.parent} is not a directory")
+    except OSError as exc:  # a name too long, ...
+        raise InputError(f"{option} {arg}: unusable path ({exc.strerror})") from None
+    return out
+
+
+def check_output_dir(option: str, arg: str) -> Path:
+    """An output directory argument: a directory, or a name that can be created (``mkdir -p``)."""
+    out = _usable_path(option, arg)
+    try:
+        if out.exists() and not out.is_dir():
+            raise InputError(f"{option} {arg}: exists and is not a directory")
+        above = out.parent
+        while not above.exists() and above != above.parent:
+            above = above.parent
+        if above.exists() and not above.is_dir():
+            raise InputError(f"{option} {arg}: {above} is not a directory")
+    except OSError as exc:
+        raise InputError(f"{option} {arg}: unusable path ({exc.strerror})") from None
+    return out
+
+
+def _usable_path(option: str, arg: str) -> Path:
+    if not arg or "\0" in arg:
+        raise InputError(f"{option} {arg!r}: expected a path (no empty name, no NUL character)")
+    try:
+        os.fsencode(arg)
+    except UnicodeError:
+        raise InputError(f"{option} {arg!r}: expected a path the file system can encode") from None
+    return Path(arg)
 
 
 def _version() -> str:
@@ -67,8 +116,7 @@ def cmd_world_render(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise InputError(f"-o {args.output}: expected a .png, .svg or .pdf file name")
-    if not out.parent.exists():
-        raise InputError(f"-o {args.output}: directory {out.parent} does not exist")
+    check_output_file("-o", args.output)
     render_world(world, out)
     print(f"wrote {out}")
     return EXIT_OK
@@ -77,11 +125,9 @@ def cmd_world_render(args) -> int:
 def cmd_world_generate(args) -> int:
     from sim.generator import generate_world
 
-    out = Path(args.output)
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")
-    if out.exists() and not out.is_dir():
-        raise InputError(f"-o {args.output}: exists and is not a directory")
+    out = check_output_dir("-o", args.output)
     path = generate_world(args.seed, out)
     print(str(path))
     return EXIT_OK
@@ -112,6 +158,8 @@ def parse_commands(text: str) -> list[tuple[float, float, float]]:
             raise InputError(f"--commands: segment {i + 1} {part.strip()!r}: expected v,omega,seconds (three numbers)") from None
         if not (t >= 0 and t < 1e6):
             raise InputError(f"--commands: segment {i + 1}: expected seconds >= 0, got {t:g}")
+        if not (math.isfinite(v) and math.isfinite(w)):
+            raise InputError(f"--commands: segment {i + 1} {part.strip()!r}: expected finite v and omega")
         out.append((v, w, t))
     if not out:
         raise InputError("--commands: expected at least one v,omega,seconds segment")
@@ -123,11 +171,11 @@ def cmd_drive(args) -> int:
 
     if args.gui and not _has_display():
         raise InputError("--gui: no display to open a window on (DISPLAY is not set); run without --gui")
-    world = load_world_arg(args.world)
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: expected an integer >= 0")
     commands = parse_commands(args.commands)
-    frames = Path(args.frames) if args.frames else None
-    if frames is not None and frames.exists() and not frames.is_dir():
-        raise InputError(f"--frames {args.frames}: exists and is not a directory")
+    frames = check_output_dir("--frames", args.frames) if args.frames is not None else None
+    world = load_world_arg(args.world)
     from mission.fault_matrix import parse_faults_arg
 
     parse_faults_arg(args.faults)
@@ -216,18 +264,20 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
-        # `mission` or `mission world` alone: show the relevant help
-        if args.command == "world":
-            parser.parse_args(["world", "--help"])
-        parser.print_help()
+        # `mission`, `mission world` or `mission bench` alone: that command's help, exit 2
+        group = parser
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction) and args.command in action.choices:
+                group = action.choices[args.command]
+        group.print_help()
         return EXIT_BAD_INPUT
     try:
         return int(args.func(args) or 0)
     except (WorldError, MapError, InputError) as exc:
-        print(f"mission: error: {exc}", file=sys.stderr)
+        print(f"mission: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except GenerationError as exc:  # the generator gave up (bounded retries): not bad input
-        print(f"mission: error: {exc}", file=sys.stderr)
+        print(f"mission: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_FAILURE
     except KeyboardInterrupt:
         print("mission: interrupted", file=sys.stderr)

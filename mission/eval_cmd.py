@@ -10,6 +10,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+MAX_SEEDS = 10_000  # one eval: more missions than this is a typo, not a plan
 
 
 def add_eval_parser(sub) -> None:
@@ -41,10 +42,16 @@ def parse_seeds(text: str) -> list[int]:
             a, b = (int(v) for v in text.split("-", 1))
             if b < a:
                 raise ValueError
-            return list(range(a, b + 1))
-        return [int(v) for v in text.split(",") if v.strip()]
+            seeds = range(a, b + 1)
+        else:
+            seeds = [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise InputError(f"--seeds {text}: expected a range A-B with A <= B, or a comma list of integers") from None
+    if (seeds.start if isinstance(seeds, range) else min(seeds, default=0)) < 0:
+        raise InputError(f"--seeds {text}: expected seeds >= 0")
+    if len(seeds) > MAX_SEEDS:
+        raise InputError(f"--seeds {text}: expected at most {MAX_SEEDS} seeds, got {len(seeds)}")
+    return list(seeds)
 
 
 def _one(seed: int, noise: str, root: str, faults: str = "none") -> dict:
@@ -91,15 +98,17 @@ def cmd_eval(args) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
-    from mission.cli import InputError
+    from mission.cli import InputError, check_output_dir, check_output_file
 
     seeds = parse_seeds(args.seeds)
     if not seeds:
         raise InputError(f"--seeds {args.seeds}: no seeds")
     if args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: expected an integer >= 1")
-    if args.output and not Path(args.output).parent.exists():
-        raise InputError(f"-o {args.output}: directory {Path(args.output).parent} does not exist")
+    if args.output is not None:
+        check_output_file("-o", args.output)
+    if args.keep_worlds is not None:
+        check_output_dir("--keep-worlds", args.keep_worlds)
     from mission.fault_matrix import parse_cells, parse_faults_arg, run_matrix
 
     plan = parse_faults_arg(args.faults)

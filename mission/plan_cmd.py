@@ -13,6 +13,8 @@ import sys
 
 from mission.cli import EXIT_FAILURE, EXIT_OK, InputError
 
+MAX_COORD = 1e6  # metres: farther is a typo (and has no grid cell index)
+
 
 def parse_pose(text: str, option: str) -> tuple[float, float, float]:
     """``"x,y,yaw"`` (metres, metres, radians) to a tuple; InputError naming ``option``."""
@@ -25,6 +27,8 @@ def parse_pose(text: str, option: str) -> tuple[float, float, float]:
         raise InputError(f"{option} {text!r}: expected x,y,yaw (three numbers: metres, metres, radians)") from None
     if not all(math.isfinite(v) for v in (x, y, yaw)):
         raise InputError(f"{option} {text!r}: expected finite numbers")
+    if abs(x) > MAX_COORD or abs(y) > MAX_COORD:
+        raise InputError(f"{option} {text!r}: expected x and y within +-{MAX_COORD:g} m")
     return x, y, yaw
 
 

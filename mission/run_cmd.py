@@ -38,12 +38,10 @@ def add_run_parser(sub) -> None:
 def cmd_tree(args) -> int:
     import py_trees
 
-    from mission.cli import InputError
+    from mission.cli import InputError, check_output_file
     from mission.tree import create_root, init_blackboard
 
-    out = Path(args.output) if args.output else None
-    if out is not None and not out.parent.exists():
-        raise InputError(f"-o {args.output}: directory {out.parent} does not exist")
+    out = check_output_file("-o", args.output) if args.output is not None else None
     if args.format in ("svg", "png"):
         if out is None:
             raise InputError(f"--format {args.format}: needs -o FILE")
@@ -72,15 +70,15 @@ def cmd_tree(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from mission.cli import InputError, _has_display, load_world_arg
+    from mission.cli import InputError, _has_display, check_output_dir, load_world_arg
     from mission.run import run_mission
 
     if args.gui and not _has_display():
         raise InputError("--gui: no display to open a window on (DISPLAY is not set); run without --gui")
-    if args.report:
-        rd = Path(args.report)
-        if rd.exists() and not rd.is_dir():
-            raise InputError(f"--report {args.report}: exists and is not a directory")
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: expected an integer >= 0")
+    if args.report is not None:
+        check_output_dir("--report", args.report)
     from mission.fault_matrix import parse_faults_arg
 
     parse_faults_arg(args.faults)

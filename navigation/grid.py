@@ -183,12 +183,16 @@ class OccupancyGrid:
             raise MapError(f"{path}: cannot read map file ({exc.strerror})") from None
         except UnicodeDecodeError:
             raise MapError(f"{path}: expected a map_server YAML text file, found binary data") from None
+        except ValueError as exc:  # a NUL in the path, ...
+            raise MapError(f"{path}: cannot read map file ({exc})") from None
         try:
             meta = yaml.safe_load(text)
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f" at line {mark.line + 1}" if mark is not None else ""
             raise MapError(f"{path}: not valid YAML{where}") from None
+        except (RecursionError, ValueError):  # nested too deeply; an integer of more than 4300 digits
+            raise MapError(f"{path}: not valid YAML (nested too deeply or a number too long)") from None
         if not isinstance(meta, dict):
             raise MapError(f"{path}: expected a mapping with image, resolution, origin, ...")
         return cls.from_map_server_dict(meta, base_dir=path.parent, source=str(path))
@@ -203,28 +207,28 @@ class OccupancyGrid:
         allowed = {"image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode"}
         for key in meta:
             if key not in allowed:
-                raise MapError(f"{where(str(key))}: unknown key (expected one of {', '.join(sorted(allowed))})")
+                raise MapError(f"{where((key if isinstance(key, str) else repr(key))[:60])}: unknown key (expected one of {', '.join(sorted(allowed))})")
         for key in ("image", "resolution", "origin"):
             if key not in meta:
                 raise MapError(f"{where(key)}: missing required key")
         image = meta["image"]
         if not isinstance(image, str) or not image:
-            raise MapError(f"{where('image')}: expected an image file name, got {image!r}")
+            raise MapError(f"{where('image')}: expected an image file name, got {image!r:.60}")
         resolution = _number(meta["resolution"], where("resolution"), positive=True)
         origin = meta["origin"]
         if not (isinstance(origin, list) and len(origin) == 3):
-            raise MapError(f"{where('origin')}: expected [x, y, yaw], got {origin!r}")
+            raise MapError(f"{where('origin')}: expected [x, y, yaw], got {origin!r:.60}")
         origin_t = tuple(_number(v, f"{where('origin')}[{i}]") for i, v in enumerate(origin))
         negate = meta.get("negate", 0)
         if negate not in (0, 1) or isinstance(negate, float):
-            raise MapError(f"{where('negate')}: expected 0 or 1, got {negate!r}")
+            raise MapError(f"{where('negate')}: expected 0 or 1, got {negate!r:.60}")
         occ = _number(meta.get("occupied_thresh", 0.65), where("occupied_thresh"))
         free = _number(meta.get("free_thresh", 0.196), where("free_thresh"))
         if not (0.0 <= free < occ <= 1.0):
             raise MapError(f"{where('free_thresh')}: expected 0 <= free_thresh < occupied_thresh <= 1, got {free} and {occ}")
         mode = meta.get("mode", "trinary")
         if mode != "trinary":
-            raise MapError(f"{where('mode')}: only 'trinary' is supported, got {mode!r}")
+            raise MapError(f"{where('mode')}: only 'trinary' is supported, got {mode!r:.60}")
         image_path = Path(image) if os.path.isabs(image) else base_dir / image
         try:
             pixels = read_grey_image(image_path)
@@ -274,7 +278,7 @@ class OccupancyGrid:
 
 def _number(value, where: str, *, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MapError(f"{where}: expected a number, got {value!r}")
+        raise MapError(f"{where}: expected a number, got {value!r:.60}")
     try:
         finite = math.isfinite(value)
     except OverflowError:  # an integer too large for a float
@@ -305,6 +309,8 @@ def read_grey_image(path: Path) -> np.ndarray:
         raise MapError(f"{path}: map image not found") from None
     except OSError as exc:
         raise MapError(f"{path}: cannot read map image ({exc.strerror})") from None
+    except ValueError as exc:  # a NUL in the path, ...
+        raise MapError(f"{path}: cannot read map image ({exc})") from None
     if not raw:
         raise MapError(f"{path}: map image is empty (expected a PGM or PNG image)")
     if raw[:2] in (b"P5", b"P2"):

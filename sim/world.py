@@ -155,6 +155,20 @@ def _type_name(v) -> str:
             dict: "a mapping"}.get(type(v), type(v).__name__)
 
 
+def _show(v, limit: int = 60) -> str:
+    """A value as an error line shows it: its repr, cut to about ``limit`` characters."""
+    try:
+        text = repr(v)
+    except (ValueError, RecursionError):  # an integer with more digits than Python prints, ...
+        text = f"{_type_name(v)} of {v.bit_length()} bits" if isinstance(v, int) else _type_name(v)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _key(k) -> str:
+    """A mapping key as a key path shows it: plain when it is a plain name, else its repr."""
+    return k if isinstance(k, str) and k.isprintable() and k.strip() == k and k and ": " not in k else _show(k)
+
+
 def _mapping(ctx: _Ctx, v, key: str, required: set[str], optional: set[str]) -> dict:
     if not isinstance(v, dict):
         raise ctx.fail(key, f"expected a mapping, got {_type_name(v)}")
@@ -162,7 +176,7 @@ def _mapping(ctx: _Ctx, v, key: str, required: set[str], optional: set[str]) -> 
     for k in v:
         if not isinstance(k, str) or (k not in required and k not in optional):
             allowed = ", ".join(sorted(required | optional))
-            raise ctx.fail(f"{pre}{k}", f"unknown key (expected one of: {allowed})")
+            raise ctx.fail(f"{pre}{_key(k)}", f"unknown key (expected one of: {allowed})")
     for k in sorted(required):
         if k not in v:
             raise ctx.fail(f"{pre}{k}", "missing required key")
@@ -171,13 +185,13 @@ def _mapping(ctx: _Ctx, v, key: str, required: set[str], optional: set[str]) -> 
 
 def _num(ctx: _Ctx, v, key: str, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ctx.fail(key, f"expected a number, got {_type_name(v)} {v!r}")
+        raise ctx.fail(key, f"expected a number, got {_type_name(v)} {_show(v)}")
     try:
         v = float(v)
     except OverflowError:  # an integer too large for a float
         raise ctx.fail(key, "expected a finite number, got a huge integer") from None
     if not math.isfinite(v):
-        raise ctx.fail(key, f"expected a finite number, got {v!r}")
+        raise ctx.fail(key, f"expected a finite number, got {_show(v)}")
     if lo is not None and (v < lo or (lo_open and v == lo)):
         raise ctx.fail(key, f"expected a number {'>' if lo_open else '>='} {lo:g}, got {v:g}")
     if hi is not None and v > hi:
@@ -187,13 +201,13 @@ def _num(ctx: _Ctx, v, key: str, *, lo: float | None = None, hi: float | None = 
 
 def _str(ctx: _Ctx, v, key: str) -> str:
     if not isinstance(v, str):
-        raise ctx.fail(key, f"expected a string, got {_type_name(v)} {v!r}")
+        raise ctx.fail(key, f"expected a string, got {_type_name(v)} {_show(v)}")
     return v
 
 
 def _choice(ctx: _Ctx, v, key: str, choices) -> str:
     if not isinstance(v, str) or v not in choices:
-        raise ctx.fail(key, f"expected one of {', '.join(choices)}, got {v!r}")
+        raise ctx.fail(key, f"expected one of {', '.join(choices)}, got {_show(v)}")
     return v
 
 
@@ -227,15 +241,27 @@ def load_world(path: str | os.PathLike) -> World:
         raise ctx.fail("", "world file not found") from None
     except IsADirectoryError:
         raise ctx.fail("", "expected a world file, got a directory") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, ValueError) as exc:  # ValueError: undecodable text, a NUL in the path, ...
         raise ctx.fail("", f"cannot read world file ({exc})") from None
     try:
-        doc = yaml.safe_load(text)
+        try:  # libyaml when there is one (7x faster); PyYAML's own parser words its errors better
+            doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        except yaml.YAMLError as exc:
+            if "maximum nesting depth" in str(exc):
+                raise RecursionError from None  # PyYAML would only recurse into the same (slowly)
+            doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or "syntax error"
+        if isinstance(exc, yaml.reader.ReaderError):  # a control character, a NUL, ...
+            problem = f"unacceptable character #x{exc.character:04x} at position {exc.position}" \
+                if isinstance(exc.character, int) else exc.reason
         raise ctx.fail("", f"not valid YAML{where}: {problem}") from None
+    except RecursionError:
+        raise ctx.fail("", "not valid YAML: nested too deeply") from None
+    except ValueError as exc:  # PyYAML's own int(): an integer of more than 4300 digits
+        raise ctx.fail("", f"not valid YAML: {_show(str(exc), 120)}") from None
     world = parse_world(doc, ctx, base_dir=path.parent)
     validate_world(world, ctx)
     return world
@@ -246,7 +272,7 @@ def parse_world(doc, ctx: _Ctx, *, base_dir: Path) -> World:
     top_opt = {"map", "grid", "wall_height", "time_budget", "rings", "cylinders", "posters"}
     doc = _mapping(ctx, doc, "", top_req, top_opt)
     if isinstance(doc["format"], bool) or doc["format"] != FORMAT_VERSION:
-        raise ctx.fail("format", f"expected {FORMAT_VERSION}, got {doc['format']!r}")
+        raise ctx.fail("format", f"expected {FORMAT_VERSION}, got {_show(doc['format'])}")
     name = _str(ctx, doc["name"], "name")
 
     if ("map" in doc) == ("grid" in doc):
@@ -266,7 +292,7 @@ def parse_world(doc, ctx: _Ctx, *, base_dir: Path) -> World:
             res = _num(ctx, g["resolution"], "grid.resolution", lo=0.0, lo_open=True)
             origin = g["origin"]
             if not (isinstance(origin, list) and len(origin) == 3):
-                raise ctx.fail("grid.origin", f"expected [x, y, yaw], got {origin!r}")
+                raise ctx.fail("grid.origin", f"expected [x, y, yaw], got {_show(origin)}")
             origin = tuple(_num(ctx, o, f"grid.origin[{i}]") for i, o in enumerate(origin))
             rows = _str(ctx, g["rows"], "grid.rows")
             grid = OccupancyGrid.from_rows(rows, resolution=res, origin=origin, source=f"{ctx.file}: grid.rows")
@@ -315,13 +341,13 @@ def _person(ctx: _Ctx, v, k: str) -> Person:
     else:
         m = _mapping(ctx, v, k, common | {"hair", "favourite_colour", "will_marry"}, {"height", "role"})
     name = _str(ctx, m["name"], f"{k}.name")
-    if not NAME_RE.match(name):
-        raise ctx.fail(f"{k}.name", f"expected a name of a-z, 0-9, '_' or '-', got {name!r}")
+    if not NAME_RE.fullmatch(name):
+        raise ctx.fail(f"{k}.name", f"expected a name of a-z, 0-9, '_' or '-', got {_show(name)}")
     face = m["face"]
     if isinstance(face, bool) or not isinstance(face, int):
-        raise ctx.fail(f"{k}.face", f"expected an integer face index 0..{N_FACES - 1}, got {_type_name(face)} {face!r}")
+        raise ctx.fail(f"{k}.face", f"expected an integer face index 0..{N_FACES - 1}, got {_type_name(face)} {_show(face)}")
     if not 0 <= face < N_FACES:
-        raise ctx.fail(f"{k}.face", f"expected a face index 0..{N_FACES - 1}, got {face}")
+        raise ctx.fail(f"{k}.face", f"expected a face index 0..{N_FACES - 1}, got {_show(face)}")
     at = _point(ctx, m["at"], f"{k}.at")
     height = _num(ctx, m.get("height", 0.35), f"{k}.height", lo=0.2, hi=1.5)
     hair = None
@@ -343,7 +369,7 @@ def _person(ctx: _Ctx, v, k: str) -> Person:
     fav = _choice(ctx, m["favourite_colour"], f"{k}.favourite_colour", COLOURS)
     wm = m["will_marry"]
     if not isinstance(wm, bool):
-        raise ctx.fail(f"{k}.will_marry", f"expected true or false, got {_type_name(wm)} {wm!r}")
+        raise ctx.fail(f"{k}.will_marry", f"expected true or false, got {_type_name(wm)} {_show(wm)}")
     return Person(name, face, at, height, role, hair=hair, favourite_colour=fav, will_marry=wm)
 
 
@@ -351,20 +377,24 @@ def _poster_image(ctx: _Ctx, v, key: str, base_dir: Path) -> str:
     s = _str(ctx, v, key)
     if s.startswith("nonface:"):
         idx = s.split(":", 1)[1]
-        if not idx.isdigit() or not 0 <= int(idx) < N_FACES:
-            raise ctx.fail(key, f"expected nonface:<0..{N_FACES - 1}>, got {s!r}")
+        if not re.fullmatch(r"[0-9]{1,9}", idx) or not 0 <= int(idx) < N_FACES:
+            raise ctx.fail(key, f"expected nonface:<0..{N_FACES - 1}>, got {_show(s)}")
         return f"nonface:{int(idx)}"
     if s.startswith("ring:"):
         colour = s.split(":", 1)[1]
         if colour not in COLOURS:
-            raise ctx.fail(key, f"expected ring:<colour> with a colour of {', '.join(COLOURS)}, got {s!r}")
+            raise ctx.fail(key, f"expected ring:<colour> with a colour of {', '.join(COLOURS)}, got {_show(s)}")
         return s
     p = Path(s)
     if not p.is_absolute():
         p = base_dir / p
     if p.suffix.lower() != ".png":
-        raise ctx.fail(key, f"expected nonface:<i>, ring:<colour> or a path to a PNG, got {s!r}")
-    if not p.is_file():
+        raise ctx.fail(key, f"expected nonface:<i>, ring:<colour> or a path to a PNG, got {_show(s)}")
+    try:
+        found = p.is_file()
+    except OSError as exc:  # a name too long, ...
+        raise ctx.fail(key, f"cannot read poster image {_show(str(p))} ({exc.strerror})") from None
+    if not found:
         raise ctx.fail(key, f"poster image not found: {p}")
     import cv2
 
@@ -405,7 +435,7 @@ def validate_world(world: World, ctx: _Ctx | None = None) -> None:
     names = [p.name for p in world.people]
     for i, n in enumerate(names):
         if names.index(n) != i:
-            raise ctx.fail(f"people[{i}].name", f"duplicate name {n!r} (names must be unique)")
+            raise ctx.fail(f"people[{i}].name", f"duplicate name {_show(n)} (names must be unique)")
     garg = [i for i, p in enumerate(world.people) if p.role == "gargamel"]
     if len(garg) != 1:
         where = f"people[{garg[1]}].role" if len(garg) > 1 else "people"
@@ -414,9 +444,13 @@ def validate_world(world: World, ctx: _Ctx | None = None) -> None:
     g = world.people[garg[0]]
     for j, a in enumerate(g.approves or ()):
         if a not in women:
-            raise ctx.fail(f"people[{garg[0]}].approves[{j}]", f"expected the name of a woman in people, got {a!r}")
+            raise ctx.fail(f"people[{garg[0]}].approves[{j}]", f"expected the name of a woman in people, got {_show(a)}")
+
+    xmin, xmax, ymin, ymax = grid.extent()
 
     def check_free(key: str, x: float, y: float) -> None:
+        if not (xmin <= x <= xmax and ymin <= y <= ymax):  # far points: no cell index (no int overflow)
+            raise ctx.fail(key, f"expected a point in free space, ({x:g}, {y:g}) is outside the map")
         if not grid.is_free(x, y):
             r, c = grid.world_to_cell(x, y)
             what = "outside the map" if not grid.in_bounds(r, c) else (
