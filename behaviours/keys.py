@@ -13,6 +13,7 @@ LOCALIZED = "/robot/localized"  #: bool, the filter converged after the localiza
 FACES = "/world/faces"  #: list of confirmed face TrackedObjects. [w] Sense
 RINGS = "/world/rings"  #: list of confirmed ring TrackedObjects. [w] Sense
 CYLINDERS = "/world/cylinders"  #: list of confirmed cylinder TrackedObjects. [w] Sense
+COINS = "/world/coins"  #: list of confirmed TrackedObjects of coins lying on the floor. [w] Sense
 SIGHTINGS = "/world/sightings"  #: list of unconfirmed TrackedObjects seen at least once. [w] Sense
 CHECKED = "/world/checked"  #: set of track ids already looked at closely. [w] look-closer job
 LOOK_TARGET = "/world/look_target"  #: the sighting being looked at closely, or None. [w] look-closer job
@@ -29,6 +30,7 @@ REJECTED = "/story/rejected"  #: dict name -> reason she is out of the story. [w
 FAVOURITE = "/story/favourite"  #: dict name -> favourite colour. [w] AskColour
 APPROVED = "/story/approved"  #: str name Gargamel approved, or None. [w] AskApproval
 COIN = "/story/coin"  #: str colour of the well the coin went into, or None. [w] TossCoin
+TOSS = "/story/toss"  #: (sim time, colour, well (x, y), ids of the coins seen on the floor before) of the last toss, or None. [w] coin job
 RING = "/story/ring"  #: str colour of the ring on the hook, or None. [w] PickRing
 ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propose
 OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [w] story, budget
@@ -38,13 +40,13 @@ RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpo
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
-ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
-       REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RELEASING, EVENTS, RECOVERIES)
+ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, COINS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
+       REJECTED, FAVOURITE, APPROVED, COIN, TOSS, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RELEASING, EVENTS, RECOVERIES)
 
 
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
-            CYLINDERS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
-            FAVOURITE: {}, APPROVED: None, COIN: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RELEASING: False,
+            CYLINDERS: [], COINS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
+            FAVOURITE: {}, APPROVED: None, COIN: None, TOSS: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RELEASING: False,
             EVENTS: [], RECOVERIES: ()}

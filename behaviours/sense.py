@@ -32,7 +32,7 @@ class Sense(py_trees.behaviour.Behaviour):
     def __init__(self, name: str = "Sense"):
         super().__init__(name)
         self.bb = self.attach_blackboard_client(name=name)
-        for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.SIGHTINGS, keys.EVENTS):
+        for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.COINS, keys.SIGHTINGS, keys.EVENTS):
             self.bb.register_key(key=k, access=Access.WRITE)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)  # cleared when the scans stop matching the map
         self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
@@ -124,8 +124,8 @@ class Sense(py_trees.behaviour.Behaviour):
         s = self.services
         events = self.bb.get(keys.EVENTS)
         if hasattr(s.tracker, "tracks"):
-            self.bb.set(keys.SIGHTINGS, [t for t in s.tracker.tracks() if not t.confirmed])
-        for key, kind in ((keys.FACES, "face"), (keys.RINGS, "ring"), (keys.CYLINDERS, "cylinder")):
+            self.bb.set(keys.SIGHTINGS, [t for t in s.tracker.tracks() if not t.confirmed and t.type != "coin"])
+        for key, kind in ((keys.FACES, "face"), (keys.RINGS, "ring"), (keys.CYLINDERS, "cylinder"), (keys.COINS, "coin")):
             objs = list(s.tracker.confirmed(kind))
             self.bb.set(key, objs)
             for o in objs:

@@ -29,6 +29,7 @@ from perception.rings import RingParams, right_side_heading
 ROBOT_RADIUS = 0.18
 FACE_MARGIN = 0.03  # m of clearance beyond the robot radius in front of a face
 VIEW_MARGIN = 0.08
+WELL_RADIUS = 0.12  # m, the wells' radius (MISSION.md: about 0.12 m)
 WELL_STANDOFFS = (0.36, 0.34, 0.38)  # m, well centre to base centre (the tine reaches 0.14 to 0.39 m right)
 WELL_MARGIN_STATIC = 0.05  # m beyond the robot radius to the static walls beside a well
 #: (distance m, angle off the normal rad) in front of a face, within hearing (1 m, 50 degrees)

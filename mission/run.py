@@ -35,13 +35,15 @@ class RunParams:
 def build_perception(robot):
     """The robot's detectors and robustifier (faces, rings, cylinders), from its sensors' info,
     static map and gallery only."""
+    from perception.coins import FloorCoinDetector
     from perception.cylinders import CylinderDetector
     from perception.faces import FaceDetector
     from perception.rings import RingDetector
     from perception.robustifier import Robustifier
 
     info, grid, gallery = robot.camera_info(), robot.static_map(), robot.gallery()
-    detectors = [FaceDetector(info, grid, gallery), RingDetector(info, grid), CylinderDetector(info, grid)]
+    detectors = [FaceDetector(info, grid, gallery), RingDetector(info, grid), CylinderDetector(info, grid),
+                 FloorCoinDetector(info)]
     return detectors, Robustifier()
 
 

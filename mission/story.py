@@ -37,7 +37,7 @@ ASIDE_MIN = 10.0  # s a target stays set aside at least, whatever new is known
 STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
               keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
               keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.RELOOK_TARGET, keys.DROPPED, keys.ATTEMPTS,
-              keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL)
+              keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL, keys.COINS, keys.TOSS)
 
 
 # ------------------------------------------------------------------ what the robot knows
@@ -535,6 +535,54 @@ def approval_job() -> py_trees.behaviour.Behaviour:
     return py_trees.composites.Sequence("Gargamel approves?", memory=False, children=[Guard("Her colour known, not approved?", ready), action])
 
 
+TOSS_CHECK_DISTANCES = (1.1, 1.0, 1.25, 0.9)  # m from the well's centre: the floor around it is in view
+STRAY_COIN = (0.03, 1.2)  # m beyond the well's rim, and at most from its centre: a coin that missed
+
+
+def _dist_to_toss(bb, coin) -> float:
+    toss = bb.get(keys.TOSS)
+    return math.hypot(coin.position[0] - toss[2][0], coin.position[1] - toss[2][1])
+
+
+def coins_beside_the_well(bb) -> list:
+    """Coins seen on the floor since the last toss, beside its well (not at its foot)."""
+    toss = bb.get(keys.TOSS)
+    if toss is None:
+        return []
+    _, _, _, before = toss
+    return [o for o in bb.get(keys.COINS) if o.id not in before
+            and goals.WELL_RADIUS + STRAY_COIN[0] <= _dist_to_toss(bb, o) <= STRAY_COIN[1]]
+
+
+def toss_view_goal(offset: float):
+    """Poses facing the tossed-at well from ``TOSS_CHECK_DISTANCES``, at ``offset`` rad around
+    it from the robot's side (then further round), to see the floor beside it."""
+    def goal(bb, services):
+        toss, pose = bb.get(keys.TOSS), bb.get(keys.POSE)
+        if toss is None or pose is None:
+            return None
+        wx, wy = toss[2]
+        base = math.atan2(pose[1] - wy, pose[0] - wx) + offset
+        out = []
+        for d in TOSS_CHECK_DISTANCES:
+            for k in range(12):
+                a = base + (k + 1) // 2 * (1 if k % 2 else -1) * math.pi / 12
+                x, y = wx + d * math.cos(a), wy + d * math.sin(a)
+                if services.clearance(x, y) >= goals.ROBOT_RADIUS + 0.05:
+                    out.append((x, y, math.atan2(wy - y, wx - x)))
+        return out
+    return goal
+
+
+def toward_well(bb):
+    """Headings at the tossed-at well and either side of it (the floor around it)."""
+    toss, pose = bb.get(keys.TOSS), bb.get(keys.POSE)
+    if toss is None or pose is None:
+        return ()
+    a = math.atan2(toss[2][1] - pose[1], toss[2][0] - pose[0])
+    return (a, a + 0.45, a - 0.45)
+
+
 def coin_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
@@ -548,14 +596,40 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         well = her_well(bb)
         return None if well is None else (well.position[0], well.position[1])
 
-    def done(bb, robot):
-        bb.set(keys.COIN, _fav(bb))
-        log(bb, robot, f"coin tossed into the {_fav(bb)} well")
+    def remember(bb, robot):
+        well = her_well(bb)
+        if well is None:
+            return False
+        bb.set(keys.TOSS, (robot.now(), _fav(bb), (float(well.position[0]), float(well.position[1])),
+                           frozenset(o.id for o in bb.get(keys.COINS))))
+        return True
 
+    def done(bb, robot):
+        c = _fav(bb)
+        strays = coins_beside_the_well(bb)
+        if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
+            x, y = strays[0].position[0], strays[0].position[1]
+            log(bb, robot, f"a coin lies beside the {c} well at ({x:.2f}, {y:.2f}): toss again")
+            recovery.record(bb, robot.now(), "re_toss", f"a coin seen on the floor {_dist_to_toss(bb, strays[0]):.2f} m "
+                                                        f"from the {c} well's centre after the toss")
+            bb.set(keys.TOSS, None)
+            return
+        bb.set(keys.COIN, c)
+        log(bb, robot, f"coin tossed into the {c} well")
+
+    well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS)
+    check = py_trees.decorators.FailureIsSuccess(name="Check the toss (best effort)", child=py_trees.composites.Sequence(
+        "Check the toss", memory=True, children=[
+            Approach("Step back from the well", toss_view_goal(0.0), extra_keys=well_keys),
+            Look("Look at the floor by the well", toward_well, dwell=1.0, extra_keys=well_keys),
+            Approach("Round the well", toss_view_goal(2 * math.pi / 3), extra_keys=well_keys),
+            Look("Look at the floor there", toward_well, dwell=1.0, extra_keys=well_keys)]))
     seq = py_trees.composites.Sequence("Wishing well", memory=True, children=[
         StowArm("Stow"),
-        Approach("Go to the well", well_goal, mode="fine", extra_keys=(keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE)),
-        TossCoin("Toss a coin", well_centre, extra_keys=(keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE)),
+        Approach("Go to the well", well_goal, mode="fine", extra_keys=well_keys),
+        Decide("Remember the toss", remember),
+        TossCoin("Toss a coin", well_centre, extra_keys=well_keys),
+        check,
         Decide("Coin done", done),
     ])
     action = Attempts("Toss the coin", seq, target=_fav, subject=her_well,

@@ -71,13 +71,14 @@ class RobustifierParams:
     face: TypeParams = TypeParams(merge_distance=0.6, confirm_count=4)
     ring: TypeParams = TypeParams(merge_distance=0.4, confirm_count=3, outlier_distance=0.15)
     cylinder: TypeParams = TypeParams(merge_distance=0.5, confirm_count=5, outlier_distance=0.15)
+    coin: TypeParams = TypeParams(merge_distance=0.08, confirm_count=2, outlier_distance=0.05)  # on the floor
     identity_threshold: float = 0.75
 
     def for_type(self, kind: str) -> TypeParams:
         try:
             return getattr(self, kind)
         except AttributeError:
-            raise ValueError(f"object type: expected face, ring or cylinder, got {kind!r}") from None
+            raise ValueError(f"object type: expected face, ring, cylinder or coin, got {kind!r}") from None
 
 
 @dataclass(frozen=True, eq=False)

@@ -256,3 +256,35 @@ def test_gargamel_is_found_by_his_role_not_his_name():
     _run_tree(bb, robot, services_for(robot, tracker=FakeTracker(objs)))
     assert bb.get(keys.GARGAMEL) == "azrael"
     assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
+
+
+def test_a_coin_seen_beside_the_well_after_the_toss_makes_it_toss_again():
+    objs = world_objects()
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
+                      people=people({"favourite colour": "Green.", "marry": "Yes!"}))
+    robot.arm.hook_height = 0.38
+    tracker = FakeTracker(objs)
+    services = services_for(robot, tracker=tracker)
+    bounced = []
+
+    def bounce():  # the first coin bounces out of the green well (2.0, 2.0) and lies 0.5 m from it
+        if len(robot.arm.released) == 1 and not bounced:
+            tracker.objects.append(Obj(40, "coin", (2.5, 2.1, 0.0)))
+            bounced.append(robot.t)
+
+    _run_tree(bb, robot, services, on_tick=bounce)
+    assert bounced and bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    assert len(robot.arm.released) == 2  # tossed again
+    assert _kinds(bb)["re_toss"] == 1
+    assert any("a coin lies beside the green well" in e for _, e in bb.get(keys.EVENTS))
+
+
+def test_coins_at_the_wells_foot_or_far_away_are_not_strays():
+    bb = fresh_blackboard()
+    bb.set(keys.TOSS, (10.0, "green", (2.0, 2.0), frozenset({1})))
+    bb.set(keys.COINS, [Obj(1, "coin", (2.6, 2.0, 0.0)),  # seen before the toss
+                        Obj(2, "coin", (2.1, 2.0, 0.0)),  # at the foot of the well (its rim is 0.12 m out)
+                        Obj(3, "coin", (3.5, 2.0, 0.0)),  # 1.5 m away: not this toss
+                        Obj(4, "coin", (2.0, 2.5, 0.0))])  # beside it: missed
+    assert [o.id for o in story.coins_beside_the_well(bb)] == [4]
