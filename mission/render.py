@@ -131,12 +131,13 @@ def render_world(world: World, out_path: str | os.PathLike, *, dpi: int = 130) -
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, color="#5080c0", alpha=0.18, lw=0.5)
-    ax.set_title(world.name, fontsize=13, fontweight="bold")
+    # parse_math=False: a name or file name is free text ("$x$" would be mathtext, or an error)
+    ax.set_title(world.name, fontsize=13, fontweight="bold", parse_math=False)
     n = len(world.people), len(world.rings), len(world.cylinders), len(world.posters)
     ax.annotate(f"{Path(world.path).name}   {grid.cols}x{grid.rows} cells at {grid.resolution:g} m   "
                 f"{n[0]} people, {n[1]} rings, {n[2]} cylinders, {n[3]} posters",
                 xy=(0.5, 0.0), xycoords="axes fraction", xytext=(0, -34), textcoords="offset points",
-                ha="center", va="top", fontsize=8, color="#444")
+                ha="center", va="top", fontsize=8, color="#444", parse_math=False)
 
     handles = [
         Patch(fc=WALL_RGB, ec="none", label="wall"),
@@ -208,7 +209,7 @@ def _label(ax, m, dist: float, text: str, *, colour: str, box: dict, zorder: int
     ha = "left" if m.nx > 0.5 else "right" if m.nx < -0.5 else "center"
     va = "bottom" if m.ny > 0.5 else "top" if m.ny < -0.5 else "center"
     ax.text(x, y, text, ha=ha, va=va, fontsize=fontsize, color=colour, zorder=zorder,
-            fontweight="bold" if bold else "normal", bbox=box, clip_on=True)
+            fontweight="bold" if bold else "normal", bbox=box, clip_on=True, parse_math=False)
 
 
 def _robot(ax, pose, colour: str, *, dashed: bool, k: float) -> None:

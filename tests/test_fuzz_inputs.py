@@ -506,9 +506,13 @@ def test_mutated_worlds_check_cleanly(data, bases):
 def test_mutated_worlds_render_cleanly_and_write_nothing_on_error(data, bases):
     folder, doc, _m = bases["small"]
     mutated = data.draw(mutated_doc(doc), label="world")
+    if isinstance(mutated, dict) and data.draw(st.booleans()):  # free text the picture shows
+        mutated["name"] = data.draw(st.sampled_from(["$x^{$", "$$", "a$b$c", "\\frac", "%s %d", "{}", "é 名前"])
+                                    | st.text(max_size=12), label="name")
     with Case(folder) as case:
         case.world.write_text(dump(mutated))
-        target = case.dir / data.draw(st.sampled_from(["top.png", "top.svg", "top.txt", "no/such/dir/top.png"]))
+        target = case.dir / data.draw(st.sampled_from(["top.png", "top.svg", "top.PDF", "t$x$.png", "top.txt",
+                                                       "no/such/dir/top.png"]))
         argv = ["world", "render", str(case.world), "-o", str(target)]
         rc, out, err = call(argv)
         if rc == 0:
@@ -993,3 +997,11 @@ def test_a_command_group_alone_shows_its_help_and_exits_2(group, needle, capsys)
 def test_lattice_goals_world_default_is_the_bundled_world(guard, capsys):
     with pytest.raises(HeavyWorkStarted):  # it got past loading the world
         main(["bench", "lattice-goals", "--world", "default", "--trials", "1"])
+
+
+@pytest.mark.parametrize("name", ["$x^{$", "$$", "a$\\frac$b"])
+def test_render_free_text_is_not_mathtext(name, world_doc, write_world, tmp_path, capsys):
+    world_doc["name"] = name
+    out = tmp_path / "t$op$.png"
+    assert main(["world", "render", str(write_world(world_doc, "w$x$.yaml")), "-o", str(out)]) == 0
+    assert capsys.readouterr().err == "" and out.stat().st_size > 0
