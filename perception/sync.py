@@ -54,6 +54,11 @@ class SyncParams:
         shape: the camera's ``(H, W)``; frames of another size are dropped (None: any size, as
             long as RGB and depth agree).
         drop_log: how many of the latest drops ``FrameSync.drops`` keeps.
+        pair_by_seq: where both frames carry capture numbers (``seq`` > 0: the camera numbers
+            the RGB and the depth image of one capture alike), pair by that number instead of by
+            stamp (ROS ExactTime on the frame counter): a depth frame stamped late (on arrival, a
+            lagging driver) still meets its own RGB frame, never another capture's. Frames without
+            numbers are paired by stamp.
     """
 
     tolerance: float = 0.05
@@ -64,6 +69,7 @@ class SyncParams:
     quality: FrameQualityParams = field(default_factory=FrameQualityParams)
     shape: tuple[int, int] | None = None
     drop_log: int = 50
+    pair_by_seq: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -266,6 +272,17 @@ class FrameSync:
         tol = self.params.tolerance
         rgb, depth = self._rgb, self._depth
         while rgb and depth:
+            if self.params.pair_by_seq and rgb[0].seq > 0 and depth[0].seq > 0:
+                a, b = rgb[0].seq, depth[0].seq
+                if a == b:
+                    self._emit()
+                elif a < b:  # its depth frame never came (lost): this RGB frame has no partner
+                    rgb.popleft()
+                    self.dropped["rgb"] += 1
+                else:
+                    depth.popleft()
+                    self.dropped["depth"] += 1
+                continue
             rgb_first = rgb[0].stamp <= depth[0].stamp
             early, late = (rgb, depth) if rgb_first else (depth, rgb)
             kind = "rgb" if rgb_first else "depth"

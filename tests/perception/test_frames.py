@@ -125,6 +125,10 @@ def test_params_are_checked_at_the_boundary():
 # ------------------------------------------------------------------ FrameSync drops and goes on
 
 
+#: the ApproximateTime (stamp) pairing, whose drop semantics these tests pin down
+STAMP = SyncParams(pair_by_seq=False)
+
+
 def run_stream(sync: FrameSync, n: int, *, rgb_of=None, depth_of=None, seq_of=None, pose_of=None, dt=0.2):
     """Feed n captures (RGB at k * dt, depth 30 ms later) with poses every 0.1 s; return the
     stamps (rounded) of the pairs handed out."""
@@ -146,13 +150,13 @@ def run_stream(sync: FrameSync, n: int, *, rgb_of=None, depth_of=None, seq_of=No
 
 
 def test_good_frames_all_pass():
-    s = FrameSync()
+    s = FrameSync(STAMP)
     pairs = run_stream(s, 10, pose_of=lambda t: (0.5 * t, 0.0, 0.0))
     assert len(pairs) == 9 and s.stats() == {"paired": 9, "dropped": {}}
 
 
 def test_mostly_nan_depth_is_dropped_and_counted():
-    s = FrameSync()
+    s = FrameSync(STAMP)
     pairs = run_stream(s, 10, depth_of=lambda k: live_depth(k, finite=0.05 if k in (3, 4) else 0.6))
     assert 0.6 not in pairs and 0.8 not in pairs and len(pairs) == 7
     assert s.dropped["nan_depth"] == 2
@@ -163,31 +167,31 @@ def test_a_stalled_camera_is_dropped_while_the_robot_moves_and_kept_while_it_sta
     frozen_from = 4
     rgb_of = lambda k: live_rgb(min(k, frozen_from))  # noqa: E731 - the driver hangs at capture 4
     depth_of = lambda k: live_depth(min(k, frozen_from))  # noqa: E731
-    moving = FrameSync()
+    moving = FrameSync(STAMP)
     pairs = run_stream(moving, 10, rgb_of=rgb_of, depth_of=depth_of, pose_of=lambda t: (0.5 * t, 0.0, 0.0))
     assert pairs == [0.2, 0.4, 0.6, 0.8]  # the repeats of capture 4 (0.1 m apart) are stale
     assert moving.dropped["frozen"] == 5 and "rgb and depth repeated" in moving.drops[-1][2]
-    still = FrameSync()
+    still = FrameSync(STAMP)
     assert len(run_stream(still, 10, rgb_of=rgb_of, depth_of=depth_of)) == 9  # same scene: kept
     assert still.dropped["frozen"] == 0
 
 
 def test_a_frozen_depth_stream_alone_is_caught():
-    s = FrameSync()
+    s = FrameSync(STAMP)
     pairs = run_stream(s, 8, depth_of=lambda k: live_depth(min(k, 2)), pose_of=lambda t: (0.0, 0.0, 0.3 * t))
     assert pairs == [0.2, 0.4] and s.dropped["frozen"] == 5 and "depth repeated" in s.drops[-1][2]
 
 
 def test_pairs_of_two_captures_are_misregistered():
     # depth 5 is late: stamped on arrival, it is paired with RGB 6 (the stamps agree, the scenes not)
-    s = FrameSync()
+    s = FrameSync(STAMP)
     pairs = run_stream(s, 10, seq_of=lambda k: (k, k - 1 if k == 6 else k))
     assert 1.2 not in pairs and len(pairs) == 8 and s.dropped["misregistered"] == 1
     assert "offset -1, usually 0" in s.drops[-1][2]
 
 
 def test_stamps_too_far_apart_are_not_paired():
-    s = FrameSync(SyncParams(tolerance=0.05))
+    s = FrameSync(SyncParams(pair_by_seq=False, tolerance=0.05))
     for k in range(1, 6):
         s.add_rgb(RgbImage(0.2 * k, live_rgb(k), k))
         s.add_depth(DepthImage(0.2 * k + (0.09 if k == 3 else 0.03), live_depth(k), k))  # depth 3 is 90 ms late
@@ -197,18 +201,18 @@ def test_stamps_too_far_apart_are_not_paired():
 
 
 def test_unusable_arrays_are_dropped_on_arrival_and_the_pipeline_goes_on():
-    s = FrameSync(SyncParams(shape=(H, W)))
+    s = FrameSync(SyncParams(pair_by_seq=False, shape=(H, W)))
     bad = {2: np.zeros((0, 0, 3), np.uint8), 4: live_rgb(4)[:10], 6: live_rgb(6)[..., 0]}
     pairs = run_stream(s, 10, rgb_of=lambda k: bad.get(k, live_rgb(k)))
     assert len(pairs) == 6 and s.dropped["bad_frame"] == 3  # their depth partners go unpaired
     assert s.dropped["depth"] == 3
-    s2 = FrameSync()  # no camera shape given: a partial depth is caught by its RGB partner's size
+    s2 = FrameSync(STAMP)  # no camera shape given: a partial depth is caught by its RGB partner's size
     pairs = run_stream(s2, 6, depth_of=lambda k: live_depth(k)[:20] if k == 3 else live_depth(k))
     assert 0.6 not in pairs and s2.dropped["bad_frame"] == 1 and "differ" in s2.drops[-1][2]
 
 
 def test_drop_log_is_bounded_and_callers_count_their_own_reasons():
-    s = FrameSync(SyncParams(drop_log=3))
+    s = FrameSync(SyncParams(pair_by_seq=False, drop_log=3))
     for k in range(5):
         s.drop("moved", k, "the camera moved between RGB and depth")
     assert s.dropped["moved"] == 5 and len(s.drops) == 3 and s.drops[0][0] == 2.0
@@ -249,7 +253,7 @@ def test_degenerate_frames_never_reach_the_detectors(detectors):
     cases = [(np.zeros((0, 0, 3), np.uint8), np.zeros((0, 0), np.float32)), (rgb[:100], z[:100]), (rgb, z[:100]),
              (rgb[:100], z), (rgb[:3, :3], z[:3, :3]), (rgb[..., 0].copy(), z), (rgb, np.full((240, 320), np.nan)),
              (rgb, z)]
-    s = FrameSync(SyncParams(shape=(240, 320)))
+    s = FrameSync(SyncParams(pair_by_seq=False, shape=(240, 320)))
     seen = 0
     for k, (a, b) in enumerate(cases, start=1):
         s.add_rgb(RgbImage(0.2 * k, np.ascontiguousarray(a), k))
@@ -264,3 +268,33 @@ def test_degenerate_frames_never_reach_the_detectors(detectors):
     seen += len(s.pop_pairs())
     assert seen == 1  # only the last good pair
     assert s.dropped["bad_frame"] >= 5 and s.dropped["nan_depth"] == 1
+
+
+def test_pairing_by_capture_number_survives_a_lagging_depth_stream():
+    # depth frames stamped on arrival, 60-180 ms late and jittered: by stamp they would meet the
+    # wrong RGB frame (or none); by capture number each meets its own
+    s = FrameSync()  # pair_by_seq is the default
+    lags = [0.06, 0.18, 0.12, 0.09, 0.17, 0.06, 0.15, 0.11]
+    for k in range(1, 9):
+        t = 0.2 * k
+        s.add_rgb(RgbImage(t, live_rgb(k), k))
+        s.add_depth(DepthImage(t + 0.03 + lags[k - 1], live_depth(k), k))
+        for j in range(4):
+            s.add_pose(t - 0.1 + 0.1 * j, (0.0, 0.0, 0.0))
+    pairs = s.pop_pairs()
+    assert [p.rgb.seq for p in pairs] == [p.depth.seq for p in pairs] == list(range(1, 9))
+    assert s.stats() == {"paired": 8, "dropped": {}}
+
+
+def test_pairing_by_capture_number_drops_only_the_frame_whose_partner_was_lost():
+    s = FrameSync()
+    for k in range(1, 7):
+        if k != 3:
+            s.add_rgb(RgbImage(0.2 * k, live_rgb(k), k))
+        if k != 5:
+            s.add_depth(DepthImage(0.2 * k + 0.03, live_depth(k), k))
+        for j in range(3):
+            s.add_pose(0.2 * k - 0.1 + 0.1 * j, (0.0, 0.0, 0.0))
+    s.add_pose(1.35, (0.0, 0.0, 0.0))
+    assert [p.rgb.seq for p in s.pop_pairs()] == [1, 2, 4, 6]
+    assert s.dropped["rgb"] == 1 and s.dropped["depth"] == 1  # RGB 5 and depth 3, alone
