@@ -33,6 +33,7 @@ import math
 import numpy as np
 from numba import njit
 
+ELLIPSE_TOLERANCE = 1e-4  # m: a nearly upright cylinder's section counts as a circle within this
 _BOX, _CYLINDER, _SPHERE = 3, 4, 2  # pybullet GEOM_* codes (GEOM_SPHERE = 2, GEOM_BOX = 3, GEOM_CYLINDER = 4)
 _EDGES = np.array([(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)],
                   dtype=np.int64)
@@ -313,12 +314,18 @@ class _Part:
         for lp, rot, r, hh in self.cylinders:
             cz = pos[2] + row2[0] * lp[0] + row2[1] * lp[1] + row2[2] * lp[2]
             az = row2[0] * rot[0, 2] + row2[1] * rot[1, 2] + row2[2] * rot[2, 2]
-            reach = abs(az) * hh + math.sqrt(max(0.0, 1 - az * az)) * r
-            if abs(height - cz) >= reach:
+            side = math.sqrt(max(0.0, 1 - az * az))
+            if abs(height - cz) >= abs(az) * hh + side * r:
                 continue
-            if abs(az) < 1 - 1e-9:
-                return (), (), True  # a tilted cylinder in the plane: an ellipse, not modelled
-            c = np.asarray(pos, float) + _quat_matrix(orn) @ lp
+            # an upright cylinder cuts the plane in a circle; one tilted by a few milliradians (the
+            # robot's base rocking) in an ellipse within ELLIPSE_TOLERANCE of the circle through
+            # the axis point; anything else (a tumbling coin), or a cut through a cap, is not modelled
+            if abs(height - cz) + side * r >= abs(az) * hh or r * (1 / abs(az) - 1) > ELLIPSE_TOLERANCE:
+                return (), (), True
+            rl = _quat_matrix(orn)
+            c = np.asarray(pos, float) + rl @ lp
+            axis = rl @ rot[:, 2]
+            c = c + axis * ((height - c[2]) / axis[2])
             circles.append((float(c[0]), float(c[1]), r))
         for lp, r in self.spheres:
             c = np.asarray(pos, float) + _quat_matrix(orn) @ lp

@@ -138,11 +138,12 @@ def test_faults_none_gives_the_nominal_sensor_bytes(world, tmp_path):
     # with pybullet's rayTestBatch laser (scan model "bullet")
     before = {"default": "79fcae67a4c3027c95a28bd9a38f2f331f99842b99bf06e7a620ab2d07061cad",
               "none": "4b2c8bb80ebb04cdcbe98ac473e0da7c682ed7c30c7036692844a4c472db007c"}
-    # the same drive with the plane laser model (sim/laser.py, the default since issue 9): 5 of the
-    # 12,960 beams differ from rayTestBatch's, by at most 0.96 mm (pybullet's own error on grazing
-    # beams), so the scan bytes and these digests differ
-    plane = {"default": "ef3ce8f009491caaf40b545a32881c019f8a5b7f2c7f5028a7a9fcfa02077dab",
-             "none": "ec27733ac4540e8e64226fa13b923059b12d60dd5b7016d5d5ea215f9b3d6a3e"}
+    # the same drive with the plane laser model (sim/laser.py, the default since issue 9): 112 of
+    # the 12,960 beams differ from rayTestBatch's, by at most 3.4 mm (pybullet's ray test stops
+    # short on oblique hits of the wells' thin boxes; the plane model is exact), so the scan bytes
+    # and these digests differ
+    plane = {"default": "58340c7273b807f157977c7413ee690f7050d4ed91b41211403401660eed90cc",
+             "none": "26fc8240d48657a49d518c32c82bc9656f9f57f5f087578372d9c471fe117352"}
     a = drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "a")
     b = drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "b", faults="none")
     assert a["sensor_sha256"] == b["sensor_sha256"] and "faults" not in b

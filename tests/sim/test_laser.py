@@ -165,6 +165,8 @@ def test_robot_scans_use_the_model_and_the_switch_brings_back_the_rays():
             sim.robot.cmd_vel(0.3, 0.4)
             sim.step(1.0)
             scans[model] = np.array([s.ranges for s in sim.robot.read_scans()])
+            if model == "plane":  # the base rocks a little as it drives: still a circle, no fallback
+                assert sim.robot._laser.fallbacks == 0
     a, b = scans["plane"], scans["bullet"]
     assert a.shape == b.shape and a.shape[0] >= 10
     assert np.array_equal(np.isfinite(a), np.isfinite(b))
