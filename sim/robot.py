@@ -23,6 +23,15 @@ ARM_JOINTS = ("arm_lift", "arm_extend")
 G = 9.81
 
 
+def _yaw(orn) -> float:
+    """The yaw of a quaternion ``(x, y, z, w)``: bit for bit ``pb.getEulerFromQuaternion(orn)[2]``
+    away from gimbal lock (checked on 100,000 random rotations), without the call."""
+    x, y, z, w = orn
+    if abs(2.0 * (w * y - x * z)) > 0.99:  # pitch near +-90 degrees: pybullet's own branch
+        return pb.getEulerFromQuaternion(orn)[2]
+    return math.atan2(2.0 * (x * y + w * z), w * w + x * x - y * y - z * z)
+
+
 def _approach(current: float, target: float, max_delta: float) -> float:
     if target > current + max_delta:
         return current + max_delta
@@ -158,6 +167,10 @@ class SimRobot:
         self._contact_steps = 0
         self._in_contact = False
         self._distance = 0.0
+        # the base's (pos, orn, yaw, linear, angular velocity) as _after_physics read it, for the next
+        # _before_physics of the same Simulation.step (which clears it first: nothing outside may
+        # have moved the robot in between)
+        self._base_state = None
 
         # --- odometry (odom frame starts at (0, 0, 0))
         rng = sim.rngs["odometry"]
@@ -306,9 +319,13 @@ class SimRobot:
         v_ref = _approach(self._ref[0], cmd[0], cfg.a_max * dt)
         w_ref = _approach(self._ref[1], cmd[1], cfg.alpha_max * dt)
         self._ref = (v_ref, w_ref)
-        (lx, ly, lz), (ax, ay, az) = pb.getBaseVelocity(self._body, physicsClientId=c)
-        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
-        yaw = pb.getEulerFromQuaternion(orn)[2]
+        if self._base_state is not None:
+            pos, _, yaw, (lx, ly, _), (_, _, az) = self._base_state
+        else:
+            (lx, ly, lz), (ax, ay, az) = pb.getBaseVelocity(self._body, physicsClientId=c)
+            pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
+            yaw = _yaw(orn)
+        self._base_state = None
         cy, sy = math.cos(yaw), math.sin(yaw)
         vx = cy * lx + sy * ly
         vy = -sy * lx + cy * ly
@@ -334,7 +351,8 @@ class SimRobot:
             self._faults.step(self)
         pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
         roll, pitch, yaw = pb.getEulerFromQuaternion(orn)
-        if abs(roll) > 0.01 or abs(pitch) > 0.01:  # a base never tips; keep it upright
+        tipped = abs(roll) > 0.01 or abs(pitch) > 0.01
+        if tipped:  # a base never tips; keep it upright
             pb.resetBasePositionAndOrientation(self._body, (pos[0], pos[1], self._z0),
                                                pb.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=c)
             lin, ang = pb.getBaseVelocity(self._body, physicsClientId=c)
@@ -356,7 +374,10 @@ class SimRobot:
         self._in_contact = touching
 
         # odometry: integrate the measured body motion of this step
-        (lx, ly, _), (_, _, az) = pb.getBaseVelocity(self._body, physicsClientId=c)
+        lin, ang = pb.getBaseVelocity(self._body, physicsClientId=c)
+        (lx, ly, _), (_, _, az) = lin, ang
+        if not tipped:
+            self._base_state = (pos, orn, yaw, lin, ang)
         v = math.cos(yaw) * lx + math.sin(yaw) * ly
         ds, dth = v * dt, az * dt
         nz, rng = self._noise, self._odo_rng
@@ -488,15 +509,32 @@ class SimRobot:
         if kind == "rgb":
             img = rgb
             if self._noise.rgb_sigma > 0:
-                n = self._sim.rngs["rgb"].normal(0.0, self._noise.rgb_sigma, img.shape)
-                img = np.clip(np.rint(img.astype(np.float64) + n), 0, 255).astype(np.uint8)
+                # N(0, sigma) per channel, rounded and clipped; drawn and added in float32 in place
+                # (exact to 3e-5 grey levels, the same distribution; numpy's float32 normals)
+                n = self._sim.rngs["rgb"].standard_normal(img.shape, dtype=np.float32)
+                n *= np.float32(self._noise.rgb_sigma)
+                n += img
+                np.rint(n, out=n)
+                np.clip(n, 0, 255, out=n)
+                img = n.astype(np.uint8)
             else:
                 img = img.copy()
             return RgbImage(t, img, self._seq[kind])
-        z = z.copy()
         if self._noise.depth_scale > 0:
-            sigma = self._noise.depth_scale * (0.0012 + 0.0019 * (z - 0.4) ** 2)
-            z = z + sigma * self._sim.rngs["depth"].standard_normal(z.shape)
+            # Kinect axial noise in float32 (the depth image's own type), in place
+            z = z.astype(np.float32)
+            sigma = z - np.float32(0.4)
+            np.square(sigma, out=sigma)
+            sigma *= np.float32(0.0019)
+            sigma += np.float32(0.0012)
+            if self._noise.depth_scale != 1.0:
+                sigma *= np.float32(self._noise.depth_scale)
+            n = self._sim.rngs["depth"].standard_normal(z.shape, dtype=np.float32)
+            n *= sigma
+            z += n
+            z[(z < cc.min_range) | (z > cc.max_range)] = np.nan
+            return DepthImage(t, z, self._seq[kind])
+        z = z.copy()
         z[(z < cc.min_range) | (z > cc.max_range)] = np.nan
         return DepthImage(t, z.astype(np.float32), self._seq[kind])
 

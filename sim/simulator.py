@@ -142,6 +142,7 @@ class Simulation:
     def step(self, duration: float) -> None:
         """Advance by ``duration`` seconds (rounded to whole physics steps)."""
         n = int(round(duration * self.hz))
+        self.robot._base_state = None  # the robot may have been moved since the last step
         for _ in range(n):
             self.robot._before_physics()
             pb.stepSimulation(physicsClientId=self.client)

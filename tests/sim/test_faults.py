@@ -135,25 +135,23 @@ def streams(world, spec, commands=SHORT, *, seed=7, noise="default", camera=5.0)
 
 def test_faults_none_gives_the_nominal_sensor_bytes(world, tmp_path):
     # measured on the simulator before faults existed (pybullet 3.2.7, numpy 1.x/2.x on x86-64),
-    # with pybullet's rayTestBatch laser (scan model "bullet")
-    before = {"default": "79fcae67a4c3027c95a28bd9a38f2f331f99842b99bf06e7a620ab2d07061cad",
-              "none": "4b2c8bb80ebb04cdcbe98ac473e0da7c682ed7c30c7036692844a4c472db007c"}
-    # the same drive with the plane laser model (sim/laser.py, the default since issue 9): 112 of
-    # the 12,960 beams differ from rayTestBatch's, by at most 3.4 mm (pybullet's ray test stops
-    # short on oblique hits of the wells' thin boxes; the plane model is exact), so the scan bytes
-    # and these digests differ
-    plane = {"default": "58340c7273b807f157977c7413ee690f7050d4ed91b41211403401660eed90cc",
-             "none": "26fc8240d48657a49d518c32c82bc9656f9f57f5f087578372d9c471fe117352"}
+    # with pybullet's rayTestBatch laser (scan model "bullet"); without noise that simulator is still
+    # reproduced bit for bit (physics, odometry, rendering) with the bullet scan model
+    before = {"none": "4b2c8bb80ebb04cdcbe98ac473e0da7c682ed7c30c7036692844a4c472db007c"}
+    # issue 9 changed the nominal bytes twice, on purpose: (1) the plane laser model (sim/laser.py,
+    # the default): 112 of this drive's 12,960 beams differ from rayTestBatch's, by at most 3.4 mm
+    # (pybullet's ray test stops short on oblique hits of the wells' thin boxes; the plane model is
+    # exact); (2) camera noise drawn in float32 (same distributions, other draws)
+    nominal = {"default": "ad1fa4ae3aa22012b03ec3176de4ab879d98a18c0bd9e3dd0d6c2287fce8b382",
+               "none": "26fc8240d48657a49d518c32c82bc9656f9f57f5f087578372d9c471fe117352"}
     a = drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "a")
     b = drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "b", faults="none")
     assert a["sensor_sha256"] == b["sensor_sha256"] and "faults" not in b
     c = drive(world, COMMANDS, seed=7, noise="none", faults="none")
     if _pybullet_version() == "3.2.7":
-        assert a["sensor_sha256"] == plane["default"]
-        assert c["sensor_sha256"] == plane["none"]
+        assert a["sensor_sha256"] == nominal["default"]
+        assert c["sensor_sha256"] == nominal["none"]
         rays = SimConfig().with_scan_model("bullet")
-        assert drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "r",
-                     config=rays)["sensor_sha256"] == before["default"]
         assert drive(world, COMMANDS, seed=7, noise="none", config=rays)["sensor_sha256"] == before["none"]
 
 

@@ -111,6 +111,26 @@ def test_depth_noise_follows_kinect_model(world):
     assert 0.9 < ratio < 1.1
 
 
+def test_rgb_noise_is_rounded_gaussian(world):
+    with Simulation(world, seed=1, noise="none") as clean, Simulation(world, seed=1, noise="default") as noisy:
+        for s in (clean, noisy):
+            place(s, 2.0, 1.5, math.pi)
+        c0, _ = one_frame_pair(clean)
+        c1, _ = one_frame_pair(noisy)
+    a, b = c0.data.astype(int), c1.data.astype(int)
+    ok = (a > 10) & (a < 245)  # away from the clipping
+    resid = (b - a)[ok]
+    sigma = noisy.config.noise.rgb_sigma
+    assert abs(resid.mean()) < 0.02
+    assert np.std(resid) == pytest.approx(math.sqrt(sigma ** 2 + 1 / 12), rel=0.02)  # N(0, sigma), rounded
+    # the integer offsets' frequencies are those of a rounded normal
+    from scipy.stats import norm
+
+    for k in (0, 1, 2, 4):
+        p = norm.cdf((k + 0.5) / sigma) - norm.cdf((k - 0.5) / sigma)
+        assert np.mean(resid == k) == pytest.approx(p, abs=0.004)
+
+
 def test_scan_matches_independent_ray_casts(world):
     with Simulation(world, seed=0, noise="none") as sim:
         place(sim, 1.3, 1.0, 0.4)
