@@ -210,7 +210,7 @@ def _teleport(sim, pose) -> None:
 
 
 def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceiveParams | None = None,
-             progress: Callable[[int, int], None] | None = None) -> dict:
+             progress: Callable[[int, int], None] | None = None, faults: str = "none") -> dict:
     """Run the harness on a loaded world; returns the result dict (see the module docstring)."""
     import py_trees
 
@@ -226,7 +226,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
     p = params or PerceiveParams()
     wall0 = time.perf_counter()
     rng = np.random.default_rng(np.random.SeedSequence([seed, 7]))
-    with Simulation(world, seed=seed, noise=noise) as sim:
+    with Simulation(world, seed=seed, noise=noise, faults=faults) as sim:
         robot = sim.robot
         detectors, tracker = build_perception(robot)
         timed = [TimedDetector(d, n) for d, n in zip(detectors, ("face", "ring", "cylinder"))]
@@ -357,6 +357,8 @@ def add_perceive_parser(sub) -> None:
     r.add_argument("--world", default="default", help="world YAML file, or 'default' (the bundled world)")
     r.add_argument("--seed", type=int, default=0, help="random seed (sensor noise, filter) (default 0)")
     r.add_argument("--noise", choices=("none", "default"), default="default", help="sensor noise profile")
+    r.add_argument("--faults", default="none", metavar="SPEC",
+                   help="simulator faults (camera faults matter here): a preset or name=intensity,... (README: Faults)")
     r.add_argument("--json", action="store_true", help="print JSON")
     r.set_defaults(func=cmd_perceive)
 
@@ -367,7 +369,10 @@ def cmd_perceive(args) -> int:
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")
     world = load_world_arg(args.world)
-    result = perceive(world, seed=args.seed, noise=args.noise)
+    from mission.fault_matrix import parse_faults_arg
+
+    parse_faults_arg(args.faults)
+    result = perceive(world, seed=args.seed, noise=args.noise, faults=args.faults)
     if args.json:
         print(json.dumps(result, indent=2))
     else:

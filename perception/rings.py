@@ -552,7 +552,11 @@ class RingDetector:
         if not math.isfinite(cand.hole_depth) and uncut is not None:
             seen = np.asarray(uncut)[y:y + bh, x:x + bw][cand.mask]
             seen = seen[np.isfinite(seen)]
-            if seen.size >= max(3, cand.mask.sum() // 4) and float(np.median(seen)) - z_edge < p.min_gap:
+            if seen.size < max(3, cand.mask.sum() // 4):
+                # no return in the hole at all, even beyond the cut: a patch of missing depth
+                # (a dropout), not a view through a ring (its wall is well within the range)
+                return None
+            if float(np.median(seen)) - z_edge < p.min_gap:
                 return None  # what lies beyond the cut in the hole is no farther than the 'ring'
         expect_h = 2.0 * hole_r * info.fy / z_edge
         if abs(bh - expect_h) > p.size_tolerance * expect_h + 1.5:
