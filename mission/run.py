@@ -126,6 +126,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
             "story": story,
             "perception": scoring.score_perception(sim, confirmed),
             "detections": services.detections,
+            "frames": services.sync.stats(),  # RGB-D pairs handed to the detectors, and the frames dropped by reason
             "events": [[round(t, 2), e] for t, e in bb.get(keys.EVENTS)],
             "recoveries": {"counts": recovery.counts(bb.get(keys.RECOVERIES)),
                            "list": [[round(t, 2), kind, trigger] for t, kind, trigger in bb.get(keys.RECOVERIES)]},
