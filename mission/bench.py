@@ -225,6 +225,10 @@ def add_bench_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_bench_perception)
 
+    from mission.bench_mission import add_parser as add_mission_bench_parser
+
+    add_mission_bench_parser(bsub)  # mission bench mission (its own module)
+
 
 # ============================================================================ localization
 #

@@ -181,6 +181,14 @@ def _cast_shapes(sx, sy, dx, dy, length, verts, offsets, bounds, groups, group_p
         out[k] = best
 
 
+def _warm_up() -> None:
+    """Compile (or load from numba's cache) both kernels now, not at the first scan."""
+    one = np.zeros(1)
+    out = np.empty(1)
+    _cast_grid(one, one, one + 1.0, one, 1.0, np.zeros((1, 1), np.uint8), 0.0, 0.0, 1.0, 0.0, 1.0, out)
+    _cast_shapes(one, one, one + 1.0, one, 1.0, *_EMPTY, np.zeros((0, 3)), out)
+
+
 def _quat_matrix(q) -> np.ndarray:
     x, y, z, w = q
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
@@ -367,6 +375,7 @@ class PlaneLaser:
         self._signature = None
         self.fallbacks = 0  # scans handed back to rayTestBatch (unmodelled shape in the plane)
         self.refresh()
+        _warm_up()
 
     # ------------------------------------------------------------------ bodies
     def refresh(self, signature=None) -> None:
