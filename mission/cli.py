@@ -32,6 +32,13 @@ class _Parser(argparse.ArgumentParser):
         sub = self.prog.partition(" ")[2]
         self.exit(EXIT_BAD_INPUT, f"mission: error: {one_line(f'{sub}: ' if sub else '')}{one_line(message)}\n")
 
+    def _get_values(self, action, arg_strings):
+        # Python < 3.13 drops the value of `--seed=--` ('--' is stripped as the end of options) and
+        # hands the command an empty list instead of an int or a path: refuse it here
+        if action.option_strings and action.nargs is None and arg_strings == ["--"]:
+            raise argparse.ArgumentError(action, "expected one argument")
+        return super()._get_values(action, arg_strings)
+
 
 def check_output_file(option: str, arg: str) -> Path:
     """An output file argument: a usable name whose directory exists, not a directory itself."""

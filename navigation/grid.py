@@ -10,6 +10,7 @@ Cell values follow ``nav_msgs/OccupancyGrid``: ``100`` occupied, ``0`` free, ``-
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from dataclasses import dataclass, field
@@ -329,8 +330,9 @@ def read_grey_image(path: Path) -> np.ndarray:
 def decode_image_bytes(raw: bytes, flags: int | None = None) -> np.ndarray | None:
     """Decode an encoded image (PNG, ...) with OpenCV; None if it is empty or not decodable.
 
-    OpenCV's own log lines (``[ WARN:0] ... libpng ...``) are silenced while decoding: a corrupt
-    file must end in exactly one error line, written by the caller.
+    OpenCV's own log lines (``[ WARN:0] ... libpng ...``) are silenced while decoding, and so is
+    what libpng itself writes straight to file descriptor 2 (``libpng error: IHDR: CRC error``):
+    a corrupt file must end in exactly one error line, written by the caller.
     """
     import cv2
 
@@ -342,12 +344,37 @@ def decode_image_bytes(raw: bytes, flags: int | None = None) -> np.ndarray | Non
     try:
         if log is not None:
             log.setLogLevel(log.LOG_LEVEL_SILENT)
-        return cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), flags)
+        with _c_stderr_silenced():
+            return cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), flags)
     except cv2.error:
         return None
     finally:
         if log is not None:
             log.setLogLevel(old)
+
+
+@contextlib.contextmanager
+def _c_stderr_silenced():
+    """Point file descriptor 2 at /dev/null for the duration (C libraries' own messages)."""
+    import sys
+
+    try:
+        sys.stderr.flush()
+    except (AttributeError, OSError, ValueError):
+        pass
+    try:
+        saved = os.dup(2)
+    except OSError:  # no descriptor 2 at all: nothing to silence
+        yield
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
 
 
 def _parse_pgm(raw: bytes, path: Path) -> np.ndarray:

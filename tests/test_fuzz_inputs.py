@@ -28,15 +28,18 @@ import copy
 import functools
 import io
 import math
+import os
+import re
 import shutil
 import tempfile
 import traceback
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from mission.cli import build_parser, main
@@ -69,21 +72,28 @@ def call(argv: list[str], *, allow_heavy: bool = False) -> tuple[object, str, st
     status 'crash' with its traceback in stderr; shown warnings are appended to stderr. With
     ``allow_heavy`` a valid argv stopped by the guard gives status 'heavy' instead of failing."""
     out, err = io.StringIO(), io.StringIO()
-    with warnings.catch_warnings(record=True) as caught:
+    with warnings.catch_warnings(record=True) as caught, tempfile.TemporaryFile() as fd2:
         warnings.simplefilter("always")
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                rc = main(argv)
-            except SystemExit as exc:
-                rc = exc.code
-            except HeavyWorkStarted:
-                if not allow_heavy:
-                    raise
-                rc = "heavy"
-            except Exception:  # noqa: BLE001 - a crash is what we look for
-                rc = "crash"
-                err.write(traceback.format_exc())
-    text = err.getvalue()
+        saved = os.dup(2)  # what C libraries (libpng, ...) write to file descriptor 2 counts too
+        os.dup2(fd2.fileno(), 2)
+        try:
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                try:
+                    rc = main(argv)
+                except SystemExit as exc:
+                    rc = exc.code
+                except HeavyWorkStarted:
+                    if not allow_heavy:
+                        raise
+                    rc = "heavy"
+                except Exception:  # noqa: BLE001 - a crash is what we look for
+                    rc = "crash"
+                    err.write(traceback.format_exc())
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        fd2.seek(0)
+        text = fd2.read().decode(errors="backslashreplace") + err.getvalue()
     for w in caught:
         if issubclass(w.category, SHOWN):
             text += f"{w.filename}:{w.lineno}: {w.category.__name__}: {w.message}\n"
@@ -183,6 +193,14 @@ def bases(fuzz_dir):
     small.mkdir(parents=True)
     (small / "world.yaml").write_text(yaml.safe_dump(SMALL_DOC, sort_keys=False))
     out["small"] = small
+    png = root / "png"  # generated world 3 with its map image as an 8-bit PNG
+    shutil.copytree(out["gen3"], png)
+    import cv2
+
+    cv2.imwrite(str(png / "map.png"), cv2.imread(str(png / "map.pgm"), cv2.IMREAD_UNCHANGED))
+    (png / "map.pgm").unlink()
+    (png / "map.yaml").write_text((png / "map.yaml").read_text().replace("map.pgm", "map.png"))
+    out["png"] = png
     docs = {}
     for name, folder in out.items():
         doc = yaml.safe_load((folder / "world.yaml").read_text())
@@ -210,13 +228,12 @@ class _Quiet(dict):
 
 
 class Case:
-    """One example's scratch directory: the base world's map files copied in, the world written."""
+    """One example's scratch directory: a copy of the base world's files (world.yaml and its map)."""
 
     def __init__(self, folder: Path):
         self.dir = Path(tempfile.mkdtemp(prefix="case-", dir=folder.parent.parent))
         for f in folder.iterdir():
-            if f.name != "world.yaml":
-                shutil.copy(f, self.dir / f.name)
+            shutil.copy(f, self.dir / f.name)
         self.world = self.dir / "world.yaml"
 
     def __enter__(self):
@@ -377,8 +394,9 @@ def corrupted_text(draw, text: str) -> bytes:
 
 
 # yaml documents of any shape (mostly not worlds at all)
-random_yaml = st.recursive(scalars, lambda c: st.lists(c, max_size=5) | st.dictionaries(keys | scalars.filter(
-    lambda v: isinstance(v, (str, int, bool)) or v is None), c, max_size=5), max_leaves=20)
+any_key = keys | st.integers(-3, 3) | st.booleans() | st.none()
+random_yaml = st.recursive(scalars, lambda c: st.lists(c, max_size=5) | st.dictionaries(any_key, c, max_size=5),
+                           max_leaves=20)
 
 
 @st.composite
@@ -387,7 +405,13 @@ def world_like(draw):
     top = ["format", "name", "map", "grid", "wall_height", "time_budget", "robot", "people", "rings",
            "cylinders", "posters"]
     chosen = draw(st.lists(st.sampled_from(top), unique=True, max_size=len(top)))
-    return {k: (1 if k == "format" and draw(st.booleans()) else draw(random_yaml)) for k in chosen}
+    doc = {k: draw(random_yaml) for k in chosen}
+    if draw(st.integers(0, 9)):  # mostly past the first checks, into the rest of the loader
+        doc.update(format=1, name=draw(st.text(max_size=8)))
+        if draw(st.booleans()):
+            doc.update(grid=copy.deepcopy(SMALL_DOC["grid"]))
+            doc.pop("map", None)
+    return doc
 
 
 def check_validate(case: Case, base_line: str | None = None):
@@ -398,11 +422,21 @@ def check_validate(case: Case, base_line: str | None = None):
         assert err == "" and out.startswith(f"{case.world}: valid (") and out.count("\n") == 1, (out, err)
         if base_line is not None:
             assert out.split(": ", 1)[1] == base_line
+        event("valid")
         return None
-    return assert_clean_error(rc, out, err, names=(str(case.world),), argv=argv)
+    line = assert_clean_error(rc, out, err, names=(str(case.world),), argv=argv)
+    event(_category(line[len(PREFIX) + len(str(case.world)) + 2:]))
+    return line
 
 
-BASE_NAMES = ["small", "small", "default", "gen3", "gen7"]
+def _category(what: str) -> str:
+    """A coarse class of an error line (key path without indices, or the start of the message),
+    for ``--hypothesis-show-statistics``: the fuzz should reach every part of the loader."""
+    head = what.split(": ", 1)[0]
+    return re.sub(r"\[\d+\]|\d+", "", head)[:40]
+
+
+BASE_NAMES = ["small", "small", "default", "gen3", "gen7", "png"]
 
 
 # ------------------------------------------------------------------------------------------ world files
@@ -447,9 +481,15 @@ PGM_OPS = ["truncate", "header", "magic", "bytes", "empty", "text"]
 
 @st.composite
 def broken_map(draw, mdoc, pgm: bytes):
-    """(map YAML text, PGM bytes) with one of them broken."""
+    """(map YAML text, image bytes: PGM or PNG) with one of them broken."""
     if draw(st.booleans()):
         return dump(draw(mutated_doc(mdoc))), pgm
+    if pgm.startswith(b"\x89PNG"):  # flipped bytes anywhere (CRC, IHDR, IDAT), or cut short
+        b = bytearray(pgm)
+        for _ in range(draw(st.integers(1, 4))):
+            at = draw(st.integers(8, 40) | st.integers(8, len(b) - 1))  # often in the header (IHDR)
+            b[at] ^= draw(st.integers(1, 255))
+        return dump(mdoc), bytes(b) if draw(st.booleans()) else pgm[:draw(st.integers(0, len(pgm) - 1))]
     op = draw(st.sampled_from(PGM_OPS))
     if op == "truncate":
         return dump(mdoc), pgm[:draw(st.integers(0, len(pgm) - 1))]
@@ -475,13 +515,14 @@ def broken_map(draw, mdoc, pgm: bytes):
 @settings(max_examples=150, **FUZZ)
 @given(data=st.data())
 def test_broken_map_files_validate_cleanly(data, bases):
-    name = data.draw(st.sampled_from(["default", "gen3"]), label="base")
+    name = data.draw(st.sampled_from(["default", "gen3", "png"]), label="base")
     folder, doc, mdoc = bases[name]
     pgm = (folder / mdoc["image"]).read_bytes()
     text, image = data.draw(broken_map(mdoc, pgm), label="map")
     with Case(folder) as case:
         (case.dir / doc["map"]).write_text(text)
         (case.dir / mdoc["image"]).write_bytes(image)
+        assert case.world.is_file()
         check_validate(case)
 
 
@@ -1005,3 +1046,25 @@ def test_render_free_text_is_not_mathtext(name, world_doc, write_world, tmp_path
     out = tmp_path / "t$op$.png"
     assert main(["world", "render", str(write_world(world_doc, "w$x$.yaml")), "-o", str(out)]) == 0
     assert capsys.readouterr().err == "" and out.stat().st_size > 0
+
+
+def test_corrupt_png_map_is_one_line_even_on_file_descriptor_2(world_doc, write_world, tmp_path, capfd):
+    """libpng wrote 'libpng error: IHDR: CRC error' straight to descriptor 2: a second line."""
+    import cv2
+
+    png = bytearray(cv2.imencode(".png", np.full((60, 80), 254, np.uint8))[1].tobytes())
+    png[16] ^= 0xFF  # inside IHDR: a CRC error
+    (tmp_path / "room.png").write_bytes(bytes(png))
+    (tmp_path / "room.map.yaml").write_text("image: room.png\nresolution: 0.05\norigin: [-2.0, -1.5, 0.0]\n")
+    del world_doc["grid"]
+    world_doc["map"] = "room.map.yaml"
+    assert main(["world", "validate", str(write_world(world_doc))]) == 2
+    out, err = capfd.readouterr()
+    assert out == "" and err.count("\n") == 1 and err.startswith(PREFIX) and "not a readable PGM or PNG image" in err
+
+
+@pytest.mark.parametrize("argv", [["bench", "exploration", "--worlds=--"], ["run", "--seed=--"],
+                                  ["world", "render", "default", "-o=--"], ["plan", "--map=--"]])
+def test_option_value_double_dash_is_refused(argv, guard, capsys):
+    """argparse (Python < 3.13) turned `--worlds=--` into an empty list: a TypeError traceback."""
+    assert "expected one argument" in _one_error(argv, capsys)
