@@ -176,6 +176,8 @@ class OccupancyGrid:
         import yaml  # local: keeps the module importable for array-only users
 
         path = Path(yaml_path)
+        if special_file(path):
+            raise MapError(f"{path}: expected a map_server YAML file, got a device or a pipe")
         try:
             text = path.read_text()
         except FileNotFoundError:
@@ -277,6 +279,18 @@ class OccupancyGrid:
         )
 
 
+def special_file(path: Path) -> bool:
+    """True for an existing path that is neither a regular file nor a directory: a device such as
+    /dev/zero or a FIFO, which a plain read would never finish (or wait on forever)."""
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
 def _number(value, where: str, *, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise MapError(f"{where}: expected a number, got {value!r:.60}")
@@ -304,6 +318,8 @@ def grey_to_occupancy(pixels: np.ndarray, *, negate: bool = False, occupied_thre
 
 def read_grey_image(path: Path) -> np.ndarray:
     """Read a PGM (P2/P5, 8 or 16 bit) or PNG as a 2-D uint8 array; MapError on any problem."""
+    if special_file(path):
+        raise MapError(f"{path}: expected a map image file, got a device or a pipe")
     try:
         raw = path.read_bytes()
     except FileNotFoundError:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from navigation.grid import MapError, OccupancyGrid, decode_image_bytes
+from navigation.grid import MapError, OccupancyGrid, decode_image_bytes, special_file
 from perception.types import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
 
 FORMAT_VERSION = 1
@@ -235,6 +235,8 @@ def load_world(path: str | os.PathLike) -> World:
 
     path = Path(path)
     ctx = _Ctx(str(path))
+    if special_file(path):  # /dev/zero, a FIFO: a read would never end
+        raise ctx.fail("", "expected a world file, got a device or a pipe")
     try:
         text = path.read_text()
     except FileNotFoundError:

@@ -134,6 +134,7 @@ def fuzz_dir():
     """A scratch directory, the working directory during the fuzz (relative junk paths land here)."""
     d = Path(tempfile.mkdtemp(prefix="mission-fuzz-"))
     (d / "dir.png").mkdir()  # a directory where a picture is expected
+    os.mkfifo(d / "fifo")  # a FIFO where a file is expected: a plain read would wait forever
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(d)
         yield d
@@ -290,6 +291,22 @@ def _numeric_variants(v):
 
 
 @st.composite
+def edited(draw, text: str) -> str:
+    """``text`` with 1 to 3 characters inserted, deleted or replaced (a grid row, a name, a colour)."""
+    chars = st.sampled_from("#.?x -_:@/\\\n\t\r\x00é名") | st.characters()
+    for _ in range(draw(st.integers(1, 3))):
+        i = draw(st.integers(0, len(text)))
+        op = draw(st.integers(0, 2))
+        if op == 0:
+            text = text[:i] + draw(chars) + text[i:]
+        elif op == 1:
+            text = text[:i] + text[i + 1:]
+        else:
+            text = text[:i] + draw(chars) + text[i + 1:]
+    return text
+
+
+@st.composite
 def mutated_doc(draw, doc):
     """1 to 3 structural mutations of a copy of ``doc`` (any node: delete, replace, retype, ...)."""
     doc = copy.deepcopy(doc)
@@ -303,7 +320,7 @@ def mutated_doc(draw, doc):
             op = "add_key"
         else:
             op = draw(st.sampled_from(["delete", "replace", "replace", "retype", "numeric", "dup", "add_key",
-                                       "rename", "deep", "swap"]))
+                                       "rename", "deep", "swap", "edit", "edit"]))
         if not isinstance(doc, (dict, list)):
             break
         try:
@@ -344,6 +361,8 @@ def mutated_doc(draw, doc):
             parent[path[-1]] = nested
         elif op == "swap" and isinstance(parent, list) and len(parent) > 1:
             parent.reverse()
+        elif op == "edit" and isinstance(value, str):  # a few characters of a string changed
+            parent[path[-1]] = draw(edited(value))
     return doc
 
 
@@ -653,9 +672,10 @@ BAD = {  # semantically bad values of each kind: each must be refused before any
     "pose": ["", "1,2", "1,2,3,4", "a,b,c", "nan,0,0", "0,inf,0", "0,0,-inf", "1;2;3", "1 2 3", ",,", "1e999,0,0",
              "0,0,nan"],
     "world": ["nope.yaml", "no/such/dir/world.yaml", ".", "_bases", "_bases/default/map.pgm",
-              "_bases/default/map.yaml", "/dev/null", "a" * 300, "\x00", "a\x00b.yaml", "\ud800.yaml"],
-    "map": ["nope.yaml", ".", "_bases/default/map.pgm", "_bases/default/world.yaml", "/dev/null", "a" * 300,
-            "a\x00b.yaml"],
+              "_bases/default/map.yaml", "/dev/null", "/dev/zero", "fifo", "a" * 300, "\x00", "a\x00b.yaml",
+              "\ud800.yaml"],
+    "map": ["nope.yaml", ".", "_bases/default/map.pgm", "_bases/default/world.yaml", "/dev/null", "/dev/zero",
+            "fifo", "a" * 300, "a\x00b.yaml"],
     "outdir": ["_bases/small/world.yaml", "_bases/small/world.yaml/sub", "/dev/null"],
     "outfile_json": ["_bases", "no/such/dir/eval.json", "_bases/small/world.yaml/eval.json"],
     "outfile_tree": [".", "_bases", "no/such/dir/tree.dot", "_bases/small/world.yaml/tree.dot"],
@@ -1068,3 +1088,16 @@ def test_corrupt_png_map_is_one_line_even_on_file_descriptor_2(world_doc, write_
 def test_option_value_double_dash_is_refused(argv, guard, capsys):
     """argparse (Python < 3.13) turned `--worlds=--` into an empty list: a TypeError traceback."""
     assert "expected one argument" in _one_error(argv, capsys)
+
+
+def test_devices_and_fifos_are_refused_not_read_forever(world_doc, write_world, tmp_path, capsys):
+    os.mkfifo(tmp_path / "fifo.yaml")
+    for path in ("/dev/zero", str(tmp_path / "fifo.yaml")):
+        assert "expected a world file, got a device or a pipe" in _one_error(["world", "validate", path], capsys)
+        assert "expected a map_server YAML file, got a device or a pipe" in _one_error(
+            ["plan", "--map", path, "--start", "0,0,0", "--goal", "1,0,0"], capsys)
+    (tmp_path / "room.map.yaml").write_text("image: /dev/zero\nresolution: 0.05\norigin: [-2.0, -1.5, 0.0]\n")
+    del world_doc["grid"]
+    world_doc["map"] = "room.map.yaml"
+    line = _one_error(["world", "validate", str(write_world(world_doc))], capsys)
+    assert "image: /dev/zero: expected a map image file, got a device or a pipe" in line
