@@ -10,6 +10,7 @@ import json
 import math
 import re
 import sys
+from contextlib import contextmanager
 
 from mission.cli import EXIT_FAILURE, EXIT_OK, InputError
 
@@ -32,34 +33,87 @@ def parse_pose(text: str, option: str) -> tuple[float, float, float]:
     return x, y, yaw
 
 
+@contextmanager
+def compile_timer():
+    """Seconds numba spends compiling inside the ``with`` (``.seconds``; 0 when everything came
+    from its cache). Loading cached code is not compiling."""
+    class Seconds:
+        seconds = 0.0
+
+    out = Seconds()
+    try:
+        from numba.core import event
+    except ImportError:  # no numba events: nothing to tell apart
+        yield out
+        return
+
+    def done(total: float) -> None:
+        out.seconds += total
+
+    with event.install_timer("numba:compile", done):
+        yield out
+
+
+def _make_planner(kind: str, costmap, headings: int):
+    from navigation.lattice import LatticeParams, LatticePlanner
+    from navigation.planner2d import GridPlanner
+
+    return GridPlanner(costmap) if kind == "grid" else LatticePlanner(costmap, params=LatticeParams(headings=headings))
+
+
+def warm_up(kind: str, headings: int) -> None:
+    """Plan once across a tiny empty room with the same planner, so that numba compiles its code
+    (or loads it from the cache) before the real plan's clock starts."""
+    import numpy as np
+
+    from navigation.costmap import inflate
+    from navigation.errors import PlanningError
+    from navigation.grid import OCCUPIED, OccupancyGrid
+
+    data = np.zeros((24, 24), dtype=np.int8)
+    data[0, :] = data[-1, :] = data[:, 0] = data[:, -1] = OCCUPIED
+    planner = _make_planner(kind, inflate(OccupancyGrid(data=data, resolution=0.05, origin=(0.0, 0.0, 0.0))), headings)
+    try:
+        planner.plan((0.45, 0.45, 0.0), (0.75, 0.75, math.pi / 2))
+    except PlanningError:
+        pass
+
+
 def cmd_plan(args) -> int:
+    from navigation import numba_cache_dir
     from navigation.costmap import inflate
     from navigation.errors import PlanningError
     from navigation.grid import OccupancyGrid
-    from navigation.lattice import LatticeParams, LatticePlanner
-    from navigation.planner2d import GridPlanner
 
     start = parse_pose(args.start, "--start")
     goal = parse_pose(args.goal, "--goal")
     grid = OccupancyGrid.from_map_server(args.map)
-    costmap = inflate(grid)
-    if args.planner == "grid":
-        planner = GridPlanner(costmap)
-    else:
-        planner = LatticePlanner(costmap, params=LatticeParams(headings=args.headings))
+    with compile_timer() as before:  # compilation (first run only) is not planning time
+        costmap = inflate(grid)
+        warm_up(args.planner, args.headings)
+    planner = _make_planner(args.planner, costmap, args.headings)
     try:
-        path = planner.plan(start, goal)
+        with compile_timer() as during:  # whatever the warm-up did not reach
+            path = planner.plan(start, goal)
     except PlanningError as exc:
         if args.json:
             print(json.dumps({"ok": False, "planner": args.planner, "reason": exc.reason,
                               "error": type(exc).__name__, "message": str(exc)}, indent=2))
         print(f"mission: no path: {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_FAILURE
+    compile_s = before.seconds + during.seconds
+    planning_s = max(0.0, path.planning_time_s - during.seconds)
     if args.json:
-        print(json.dumps({"ok": True, **path.to_dict()}, indent=2))
+        print(json.dumps({"ok": True, **path.to_dict(), "planning_time_s": planning_s, "compile_time_s": compile_s},
+                         indent=2))
     else:
+        note = ""
+        if compile_s >= 1.0:  # a first run: the planner's code compiled, cached for the next runs
+            note = f" (+ {compile_s:.1f} s compiling the planner's code, once: now cached in {numba_cache_dir()})"
+        elif compile_s > 0:  # numba's object-mode clock block is compiled in every process
+            note = f" (+ {compile_s:.2f} s compiling)"
         print(f"{path.planner}: {len(path)} poses, length {path.length():.3f} m, cost {path.cost:.3f}, "
-              f"{path.expansions} expansions, {path.planning_time_s * 1e3:.1f} ms")
+              f"{path.expansions} expansions, {planning_s * 1e3:.1f} ms{note}")
         for x, y, yaw in path.poses:
             print(f"{x:.4f} {y:.4f} {yaw:.4f}")
     return EXIT_OK

@@ -33,6 +33,8 @@ import math
 import numpy as np
 from numba import njit
 
+from navigation.grid import OccupancyGrid  # (importing navigation also points numba's cache, see navigation/__init__)
+
 ELLIPSE_TOLERANCE = 1e-4  # m: a nearly upright cylinder's section counts as a circle within this
 _BOX, _CYLINDER, _SPHERE = 3, 4, 2  # pybullet GEOM_* codes (GEOM_SPHERE = 2, GEOM_BOX = 3, GEOM_CYLINDER = 4)
 _EDGES = np.array([(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)],
@@ -358,7 +360,7 @@ class PlaneLaser:
         wall_bodies: the wall bodies' ids (they are cast on the grid, not sliced).
     """
 
-    def __init__(self, client: int, *, height: float, grid, wall_height: float, wall_bodies):
+    def __init__(self, client: int, *, height: float, grid: OccupancyGrid, wall_height: float, wall_bodies):
         from sim._bullet import pb
 
         self._pb = pb

@@ -79,3 +79,36 @@ def test_missing_map_exit_2(tmp_path, capsys):
 def test_bench_needs_at_least_5_runs(capsys):
     assert main(["bench", "planners", "--runs", "2"]) == 2
     assert "--runs" in capsys.readouterr().err
+
+
+def test_plan_reports_compilation_apart(map_yaml, capsys):
+    import numba
+
+    from mission.plan_cmd import compile_timer
+
+    with compile_timer() as t:
+        numba.njit(lambda x: x + 1)(1)  # a fresh function: compiled here
+    assert t.seconds > 0
+    with compile_timer() as t:
+        pass
+    assert t.seconds == 0
+    assert main(["plan", "--map", map_yaml, "--start", "-0.6,-0.6,0", "--goal", "-0.1,-0.2,1.57", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["compile_time_s"] >= 0 and 0 < out["planning_time_s"] < 5
+
+
+def test_numba_cache_goes_to_the_users_cache_directory(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    code = ("import numba, navigation, os; from numba.core import config; "
+            "print(os.environ['NUMBA_CACHE_DIR']); print(config.CACHE_DIR)")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    want = str(tmp_path / "gargamel-mission" / "numba")
+    assert out.stdout.split() == [want, want]
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")  # the user's own choice wins
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == [str(tmp_path / "mine")] * 2
