@@ -13,7 +13,7 @@ from typing import Callable
 
 import py_trees
 
-from behaviours import keys, recovery
+from behaviours import events, keys, recovery
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -146,7 +146,7 @@ class TossCoin(_ArmSequence):
         def check():
             if self.robot.arm.state().coins_left != before - 1:
                 return "the dispenser did not release a coin"
-            self.bb.get(keys.EVENTS).append((self.robot.now(), "coin released over the well"))
+            events.log(self.bb, self.robot.now(), "coin released over the well")
             return None
 
         return [("move", {"lift": p.coin_lift, "extend": 0.0}), ("move", {"extend": ext}), ("do", release),
@@ -189,7 +189,7 @@ class PickRing(_ArmSequence):
             load = self.robot.arm.state().hook_load
             if load < p.min_ring_load:
                 return f"no ring on the hook (load {load:.2f} N)"
-            self.bb.get(keys.EVENTS).append((self.robot.now(), f"ring on the hook ({load:.2f} N)"))
+            events.log(self.bb, self.robot.now(), f"ring on the hook ({load:.2f} N)")
             return None
 
         return [("move", {"lift": z - p.ring_below, "extend": 0.0}), ("move", {"extend": ext}),
@@ -240,7 +240,7 @@ class DropRing(_ArmSequence):
             load = self.robot.arm.state().hook_load
             if load >= p.min_ring_load:
                 return f"the ring is still on the hook ({load:.2f} N)"
-            self.bb.get(keys.EVENTS).append((self.robot.now(), "ring dropped"))
+            events.log(self.bb, self.robot.now(), "ring dropped")
             return None
 
         return [("move", {"lift": p.stow_lift_loaded}), ("move", {"extend": out}), ("move", {"lift": lo + 0.01}),
@@ -291,7 +291,7 @@ class HookWatch(py_trees.behaviour.Behaviour):
             c, s = math.cos(pose[2]), math.sin(pose[2])
             reach = TIP_REACH + self.robot.arm.state().positions.get("arm_extend", 0.0)
             self.bb.set(keys.DROPPED, list(self.bb.get(keys.DROPPED)) + [(pose[0] + reach * s, pose[1] - reach * c)])
-        self.bb.get(keys.EVENTS).append((now, f"the {ring} ring is no longer on the hook (load {load:.2f} N)"))
+        events.log(self.bb, now, f"the {ring} ring is no longer on the hook (load {load:.2f} N)")
         recovery.record(self.bb, now, "ring_lost", f"hook load {load:.2f} N < {self.params.min_ring_load:g} N "
                                                     f"with the {ring} ring held")
         self.feedback_message = f"the {ring} ring fell off the hook"

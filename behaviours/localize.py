@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import py_trees
 
-from behaviours import keys, recovery
+from behaviours import events, keys, recovery
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -126,8 +126,8 @@ class Localize(py_trees.behaviour.Behaviour):
         xy, yaw, mass = self.bb.get(keys.POSE_SPREAD)
         if xy <= p.converged_xy and yaw <= p.converged_yaw and mass >= p.converged_mass:
             self.bb.set(keys.LOCALIZED, True)
-            self.bb.get(keys.EVENTS).append((now, f"localized at ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}), "
-                                                  f"spread {xy * 100:.1f} cm {math.degrees(yaw):.1f} deg"))
+            events.log(self.bb, now, f"localized at ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}), "
+                                                  f"spread {xy * 100:.1f} cm {math.degrees(yaw):.1f} deg")
             self.feedback_message = "converged"
             return Status.SUCCESS
         # not yet: another turn

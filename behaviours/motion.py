@@ -9,7 +9,7 @@ from typing import Callable
 import numpy as np
 import py_trees
 
-from behaviours import keys, recovery
+from behaviours import events, keys, recovery
 from navigation.errors import PlanningError, StartOccupied
 from navigation.follower import (BackUp, Command, FinalPose, ProgressChecker, ProgressParams, PurePursuit,
                                  PurePursuitParams, Spin, Status as Ctrl, Wait)
@@ -145,8 +145,8 @@ class Approach(py_trees.behaviour.Behaviour):
                 self._error = f"{type(exc2).__name__}: {exc2}"
                 return
             self.path = replace(self.path, poses=np.vstack([np.asarray(start, dtype=float)[None, :], self.path.poses]))
-            self.bb.get(keys.EVENTS).append((self.robot.now(), f"{self.name}: start within the robot radius of an "
-                                                                f"obstacle, out via ({escape[0]:.2f}, {escape[1]:.2f})"))
+            events.log(self.bb, self.robot.now(), f"{self.name}: start within the robot radius of an "
+                                                                f"obstacle, out via ({escape[0]:.2f}, {escape[1]:.2f})")
         except PlanningError as exc:
             self._error = f"{type(exc).__name__}: {exc}"
             return
@@ -207,7 +207,7 @@ class Approach(py_trees.behaviour.Behaviour):
             self._cm_version = self.services.costmap_version
             ahead = self.path.poses[self._ctrl._idx:]
             if self.services.path_blocked(ahead[1:], now):  # a new obstacle on the way: replan now
-                self.bb.get(keys.EVENTS).append((now, f"{self.name}: obstacle on the path, replanning"))
+                events.log(self.bb, now, f"{self.name}: obstacle on the path, replanning")
                 self._plan()
                 if self._error is not None:
                     return self.update()
@@ -241,7 +241,7 @@ class Approach(py_trees.behaviour.Behaviour):
             return Status.FAILURE
         what = self.LADDER[self._ladder - 1]
         prim = {"back_up": BackUp(0.15, 0.1), "spin": Spin(math.pi / 2), "wait": Wait(2.0)}.get(what)
-        self.bb.get(keys.EVENTS).append((now, f"{self.name}: no progress, recovery: {what}"))
+        events.log(self.bb, now, f"{self.name}: no progress, recovery: {what}")
         recovery.record(self.bb, now, what, f"{self.name}: no progress for {self.params.no_progress:g} s")
         self.robot.cmd_vel(0.0, 0.0)
         self._progress.reset()

@@ -8,7 +8,7 @@ import math
 
 import py_trees
 
-from behaviours import keys, recovery
+from behaviours import events, keys, recovery
 from behaviours.services import compose, inverse
 
 Access = py_trees.common.Access
@@ -117,12 +117,11 @@ class Sense(py_trees.behaviour.Behaviour):
         s.start_relocalization()
         self.bb.set(keys.LOCALIZED, False)
         recovery.record(self.bb, now, "relocalize", trigger)
-        self.bb.get(keys.EVENTS).append((now, f"lost localization at ({est[0]:.2f}, {est[1]:.2f}, {est[2]:.2f}): "
-                                              f"{trigger}; re-localizing"))
+        events.log(self.bb, now, f"lost localization at ({est[0]:.2f}, {est[1]:.2f}, {est[2]:.2f}): "
+                                              f"{trigger}; re-localizing")
 
     def _publish(self, now: float) -> None:
         s = self.services
-        events = self.bb.get(keys.EVENTS)
         if hasattr(s.tracker, "tracks"):
             self.bb.set(keys.SIGHTINGS, [t for t in s.tracker.tracks() if not t.confirmed and t.type != "coin"])
         for key, kind in ((keys.FACES, "face"), (keys.RINGS, "ring"), (keys.CYLINDERS, "cylinder"), (keys.COINS, "coin")):
@@ -133,7 +132,7 @@ class Sense(py_trees.behaviour.Behaviour):
                     self._announced.add((kind, o.id))
                     label = getattr(o, "identity", None) or getattr(o, "colour", None) or ""
                     x, y = o.position[0], o.position[1]
-                    events.append((now, f"confirmed {kind} {label} at ({x:.2f}, {y:.2f})".replace("  ", " ")))
+                    events.log(self.bb, now, f"confirmed {kind} {label} at ({x:.2f}, {y:.2f})".replace("  ", " "))
                     if kind == "cylinder":
                         s.mark_disc(x, y, 0.13)
 

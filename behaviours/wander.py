@@ -6,7 +6,7 @@ import math
 
 import py_trees
 
-from behaviours import keys
+from behaviours import events, keys
 from behaviours.motion import Approach, Look
 from navigation.exploration import ExplorationParams, coverage_points
 
@@ -42,15 +42,15 @@ class NextPoint(py_trees.behaviour.Behaviour):
             pose = self.bb.get(keys.POSE)
             tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), self.params)
             self.bb.set(keys.EXPLORE_TOUR, tour)
-            self.bb.get(keys.EVENTS).append((self.robot.now(), f"exploration tour: {len(tour.points)} points, "
-                                                               f"{tour.length:.1f} m, {tour.coverage:.1%} of the walls"))
+            events.log(self.bb, self.robot.now(), f"exploration tour: {len(tour.points)} points, "
+                                                               f"{tour.length:.1f} m, {tour.coverage:.1%} of the walls")
         i = self.bb.get(keys.EXPLORE_INDEX)
         if i >= len(tour.points):
             if not self.bb.get(keys.EXPLORED):
                 # RUNNING for this one tick: the jobs that wait for a fully explored arena get
                 # their turn on the next tick before anything falls through to giving up
                 self.bb.set(keys.EXPLORED, True)
-                self.bb.get(keys.EVENTS).append((self.robot.now(), "arena fully explored"))
+                events.log(self.bb, self.robot.now(), "arena fully explored")
                 self.feedback_message = "all points visited"
                 return Status.RUNNING
             self.feedback_message = "all points visited"
@@ -121,8 +121,8 @@ class SkipPoint(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         why = getattr(self.reason_from, "feedback_message", "") or "unreachable"
-        self.bb.get(keys.EVENTS).append((self.robot.now(), f"exploration point {self.bb.get(keys.EXPLORE_INDEX) + 1} "
-                                                           f"skipped: {why}"))
+        events.log(self.bb, self.robot.now(), f"exploration point {self.bb.get(keys.EXPLORE_INDEX) + 1} "
+                                                           f"skipped: {why}")
         return Status.SUCCESS
 
 

@@ -20,7 +20,7 @@ from typing import Callable
 import numpy as np
 import py_trees
 
-from behaviours import keys, recovery
+from behaviours import events, keys, recovery
 from behaviours.arm import DropRing, PickRing, StowArm, TossCoin
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
@@ -99,7 +99,7 @@ def nearest(objs, pose):
 
 
 def log(bb, robot, text: str) -> None:
-    bb.get(keys.EVENTS).append((robot.now(), text))
+    events.log(bb, robot.now(), text)
 
 
 class Guard(py_trees.behaviour.Behaviour):

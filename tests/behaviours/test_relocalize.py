@@ -13,6 +13,7 @@ import py_trees
 import pytest
 
 from behaviours import keys
+from behaviours.localize import LocalizeParams
 from behaviours.services import RobotServices, ServiceParams
 
 
@@ -102,10 +103,10 @@ def test_a_kidnapped_robot_notices_within_a_second_and_re_converges_to_the_true_
             tick()
         err_xy, err_yaw = pose_error(sim, bb)
         assert err_xy < 0.04 and err_yaw < 2.0
-        for _ in range(20):  # and it goes on tracking
+        for _ in range(20):  # and it goes on tracking, within the spread that counts as converged
             tick()
         err_xy, err_yaw = pose_error(sim, bb)
-        assert err_xy < 0.05 and err_yaw < 3.0
+        assert err_xy < LocalizeParams().converged_xy and err_yaw < 3.0
         assert len(relocalizations(bb)) == 1 and bb.get(keys.OUTCOME) is None
     assert noticed <= 1.0
 
