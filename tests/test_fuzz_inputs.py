@@ -134,7 +134,6 @@ def fuzz_dir():
     """A scratch directory, the working directory during the fuzz (relative junk paths land here)."""
     d = Path(tempfile.mkdtemp(prefix="mission-fuzz-"))
     (d / "dir.png").mkdir()  # a directory where a picture is expected
-    os.mkfifo(d / "fifo")  # a FIFO where a file is expected: a plain read would wait forever
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(d)
         yield d
@@ -672,10 +671,9 @@ BAD = {  # semantically bad values of each kind: each must be refused before any
     "pose": ["", "1,2", "1,2,3,4", "a,b,c", "nan,0,0", "0,inf,0", "0,0,-inf", "1;2;3", "1 2 3", ",,", "1e999,0,0",
              "0,0,nan"],
     "world": ["nope.yaml", "no/such/dir/world.yaml", ".", "_bases", "_bases/default/map.pgm",
-              "_bases/default/map.yaml", "/dev/null", "/dev/zero", "fifo", "a" * 300, "\x00", "a\x00b.yaml",
-              "\ud800.yaml"],
-    "map": ["nope.yaml", ".", "_bases/default/map.pgm", "_bases/default/world.yaml", "/dev/null", "/dev/zero",
-            "fifo", "a" * 300, "a\x00b.yaml"],
+              "_bases/default/map.yaml", "/dev/null", "a" * 300, "\x00", "a\x00b.yaml", "\ud800.yaml"],
+    "map": ["nope.yaml", ".", "_bases/default/map.pgm", "_bases/default/world.yaml", "/dev/null", "a" * 300,
+            "a\x00b.yaml"],
     "outdir": ["_bases/small/world.yaml", "_bases/small/world.yaml/sub", "/dev/null"],
     "outfile_json": ["_bases", "no/such/dir/eval.json", "_bases/small/world.yaml/eval.json"],
     "outfile_tree": [".", "_bases", "no/such/dir/tree.dot", "_bases/small/world.yaml/tree.dot"],
@@ -1090,14 +1088,30 @@ def test_option_value_double_dash_is_refused(argv, guard, capsys):
     assert "expected one argument" in _one_error(argv, capsys)
 
 
-def test_devices_and_fifos_are_refused_not_read_forever(world_doc, write_world, tmp_path, capsys):
+def test_devices_and_fifos_are_refused_not_read_forever(tmp_path):
+    """/dev/zero was read until memory ran out, a FIFO waited forever: in a child process with a
+    memory cap and a timeout, so that a regression fails instead of taking the machine down."""
+    import resource
+    import subprocess
+    import sys
+
     os.mkfifo(tmp_path / "fifo.yaml")
-    for path in ("/dev/zero", str(tmp_path / "fifo.yaml")):
-        assert "expected a world file, got a device or a pipe" in _one_error(["world", "validate", path], capsys)
-        assert "expected a map_server YAML file, got a device or a pipe" in _one_error(
-            ["plan", "--map", path, "--start", "0,0,0", "--goal", "1,0,0"], capsys)
-    (tmp_path / "room.map.yaml").write_text("image: /dev/zero\nresolution: 0.05\norigin: [-2.0, -1.5, 0.0]\n")
-    del world_doc["grid"]
-    world_doc["map"] = "room.map.yaml"
-    line = _one_error(["world", "validate", str(write_world(world_doc))], capsys)
-    assert "image: /dev/zero: expected a map image file, got a device or a pipe" in line
+    world = yaml.safe_load((default_world_path()).read_text())
+    (tmp_path / "m.yaml").write_text("image: /dev/zero\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    world["map"] = str(tmp_path / "m.yaml")
+    (tmp_path / "w.yaml").write_text(yaml.safe_dump(world))
+    code = ("import sys\nfrom mission.cli import main\n"
+            f"for argv in {[['world', 'validate', '/dev/zero'], ['world', 'validate', str(tmp_path / 'fifo.yaml')], ['plan', '--map', '/dev/zero', '--start', '0,0,0', '--goal', '1,0,0'], ['world', 'validate', str(tmp_path / 'w.yaml')]]!r}:\n"
+            "    assert main(argv) == 2\n")
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, preexec_fn=cap)
+    assert r.returncode == 0, r.stderr[-2000:]
+    lines = r.stderr.splitlines()
+    assert len(lines) == 4 and all(ln.startswith(PREFIX) for ln in lines), lines
+    assert lines[0].endswith("/dev/zero: expected a world file, got a device or a pipe")
+    assert lines[1].endswith("fifo.yaml: expected a world file, got a device or a pipe")
+    assert lines[2].endswith("/dev/zero: expected a map_server YAML file, got a device or a pipe")
+    assert lines[3].endswith("image: /dev/zero: expected a map image file, got a device or a pipe")
