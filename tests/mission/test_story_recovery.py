@@ -150,17 +150,23 @@ class PickyArm:
 
 
 def test_a_missed_pick_is_retried_deeper_and_succeeds():
-    bb = fresh_blackboard()
-    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
-                      people=people({"favourite colour": "Green.", "marry": "Yes!"}))
-    robot.arm.hook_height = 0.38
+    bb, robot, services, _ = _story(world_objects())
     PickyArm(robot.arm, min_extend=0.245)
-    services = services_for(robot, tracker=FakeTracker(world_objects()))
     bb_out, _ = _run_tree(bb, robot, services)
     assert bb_out.get(keys.OUTCOME) == ("success", "anna said yes")
     k = _kinds(bb_out)
     assert k["re_pick"] == 1  # one miss, then the deeper try of the search took the ring
     assert any("no ring on the hook" in e for _, e in bb_out.get(keys.EVENTS))
+
+
+def _story(objs, *, gallery=GALLERY, ps=None):
+    """A fresh blackboard, a fake robot in the story's room (anna willing, green) and its services."""
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=gallery,
+                      people=ps if ps is not None else people({"favourite colour": "Green.", "marry": "Yes!"}))
+    robot.arm.hook_height = 0.38
+    tracker = FakeTracker(objs)
+    return bb, robot, services_for(robot, tracker=tracker), tracker
 
 
 def _run_tree(bb, robot, services, max_ticks=8000, on_tick=None):
@@ -181,11 +187,7 @@ def _run_tree(bb, robot, services, max_ticks=8000, on_tick=None):
 def test_a_ring_lost_in_transport_is_noticed_and_another_is_fetched():
     objs = world_objects()
     objs.append(Obj(20, "ring", (5.2, 0.18, 0.4), (5.2, 0.52, 0.0), colour="green"))  # a second green ring
-    bb = fresh_blackboard()
-    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
-                      people=people({"favourite colour": "Green.", "marry": "Yes!"}))
-    robot.arm.hook_height = 0.38
-    services = services_for(robot, tracker=FakeTracker(objs))
+    bb, robot, services, _ = _story(objs)
     lost = []
 
     def slip():  # the ring falls off once, a while after it was taken
@@ -219,11 +221,7 @@ def test_an_unreachable_gargamel_is_set_aside_then_taken_up_when_nothing_else_is
     # story sets him aside, explores, and when nothing else is left takes him up again: by then
     # the obstacle is gone (cleared), and the story ends well
     objs = world_objects()
-    bb = fresh_blackboard()
-    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
-                      people=people({"favourite colour": "Green.", "marry": "Yes!"}))
-    robot.arm.hook_height = 0.38
-    services = services_for(robot, tracker=FakeTracker(objs))
+    bb, robot, services, _ = _story(objs)
     services.mark_disc(1.5, 3.3, 0.45)  # a box in front of him
     services.costmap(0.0)
     cleared = []
@@ -250,22 +248,15 @@ def test_gargamel_is_found_by_his_role_not_his_name():
             for o in world_objects()]
     ps = people({"favourite colour": "Green.", "marry": "Yes!"})
     ps = [Person("azrael", p.face_xy, p.normal, p.answers) if p.name == "gargamel" else p for p in ps]
-    bb = fresh_blackboard()
-    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=gallery, people=ps)
-    robot.arm.hook_height = 0.38
-    _run_tree(bb, robot, services_for(robot, tracker=FakeTracker(objs)))
+    bb, robot, services, _ = _story(objs, gallery=gallery, ps=ps)
+    _run_tree(bb, robot, services)
     assert bb.get(keys.GARGAMEL) == "azrael"
     assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
 
 
 def test_a_coin_seen_beside_the_well_after_the_toss_makes_it_toss_again():
     objs = world_objects()
-    bb = fresh_blackboard()
-    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
-                      people=people({"favourite colour": "Green.", "marry": "Yes!"}))
-    robot.arm.hook_height = 0.38
-    tracker = FakeTracker(objs)
-    services = services_for(robot, tracker=tracker)
+    bb, robot, services, tracker = _story(objs)
     bounced = []
 
     def bounce():  # the first coin bounces out of the green well (2.0, 2.0) and lies 0.5 m from it
