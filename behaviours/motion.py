@@ -87,6 +87,7 @@ class Approach(py_trees.behaviour.Behaviour):
         self._progress = ProgressChecker(ProgressParams(time_allowance=self.params.no_progress))
         self._error = None
         self._cleared = False
+        self._recomputed = False
         self.replans = 0
         if self.goal is not None:
             self._plan()
@@ -112,6 +113,21 @@ class Approach(py_trees.behaviour.Behaviour):
         if len(order) > 1:
             common = sorted(set(errors), key=errors.index)
             self._error = f"no path to any of {len(order)} candidate poses ({', '.join(common)})"
+        if not self._recomputed:
+            # the goal was chosen on an older costmap (an obstacle found since stands on it): ask
+            # the goal function again, on the current costmap, and try what is new
+            self._recomputed = True
+            tried = set(order)
+            fresh = [c for c in _as_candidates(self.goal_fn(self.bb, self.services)) if c not in tried]
+            if fresh:
+                why = self._error
+                self.candidates = fresh
+                self.goal = fresh[0]
+                self._plan()
+                if self._error is None:
+                    recovery.record(self.bb, self.robot.now(), "alternative_goal",
+                                    f"{self.name}: goal recomputed on the current costmap ({why})")
+                return
         obstacles = getattr(self.services, "obstacles", None)
         if (not self._cleared and obstacles is not None and obstacles.marked.any()
                 and any(e.startswith(("NoPathFound", "GoalOccupied")) for e in errors)):

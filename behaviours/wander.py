@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import py_trees
 
-from behaviours import events, keys
+from behaviours import events, keys, recovery
 from behaviours.motion import Approach, Look
 from navigation.exploration import ExplorationParams, coverage_points
 
@@ -102,10 +103,12 @@ def _goal(bb, services=None):
 
 class SkipPoint(py_trees.behaviour.Behaviour):
     """The current point could not be reached: say so (an event) and succeed, so that the
-    exploration goes on with the next point.
+    exploration goes on with the next point. A point skipped for the first time comes back at the
+    end of the tour (an obstacle in the way may be gone by then, or a free place beside a well
+    found since); skipped again, it is left.
 
     Blackboard:
-        EXPLORE_INDEX [r], EVENTS [w]
+        EXPLORE_INDEX [r], EXPLORE_TOUR [w], EVENTS [w], RECOVERIES [w]
     """
 
     def __init__(self, name: str = "Skip the point", reason_from: py_trees.behaviour.Behaviour | None = None):
@@ -113,7 +116,8 @@ class SkipPoint(py_trees.behaviour.Behaviour):
         self.reason_from = reason_from
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
-        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        for k in (keys.EXPLORE_TOUR, keys.EVENTS, keys.RECOVERIES):
+            self.bb.register_key(key=k, access=Access.WRITE)
         self.robot = None
 
     def setup(self, **kwargs) -> None:
@@ -121,8 +125,17 @@ class SkipPoint(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         why = getattr(self.reason_from, "feedback_message", "") or "unreachable"
-        events.log(self.bb, self.robot.now(), f"exploration point {self.bb.get(keys.EXPLORE_INDEX) + 1} "
-                                                           f"skipped: {why}")
+        i = self.bb.get(keys.EXPLORE_INDEX)
+        tour = self.bb.get(keys.EXPLORE_TOUR)
+        p = tour.points[i]
+        retried = tour.extra.get("retried", ())
+        again = (p.x, p.y) not in retried
+        if again:
+            self.bb.set(keys.EXPLORE_TOUR, replace(tour, points=tour.points + (p,),
+                                                   extra={**tour.extra, "retried": retried + ((p.x, p.y),)}))
+            recovery.record(self.bb, self.robot.now(), "retry_later", f"exploration point {i + 1}: {why}")
+        events.log(self.bb, self.robot.now(), f"exploration point {i + 1} skipped: {why}"
+                                              + ("; it comes again at the end of the tour" if again else ""))
         return Status.SUCCESS
 
 

@@ -184,3 +184,27 @@ def test_an_old_obstacle_mark_is_cleared_when_no_path_is_left():
     assert st[-1] == S.SUCCESS
     assert counts(bb.get(keys.RECOVERIES)) == {"clear_costmap": 1}
     assert not s.obstacles.marked.any()
+
+
+def test_a_goal_on_an_obstacle_found_since_is_recomputed_on_the_current_costmap():
+    # the goal function picks its pose from the costmap it sees: asked again after the first one
+    # failed (a well found on it since), it gives a free one beside it
+    from behaviours.recovery import counts
+
+    bb = fresh_blackboard()
+    robot = FakeRobot(pose=(1.0, 1.0, 0.0))
+    services = services_for(robot)
+    calls = []
+
+    def goal(bb, s):
+        calls.append(s.costmap_version)
+        at = s.costmap().nearest_clear(3.0, 2.0, clearance=0.28, radius=0.6) if len(calls) > 1 else (3.0, 2.0)
+        return (at[0], at[1], 0.0)
+
+    a = Approach("approach", goal)
+    a.setup(robot=robot, services=services)
+    services.mark_disc(3.05, 2.0, 0.13)  # the well, found after the goal was thought of
+    st = drive(bb, a, robot, 600)
+    assert st[-1] == S.SUCCESS and len(calls) == 2
+    assert counts(bb.get(keys.RECOVERIES)) == {"alternative_goal": 1}
+    assert math.hypot(robot.pose[0] - 3.05, robot.pose[1] - 2.0) >= 0.28 + 0.13 - 0.1

@@ -122,3 +122,39 @@ def test_a_point_on_a_new_obstacle_moves_off_it_and_an_unreachable_one_is_skippe
     assert set(looked) == {0, 2}  # no look at the skipped point (not from wherever the robot stopped)
     assert any("exploration point 2 skipped" in e for _, e in bb.get(keys.EVENTS))
     assert bb.get(keys.EXPLORED)
+
+
+def test_a_skipped_point_comes_again_at_the_end_of_the_tour_once():
+    from behaviours.recovery import counts
+
+    pts = ((2.0, 1.0, (0.0,)), (3.0, 2.0, (0.0,)), (4.5, 1.2, (math.pi,)))
+    bb, robot, services, w = make(pts)
+    for x in (2.6, 3.0, 3.4):  # the second point buried under obstacles (a box, say)
+        for y in (1.6, 2.0, 2.4):
+            services.mark_disc(x, y, 0.35)
+    looked = []
+    cleared = []
+
+    def note(i):
+        if looking(w) and (not looked or looked[-1] != bb.get(keys.EXPLORE_INDEX)):
+            looked.append(bb.get(keys.EXPLORE_INDEX))
+        if bb.get(keys.EXPLORE_INDEX) == 3 and not cleared:  # the tour's end: the box has gone
+            services.wells[:] = False
+            services._dirty = True
+            cleared.append(robot.t)
+
+    run(bb, robot, w, 5000, note)
+    assert looked == [0, 2, 3]  # point 2 skipped, then visited as the tour's fourth point
+    t = bb.get(keys.EXPLORE_TOUR)
+    assert len(t.points) == 4 and (t.points[3].x, t.points[3].y) == (3.0, 2.0)
+    assert counts(bb.get(keys.RECOVERIES)).get("retry_later") == 1
+    assert bb.get(keys.EXPLORED)
+
+    bb, robot, services, w = make(pts)  # still buried at the end: skipped twice, then left
+    for x in (2.6, 3.0, 3.4):
+        for y in (1.6, 2.0, 2.4):
+            services.mark_disc(x, y, 0.35)
+    run(bb, robot, w, 5000)
+    skips = [e for _, e in bb.get(keys.EVENTS) if "skipped" in e]
+    assert len(skips) == 2 and "comes again" in skips[0] and "comes again" not in skips[1]
+    assert bb.get(keys.EXPLORED) and len(bb.get(keys.EXPLORE_TOUR).points) == 4
