@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from behaviours.arm import TIP_REACH, ArmParams
 from perception.faces import wall_normal
 from perception.rings import RingParams, right_side_heading
 
@@ -159,6 +160,9 @@ def ring_candidates(ring_xyz, services, pose, *, approach=None, params: RingPara
     cx, cy = x + along * t[0], y + along * t[1]
     dists = [p.pick_distance] + sorted(np.arange(p.pick_range[0], p.pick_range[1] + 1e-9, 0.02).tolist(),
                                        key=lambda d: abs(d - p.pick_distance))
+    # only where the tine reaches through the ring: base centre to ring within the arm's reach
+    lo, hi = pick_reach(services)
+    dists = [d for d in dists if lo <= d - d_wall <= hi]
     out = []
     for margin in (p.clearance_margin, p.clearance_margin / 2):
         for d in dists:
@@ -166,6 +170,18 @@ def ring_candidates(ring_xyz, services, pose, *, approach=None, params: RingPara
             if services.clearance(ax, ay) >= p.robot_radius + margin:
                 out.append((float(ax), float(ay), float(yaw)))
     return _dedupe(out, tol=0.01)
+
+
+def pick_reach(services) -> tuple[float, float]:
+    """Distances (m) from the base centre to a ring's centre at which the tine, reaching out to
+    the right, passes through the ring and ``ArmParams.ring_past`` beyond it (PickRing's rule):
+    from the arm's own limits where the robot tells them."""
+    arm = ArmParams()
+    ext_lo, ext_hi = 0.0, 0.25
+    robot = getattr(services, "robot", None)
+    if robot is not None and hasattr(robot, "arm"):
+        ext_lo, ext_hi = robot.arm.limits()["arm_extend"]
+    return (TIP_REACH + ext_lo + 0.05, TIP_REACH + ext_hi - arm.ring_past / 2)
 
 
 def _surface_distance(services, x, y, direction, max_distance: float = 0.5, step: float = 0.005):
