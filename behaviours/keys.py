@@ -20,6 +20,7 @@ LOOK_TARGET = "/world/look_target"  #: the sighting being looked at closely, or 
 RELOOK_TARGET = "/world/relook_target"  #: the ATTEMPTS key of the set-aside target being looked at again, or None. [w] look-again job
 EXPLORED = "/world/explored"  #: bool, every exploration point visited. [w] Wander
 EXPLORE_INDEX = "/explore/index"  #: int, next exploration point (Wander resumes here). [w] Wander
+EXPLORE_PASS = "/explore/pass"  #: int, 1 for the first tour, 2 for the second (a search for what the first missed). [w] Give up
 EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit. [w] Wander
 
 # ---- the story (written by the story behaviours in mission/story.py)
@@ -40,13 +41,13 @@ RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpo
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
-ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, COINS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
+ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, COINS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_PASS, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
        REJECTED, FAVOURITE, APPROVED, COIN, TOSS, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RELEASING, EVENTS, RECOVERIES)
 
 
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
-            CYLINDERS: [], COINS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
+            CYLINDERS: [], COINS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_PASS: 1, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
             FAVOURITE: {}, APPROVED: None, COIN: None, TOSS: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RELEASING: False,
             EVENTS: [], RECOVERIES: ()}

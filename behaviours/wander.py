@@ -141,6 +141,7 @@ class SkipPoint(py_trees.behaviour.Behaviour):
 
 LOOK_DWELL = 0.8  # s still at each heading: 4 frames at the camera's 5 Hz
 MAX_LOOK_GAP = math.radians(60)  # headings at most this far apart: the camera (77 deg wide) sees all around
+SECOND_PASS_GAP = math.radians(40)  # the second tour (a search for what the first missed) looks more densely
 
 
 def _headings(bb):
@@ -149,7 +150,7 @@ def _headings(bb):
     p = _current(bb)
     if p is None:
         return ()
-    return fill_headings(p.headings, MAX_LOOK_GAP)
+    return fill_headings(p.headings, SECOND_PASS_GAP if bb.get(keys.EXPLORE_PASS) >= 2 else MAX_LOOK_GAP)
 
 
 def fill_headings(headings, max_gap: float) -> tuple[float, ...]:
@@ -174,7 +175,8 @@ def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None
     the blackboard)."""
     go = Approach("Go to point", _goal, mode="coarse", extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX))
     look = py_trees.decorators.FailureIsSuccess(
-        name="Look (best effort)", child=Look("Look around", _headings, dwell=LOOK_DWELL, extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX),
+        name="Look (best effort)", child=Look("Look around", _headings, dwell=LOOK_DWELL,
+                                          extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX, keys.EXPLORE_PASS),
                                           resume=lambda bb: bb.get(keys.EXPLORE_INDEX)))
     visit = py_trees.composites.Selector("Visit (or skip)", memory=True, children=[
         py_trees.composites.Sequence("Visit", memory=True, children=[go, look]),

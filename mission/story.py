@@ -37,7 +37,7 @@ ASIDE_MIN = 10.0  # s a target stays set aside at least, whatever new is known
 STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
               keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
               keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.RELOOK_TARGET, keys.DROPPED, keys.ATTEMPTS,
-              keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL, keys.COINS, keys.TOSS)
+              keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL, keys.COINS, keys.TOSS, keys.EXPLORE_PASS)
 
 
 # ------------------------------------------------------------------ what the robot knows
@@ -709,6 +709,52 @@ def propose_job() -> py_trees.behaviour.Behaviour:
     action = Attempts("Propose", seq, target=_woman, subject=subject_face(_woman),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
     return py_trees.composites.Sequence("Propose", memory=False, children=[Guard("Ring in hand?", ready), action])
+
+
+MISSING = ("no ring of colour", "no well of colour")
+
+
+def _missing(reason: str) -> bool:
+    return reason.startswith(MISSING)
+
+
+def second_pass(bb, robot) -> bool:
+    """The story would end: women were put out because their ring or well was never seen. Once
+    a mission, explore the arena again (the same points, looking more densely) to search for
+    what the first tour missed; True when it starts."""
+    if bb.get(keys.EXPLORE_PASS) >= 2:
+        return False
+    who = {n: r for n, r in bb.get(keys.REJECTED).items() if _missing(r)}
+    if not who:
+        return False
+    bb.set(keys.EXPLORE_PASS, 2)
+    bb.set(keys.EXPLORE_INDEX, 0)
+    bb.set(keys.EXPLORED, False)
+    what = "; ".join(f"{n}: {r}" for n, r in who.items())
+    recovery.record(bb, robot.now(), "reconsider", f"second exploration pass ({what})")
+    log(bb, robot, f"exploring the arena again to search for what the first tour missed ({what})")
+    return True
+
+
+def found_again_job() -> py_trees.behaviour.Behaviour:
+    """A woman put out because her ring or well was never seen: once both are known (the second
+    tour found what was missing), she is back in the story."""
+    def back(bb):
+        return [n for n, r in bb.get(keys.REJECTED).items() if _missing(r) and _courtable(bb, bb.get(keys.FAVOURITE).get(n))]
+
+    def act(bb, robot):
+        rejected = dict(bb.get(keys.REJECTED))
+        for n in back(bb):
+            log(bb, robot, f"{n} is back in the story: her {bb.get(keys.FAVOURITE).get(n)} ring and well are known now")
+            rejected.pop(n)
+        bb.set(keys.REJECTED, rejected)
+    return py_trees.composites.Sequence("She is back", memory=False, children=[
+        Guard("Her missing ring or well found?", lambda bb: bool(back(bb))), Decide("Back in the story", act)])
+
+
+def _courtable(bb, c) -> bool:
+    return c is not None and (bool(objects_of(bb, keys.RINGS, c)) or bb.get(keys.RING) == c) and \
+        (bool(objects_of(bb, keys.CYLINDERS, c)) or bb.get(keys.COIN) == c)
 
 
 def give_up_reason(bb, robot) -> str:

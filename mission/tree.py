@@ -102,6 +102,8 @@ def give_up_job() -> py_trees.behaviour.Behaviour:
             return False
         if story.reconsider_all(bb, robot, "nothing else left to try"):
             return False
+        if story.second_pass(bb, robot):
+            return False
         story.fail(bb, robot, story.give_up_reason(bb, robot))
     return story.Decide("Give up", give_up)
 
@@ -119,6 +121,7 @@ def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
         story.ring_job(),
         story.coin_job(),
         story.approval_job(),
+        story.found_again_job(),
         story.infeasible_job(),
         story.ask_colour_job(),
         story.choose_woman_job(),

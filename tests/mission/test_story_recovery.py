@@ -279,3 +279,31 @@ def test_coins_at_the_wells_foot_or_far_away_are_not_strays():
                         Obj(3, "coin", (3.5, 2.0, 0.0)),  # 1.5 m away: not this toss
                         Obj(4, "coin", (2.0, 2.5, 0.0))])  # beside it: missed
     assert [o.id for o in story.coins_beside_the_well(bb)] == [4]
+
+
+def test_a_ring_missed_by_the_first_tour_is_searched_for_in_a_second_one():
+    # anna's green ring is not seen in the first tour (say it was too far from every point): the
+    # story would end 'no willing woman'; the second tour finds it and she is courted after all
+    objs = world_objects()
+    ring = next(o for o in objs if o.type == "ring" and o.colour == "green")
+    objs.remove(ring)
+    bb, robot, services, tracker = _story(objs)
+
+    def reveal():
+        if bb.get(keys.EXPLORE_PASS) == 2 and bb.get(keys.EXPLORE_INDEX) >= 1 and ring not in tracker.objects:
+            tracker.objects.append(ring)
+
+    _run_tree(bb, robot, services, max_ticks=12000, on_tick=reveal)
+    assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    assert any("exploring the arena again" in e for _, e in bb.get(keys.EVENTS))
+    assert any("anna is back in the story" in e for _, e in bb.get(keys.EVENTS))
+
+
+def test_the_second_tour_happens_once_and_then_the_reason_stands():
+    objs = [o for o in world_objects() if not (o.type == "ring" and o.colour == "green")]
+    ps = people({"favourite colour": "Green.", "marry": "Yes!"})
+    bb, robot, services, _ = _story(objs, ps=ps)
+    _run_tree(bb, robot, services, max_ticks=15000)
+    assert bb.get(keys.OUTCOME)[0] == "failure"
+    assert sum("exploring the arena again" in e for _, e in bb.get(keys.EVENTS)) == 1
+    assert bb.get(keys.REJECTED)["anna"] == "no ring of colour green in the arena"  # (bella never answers here)
