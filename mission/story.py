@@ -153,8 +153,10 @@ class Attempts(py_trees.decorators.Decorator):
     """
 
     def __init__(self, name: str, child, target: Callable, give_up: Callable, limit: int = ATTEMPTS,
-                 rounds: int = ROUNDS, subject: Callable | None = None, backoff: tuple[float, float] = BACKOFF):
+                 rounds: int = ROUNDS, subject: Callable | None = None, backoff: tuple[float, float] = BACKOFF,
+                 final: Callable[[str], bool] | None = None):
         super().__init__(name=name, child=child)
+        self.final = final  # reason -> True where trying again cannot help (no coins left)
         self.target, self.give_up, self.limit, self.rounds = target, give_up, limit, rounds
         self.subject = subject
         self.backoff = backoff
@@ -233,6 +235,12 @@ class Attempts(py_trees.decorators.Decorator):
         if "no ring on the hook" in reason:
             e["misses"] += 1
         log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}")
+        if self.final is not None and self.final(reason):
+            entries = dict(self.bb.get(keys.ATTEMPTS))
+            entries.pop(k, None)
+            self.bb.set(keys.ATTEMPTS, entries)
+            self.give_up(self.bb, self.robot, t, f"{reason}: nothing to try again")
+            return
         if e["failures"] >= self.limit:
             e["rounds"] += 1
             if e["rounds"] >= self.rounds:
@@ -279,6 +287,26 @@ def tried(entry: dict) -> str:
         counts[short] = counts.get(short, 0) + 1
     what = ", ".join(f"{r} x{n}" if n > 1 else r for r, n in counts.items())
     return f"tried {entry['total']} times in {entry['rounds']} rounds: {what}"
+
+
+def progress_summary(bb) -> str:
+    """What the robot was at and what it had tried, for a reason given when time runs out."""
+    parts = []
+    w = bb.get(keys.WOMAN)
+    if w is not None:
+        parts.append(f"courting {w}" + (f" ({_fav(bb)})" if _fav(bb) else ""))
+    elif bb.get(keys.PREFS) is None:
+        parts.append("gargamel not found yet" if face_of(bb, gargamel(bb)) is None else "learning gargamel's taste")
+    aside = [f"{k.replace('|', ' for ')} ({e['reasons'][-1]})" for k, e in bb.get(keys.ATTEMPTS).items() if e["aside"]]
+    if aside:
+        parts.append("set aside: " + "; ".join(aside))
+    out = {n: r for n, r in bb.get(keys.REJECTED).items()}
+    if out:
+        parts.append("out: " + "; ".join(f"{n}: {r}" for n, r in out.items()))
+    rec = recovery.counts(bb.get(keys.RECOVERIES))
+    if rec:
+        parts.append("recoveries: " + ", ".join(f"{k} x{n}" for k, n in rec.items()))
+    return "; ".join(parts)
 
 
 def pending(bb, now: float) -> list[str]:
@@ -632,7 +660,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         check,
         Decide("Coin done", done),
     ])
-    action = Attempts("Toss the coin", seq, target=_fav, subject=her_well,
+    action = Attempts("Toss the coin", seq, target=_fav, subject=her_well, final=lambda why: "no coins left" in why,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
                                                                   f"could not toss a coin into the {t} well ({reason})"))
     return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])

@@ -56,6 +56,9 @@ class TimeBudget(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.OUTCOME, access=Access.WRITE)
         self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
+        for k in (keys.WOMAN, keys.FAVOURITE, keys.PREFS, keys.FACES, keys.GARGAMEL, keys.ATTEMPTS, keys.REJECTED,
+                  keys.RECOVERIES):
+            self.bb.register_key(key=k, access=Access.READ)
         self.robot = None
         self._t0 = None
 
@@ -69,7 +72,8 @@ class TimeBudget(py_trees.behaviour.Behaviour):
         if now - self._t0 <= self.budget:
             self.feedback_message = f"{now - self._t0:.0f} of {self.budget:.0f} s"
             return Status.FAILURE
-        story.fail(self.bb, self.robot, "time budget exceeded")
+        summary = story.progress_summary(self.bb)
+        story.fail(self.bb, self.robot, "time budget exceeded" + (f" ({summary})" if summary else ""))
         return Status.SUCCESS
 
 

@@ -307,3 +307,11 @@ def test_the_second_tour_happens_once_and_then_the_reason_stands():
     assert bb.get(keys.OUTCOME)[0] == "failure"
     assert sum("exploring the arena again" in e for _, e in bb.get(keys.EVENTS)) == 1
     assert bb.get(keys.REJECTED)["anna"] == "no ring of colour green in the arena"  # (bella never answers here)
+
+
+def test_no_coins_left_is_final_at_once():
+    bb, robot, node, child, gave_up = _attempts(fails=100)
+    node.final = lambda why: "no goal" in why  # stands in for 'no coins left'
+    node.tick_once()
+    assert len(child.starts) == 1 and gave_up == ["no goal: nothing to try again"]  # no retry, no wait
+    assert "Job|t" not in bb.get(keys.ATTEMPTS) and not bb.get(keys.RECOVERIES)

@@ -129,7 +129,9 @@ def test_nobody_willing_ends_in_failure_with_the_reason():
 
 def test_time_budget_ends_the_mission():
     bb, robot = run_story(world_objects(), people({"favourite colour": "Green.", "marry": "Yes!"}), budget=20.0)
-    assert bb.get(keys.OUTCOME) == ("failure", "time budget exceeded")
+    status, reason = bb.get(keys.OUTCOME)
+    assert status == "failure" and reason.startswith("time budget exceeded (")  # with what it was at
+    assert "gargamel" in reason or "courting" in reason
     assert robot.t <= 21.0 and robot.cmd == (0.0, 0.0)
 
 
