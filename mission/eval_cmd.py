@@ -9,6 +9,8 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from mission.fault_matrix import reason_head
+
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 MAX_SEEDS = 10_000  # one eval: more missions than this is a typo, not a plan
 
@@ -72,7 +74,8 @@ def _one(seed: int, noise: str, root: str, faults: str = "none") -> dict:
 def summarize(reports: list[dict]) -> dict:
     n = len(reports)
     ok = [r for r in reports if r.get("success")]
-    reasons = Counter(r["reason"] for r in reports if not r.get("success"))
+    # grouped by the reason's head: the details in brackets (what was tried) differ per mission
+    reasons = Counter(reason_head(r["reason"]) for r in reports if not r.get("success"))
     sim_times = [r["sim_time_s"] for r in reports if r.get("sim_time_s") is not None]
     rtf = [r["real_time_factor"] for r in reports if r.get("real_time_factor")]
     perception = {}

@@ -18,6 +18,12 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+
+def reason_head(reason) -> str:
+    """A failure reason without its bracketed details ('time budget exceeded (courting ...)'),
+    for counting reasons across missions."""
+    return str(reason).split(" (")[0]
+
 EXIT_OK, EXIT_FAILURE = 0, 1
 MODERATE = 0.5  # a single fault's intensity in its own cell
 Z95 = 1.959963984540054
@@ -102,7 +108,7 @@ def summarize_cell(cell: str, spec: str, runs: list[dict], nominal: dict[int, di
         "successes": ok,
         "success_rate": round(ok / n, 4) if n else None,
         "wilson_95": [round(lo, 4), round(hi, 4)],
-        "failure_reasons": dict(Counter(r.get("reason") for r in runs if not r.get("success")).most_common()),
+        "failure_reasons": dict(Counter(reason_head(r.get("reason")) for r in runs if not r.get("success")).most_common()),
         "hangs": sum(1 for r in runs if r.get("stopped_by_run_loop")),
         "crashes": sum(1 for r in runs if r.get("crash")),
         "median_extra_sim_time_s": round(statistics.median(extra), 1) if extra else None,
