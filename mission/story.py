@@ -216,11 +216,7 @@ class Attempts(py_trees.decorators.Decorator):
         if status == Status.FAILURE:
             self._failed(self.target(self.bb), self._reason(self.decorated))
         elif status == Status.SUCCESS:  # done: a later job for the same target starts afresh
-            k = self.key(self.target(self.bb))
-            if k in self.bb.get(keys.ATTEMPTS):
-                entries = dict(self.bb.get(keys.ATTEMPTS))
-                entries.pop(k)
-                self.bb.set(keys.ATTEMPTS, entries)
+            _forget(self.bb, self.key(self.target(self.bb)))
         return status
 
     def _failed(self, t, reason: str) -> None:
@@ -236,17 +232,13 @@ class Attempts(py_trees.decorators.Decorator):
             e["misses"] += 1
         log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}")
         if self.final is not None and self.final(reason):
-            entries = dict(self.bb.get(keys.ATTEMPTS))
-            entries.pop(k, None)
-            self.bb.set(keys.ATTEMPTS, entries)
+            _forget(self.bb, k)
             self.give_up(self.bb, self.robot, t, f"{reason}: nothing to try again")
             return
         if e["failures"] >= self.limit:
             e["rounds"] += 1
             if e["rounds"] >= self.rounds:
-                entries = dict(self.bb.get(keys.ATTEMPTS))
-                entries.pop(k, None)
-                self.bb.set(keys.ATTEMPTS, entries)
+                _forget(self.bb, k)
                 self.give_up(self.bb, self.robot, t, tried(e))
                 return
             subj = self.subject(self.bb) if self.subject is not None else None
@@ -268,6 +260,14 @@ class Attempts(py_trees.decorators.Decorator):
             if n.status == Status.FAILURE and n.feedback_message and not n.children:
                 return n.feedback_message
         return node.feedback_message or "failed"
+
+
+def _forget(bb, key: str) -> None:
+    """Drop a job's attempts for a target (done, or given up: a later job starts afresh)."""
+    if key in bb.get(keys.ATTEMPTS):
+        entries = dict(bb.get(keys.ATTEMPTS))
+        entries.pop(key)
+        bb.set(keys.ATTEMPTS, entries)
 
 
 def _update(bb, key: str, **fields) -> None:

@@ -50,7 +50,7 @@ def test_presets_parse_and_grow_in_severity():
 def test_list_with_start_and_duration():
     plan = F.parse_faults(" camera_drop=0.5 , kidnap=1@30+2.5,scan_blackout=0.25@10 ")
     assert plan.get("camera_drop") == F.Fault("camera_drop", 0.5, 0.0, None)
-    k = plan.get("kidnap")
+    k = plan.get("kidnap")  # start and duration are simulated seconds read from the spec, not timings
     assert (k.intensity, k.start, k.duration, k.end) == (1.0, 30.0, 2.5, 32.5)
     assert k.active(30.0) and k.active(32.4) and not k.active(29.9) and not k.active(32.5)
     b = plan.get("scan_blackout")
