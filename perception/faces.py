@@ -7,7 +7,11 @@ The pipeline for one RGB-D pair (``detect_faces``):
    per depth band: only textured regions whose depth lies in the band and whose surface lies at
    picture heights, only at the box sizes a picture at that depth has, shrunk so that the
    smallest of them spans ``min_window`` px (``FaceDetector.boxes``). The full search over the
-   whole image cost 14-24 ms per 320x240 frame, most of it on bare walls and floor.
+   whole image cost 14-24 ms per 320x240 frame, most of it on bare walls and floor. A region
+   where the cascade finds nothing is searched for the gallery's faces themselves (normalized
+   cross-correlation at the picture size its depth gives, ``gallery_search``): the cascade
+   misses a few faces whatever its settings (LFW subset faces 13 and 30: no frontalface cascade
+   finds them, so a woman could never be met), and the story needs only gallery people.
 2. Depth: the valid depth pixels of the inner part of the box are back-projected; after a
    median/MAD outlier cut, a plane is fitted to them (the picture hangs flat on a wall) and the
    ray through the face centre is intersected with it. With too few points or a degenerate plane
@@ -82,6 +86,12 @@ class FaceParams:
         max_depth: faces farther than this (m) are ignored (depth noise, small boxes).
         picture_size: edge of a face picture on the wall (m); sets the expected image size.
         identity_threshold: best normalized cross-correlation below this gives ``unknown``.
+        gallery_search: in a region where the cascade found nothing, a gallery face matching at
+            least this well (normalized cross-correlation at the picture sizes the region's depths
+            give, frontal and foreshortened) is a detection; None turns the search off.
+        gallery_squeeze: widths (fractions of the height) the gallery search matches at.
+        gallery_scales: picture sizes the gallery search matches at, relative to the one the
+            region's median depth gives.
         recentre_threshold: identity score from which the match location re-centres the face.
         scales: relative picture sizes searched around the expected one.
         approach_distance: how far (m) from the face the approach pose stands.
@@ -108,6 +118,9 @@ class FaceParams:
     max_depth: float = 3.0
     picture_size: float = 0.30
     identity_threshold: float = 0.8
+    gallery_search: float | None = 0.82
+    gallery_squeeze: tuple[float, ...] = (1.0, 0.8, 0.62)
+    gallery_scales: tuple[float, ...] = (0.9, 1.0, 1.1)
     recentre_threshold: float = 0.6
     scales: tuple[float, ...] = (0.88, 0.94, 1.0, 1.06, 1.12)
     approach_distance: float = 0.5
@@ -487,10 +500,39 @@ class FaceDetector:
         if depth is None:
             return self._cascade_boxes(grey, tuple(p.min_size), None if p.max_size is None else tuple(p.max_size))
         found = []
-        for sub, (x0, y0), f, lo, hi in self._band_regions(grey, depth):
-            for x, y, w, h in self._cascade_boxes(sub, lo, hi):
+        for sub, (x0, y0), f, lo, hi, z in self._band_regions(grey, depth):
+            here = self._cascade_boxes(sub, lo, hi)
+            if not len(here) and p.gallery_search is not None and self.gallery and z is not None:
+                here = self._gallery_boxes(sub, self.info.fy * p.picture_size / z / f)
+            for x, y, w, h in here:
                 found.append((x0 + x * f, y0 + y * f, w * f, h * f))
         return _dedupe_boxes(found)
+
+    def _gallery_boxes(self, sub: np.ndarray, size: float) -> list:
+        """Boxes (the size the cascade would give) where a gallery face matches in ``sub`` at
+        least ``gallery_search`` (TM_CCOEFF_NORMED); the picture is ``size`` px of ``sub`` high
+        (from the region's depth), searched at ``gallery_scales`` of it and each of
+        ``gallery_squeeze`` (foreshortened widths)."""
+        p = self.params
+        th, tw = self.gallery[0].face.shape[:2]
+        templates = [np.asarray(g.face, dtype=np.uint8) for g in self.gallery]
+        best = None
+        for k in p.gallery_scales:
+            for sq in p.gallery_squeeze:
+                sy, sx = th / (size * k), tw / (size * k * sq)
+                out_w, out_h = int(round(sub.shape[1] * sx)), int(round(sub.shape[0] * sy))
+                if out_w < tw or out_h < th or sy > 1.5:  # a picture far smaller than the template: no
+                    continue
+                small = cv2.resize(sub, (out_w, out_h), interpolation=cv2.INTER_AREA)
+                for t in templates:
+                    _, mx, _, loc = cv2.minMaxLoc(cv2.matchTemplate(small, t, cv2.TM_CCOEFF_NORMED))
+                    if mx >= p.gallery_search and (best is None or mx > best[0]):
+                        best = (mx, (loc[0] + tw / 2.0) / sx, (loc[1] + th / 2.0) / sy, size * k)
+        if best is None:
+            return []
+        _, cu, cv, pic = best
+        b = 0.5 * (p.box_fraction[0] + p.box_fraction[1]) * pic
+        return [(cu - b / 2.0, cv - b / 2.0, b, b)]
 
     def _cascade_boxes(self, grey: np.ndarray, min_size, max_size) -> np.ndarray:
         p = self.params
@@ -512,7 +554,8 @@ class FaceDetector:
         return self._height_rays
 
     def _band_regions(self, grey: np.ndarray, depth: np.ndarray):
-        """The regions the cascade searches: ``(sub_image, (x0, y0), shrink, min_size, max_size)``.
+        """The regions the cascade searches: ``(sub_image, (x0, y0), shrink, min_size, max_size,
+        median depth or None)``.
 
         On a grid of ``roi_stride`` px cells: cells with depth and a surface within
         ``height_range``; textured cells (grey standard deviation in the cell at least
@@ -562,6 +605,9 @@ class FaceDetector:
                 # picture spans only the depths of its stretch of wall (percentiles cut a face at
                 # the near end of a long oblique blob: Gargamel went unseen in one world)
                 zb = z[(labels == i) & m]
+                zmed = float(np.median(zb)) if len(zb) else None
+                if zmed is not None and (hh * s < 0.6 * pic / zmed or w * s < 0.4 * pic / zmed):
+                    zmed = None  # too small a blob for a whole picture: no gallery search there
                 if len(zb):
                     zlo, zhi = float(zb.min()), float(zb.max())
                     b_lo = max(lo_px, p.box_fraction[0] * pic / (zhi * (1.0 + p.roi_depth_margin)))
@@ -582,7 +628,7 @@ class FaceDetector:
                 hi = int(math.ceil(b_hi / fx))
                 if min(sub.shape) < lo:
                     continue
-                out.append((sub, (c0, r0), fx, (lo, lo), (hi, hi)))
+                out.append((sub, (c0, r0), fx, (lo, lo), (hi, hi), zmed))
         return out
 
     def detect(self, rgb: np.ndarray, depth: np.ndarray, pose: tuple[float, float, float], *,

@@ -12,7 +12,7 @@ import pytest
 
 from navigation.grid import OccupancyGrid
 from perception import camera
-from perception.faces import FaceDetector, WallParams, approach_pose, nearest_wall_cell, wall_normal
+from perception.faces import FaceDetector, FaceParams, WallParams, approach_pose, nearest_wall_cell, wall_normal
 from perception.types import CameraInfo, GalleryEntry
 
 MAPS = Path(__file__).resolve().parents[2].parent / "shared" / "maps"
@@ -164,3 +164,35 @@ def test_banded_search_skips_bare_walls_and_out_of_band_depth():
     regions = det._band_regions(img, depth)
     assert regions and sum(s.size for s, *_ in regions) < 0.25 * img.size
     assert len(det.boxes(img, np.full_like(depth, np.nan))) == 0  # no depth: no picture on a wall
+
+
+# ----------------------------------------------------------------------------- the gallery search
+def _entry(name, face):
+    return GalleryEntry(name, lfw()[face], "woman")
+
+
+@pytest.mark.parametrize("z", [0.7, 1.2, 1.8])
+def test_a_gallery_face_the_cascade_misses_is_found_by_the_gallery_search(z):
+    # LFW face 30: no frontalface cascade finds it at any size (a woman who could never be met)
+    info, img, depth = _pasted(z, face=30)
+    plain = FaceDetector(info, None, [_entry("eva", 30), _entry("ana", 11)],
+                         params=FaceParams(gallery_search=None))
+    assert len(plain.boxes(img, depth)) == 0
+    det = FaceDetector(info, None, [_entry("eva", 30), _entry("ana", 11)])
+    (box,) = det.boxes(img, depth)
+    x, y, w, h = box
+    size = info.fy * 0.30 / z
+    # the box sits on the picture (centre within a tenth of its size), the cascade's box size
+    assert math.hypot(x + w / 2 - 180, y + h / 2 - info.cy) <= 0.1 * size
+    assert 0.7 * size <= w <= 1.15 * size
+
+
+def test_the_gallery_search_finds_no_stranger_and_leaves_cascade_faces_alone():
+    info, img, depth = _pasted(1.2, face=30)
+    # a stranger the cascade misses stays unseen: the search looks only for the gallery's faces
+    assert len(FaceDetector(info, None, [_entry("ana", 11), _entry("dora", 44)]).boxes(img, depth)) == 0
+    # a face the cascade finds gets the cascade's box, with or without the search
+    info, img, depth = _pasted(1.2, face=11)
+    on = FaceDetector(info, None, [_entry("ana", 11)]).boxes(img, depth)
+    off = FaceDetector(info, None, [_entry("ana", 11)], params=FaceParams(gallery_search=None)).boxes(img, depth)
+    assert np.array_equal(np.asarray(on), np.asarray(off)) and len(on) == 1
