@@ -5,11 +5,13 @@ so py_trees' activity stream (and the report) sees each one.
 Kinds (one word each, so they can be counted):
 
 ``replan``, ``back_up``, ``spin``, ``wait``, ``clear_costmap`` (the approach's ladder);
-``alternative_goal`` (another approach, viewing or pick pose); ``retry_later`` (a failed job waits,
+``alternative_goal`` (another approach, viewing or pick pose); ``other_object`` (another object
+of the same kind for the same target: the other ring of her colour); ``retry_later`` (a failed job waits,
 then tries again); ``set_aside`` / ``reconsider`` (a target put aside for a while, and taken up
 again when something new is known); ``relocalize`` (the scan stopped matching the map);
 ``re_look`` / ``re_pick`` (a pick that missed); ``ring_lost`` (the hook's load went); ``re_toss``
-(a coin outside the well); ``re_ask`` (an unclear or missing answer).
+(a coin outside the well); ``re_ask`` (an unclear or missing answer); ``rehang`` (a ring hung back
+on its peg, for a later woman, instead of being dropped on the floor).
 """
 
 from __future__ import annotations
@@ -18,8 +20,8 @@ from collections import Counter
 
 from behaviours import keys
 
-KINDS = ("replan", "back_up", "spin", "wait", "clear_costmap", "alternative_goal", "retry_later", "set_aside",
-         "reconsider", "relocalize", "re_look", "re_pick", "ring_lost", "re_toss", "re_ask")
+KINDS = ("replan", "back_up", "spin", "wait", "clear_costmap", "alternative_goal", "other_object", "retry_later", "set_aside",
+         "reconsider", "relocalize", "re_look", "re_pick", "ring_lost", "re_toss", "re_ask", "rehang")
 
 
 def record(bb, now: float, kind: str, trigger: str) -> None:

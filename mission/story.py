@@ -98,6 +98,18 @@ def nearest(objs, pose):
     return min(objs, key=lambda o: math.hypot(o.position[0] - pose[0], o.position[1] - pose[1]))
 
 
+def least_tried(bb, job_key: str, objs, pose):
+    """The object to try for a job's target: of those tried in fewest whole rounds (``Attempts``
+    counts failures per object), the nearest. Two rings of her colour: after a round of failures
+    at one (a false ring, one that cannot be reached), the other is tried."""
+    if not objs:
+        return None
+    e = bb.get(keys.ATTEMPTS).get(job_key) or {}
+    fails = e.get("by_subject", {})
+    return min(objs, key=lambda o: (fails.get(str(getattr(o, "id", None)), 0) // ATTEMPTS,
+                                    math.hypot(o.position[0] - pose[0], o.position[1] - pose[1])))
+
+
 def log(bb, robot, text: str) -> None:
     events.log(bb, robot.now(), text)
 
@@ -230,10 +242,16 @@ class Attempts(py_trees.decorators.Decorator):
         e["reasons"] = e["reasons"] + [reason]
         if "no ring on the hook" in reason:
             e["misses"] += 1
+        subj = self.subject(self.bb) if self.subject is not None else None
+        sid = None if subj is None else str(getattr(subj, "id", None))
+        if sid is not None:
+            e["by_subject"] = {**e.get("by_subject", {}), sid: e.get("by_subject", {}).get(sid, 0) + 1}
         log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}")
         if self.final is not None and self.final(reason):
             _forget(self.bb, k)
             self.give_up(self.bb, self.robot, t, f"{reason}: nothing to try again")
+            return
+        if e["failures"] >= self.limit and sid is not None and self._switch(k, e, subj):
             return
         if e["failures"] >= self.limit:
             e["rounds"] += 1
@@ -253,6 +271,25 @@ class Attempts(py_trees.decorators.Decorator):
             kind = "re_pick" if "no ring on the hook" in reason else "retry_later"
             recovery.record(self.bb, now, kind, f"{self.name} for {t}: {reason}; next try in {wait:g} s")
         _update(self.bb, k, **e)
+
+    def _switch(self, k: str, e: dict, failed) -> bool:
+        """A round of failures at one object, and another object for the same target has been
+        tried in fewer rounds (``least_tried``): try that one next (after the first backoff)
+        instead of setting the target aside; True when it does."""
+        _update(self.bb, k, **e)
+        other = self.subject(self.bb)
+        fails = e["by_subject"]
+        if other is None or str(getattr(other, "id", None)) == str(failed.id) or \
+                fails.get(str(getattr(other, "id", None)), 0) // self.limit >= fails[str(failed.id)] // self.limit:
+            return False
+        now = self.robot.now()
+        e = dict(e, failures=0, not_before=now + self.backoff[0])
+        _update(self.bb, k, **e)
+        x, y = other.position[0], other.position[1]
+        recovery.record(self.bb, now, "other_object", f"{self.name} for {self.target(self.bb)}: "
+                                                      f"{fails[str(failed.id)]} failures at one, another at ({x:.2f}, {y:.2f})")
+        log(self.bb, self.robot, f"{self.name} for {self.target(self.bb)}: trying the other one at ({x:.2f}, {y:.2f})")
+        return True
 
     @staticmethod
     def _reason(node) -> str:
@@ -367,11 +404,11 @@ def face_goal(name_fn: Callable):
 
 
 def her_well(bb):
-    return nearest(objects_of(bb, keys.CYLINDERS, _fav(bb)), bb.get(keys.POSE))
+    return least_tried(bb, f"{COIN_JOB}|{_fav(bb)}", objects_of(bb, keys.CYLINDERS, _fav(bb)), bb.get(keys.POSE))
 
 
 def her_ring(bb):
-    return nearest(objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
+    return least_tried(bb, f"{PICK_JOB}|{_fav(bb)}", objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
 
 
 def well_goal(bb, services):
@@ -386,6 +423,7 @@ def well_goal(bb, services):
 PICK_SEARCH = ((0.0, 0.0, 0.0), (0.0, 0.02, 0.0), (0.02, 0.01, 0.0), (-0.02, 0.01, 0.0), (0.0, 0.01, 0.015),
                (0.035, 0.01, 0.0), (-0.035, 0.01, 0.0), (0.0, 0.01, -0.015))
 PICK_JOB = "Pick the ring"
+COIN_JOB = "Toss the coin"
 
 
 def pick_offset(bb) -> tuple[float, float, float]:
@@ -645,7 +683,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         bb.set(keys.COIN, c)
         log(bb, robot, f"coin tossed into the {c} well")
 
-    well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS)
+    well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS, keys.ATTEMPTS)
     check = py_trees.decorators.FailureIsSuccess(name="Check the toss (best effort)", child=py_trees.composites.Sequence(
         "Check the toss", memory=True, children=[
             Approach("Step back from the well", toss_view_goal(0.0), extra_keys=well_keys),
@@ -660,7 +698,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         check,
         Decide("Coin done", done),
     ])
-    action = Attempts("Toss the coin", seq, target=_fav, subject=her_well, final=lambda why: "no coins left" in why,
+    action = Attempts(COIN_JOB, seq, target=_fav, subject=her_well, final=lambda why: "no coins left" in why,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
                                                                   f"could not toss a coin into the {t} well ({reason})"))
     return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])

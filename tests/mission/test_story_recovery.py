@@ -315,3 +315,36 @@ def test_no_coins_left_is_final_at_once():
     node.tick_once()
     assert len(child.starts) == 1 and gave_up == ["no goal: nothing to try again"]  # no retry, no wait
     assert "Job|t" not in bb.get(keys.ATTEMPTS) and not bb.get(keys.RECOVERIES)
+
+
+def test_a_ring_that_cannot_be_picked_gives_way_to_the_other_ring_of_her_colour():
+    # the nearer green ring is a false one (the hook never takes it: it hangs where the fake arm
+    # finds nothing); the other green ring is taken
+    objs = [o for o in world_objects(("green",)) if o.id != 10]
+    objs.append(Obj(10, "ring", (2.0, 0.18, 0.55), (2.0, 0.52, 0.0), colour="green"))
+    objs.append(Obj(20, "ring", (4.4, 0.18, 0.4), (4.4, 0.52, 0.0), colour="green"))
+    bb, robot, services, _ = _story(objs)
+    bb_out, _ = _run_tree(bb, robot, services)
+    assert bb_out.get(keys.OUTCOME) == ("success", "anna said yes")
+    assert _kinds(bb_out)["re_pick"] >= 1 and math.hypot(robot.pose[0] - 4.5, robot.pose[1] - 3.3) < 0.5
+
+
+def test_after_a_round_of_failures_at_one_object_the_other_is_tried_before_setting_aside():
+    bb = fresh_blackboard()
+    robot = FakeRobot()
+    child = Flaky(100)
+    a = Obj(1, "ring", (1.0, 0.0, 0.4), None, colour="green")
+    b = Obj(2, "ring", (3.0, 0.0, 0.4), None, colour="green")
+    bb.set(keys.POSE, (0.0, 0.0, 0.0))
+
+    def subject(bb):  # the ring a try goes to: a (nearer) until it has had a round of failures
+        return story.least_tried(bb, "Job|green", [a, b], bb.get(keys.POSE))
+
+    node = story.Attempts("Job", child, target=lambda bb: "green", give_up=lambda *a: None, subject=subject)
+    node.setup(robot=robot)
+    child.setup(robot=robot)
+    _run(node, robot, 60.0)
+    e = bb.get(keys.ATTEMPTS)["Job|green"]
+    assert e["by_subject"] == {"1": 3, "2": 3}  # a round at the nearer one, then a round at the other
+    assert _kinds(bb) == {"retry_later": 4, "other_object": 1, "set_aside": 1}
+    assert e["aside"] and e["rounds"] == 1
