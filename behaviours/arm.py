@@ -1,4 +1,5 @@
-"""Arm behaviours: toss a coin into a well, pick a ring with the hook, stow the arm.
+"""Arm behaviours: toss a coin into a well, pick a ring with the hook, hang it back or put it
+down, stow the arm.
 
 Each is a short sequence of joint targets; each waits for the joints to get there (from the arm's
 own joint states) within a budget, and checks its outcome from the arm's own sensing (coins left,
@@ -208,13 +209,9 @@ class StowArm(_ArmSequence):
         return [("move", {"extend": 0.0}), ("move", {"lift": stow_height(self.robot, self.params)})]
 
 
-class DropRing(_ArmSequence):
-    """Put the ring down: reach out, lower the tine until the ring nearly touches the floor, open
-    the hook, pull the tine out of the ring; then check the hook feels nothing.
-
-    Blackboard:
-        RELEASING [w] (True while it runs: the hook's load goes on purpose)
-    """
+class _PutDown(_ArmSequence):
+    """An arm sequence that lets the ring on the hook go on purpose: ``RELEASING`` is True while it
+    runs, so that ``HookWatch`` does not take the hook's lost load for a ring that fell."""
 
     def __init__(self, name: str, params: ArmParams | None = None):
         super().__init__(name, params)
@@ -228,6 +225,24 @@ class DropRing(_ArmSequence):
         self.bb.set(keys.RELEASING, False)
         super().terminate(new_status)
 
+    def _check(self, done: str):
+        def check():
+            load = self.robot.arm.state().hook_load
+            if load >= self.params.min_ring_load:
+                return f"the ring is still on the hook ({load:.2f} N)"
+            events.log(self.bb, self.robot.now(), done)
+            return None
+        return check
+
+
+class DropRing(_PutDown):
+    """Put the ring down: reach out, lower the tine until the ring nearly touches the floor, open
+    the hook, pull the tine out of the ring; then check the hook feels nothing.
+
+    Blackboard:
+        RELEASING [w] (True while it runs: the hook's load goes on purpose)
+    """
+
     def steps(self):
         p = self.params
         lo, hi = self.robot.arm.limits()["arm_lift"]
@@ -236,15 +251,50 @@ class DropRing(_ArmSequence):
         def drop():
             self.robot.arm.drop_ring()
 
-        def check():
-            load = self.robot.arm.state().hook_load
-            if load >= p.min_ring_load:
-                return f"the ring is still on the hook ({load:.2f} N)"
-            events.log(self.bb, self.robot.now(), "ring dropped")
-            return None
-
         return [("move", {"lift": p.stow_lift_loaded}), ("move", {"extend": out}), ("move", {"lift": lo + 0.01}),
-                ("do", drop), ("wait", 0.5), ("move", {"extend": 0.0}), ("do", check), ("move", {"lift": p.stow_lift})]
+                ("do", drop), ("wait", 0.5), ("move", {"extend": 0.0}), ("do", self._check("ring dropped")),
+                ("move", {"lift": p.stow_lift})]
+
+
+class HangRing(_PutDown):
+    """Hang the ring on the hook back on the peg it was taken from: the pick in reverse. From the
+    pick pose, the tine (at the height it lifted the ring to) reaches out as far as it did, comes
+    down to where it went in (the peg takes the ring on the way), and is pulled out of the hole;
+    SUCCESS when the hook feels nothing.
+
+    Args:
+        ring: callable of the blackboard client -> (x, y, z) of the ring's centre on its peg (map
+            frame, as estimated before it was picked), or None.
+
+    Blackboard:
+        RELEASING [w] (True while it runs)
+    """
+
+    def __init__(self, name: str, ring: Callable, params: ArmParams | None = None, extra_keys=()):
+        super().__init__(name, params)
+        self.ring = ring
+        for k in extra_keys:
+            self.bb.register_key(key=k, access=Access.READ)
+
+    def steps(self):
+        target = self.ring(self.bb)
+        pose = self.bb.get(keys.POSE)
+        if target is None or pose is None:
+            self.feedback_message = "no peg to hang the ring on"
+            return None
+        p = self.params
+        right, fwd = right_offset(pose, target)
+        ext = right + p.ring_past - TIP_REACH
+        lo, hi = self.robot.arm.limits()["arm_extend"]
+        if hi < ext <= hi + p.ring_past / 2:
+            ext = hi
+        if not (lo <= ext <= hi) or abs(fwd) > 0.03:
+            self.feedback_message = f"peg out of reach: {right:.2f} m right, {fwd:.2f} m ahead"
+            return None
+        z = target[2]
+        return [("move", {"lift": z - p.ring_below + p.ring_lift, "extend": 0.0}), ("move", {"extend": ext}),
+                ("move", {"lift": z - p.ring_below}), ("move", {"extend": 0.0}),
+                ("do", self._check("ring hung back on its peg")), ("move", {"lift": p.stow_lift})]
 
 
 class HookWatch(py_trees.behaviour.Behaviour):

@@ -37,17 +37,18 @@ ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propos
 OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [w] story, budget
 DROPPED = "/story/dropped"  #: list of (x, y) of rings the robot took off the wall or put down (not to be picked again there). [w] story
 ATTEMPTS = "/story/attempts"  #: dict "job|target" -> failures, reasons, next try, rounds, set aside (mission.story.Attempts). [w] Attempts, Give up
-RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpose (DropRing). [w] DropRing
+RING_HOME = "/story/ring_home"  #: (colour, (x, y, z), approach pose or None) of the ring on the hook: where it hung before it was picked; None. [w] ring job, hang-back job
+RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpose (DropRing, HangRing). [w] DropRing, HangRing
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
 ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, COINS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_PASS, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
-       REJECTED, FAVOURITE, APPROVED, COIN, TOSS, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RELEASING, EVENTS, RECOVERIES)
+       REJECTED, FAVOURITE, APPROVED, COIN, TOSS, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RING_HOME, RELEASING, EVENTS, RECOVERIES)
 
 
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
             CYLINDERS: [], COINS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_PASS: 1, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
-            FAVOURITE: {}, APPROVED: None, COIN: None, TOSS: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RELEASING: False,
+            FAVOURITE: {}, APPROVED: None, COIN: None, TOSS: None, RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RING_HOME: None, RELEASING: False,
             EVENTS: [], RECOVERIES: ()}

@@ -21,7 +21,7 @@ import numpy as np
 import py_trees
 
 from behaviours import events, keys, recovery
-from behaviours.arm import DropRing, PickRing, StowArm, TossCoin
+from behaviours.arm import DropRing, HangRing, PickRing, StowArm, TossCoin
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
 from behaviours.motion import Approach, Look
@@ -37,7 +37,8 @@ ASIDE_MIN = 10.0  # s a target stays set aside at least, whatever new is known
 STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
               keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
               keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.RELOOK_TARGET, keys.DROPPED, keys.ATTEMPTS,
-              keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL, keys.COINS, keys.TOSS, keys.EXPLORE_PASS)
+              keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL, keys.COINS, keys.TOSS, keys.EXPLORE_PASS,
+              keys.RING_HOME)
 
 
 # ------------------------------------------------------------------ what the robot knows
@@ -718,8 +719,10 @@ def ring_job() -> py_trees.behaviour.Behaviour:
     def done(bb, robot):
         bb.set(keys.RING, _fav(bb))
         r = her_ring(bb)
-        if r is not None:  # that ring has left the wall: never to be picked there again
+        if r is not None:  # that ring has left the wall: not to be picked there again (unless hung back)
             bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
+            bb.set(keys.RING_HOME, (_fav(bb), tuple(float(v) for v in r.position),
+                                    None if r.approach is None else tuple(float(v) for v in r.approach)))
 
     def view_goal(bb, services):
         r = her_ring(bb)
@@ -974,17 +977,69 @@ class _Seen:
         self.position, self.approach = position, approach
 
 
-def drop_ring_job() -> py_trees.behaviour.Behaviour:
-    """A ring on the hook that the woman now courted does not want (the last one refused): drop
-    it, so the hook is free for her ring."""
+def _wrong_ring(bb) -> bool:
+    """A ring on the hook that the woman now courted does not want (the last one refused), and
+    she can be courted to the end: approved, her well and her ring both known (the coin needs a
+    free hook). Freed any earlier and she may turn out infeasible while a later woman wants the
+    very ring just put away."""
+    ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), _fav(bb)
+    return (ring is not None and w is not None and c is not None and ring != c and bb.get(keys.APPROVED) == w
+            and (bb.get(keys.COIN) == c or bool(objects_of(bb, keys.CYLINDERS, c)))
+            and bool(objects_of(bb, keys.RINGS, c)))
+
+
+def _home(bb):
+    """Where the ring on the hook hung before it was picked, or None (unknown, or given up)."""
+    home = bb.get(keys.RING_HOME)
+    return None if home is None or home[0] != bb.get(keys.RING) else home
+
+
+def hang_back_job() -> py_trees.behaviour.Behaviour:
+    """The wrong ring on the hook goes back on the peg it was taken from (the pick in reverse,
+    from a pick pose), so that a later woman who wants it can still have it: a ring dropped on the
+    floor is lost to the hook. After every try has failed, the hook is freed on the floor instead
+    (``drop_ring_job``)."""
     def ready(bb):
-        ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), _fav(bb)
-        # only once she can be courted to the end: approved, her well and her ring both known (the
-        # coin needs a free hook). Dropped any earlier and she may turn out infeasible while a later
-        # woman wants the very ring now on the floor, where the hook cannot take it again
-        return (ring is not None and w is not None and c is not None and ring != c and bb.get(keys.APPROVED) == w
-                and (bb.get(keys.COIN) == c or bool(objects_of(bb, keys.CYLINDERS, c)))
-                and bool(objects_of(bb, keys.RINGS, c)))
+        return _wrong_ring(bb) and _home(bb) is not None
+
+    def peg(bb):
+        home = _home(bb)
+        return None if home is None else home[1]
+
+    def goal(bb, services):
+        home = _home(bb)
+        if home is None or services is None:
+            return None
+        return goals.ring_candidates(home[1], services, bb.get(keys.POSE), approach=home[2])
+
+    def done(bb, robot):
+        colour, (x, y, _), _ = _home(bb)
+        bb.set(keys.RING, None)
+        bb.set(keys.RING_HOME, None)
+        bb.set(keys.DROPPED, [d for d in bb.get(keys.DROPPED) if math.hypot(d[0] - x, d[1] - y) > 0.05])
+        recovery.record(bb, robot.now(), "rehang", f"the {colour} ring back on its peg at ({x:.2f}, {y:.2f}) "
+                                                   f"for a later woman, not dropped on the floor")
+        log(bb, robot, f"hung the {colour} ring back at ({x:.2f}, {y:.2f})")
+
+    def give_up(bb, robot, t, reason):
+        bb.set(keys.RING_HOME, None)  # the hook is freed on the floor instead
+        log(bb, robot, f"could not hang the {t} ring back ({reason}): putting it down")
+
+    home_keys = (keys.RING_HOME, keys.RING)
+    seq = py_trees.composites.Sequence("Hang it back", memory=True, children=[
+        Approach("Go to its peg", goal, mode="fine", extra_keys=home_keys),
+        HangRing("Hang the ring on its peg", peg, extra_keys=home_keys),
+        Decide("Ring hung back", done)])
+    action = Attempts("Hang the ring back", seq, target=lambda bb: bb.get(keys.RING), give_up=give_up)
+    return py_trees.composites.Sequence("Hang the old ring back", memory=False,
+                                        children=[Guard("Wrong ring on the hook, its peg known?", ready), action])
+
+
+def drop_ring_job() -> py_trees.behaviour.Behaviour:
+    """A wrong ring on the hook whose peg is unknown, or that would not hang back: drop it on the
+    floor, so the hook is free for her ring."""
+    def ready(bb):
+        return _wrong_ring(bb) and _home(bb) is None
 
     def done(bb, robot):
         bb.set(keys.RING, None)

@@ -10,7 +10,9 @@
         ├── Ring still on the hook? the hook's load went while carrying: the ring is lost
         ├── Localize                spin until the particle filter converges (first of all)
         ├── Propose                 ring in hand: ask her
-        ├── Drop the old ring       the ring on the hook is not her colour (the last one said no)
+        ├── Hang the old ring back  the ring on the hook is not her colour (the last one said no):
+        │                           back on its peg, for a later woman who may want it
+        ├── Drop the old ring       the same, when it would not hang back: put it on the floor
         ├── Get the ring            coin in her well: fine approach, pick her ring
         ├── Toss a coin             Gargamel approved her: fine approach, coin into her well
         ├── Gargamel approves?      her colour known: show him her picture, ask
@@ -121,6 +123,7 @@ def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
         HookWatch(),
         localize_job(),
         story.propose_job(),
+        story.hang_back_job(),
         story.drop_ring_job(),
         story.ring_job(),
         story.coin_job(),

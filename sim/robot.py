@@ -20,6 +20,7 @@ from sim.people import Dialogue, speaking_time
 from sim.world import RING_RADIUS, RING_TUBE, gallery_faces
 
 ARM_JOINTS = ("arm_lift", "arm_extend")
+PEG_CATCH = 0.025  # m: a held ring whose centre comes down this close to an empty peg hangs on it
 G = 9.81
 
 
@@ -396,6 +397,7 @@ class SimRobot:
         self._odo_vel = (ds_m / dt, dth_m / dt)
 
         self._check_hook()
+        self._check_peg()
         self._after_physics_sensors()
 
     def _after_physics_sensors(self) -> None:
@@ -588,7 +590,7 @@ class SimRobot:
             pb.removeConstraint(ring.peg, physicsClientId=c)
             ring.peg = None
             ls = pb.getLinkState(self._body, self._j_ext, computeForwardKinematics=1, physicsClientId=c)
-            inv_p, inv_o = pb.invertTransform(ls[4], ls[5])
+            inv_p, inv_o = pb.invertTransform(ls[0], ls[1])  # the constraint frame is the link's centre of mass
             rel_p, rel_o = pb.multiplyTransforms(inv_p, inv_o, rpos, rorn)
             ring.hook_constraint = pb.createConstraint(self._body, self._j_ext, ring.body, -1, pb.JOINT_FIXED,
                                                        (0, 0, 0), rel_p, (0, 0, 0), parentFrameOrientation=rel_o,
@@ -596,6 +598,39 @@ class SimRobot:
             ring.held_by_hook = True
             arm._held.append(ring)
             self._event(f"ring {ring.colour} taken by the hook")
+
+    def _check_peg(self) -> None:
+        """Hang a held ring back on an empty peg: the tine, lowering, brings the ring's centre down
+        to the peg within ``PEG_CATCH`` (the peg catches the top of its hole, as the hook took it)."""
+        arm = self.arm
+        if not arm._held:
+            return
+        q_lift, *_ = pb.getJointState(self._body, self._j_lift, physicsClientId=self._client)
+        if arm._targets["arm_lift"] - (q_lift + self._z0) >= -0.002:  # the lift is not going down
+            return
+        c = self._client
+        sc = self._sim.scene
+        taken = [r.centre for r in sc.rings if r.peg is not None]
+        for ring in list(arm._held):
+            rpos, _ = pb.getBasePositionAndOrientation(ring.body, physicsClientId=c)
+            for centre, orn, normal in sc.pegs:
+                if any(math.dist(centre, t) < 1e-6 for t in taken):
+                    continue
+                if math.hypot(rpos[0] - centre[0], rpos[1] - centre[1]) > PEG_CATCH or \
+                        not (-0.03 <= rpos[2] - centre[2] <= 0.003):
+                    continue
+                pb.removeConstraint(ring.hook_constraint, physicsClientId=c)
+                ring.hook_constraint, ring.held_by_hook = None, False
+                arm._held.remove(ring)
+                pb.resetBasePositionAndOrientation(ring.body, centre, orn, physicsClientId=c)
+                pb.resetBaseVelocity(ring.body, (0, 0, 0), (0, 0, 0), physicsClientId=c)
+                ring.peg = pb.createConstraint(ring.body, -1, -1, -1, pb.JOINT_FIXED, (0, 0, 0), (0, 0, 0), centre,
+                                               childFrameOrientation=orn, physicsClientId=c)
+                pb.changeConstraint(ring.peg, maxForce=500, physicsClientId=c)
+                ring.centre, ring.orn, ring.normal = centre, orn, normal
+                taken.append(centre)
+                self._event(f"ring {ring.colour} hung on a peg")
+                break
 
     # =============================================================== fault internals (sim/faults.py)
     def _teleport(self, x: float, y: float, yaw: float) -> None:

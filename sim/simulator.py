@@ -40,6 +40,7 @@ class RingBody:
     normal: tuple[float, float]
     held_by_hook: bool = False
     hook_constraint: int | None = None
+    orn: tuple = (0.0, 0.0, 0.0, 1.0)  # on its peg (a ring hung back goes to the peg it hangs on)
 
 
 @dataclass
@@ -76,6 +77,7 @@ class Scene:
     faces: list[FaceBody] = field(default_factory=list)
     posters: list[PosterBody] = field(default_factory=list)
     rings: list[RingBody] = field(default_factory=list)
+    pegs: list = field(default_factory=list)  # (centre, orientation, wall normal) of every ring's peg
     wells: list[WellBody] = field(default_factory=list)
     coins: list[int] = field(default_factory=list)
     boxes: list[int] = field(default_factory=list)  # the blocked_path fault's boxes, while they stand
@@ -231,7 +233,8 @@ class Simulation:
             peg = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, (0, 0, 0), (0, 0, 0), centre,
                                       childFrameOrientation=orn_q, physicsClientId=c)
             pb.changeConstraint(peg, maxForce=500, physicsClientId=c)
-            sc.rings.append(RingBody(i, r.colour, body, peg, centre, (m.nx, m.ny)))
+            sc.rings.append(RingBody(i, r.colour, body, peg, centre, (m.nx, m.ny), orn=tuple(orn_q)))
+            sc.pegs.append((centre, tuple(orn_q), (m.nx, m.ny)))
 
         for i, cy in enumerate(w.cylinders):
             # a hollow well: the bottom disc is the base, the tube is 24 boxes on fixed links

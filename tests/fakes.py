@@ -38,6 +38,8 @@ class FakeArm:
         self.load = 0.0
         self.released = []
         self.dropped = 0  # rings put down
+        self.hung = 0  # rings hung back on a peg
+        self.pegs = True  # False: a ring lowered where rings hang is not taken back (a bent peg)
         self.commands = []
         self.hook_height: float | None = None  # a ring hangs here (tine height) where the fake picks it
 
@@ -62,6 +64,12 @@ class FakeArm:
         # the tine, reaching out to where the ring hangs, rose through the ring's hole height
         if h is not None and 0.22 <= self.pos["arm_extend"] <= 0.26 and before < h + 0.03 <= self.pos["arm_lift"]:
             self.load = 0.49
+        # a ring on the tine, reaching out to where rings hang, lowered through that height: the
+        # peg takes it back
+        elif h is not None and self.pegs and self.load and 0.22 <= self.pos["arm_extend"] <= 0.26 and \
+                self.pos["arm_lift"] <= h + 0.03 < before:
+            self.load = 0.0
+            self.hung += 1
 
     def state(self):
         return ArmState(self.robot.t, dict(self.pos), {k: 0.0 for k in self.pos}, self.load, self.coins)

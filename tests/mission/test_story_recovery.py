@@ -15,7 +15,7 @@ import py_trees
 from behaviours import keys
 from behaviours.arm import HookWatch
 from behaviours.recovery import counts
-from fakes import FakeRobot, FakeTracker, Obj, fresh_blackboard, services_for, tick
+from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for, tick
 from mission import story
 from test_story_tree import GALLERY, face, people, run_story, world_objects
 
@@ -348,3 +348,26 @@ def test_after_a_round_of_failures_at_one_object_the_other_is_tried_before_setti
     assert e["by_subject"] == {"1": 3, "2": 3}  # a round at the nearer one, then a round at the other
     assert _kinds(bb) == {"retry_later": 4, "other_object": 1, "set_aside": 1}
     assert e["aside"] and e["rounds"] == 1
+
+
+def test_a_refused_ring_hung_back_is_fetched_again_for_a_later_woman():
+    # anna (green) refuses; bella (blue) refuses; dora (green) is willing: anna's green ring,
+    # hung back on its peg when bella was courted, is picked again for dora (fresh seeds 205 and
+    # 211: the one ring of the willing woman's colour, dropped on the floor after a refusal)
+    ps = people({"favourite colour": "Green.", "marry": "No."}, {"favourite colour": "Blue.", "marry": "Never!"})
+    ps.append(Person("dora", (5.9, 0.8), (-1, 0), {"favourite colour": "Green, like grass.", "marry": "Yes, gladly."}))
+    bb, robot, services, _ = _story(world_objects() + [face(5, "dora", 5.9, 0.8, -1, 0)], ps=ps)
+    bb_out, _ = _run_tree(bb, robot, services, max_ticks=16000)
+    assert bb_out.get(keys.OUTCOME) == ("success", "dora said yes")
+    assert _kinds(bb_out)["rehang"] == 2  # green for bella, then blue for dora
+    assert robot.arm.dropped == 0 and len(robot.arm.released) == 3
+
+
+def test_a_ring_that_will_not_hang_back_is_put_down_on_the_floor():
+    bb, robot, services, _ = _story(world_objects(), ps=people({"favourite colour": "Green.", "marry": "No."},
+                                                              {"favourite colour": "Blue.", "marry": "Yes!"}))
+    robot.arm.pegs = False
+    bb_out, _ = _run_tree(bb, robot, services, max_ticks=16000)
+    assert bb_out.get(keys.OUTCOME) == ("success", "bella said yes")
+    assert (robot.arm.hung, robot.arm.dropped) == (0, 1) and "rehang" not in _kinds(bb_out)
+    assert any("could not hang the green ring back" in e for _, e in bb_out.get(keys.EVENTS))

@@ -82,7 +82,10 @@ def test_refusal_moves_on_to_the_next_woman():
     assert bb.get(keys.OUTCOME) == ("success", "bella said yes")
     assert bb.get(keys.REJECTED) == {"anna": "she refused"}
     assert len(robot.arm.released) == 2  # a coin for each: green, then blue
-    assert robot.arm.dropped == 1 and bb.get(keys.RING) == "blue"  # her green ring dropped for bella's blue
+    # anna's green ring went back on its peg (not on the floor), where the hook can take it again
+    assert (robot.arm.hung, robot.arm.dropped) == (1, 0)
+    assert bb.get(keys.DROPPED) == [(3.6, 0.18)]  # only bella's blue ring is off its wall
+    assert bb.get(keys.RING) == "blue"
 
 
 def test_a_held_ring_is_kept_while_the_next_woman_may_still_prove_infeasible():

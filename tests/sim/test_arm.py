@@ -172,3 +172,69 @@ def test_drop_ring_lets_it_fall(world):
         sim.step(2.5)
         assert sim.truth.held_ring_colour() is None and r.arm.state().hook_load == 0.0
         assert sim.truth.rings()[0]["position"][2] < 0.1  # on the floor, off the tine
+
+
+@pytest.mark.parametrize("along", [0.0, 0.015])
+def test_a_ring_hung_back_on_its_peg_stays_there_and_can_be_picked_again(world, along):
+    with Simulation(world, seed=0, noise="none") as sim:
+        r = sim.robot
+        ring = sim.truth.rings()[0]
+        rx, ry, rz = ring["position"]
+        a = sim.config.robot.arm
+        place(sim, rx, ry + a.tip_reach + 0.20 - 0.04, 0.0)
+
+        def pick_up():
+            r.arm.command(lift=rz - 0.02, extend=0.0)
+            sim.step(1.0)
+            r.arm.command(extend=0.20)
+            sim.step(2.0)
+            r.arm.command(lift=rz + 0.08)
+            sim.step(1.0)
+            r.arm.command(extend=0.0)
+            sim.step(2.0)
+
+        pick_up()
+        assert sim.truth.held_ring_colour() == "green"
+        r.arm.command(lift=0.46)  # carried at the travel height, then back (the base ``along`` off)
+        sim.step(1.5)
+        place(sim, rx + along, ry + a.tip_reach + 0.20 - 0.04, 0.0)
+        # hang it back as behaviours.arm.HangRing does: the pick in reverse
+        r.arm.command(lift=rz + 0.08)
+        sim.step(1.5)
+        r.arm.command(extend=0.20)
+        sim.step(2.0)
+        r.arm.command(lift=rz - 0.02)
+        sim.step(1.5)
+        r.arm.command(extend=0.0)
+        sim.step(2.0)
+        back = sim.truth.rings()[0]
+        assert sim.truth.held_ring_colour() is None and r.arm.state().hook_load == 0.0
+        assert back["on_wall"] and math.dist(back["position"], (rx, ry, rz)) < 1e-6  # on its peg
+        sim.step(3.0)
+        assert math.dist(sim.truth.rings()[0]["position"], (rx, ry, rz)) < 1e-3  # it stays there
+        place(sim, rx, ry + a.tip_reach + 0.20 - 0.04, 0.0)
+        pick_up()
+        assert sim.truth.held_ring_colour() == "green"  # and the hook takes it again
+
+
+def test_a_ring_lowered_away_from_any_peg_stays_on_the_hook(world):
+    with Simulation(world, seed=0, noise="none") as sim:
+        r = sim.robot
+        ring = sim.truth.rings()[0]
+        rx, ry, rz = ring["position"]
+        a = sim.config.robot.arm
+        place(sim, rx, ry + a.tip_reach + 0.20 - 0.04, 0.0)
+        r.arm.command(lift=rz - 0.02, extend=0.0)
+        sim.step(1.0)
+        r.arm.command(extend=0.20)
+        sim.step(2.0)
+        r.arm.command(lift=rz + 0.08)
+        sim.step(1.0)
+        r.arm.command(extend=0.0)
+        sim.step(2.0)
+        place(sim, rx + 0.06, ry + a.tip_reach + 0.20 - 0.04, 0.0)  # 6 cm along the wall: no peg there
+        r.arm.command(extend=0.20)
+        sim.step(2.0)
+        r.arm.command(lift=rz - 0.02)
+        sim.step(1.5)
+        assert sim.truth.held_ring_colour() == "green" and not sim.truth.rings()[0]["on_wall"]
