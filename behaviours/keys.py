@@ -21,7 +21,7 @@ RELOOK_TARGET = "/world/relook_target"  #: the ATTEMPTS key of the set-aside tar
 EXPLORED = "/world/explored"  #: bool, every exploration point visited. [w] Wander
 EXPLORE_INDEX = "/explore/index"  #: int, next exploration point (Wander resumes here). [w] Wander
 EXPLORE_PASS = "/explore/pass"  #: int, 1 for the first tour, 2 for the second (a search for what the first missed). [w] Give up
-EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit. [w] Wander
+EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit of each pass (None: to be computed). [w] Wander, Give up
 
 # ---- the story (written by the story behaviours in mission/story.py)
 GARGAMEL = "/story/gargamel"  #: str name of the person whose gallery role is gargamel, or None before the first tick. [w] Who is who

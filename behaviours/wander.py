@@ -15,13 +15,19 @@ Access = py_trees.common.Access
 Status = py_trees.common.Status
 
 
+#: The second tour (a search for what the first missed, ``mission.story.second_pass``): walls count
+#: as seen only from nearer and more head-on, where faces are found surely (perceive: 0.6-2.6 m,
+#: up to 45 degrees); about twice the points of the first tour.
+SECOND_PASS = ExplorationParams(max_range=1.8, max_incidence=math.radians(50))
+
+
 class NextPoint(py_trees.behaviour.Behaviour):
     """SUCCESS while an exploration point is left (computing the tour from the static map at the
-    first call); once every point has been visited: RUNNING for the tick that sets EXPLORED, then
-    FAILURE.
+    first call of each pass: ``params``, then ``SECOND_PASS``); once every point has been visited:
+    RUNNING for the tick that sets EXPLORED, then FAILURE.
 
     Blackboard:
-        POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORED [w], EVENTS [w]
+        POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORE_PASS [r], EXPLORED [w], EVENTS [w]
     """
 
     def __init__(self, name: str = "Next point?", params: ExplorationParams | None = None):
@@ -30,6 +36,7 @@ class NextPoint(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
+        self.bb.register_key(key=keys.EXPLORE_PASS, access=Access.READ)
         for k in (keys.EXPLORE_TOUR, keys.EXPLORED, keys.EVENTS):
             self.bb.register_key(key=k, access=Access.WRITE)
         self.robot = None
@@ -41,9 +48,10 @@ class NextPoint(py_trees.behaviour.Behaviour):
         tour = self.bb.get(keys.EXPLORE_TOUR)
         if tour is None:
             pose = self.bb.get(keys.POSE)
-            tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), self.params)
+            second = self.bb.get(keys.EXPLORE_PASS) >= 2
+            tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), SECOND_PASS if second else self.params)
             self.bb.set(keys.EXPLORE_TOUR, tour)
-            events.log(self.bb, self.robot.now(), f"exploration tour: {len(tour.points)} points, "
+            events.log(self.bb, self.robot.now(), f"{'second ' if second else ''}exploration tour: {len(tour.points)} points, "
                                                                f"{tour.length:.1f} m, {tour.coverage:.1%} of the walls")
         i = self.bb.get(keys.EXPLORE_INDEX)
         if i >= len(tour.points):
@@ -141,7 +149,6 @@ class SkipPoint(py_trees.behaviour.Behaviour):
 
 LOOK_DWELL = 0.8  # s still at each heading: 4 frames at the camera's 5 Hz
 MAX_LOOK_GAP = math.radians(60)  # headings at most this far apart: the camera (77 deg wide) sees all around
-SECOND_PASS_GAP = math.radians(40)  # the second tour (a search for what the first missed) looks more densely
 
 
 def _headings(bb):
@@ -150,7 +157,7 @@ def _headings(bb):
     p = _current(bb)
     if p is None:
         return ()
-    return fill_headings(p.headings, SECOND_PASS_GAP if bb.get(keys.EXPLORE_PASS) >= 2 else MAX_LOOK_GAP)
+    return fill_headings(p.headings, MAX_LOOK_GAP)
 
 
 def fill_headings(headings, max_gap: float) -> tuple[float, ...]:
@@ -176,7 +183,7 @@ def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None
     go = Approach("Go to point", _goal, mode="coarse", extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX))
     look = py_trees.decorators.FailureIsSuccess(
         name="Look (best effort)", child=Look("Look around", _headings, dwell=LOOK_DWELL,
-                                          extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX, keys.EXPLORE_PASS),
+                                          extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX),
                                           resume=lambda bb: bb.get(keys.EXPLORE_INDEX)))
     visit = py_trees.composites.Selector("Visit (or skip)", memory=True, children=[
         py_trees.composites.Sequence("Visit", memory=True, children=[go, look]),

@@ -38,7 +38,7 @@ STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, 
               keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
               keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.RELOOK_TARGET, keys.DROPPED, keys.ATTEMPTS,
               keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL, keys.COINS, keys.TOSS, keys.EXPLORE_PASS,
-              keys.RING_HOME)
+              keys.RING_HOME, keys.EXPLORE_TOUR)
 
 
 # ------------------------------------------------------------------ what the robot knows
@@ -788,18 +788,18 @@ def _missing(reason: str) -> bool:
 
 
 def second_pass(bb, robot) -> bool:
-    """The story would end: women were put out because their ring or well was never seen. Once
-    a mission, explore the arena again (the same points, looking more densely) to search for
-    what the first tour missed; True when it starts."""
+    """The story would end (whatever the reason: a woman or Gargamel never met, women put out
+    because their ring or well was never seen). Once a mission, explore the arena again on a
+    denser tour (``behaviours.wander.SECOND_PASS``: every wall seen from nearer and more head-on,
+    where the detectors are surest) to search for what the first tour missed; True when it starts."""
     if bb.get(keys.EXPLORE_PASS) >= 2:
         return False
     who = {n: r for n, r in bb.get(keys.REJECTED).items() if _missing(r)}
-    if not who:
-        return False
+    what = "; ".join(f"{n}: {r}" for n, r in who.items()) or give_up_reason(bb, robot)
     bb.set(keys.EXPLORE_PASS, 2)
+    bb.set(keys.EXPLORE_TOUR, None)  # the wander job computes the second tour from here
     bb.set(keys.EXPLORE_INDEX, 0)
     bb.set(keys.EXPLORED, False)
-    what = "; ".join(f"{n}: {r}" for n, r in who.items())
     recovery.record(bb, robot.now(), "reconsider", f"second exploration pass ({what})")
     log(bb, robot, f"exploring the arena again to search for what the first tour missed ({what})")
     return True

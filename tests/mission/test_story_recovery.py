@@ -371,3 +371,28 @@ def test_a_ring_that_will_not_hang_back_is_put_down_on_the_floor():
     assert bb_out.get(keys.OUTCOME) == ("success", "bella said yes")
     assert (robot.arm.hung, robot.arm.dropped) == (0, 1) and "rehang" not in _kinds(bb_out)
     assert any("could not hang the green ring back" in e for _, e in bb_out.get(keys.EVENTS))
+
+
+def test_a_woman_missed_by_the_first_tour_is_met_on_the_denser_second_one():
+    # anna's and bella's faces are not seen on the first tour (a face the detector found from
+    # nowhere on it): the story would end with no matching woman; the second tour, computed anew
+    # (walls seen from nearer), meets anna
+    objs = world_objects()
+    hidden = [o for o in objs if o.type == "face" and o.identity in ("anna", "bella")]
+    for o in hidden:
+        objs.remove(o)
+    bb, robot, services, tracker = _story(objs)
+    first = []
+
+    def reveal():
+        tour = bb.get(keys.EXPLORE_TOUR)
+        if tour is not None and not first:
+            first.append(tour)
+        if bb.get(keys.EXPLORE_PASS) == 2 and bb.get(keys.EXPLORE_INDEX) >= 1 and hidden[0] not in tracker.objects:
+            tracker.objects.extend(hidden)
+
+    _run_tree(bb, robot, services, max_ticks=12000, on_tick=reveal)
+    assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    assert sum("exploring the arena again" in e for _, e in bb.get(keys.EVENTS)) == 1
+    assert any(e.startswith("second exploration tour:") for _, e in bb.get(keys.EVENTS))
+    assert len(bb.get(keys.EXPLORE_TOUR).points) > len(first[0].points)  # the denser tour
