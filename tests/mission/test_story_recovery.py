@@ -235,7 +235,9 @@ def test_an_unreachable_gargamel_is_set_aside_then_taken_up_when_nothing_else_is
     _run_tree(bb, robot, services, on_tick=clear)
     assert cleared and bb.get(keys.OUTCOME) == ("success", "anna said yes")
     k = _kinds(bb)
-    assert k["set_aside"] == 1 and k["reconsider"] >= 1
+    # Nav2's TestAllFailure style: two spaced retries, set aside once, looked at again from the
+    # front once (that round), taken up again once
+    assert k == {"retry_later": 2, "set_aside": 1, "re_look": 1, "reconsider": 1}
 
 
 def test_gargamel_is_found_by_his_role_not_his_name():
