@@ -26,7 +26,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Sequence
 
-from perception.types import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
+from robot_api.messages import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
 
 _TOKEN = re.compile(r"[a-z]+(?:'[a-z]+)?")
 _CLAUSE_END = re.compile(r"[.,;:!?()\u2014\u2013]|\s-\s|\.\.\.")

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import py_trees
 
 from behaviours import events, keys, recovery
+from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -88,7 +89,7 @@ class Localize(py_trees.behaviour.Behaviour):
         pose = self.bb.get(keys.POSE)
         if pose is not None:
             if self._last is not None:
-                self._turned += abs(math.remainder(pose[2] - self._last, 2 * math.pi))
+                self._turned += abs(wrap_angle(pose[2] - self._last))
             self._last = pose[2]
         if self._wait_until is not None:  # between two attempts: standing still
             self.robot.cmd_vel(0.0, 0.0)

@@ -13,6 +13,7 @@ from behaviours import events, keys, recovery
 from navigation.errors import PlanningError, StartOccupied
 from navigation.follower import (BackUp, Command, FinalPose, ProgressChecker, ProgressParams, PurePursuit,
                                  PurePursuitParams, Spin, Status as Ctrl, Wait)
+from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -335,7 +336,7 @@ class Look(py_trees.behaviour.Behaviour):
             self.feedback_message = "budget exceeded"
             return Status.FAILURE
         yaw = self.bb.get(keys.POSE)[2]
-        err = math.remainder(self._heads[self._i] - yaw, 2 * math.pi)
+        err = wrap_angle(self._heads[self._i] - yaw)
         if self._held is None and abs(err) > self.tolerance:
             w = float(np.clip(2.0 * err, -self.turn_rate, self.turn_rate))
             if abs(w) < 0.25:

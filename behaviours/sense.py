@@ -9,7 +9,8 @@ import math
 import py_trees
 
 from behaviours import events, keys, recovery
-from behaviours.services import compose, inverse
+from robot_api.geometry import compose, inverse
+from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -96,11 +97,11 @@ class Sense(py_trees.behaviour.Behaviour):
             for pair in pairs:
                 (x0, y0, a0), (x1, y1, a1) = pair.pose, pair.depth_pose
                 if (math.hypot(x1 - x0, y1 - y0) > s.params.max_pair_motion
-                        or abs(math.remainder(a1 - a0, 2 * math.pi)) > s.params.max_pair_turn):
+                        or abs(wrap_angle(a1 - a0)) > s.params.max_pair_turn):
                     # the camera moved between its RGB and depth exposures: they do not register
                     s.sync.drop("moved", pair.stamp, f"rgb {pair.rgb.seq}, depth {pair.depth.seq}: camera moved "
                                                      f"{math.hypot(x1 - x0, y1 - y0) * 1000:.0f} mm, "
-                                                     f"{math.degrees(math.remainder(a1 - a0, 2 * math.pi)):.1f} deg")
+                                                     f"{math.degrees(wrap_angle(a1 - a0)):.1f} deg")
                     continue
                 for det in s.detectors:
                     for d in det.detect(pair.rgb.data, pair.depth.data, pair.pose, stamp=pair.rgb.stamp,

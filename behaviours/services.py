@@ -21,17 +21,6 @@ from navigation.planner2d import GridPlanner
 from perception.sync import FrameSync
 
 
-def compose(a, b):
-    """Pose composition a * b (2-D rigid transforms as (x, y, yaw))."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], math.remainder(a[2] + b[2], 2 * math.pi))
-
-
-def inverse(a):
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], -a[2])
-
-
 @dataclass(frozen=True)
 class ServiceParams:
     robot_radius: float = 0.18

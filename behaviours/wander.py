@@ -10,6 +10,7 @@ import py_trees
 from behaviours import events, keys, recovery
 from behaviours.motion import Approach, Look
 from navigation.exploration import ExplorationParams, coverage_points
+from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -164,15 +165,15 @@ def fill_headings(headings, max_gap: float) -> tuple[float, ...]:
     """Headings sorted counter-clockwise from the first, with extra ones in every gap wider
     than ``max_gap``."""
     if not headings:
-        return tuple(math.remainder(k * max_gap, 2 * math.pi) for k in range(int(math.ceil(2 * math.pi / max_gap))))
+        return tuple(wrap_angle(k * max_gap) for k in range(int(math.ceil(2 * math.pi / max_gap))))
     start = headings[0]
-    rel = sorted(math.remainder(h - start, 2 * math.pi) % (2 * math.pi) for h in headings)
+    rel = sorted(wrap_angle(h - start) % (2 * math.pi) for h in headings)
     out = []
     for a, b in zip(rel, rel[1:] + [rel[0] + 2 * math.pi]):
         out.append(a)
         n = int(math.ceil((b - a) / max_gap - 1e-9))
         out.extend(a + (b - a) * k / n for k in range(1, n))
-    return tuple(math.remainder(start + r, 2 * math.pi) for r in out)
+    return tuple(wrap_angle(start + r) for r in out)
 
 
 def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None) -> py_trees.behaviour.Behaviour:

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from mission.cli import EXIT_OK, InputError, resolve_world_path
+from robot_api.geometry import wrap_angle
 
 SHARED_MAPS = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
 
@@ -410,7 +411,7 @@ def _spin(world, guess, seed):
             pf.update(s.ranges, s.angles, force=True, **_scan_kwargs(s))
         est, true = pf.estimate(), sim.truth.robot_pose()
     return (100 * math.hypot(est[0] - true[0], est[1] - true[1]),
-            abs(math.degrees(math.remainder(est[2] - true[2], 2 * math.pi))))
+            abs(math.degrees(wrap_angle(est[2] - true[2]))))
 
 
 def _loc_spins(seeds, workdir):
@@ -456,7 +457,7 @@ def _loc_drive(distance_m, workdir, seed=5):
                 e = math.hypot(est[0] - true[0], est[1] - true[1])
                 errs.append(e)
                 worst = max(worst, e)
-                worst_deg = max(worst_deg, abs(math.degrees(math.remainder(est[2] - true[2], 2 * math.pi))))
+                worst_deg = max(worst_deg, abs(math.degrees(wrap_angle(est[2] - true[2]))))
                 if first is None:
                     first = (true, o.pose)
         true = sim.truth.robot_pose()
@@ -661,7 +662,7 @@ def lattice_goal_tasks(world, n, rng, *, dmin=0.40, dmax=0.42, start_min=1.0, st
         if not (dmin - 1e-6 <= d2.min() <= dmax + 1e-6):
             continue
         goal = (gx, gy, math.atan2(ny_, nx_) - math.pi / 2)  # the wall on the right
-        goal = (gx, gy, math.remainder(goal[2], 2 * math.pi))
+        goal = (gx, gy, wrap_angle(goal[2]))
         gr, gc = g.world_to_cell(gx, gy)
         if near_obj[gr, gc]:
             continue
@@ -733,11 +734,11 @@ def run_lattice_goal(world, cm, task, seed, *, budget_s=90.0, fine_switch=0.25, 
         contacts = sim.truth.contacts
     return {"succeeded": done, "time_s": t_done,
             "err_cm": 100 * math.hypot(true[0] - goal[0], true[1] - goal[1]),
-            "err_deg": abs(math.degrees(math.remainder(true[2] - goal[2], 2 * math.pi))),
+            "err_deg": abs(math.degrees(wrap_angle(true[2] - goal[2]))),
             "est_err_cm": 100 * math.hypot(est[0] - true[0], est[1] - true[1]),
-            "est_err_deg": abs(math.degrees(math.remainder(est[2] - true[2], 2 * math.pi))),
+            "est_err_deg": abs(math.degrees(wrap_angle(est[2] - true[2]))),
             "ctrl_err_cm": 100 * math.hypot(est[0] - goal[0], est[1] - goal[1]),
-            "ctrl_err_deg": abs(math.degrees(math.remainder(est[2] - goal[2], 2 * math.pi))),
+            "ctrl_err_deg": abs(math.degrees(wrap_angle(est[2] - goal[2]))),
             "contacts": contacts}
 
 

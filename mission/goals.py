@@ -26,6 +26,7 @@ import numpy as np
 from behaviours.arm import TIP_REACH, ArmParams
 from perception.faces import wall_normal
 from perception.rings import RingParams, right_side_heading
+from robot_api.geometry import wrap_angle
 
 ROBOT_RADIUS = 0.18
 FACE_MARGIN = 0.03  # m of clearance beyond the robot radius in front of a face
@@ -72,7 +73,7 @@ def _facing(ox, oy, d, direction):
 def _dedupe(poses, tol: float = 0.03) -> list:
     out: list = []
     for p in poses:
-        if all(math.hypot(p[0] - q[0], p[1] - q[1]) > tol or abs(math.remainder(p[2] - q[2], 2 * math.pi)) > 0.05
+        if all(math.hypot(p[0] - q[0], p[1] - q[1]) > tol or abs(wrap_angle(p[2] - q[2])) > 0.05
                for q in out):
             out.append(p)
     return out
@@ -128,7 +129,7 @@ def well_candidates(well_xy, services, pose) -> list[tuple[float, float, float]]
             if not g.in_bounds(r, c):
                 continue
             if services.clearance(x, y) >= ROBOT_RADIUS + 0.03 and static[r, c] >= ROBOT_RADIUS + WELL_MARGIN_STATIC:
-                out.append((x, y, math.remainder(a + math.pi + math.pi / 2, 2 * math.pi)))  # right side to the well
+                out.append((x, y, wrap_angle(a + math.pi + math.pi / 2)))  # right side to the well
     return out
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from robot_api.geometry import wrap_angle
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -136,7 +137,7 @@ def viewing_poses(world, targets, params: PerceiveParams, *, mount_x: float) -> 
         for ang, d in candidates:
             if len(chosen) >= p.views_per_object:
                 break
-            if any(abs(math.remainder(ang - a, 2 * math.pi)) < math.radians(14) for a in chosen):
+            if any(abs(wrap_angle(ang - a)) < math.radians(14) for a in chosen):
                 continue
             cx, cy = pos[0] + d * math.cos(ang), pos[1] + d * math.sin(ang)  # the camera
             yaw = ang + math.pi
@@ -148,7 +149,7 @@ def viewing_poses(world, targets, params: PerceiveParams, *, mount_x: float) -> 
                                   skip_well=t["well"]):
                 continue
             chosen.append(ang)
-            views.append({"kind": t["kind"], "target": k, "pose": (bx, by, math.remainder(yaw, 2 * math.pi)),
+            views.append({"kind": t["kind"], "target": k, "pose": (bx, by, wrap_angle(yaw)),
                           "position": tuple(pos)})
     return views
 
@@ -275,7 +276,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
             est = pf.estimate()
             true = sim.truth.robot_pose()
             loc_err.append(math.hypot(est[0] - true[0], est[1] - true[1]))
-            loc_yaw.append(abs(math.remainder(est[2] - true[2], 2 * math.pi)))
+            loc_yaw.append(abs(wrap_angle(est[2] - true[2])))
             # stand still with the camera on; Sense pairs, detects and tracks
             bb.set(keys.LOCALIZED, True)
             for _ in range(ticks):

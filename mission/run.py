@@ -9,7 +9,6 @@ wall-clock figures aside).
 from __future__ import annotations
 
 import json
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path

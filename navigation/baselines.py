@@ -23,7 +23,8 @@ import numpy as np
 from navigation import _core
 from navigation.errors import NoPathFound
 from navigation.lattice import LatticeParams, LatticePlanner, heading_tables, make_primitives
-from navigation.planning import Pose, world_to_pixel, wrap_angle
+from navigation.planning import Pose, world_to_pixel
+from robot_api.geometry import wrap_angle
 
 
 def _setup(planner: LatticePlanner, start: Pose, goal: Pose):

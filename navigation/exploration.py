@@ -23,6 +23,7 @@ import numpy as np
 from scipy import ndimage
 
 from navigation.grid import OccupancyGrid
+from robot_api.geometry import wrap_angle
 
 
 @dataclass(frozen=True)
@@ -157,7 +158,7 @@ def _look_headings(vx: float, vy: float, targets_xy: np.ndarray, fov: float, mer
         j = i
         while j + 1 < len(order) and order[j + 1] - lo <= fov - merge:
             j += 1
-        heads.append(math.remainder((lo + order[j]) / 2.0, 2 * math.pi))
+        heads.append(wrap_angle((lo + order[j]) / 2.0))
         i = j + 1
     return tuple(heads)
 
@@ -336,7 +337,7 @@ def original_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
         covered[v] = True
     dist = path_lengths(grid, reach, [tuple(start)] + [tuple(q) for q in pts])
     order = order_tour(dist)
-    heads = tuple(math.remainder(k * math.pi / 2, 2 * math.pi) for k in range(4))
+    heads = tuple(wrap_angle(k * math.pi / 2) for k in range(4))
     ordered = tuple(ExplorationPoint(float(pts[i - 1][0]), float(pts[i - 1][1]), heads, 0) for i in order[1:])
     return Tour(ordered, len(cells), int(covered.sum()), _path_len(order, dist), "original")
 

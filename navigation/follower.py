@@ -20,6 +20,8 @@ from typing import Callable
 
 import numpy as np
 
+from robot_api.geometry import wrap_angle
+
 
 class Status(enum.Enum):
     RUNNING = "running"
@@ -33,11 +35,6 @@ class Command:
     omega: float
     status: Status = Status.RUNNING
     reason: str = ""
-
-
-def _wrap(a: float) -> float:
-    w = math.remainder(a, 2 * math.pi)
-    return math.pi if w == -math.pi else w
 
 
 @dataclass(frozen=True)
@@ -128,7 +125,7 @@ class PurePursuit:
             self._arrived_xy = True
             if not p.use_goal_heading or self.goal_yaw is None:
                 return Command(0.0, 0.0, Status.SUCCEEDED)
-            err = _wrap(self.goal_yaw - yaw)
+            err = wrap_angle(self.goal_yaw - yaw)
             if abs(err) <= p.goal_yaw_tolerance:
                 return Command(0.0, 0.0, Status.SUCCEEDED)
             return Command(0.0, float(np.clip(p.rotate_gain * err, -p.omega_max, p.omega_max)))
@@ -206,18 +203,18 @@ class FinalPose:
         elif rho > p.xy_tolerance:
             self._at_xy = False  # hysteresis: drifting back out re-engages the approach
         if self._at_xy:
-            err = _wrap(gyaw - yaw)
+            err = wrap_angle(gyaw - yaw)
             if abs(err) <= p.yaw_tolerance:
                 return Command(0.0, 0.0, Status.SUCCEEDED)
             w = float(np.clip(2.0 * err, -p.omega_max, p.omega_max))
             if abs(w) < p.min_omega:
                 w = math.copysign(p.min_omega, err)
             return Command(0.0, w)
-        alpha = _wrap(math.atan2(dy, dx) - yaw)
+        alpha = wrap_angle(math.atan2(dy, dx) - yaw)
         direction = 1.0
         if abs(alpha) > math.pi / 2:  # the goal is behind: drive backwards
             direction = -1.0
-            alpha = _wrap(alpha + math.pi)
+            alpha = wrap_angle(alpha + math.pi)
         v = direction * max(min(p.k_rho * rho, p.v_max), p.min_v)
         if rho < p.near_xy:  # near: point at the goal (turning in place if needed), then straight in
             w = float(np.clip(p.k_alpha * alpha, -p.omega_max, p.omega_max))
@@ -226,7 +223,7 @@ class FinalPose:
                     w = math.copysign(p.min_omega, alpha)
                 return Command(0.0, w)
             return Command(float(v), w)
-        beta = _wrap(gyaw - yaw - alpha)
+        beta = wrap_angle(gyaw - yaw - alpha)
         w = p.k_alpha * alpha + p.k_beta * beta
         return Command(float(v), float(np.clip(w, -p.omega_max, p.omega_max)))
 
@@ -256,7 +253,7 @@ class ProgressChecker:
             self._ref, self._t = tuple(pose), now
             return True
         x0, y0, a0 = self._ref
-        if math.hypot(pose[0] - x0, pose[1] - y0) >= self.p.min_distance or abs(_wrap(pose[2] - a0)) >= self.p.min_rotation:
+        if math.hypot(pose[0] - x0, pose[1] - y0) >= self.p.min_distance or abs(wrap_angle(pose[2] - a0)) >= self.p.min_rotation:
             self._ref, self._t = tuple(pose), now
             return True
         return now - self._t <= self.p.time_allowance
@@ -295,7 +292,7 @@ class Spin:
     def step(self, pose, now: float) -> Command:
         if self._last is None:
             self._last, self._t0 = pose[2], now
-        self._turned += _wrap(pose[2] - self._last)
+        self._turned += wrap_angle(pose[2] - self._last)
         self._last = pose[2]
         if abs(self._turned) >= abs(self.angle) - math.radians(2):
             return Command(0.0, 0.0, Status.SUCCEEDED)

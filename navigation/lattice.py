@@ -46,7 +46,8 @@ from navigation import _core
 from navigation.costmap import INSCRIBED, Costmap
 from navigation.errors import GoalOccupied, NoPathFound, PlanningTimedOut, StartOccupied
 from navigation.planner2d import cell_weights
-from navigation.planning import Path, Pose, pixel_cell, pixel_to_world, world_to_pixel, wrap_angle
+from navigation.planning import Path, Pose, pixel_cell, pixel_to_world, world_to_pixel
+from robot_api.geometry import wrap_angle
 
 PRIMITIVE_NAMES = ("F", "L", "R", "CCW", "CW")
 

@@ -20,7 +20,8 @@ import numpy as np
 from navigation import _core
 from navigation.costmap import INSCRIBED, Costmap
 from navigation.errors import GoalOccupied, NoPathFound, PlanningTimedOut, StartOccupied
-from navigation.planning import Path, Pose, pixel_cell, pixel_to_world, world_to_pixel, wrap_angle
+from navigation.planning import Path, Pose, pixel_cell, pixel_to_world, world_to_pixel
+from robot_api.geometry import wrap_angle
 
 SQRT2 = math.sqrt(2.0)
 

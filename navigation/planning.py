@@ -19,12 +19,6 @@ from navigation.grid import OccupancyGrid
 Pose = tuple[float, float, float]
 
 
-def wrap_angle(a: float) -> float:
-    """Wrap an angle in radians to (-pi, pi]."""
-    w = math.remainder(a, 2.0 * math.pi)
-    return math.pi if w == -math.pi else w
-
-
 @dataclass(frozen=True, eq=False)
 class Path:
     """A planned path.

@@ -20,7 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from perception.types import CameraInfo
+from robot_api.messages import CameraInfo
 
 Pose = tuple[float, float, float]
 

@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 
 from perception import camera
-from perception.types import CameraInfo, ObjectDetection
+from robot_api.messages import CameraInfo, ObjectDetection
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from perception.types import COLOURS
+from robot_api.messages import COLOURS
 
 DATA = Path(__file__).resolve().parent / "data" / "colour_samples.npz"
 SPACES = ("rgb", "hsv", "lab")

@@ -36,7 +36,8 @@ import numpy as np
 
 from perception import camera
 from perception.rings import FreeSpace
-from perception.types import CameraInfo, ObjectDetection, wrap_angle
+from robot_api.messages import CameraInfo, ObjectDetection
+from robot_api.geometry import wrap_angle
 
 Pose = tuple[float, float, float]
 

@@ -40,7 +40,7 @@ import cv2
 import numpy as np
 
 from perception import camera
-from perception.types import CameraInfo, GalleryEntry, ObjectDetection
+from robot_api.messages import CameraInfo, GalleryEntry, ObjectDetection
 
 UNKNOWN = "unknown"
 

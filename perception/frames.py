@@ -19,6 +19,7 @@ from collections import Counter, deque
 from dataclasses import dataclass
 
 import numpy as np
+from robot_api.geometry import wrap_angle
 
 Pose = tuple[float, float, float]
 
@@ -164,7 +165,7 @@ def moved(p0: Pose, p1: Pose, *, distance: float, turn: float) -> bool:
     """True when pose ``p1`` lies more than ``distance`` (m) from ``p0`` or is turned more than
     ``turn`` (rad) from it."""
     return (math.hypot(p1[0] - p0[0], p1[1] - p0[1]) > distance
-            or abs(math.remainder(p1[2] - p0[2], 2.0 * math.pi)) > turn)
+            or abs(wrap_angle(p1[2] - p0[2])) > turn)
 
 
 class FrozenCheck:

@@ -48,7 +48,8 @@ from scipy import ndimage
 
 from perception import camera
 from perception.faces import WallParams, wall_normal
-from perception.types import CameraInfo, ObjectDetection, wrap_angle
+from robot_api.messages import CameraInfo, ObjectDetection
+from robot_api.geometry import wrap_angle
 
 Pose = tuple[float, float, float]
 

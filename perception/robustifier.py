@@ -35,7 +35,9 @@ from typing import Iterable
 
 import numpy as np
 
-from perception.types import ObjectDetection, wrap_angle
+from robot_api.messages import ObjectDetection
+
+from robot_api.geometry import wrap_angle
 
 UNKNOWN = "unknown"
 

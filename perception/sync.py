@@ -33,7 +33,8 @@ from dataclasses import dataclass, field
 
 from perception import frames
 from perception.frames import FrameQualityParams
-from perception.types import DepthImage, RgbImage, wrap_angle
+from robot_api.messages import DepthImage, RgbImage
+from robot_api.geometry import wrap_angle
 
 Pose = tuple[float, float, float]
 

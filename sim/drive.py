@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.types import DepthImage, RgbImage
+from robot_api.messages import DepthImage, RgbImage
 from sim.world import World
 
 

@@ -427,7 +427,7 @@ class FaultInjector:
     # ------------------------------------------------------------------------------ camera
     def image(self, robot, img) -> None:
         """An RGB or depth frame just captured (nominal noise applied): deliver it, or not."""
-        from perception.types import DepthImage
+        from robot_api.messages import DepthImage
 
         t = img.stamp
         kind = "depth" if isinstance(img, DepthImage) else "rgb"

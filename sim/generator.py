@@ -33,11 +33,12 @@ import numpy as np
 from scipy import ndimage
 
 from navigation.grid import OccupancyGrid, grey_to_occupancy
-from perception.types import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
+from robot_api.messages import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
 from sim.placement import WallField, wall_mount
 from sim.story import check_story
 from sim.world import (FACE_SIZE, N_FACES, ROBOT_RADIUS, Cylinder, Person, Poster, Ring, World, WorldError,
                        load_world, validate_world)
+from robot_api.geometry import wrap_angle
 
 RESOLUTION = 0.05
 WOMAN_NAMES = ("ana", "berta", "cilka", "dora", "eva", "fani", "greta", "hana", "iva", "jana", "katja", "lea",
@@ -400,7 +401,7 @@ def _place_guess(rng, grid: OccupancyGrid, fld: WallField, start):
         dyaw = float(rng.choice([-1.0, 1.0]) * rng.uniform(math.radians(2.0), math.radians(8.0)))
         x, y = _r3(start[0] + d * math.cos(a)), _r3(start[1] + d * math.sin(a))
         if grid.is_free(x, y) and fld.clearance(x, y) >= ROBOT_RADIUS:
-            yaw = _r3(math.remainder(start[2] + dyaw, 2 * math.pi))
+            yaw = _r3(wrap_angle(start[2] + dyaw))
             return (x, y, yaw)
     return start
 

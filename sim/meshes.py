@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from perception.types import COLOURS
+from robot_api.messages import COLOURS
 
 #: Nominal RGB (0..1) of the six object colours as painted in the simulator.
 PAINT: dict[str, tuple[float, float, float]] = {

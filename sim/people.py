@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.world import Person, World
+from robot_api.geometry import wrap_angle
 
 HEAR_DISTANCE = 1.0  # m from the face
 HEAR_CONE = math.radians(50)  # robot within this angle of the face normal
@@ -90,7 +91,7 @@ class Dialogue:
             if (dx * m.nx + dy * m.ny) / d < math.cos(HEAR_CONE):
                 continue
             to_face = math.atan2(-dy, -dx)
-            if abs(math.remainder(to_face - yaw, 2 * math.pi)) > FACING_CONE:
+            if abs(wrap_angle(to_face - yaw)) > FACING_CONE:
                 continue
             if d < best_d:
                 best, best_d = p, d

@@ -1,7 +1,7 @@
 """The simulated robot: a differential-drive base with odometry, an RGB-D camera, a laser scanner,
 a side arm with a hook and a coin dispenser, and speech.
 
-``SimRobot`` satisfies ``behaviours.robot.Robot`` (structurally; it does not import behaviours).
+``SimRobot`` satisfies ``robot_api.protocol.Robot`` (structurally; it does not import behaviours).
 Everything it hands out is sensor data; the true pose stays behind the underscore and in
 ``SimTruth``.
 """
@@ -14,8 +14,9 @@ from collections import deque
 import numpy as np
 from sim._bullet import pb
 
-from perception.types import (ArmState, CameraInfo, DepthImage, GalleryEntry, LaserScan, Odometry,
-                              RgbImage, Utterance, wrap_angle)
+from robot_api.messages import ArmState, CameraInfo, DepthImage, GalleryEntry, LaserScan, Odometry, RgbImage, Utterance
+
+from robot_api.geometry import wrap_angle
 from sim.people import Dialogue, speaking_time
 from sim.world import RING_RADIUS, RING_TUBE, gallery_faces
 
@@ -484,7 +485,7 @@ class SimRobot:
         if self._render_cache is not None:
             k0, buffers = self._render_cache
             same = (len(k0[2]) == len(key[2]) and max(abs(a - b) for a, b in zip(k0[0], key[0])) < 1e-5
-                    and abs(math.remainder(k0[1] - key[1], 2 * math.pi)) < 1e-5
+                    and abs(wrap_angle(k0[1] - key[1])) < 1e-5
                     and all(abs(a - b) < 1e-5 for a, b in zip(k0[2], key[2])))
             if same:
                 return buffers

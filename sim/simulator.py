@@ -2,7 +2,7 @@
 
 ``Simulation(world, seed=..., noise=...)`` builds everything headless (DIRECT) by default and
 steps physics at a fixed rate (240 Hz). ``sim.robot`` is the robot side's view (it satisfies
-``behaviours.robot.Robot``); ``sim.truth`` is ground truth for scoring and test harnesses only.
+``robot_api.protocol.Robot``); ``sim.truth`` is ground truth for scoring and test harnesses only.
 Same world + same seed = the same sensor streams, byte for byte.
 """
 

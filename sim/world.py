@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from navigation.grid import MapError, OccupancyGrid, decode_image_bytes, special_file
-from perception.types import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
+from robot_api.messages import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
 
 FORMAT_VERSION = 1
 N_FACES = 100  # skimage.data.lfw_subset(): 100 faces then 100 non-faces

@@ -16,7 +16,8 @@ import py_trees
 
 from behaviours.services import RobotServices
 from navigation.grid import OccupancyGrid
-from perception.types import ArmState, CameraInfo, GalleryEntry, Odometry, Utterance
+from robot_api.messages import ArmState, CameraInfo, GalleryEntry, Odometry, Utterance
+from robot_api.geometry import wrap_angle
 
 
 def room_grid(cols: int = 120, rows: int = 80, res: float = 0.05) -> OccupancyGrid:
@@ -97,7 +98,7 @@ class Person:
 
 
 class FakeRobot:
-    """Implements behaviours.robot.Robot for tests."""
+    """Implements robot_api.protocol.Robot for tests."""
 
     def __init__(self, pose=(1.0, 1.0, 0.0), grid: OccupancyGrid | None = None, gallery=(), people=()):
         self.grid = grid or room_grid()
@@ -189,14 +190,14 @@ class FakeRobot:
             if not self.blocked:
                 x += v * math.cos(th) * dt
                 y += v * math.sin(th) * dt
-                th = math.remainder(th + w * dt, 2 * math.pi)
+                th = wrap_angle(th + w * dt)
             self.pose = (x, y, th)
             self.t = round(self.t + dt, 9)
             self.arm.step(dt)
             sx, sy, st = self.start
             c, s = math.cos(-st), math.sin(-st)
             ox, oy = c * (x - sx) - s * (y - sy), s * (x - sx) + c * (y - sy)
-            self._odom.append(Odometry(self.t, ox, oy, math.remainder(th - st, 2 * math.pi), v, w))
+            self._odom.append(Odometry(self.t, ox, oy, wrap_angle(th - st), v, w))
 
 
 class FakeLocalizer:
@@ -219,7 +220,7 @@ class FakeLocalizer:
         return True
 
     def estimate(self):
-        from behaviours.services import compose
+        from robot_api.geometry import compose
 
         return compose(self._origin, self._odom)
 

@@ -8,16 +8,17 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("mission", "behaviours", "perception", "navigation", "sim")
+PACKAGES = ("mission", "behaviours", "perception", "navigation", "sim", "robot_api")
 THIRD_PARTY_ALGO = {"numpy", "scipy", "cv2", "skimage", "networkx", "numba"}
 STDLIB = set(sys.stdlib_module_names)
 
 # what each package may import, besides the standard library
 ALLOWED = {
-    "navigation": THIRD_PARTY_ALGO | {"navigation", "yaml"},
-    "perception": THIRD_PARTY_ALGO | {"perception"},
-    "behaviours": THIRD_PARTY_ALGO | {"behaviours", "navigation", "perception", "py_trees"},
-    "sim": THIRD_PARTY_ALGO | {"sim", "pybullet", "pybullet_data", "yaml", "perception.types", "navigation.grid"},
+    "robot_api": {"numpy", "robot_api"},  # the neutral layer: nothing else of ours
+    "navigation": THIRD_PARTY_ALGO | {"navigation", "yaml", "robot_api"},
+    "perception": THIRD_PARTY_ALGO | {"perception", "robot_api"},
+    "behaviours": THIRD_PARTY_ALGO | {"behaviours", "navigation", "perception", "py_trees", "robot_api"},
+    "sim": THIRD_PARTY_ALGO | {"sim", "pybullet", "pybullet_data", "yaml", "robot_api", "navigation.grid"},
     "mission": None,  # the top: may import anything
 }
 
@@ -56,17 +57,19 @@ def test_every_import_respects_the_dependency_direction():
 
 def test_the_checker_catches_a_violation():
     assert not allowed("perception", "pybullet")
-    assert not allowed("navigation", "perception.types")
-    assert not allowed("sim", "behaviours.robot")
+    assert not allowed("navigation", "perception.faces")
+    assert not allowed("sim", "perception.types") and not allowed("sim", "perception.faces")
+    assert not allowed("robot_api", "navigation.grid") and not allowed("robot_api", "perception")
+    assert not allowed("sim", "behaviours.services")
     assert not allowed("sim", "navigation.lattice")
     assert not allowed("behaviours", "sim.simulator")
     assert allowed("sim", "navigation.grid") and allowed("behaviours", "navigation.grid")
 
 
 def test_robot_side_imports_without_pybullet():
-    code = ("import sys, behaviours.robot, perception.types, navigation.grid\n"
+    code = ("import sys, robot_api.protocol, robot_api.messages, navigation.grid\n"
             "import importlib, pkgutil\n"
-            "for pkg in ('behaviours', 'perception', 'navigation'):\n"
+            "for pkg in ('behaviours', 'perception', 'navigation', 'robot_api'):\n"
             "    m = importlib.import_module(pkg)\n"
             "    for info in pkgutil.walk_packages(m.__path__, pkg + '.'):\n"
             "        importlib.import_module(info.name)\n"

@@ -6,7 +6,7 @@ segmentation mask (eroded by one pixel), and a sample is the mean RGB of those p
 rendered frame. Writes ``perception/data/colour_samples.npz`` with arrays
 
 - ``rgb``   (N, 3) float32, mean RGB 0..255 of the object's pixels,
-- ``label`` (N,) int8, index into ``perception.types.COLOURS``,
+- ``label`` (N,) int8, index into ``robot_api.messages.COLOURS``,
 - ``kind``  (N,) int8, 0 ring, 1 well,
 - ``light`` (N,) int8, index of the light direction (``lights`` holds them, (L, 3)),
 - ``distance`` (N,) float32, camera-to-object distance (m), ``pixels`` (N,) int32 mask size.
@@ -28,7 +28,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from perception.types import COLOURS  # noqa: E402
+from robot_api.messages import COLOURS  # noqa: E402
 from sim._bullet import pb  # noqa: E402
 from sim.config import SimConfig  # noqa: E402
 from sim.simulator import Simulation  # noqa: E402

@@ -31,6 +31,7 @@ from sim.generator import (GeneratorParams, Layout, _parallel, _spur, outer_wall
 from sim.placement import WallField, wall_mount
 from sim.story import check_story
 from sim.world import Cylinder, Person, Poster, Ring, load_world
+from robot_api.geometry import wrap_angle
 
 W = H = 6.0
 T = 0.075  # wall polygon width: 2 to 3 cells at 0.05 m
@@ -105,7 +106,7 @@ def main(argv: list[str]) -> int:
 
     def pose(p):
         x, y = pt(p)
-        return (x, y, round(math.remainder(p[2] + ROTATION, 2 * math.pi), 3))
+        return (x, y, round(wrap_angle(p[2] + ROTATION), 3))
 
     g_name, g_face, g_at, g_prefers, g_approves = GARGAMEL
     people = [Person(g_name, g_face, wall_pt(g_at), role="gargamel", prefers=g_prefers, approves=g_approves)]

@@ -36,6 +36,7 @@ from sim.generator import GeneratorParams, _Spot, _straight_wall, reachable  # n
 from sim.placement import WallField  # noqa: E402
 from sim.story import check_story  # noqa: E402
 from sim.world import ROBOT_RADIUS, WorldError, load_world  # noqa: E402
+from robot_api.geometry import wrap_angle
 
 RES = 0.05
 
@@ -335,7 +336,7 @@ def comfort_problems(world) -> list[str]:
     if fld.clearance(*world.start[:2]) < p.start_clearance:
         problems.append(f"robot.start: {fld.clearance(*world.start[:2]):.2f} m from a wall (want {p.start_clearance})")
     d = math.hypot(world.start[0] - world.initial_guess[0], world.start[1] - world.initial_guess[1])
-    dyaw = abs(math.degrees(math.remainder(world.start[2] - world.initial_guess[2], 2 * math.pi)))
+    dyaw = abs(math.degrees(wrap_angle(world.start[2] - world.initial_guess[2])))
     if not (0.1 <= d <= 0.25 and 1.0 <= dyaw <= 8.0):
         problems.append(f"robot.initial_guess: {d:.2f} m and {dyaw:.1f} deg off (want 0.1-0.25 m, 1-8 deg)")
     if fld.clearance(*world.initial_guess[:2]) < ROBOT_RADIUS:

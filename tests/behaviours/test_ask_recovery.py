@@ -29,7 +29,7 @@ class ScriptedRobot(FakeRobot):
         self.delay = delay
 
     def say(self, text):
-        from perception.types import Utterance
+        from robot_api.messages import Utterance
 
         self.said.append(text)
         if self._listener() is not None and self.script:

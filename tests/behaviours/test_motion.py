@@ -9,6 +9,7 @@ import py_trees
 from behaviours import keys
 from behaviours.motion import Approach, ApproachParams, Look
 from fakes import FakeRobot, drive, fresh_blackboard, services_for
+from robot_api.geometry import wrap_angle
 
 S = py_trees.common.Status
 
@@ -30,7 +31,7 @@ def test_coarse_approach_reaches_the_goal():
     assert st[-1] == S.SUCCESS and all(s == S.RUNNING for s in st[:-1])
     x, y, yaw = robot.pose
     assert math.hypot(x - 4.5, y - 3.0) <= 0.10
-    assert abs(math.remainder(yaw - math.pi / 2, 2 * math.pi)) <= math.radians(8)
+    assert abs(wrap_angle(yaw - math.pi / 2)) <= math.radians(8)
     assert robot.cmd == (0.0, 0.0)
 
 
@@ -41,7 +42,7 @@ def test_fine_approach_ends_within_two_centimetres_and_two_degrees():
     assert st[-1] == S.SUCCESS
     x, y, yaw = robot.pose
     assert math.hypot(x - goal[0], y - goal[1]) <= 0.02
-    assert abs(math.remainder(yaw - goal[2], 2 * math.pi)) <= math.radians(2)
+    assert abs(wrap_angle(yaw - goal[2])) <= math.radians(2)
 
 
 def test_unreachable_goal_fails_with_the_typed_reason():
@@ -118,7 +119,7 @@ def test_look_turns_to_each_heading_and_holds_still():
     st = drive(bb, look, robot, 400, note)
     assert st[-1] == S.SUCCESS
     for h in (math.pi / 2, math.pi, -math.pi / 2):
-        assert any(abs(math.remainder(r - h, 2 * math.pi)) < 0.15 for r in reached)
+        assert any(abs(wrap_angle(r - h)) < 0.15 for r in reached)
 
 
 def test_look_headings_leave_no_gap_wider_than_sixty_degrees():
@@ -126,7 +127,7 @@ def test_look_headings_leave_no_gap_wider_than_sixty_degrees():
 
     for given in [(), (0.3,), (0.0, 0.5), (1.0, -2.0, 2.5)]:
         hs = fill_headings(given, math.radians(60))
-        assert all(any(abs(math.remainder(g - h, 2 * math.pi)) < 1e-9 for h in hs) for g in given)  # kept
+        assert all(any(abs(wrap_angle(g - h)) < 1e-9 for h in hs) for g in given)  # kept
         ang = sorted(h % (2 * math.pi) for h in hs)
         gaps = [b - a for a, b in zip(ang, ang[1:] + [ang[0] + 2 * math.pi])]
         assert max(gaps) <= math.radians(60) + 1e-9

@@ -15,6 +15,7 @@ import pytest
 from behaviours import keys
 from behaviours.localize import LocalizeParams
 from behaviours.services import RobotServices, ServiceParams
+from robot_api.geometry import wrap_angle
 
 
 @contextmanager
@@ -75,7 +76,7 @@ def teleport(sim, dxy: float, dyaw: float):
 
 def pose_error(sim, bb):
     est, true = bb.get(keys.POSE), sim.truth.robot_pose()
-    return math.hypot(est[0] - true[0], est[1] - true[1]), abs(math.degrees(math.remainder(est[2] - true[2], 2 * math.pi)))
+    return math.hypot(est[0] - true[0], est[1] - true[1]), abs(math.degrees(wrap_angle(est[2] - true[2])))
 
 
 def relocalizations(bb):

@@ -11,6 +11,7 @@ from behaviours import keys
 from behaviours.wander import POINT_CLEARANCE, wander_subtree
 from fakes import FakeRobot, drive, fresh_blackboard, services_for
 from navigation.exploration import ExplorationPoint, Tour
+from robot_api.geometry import wrap_angle
 
 S = py_trees.common.Status
 
@@ -62,7 +63,7 @@ def test_visits_the_points_in_order_and_looks_around_at_each():
         assert all(math.hypot(p[0] - x, p[1] - y) <= 0.12 for p in poses)  # looked from the point itself
         held = sorted(p[2] % (2 * math.pi) for j, p, still in seen if j == i and still)
         for g in given:  # the point's own headings were held still
-            assert any(abs(math.remainder(g - a, 2 * math.pi)) <= math.radians(8) for a in held)
+            assert any(abs(wrap_angle(g - a)) <= math.radians(8) for a in held)
         # all around: held headings at most 60 degrees apart (the look fills the gaps), give or
         # take the heading tolerance at either end; the camera is 77 degrees wide
         gaps = [b - a for a, b in zip(held, held[1:] + [held[0] + 2 * math.pi])]

@@ -11,6 +11,7 @@ import pytest
 from mission.cli import main
 from mission.perceive_cmd import PerceiveParams, route, viewing_poses
 from simworlds import box_world, write_world
+from robot_api.geometry import wrap_angle
 
 SCORE_FIELDS = {"true", "confirmed", "matched", "false", "missed", "position_error_median_m",
                 "position_error_p90_m", "approach_valid"}
@@ -65,7 +66,7 @@ def test_viewing_poses_are_clear_and_look_at_their_object(tmp_path):
         assert world.wall_clearance(x, y) >= 0.25
         assert math.hypot(x - 2.5, y - 1.2) >= 0.12 + 0.25
         tx, ty = v["position"][:2]
-        assert abs(math.remainder(math.atan2(ty - y, tx - x) - yaw, 2 * math.pi)) < 0.05
+        assert abs(wrap_angle(math.atan2(ty - y, tx - x) - yaw)) < 0.05
         assert 0.7 <= math.hypot(tx - x, ty - y) <= 1.7
     order = route(views, (0.5, 0.5, 0.0))
     assert sorted(id(v) for v in order) == sorted(id(v) for v in views)

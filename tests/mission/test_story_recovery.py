@@ -242,7 +242,7 @@ def test_an_unreachable_gargamel_is_set_aside_then_taken_up_when_nothing_else_is
 
 def test_gargamel_is_found_by_his_role_not_his_name():
     from fakes import Person
-    from perception.types import GalleryEntry
+    from robot_api.messages import GalleryEntry
     import test_story_tree as T
 
     gallery = (GalleryEntry("azrael", T.FACE, "gargamel"),) + T.GALLERY[1:]

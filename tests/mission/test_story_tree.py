@@ -15,7 +15,7 @@ import pytest
 from behaviours import keys
 from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for
 from mission.tree import create_root
-from perception.types import GalleryEntry
+from robot_api.messages import GalleryEntry
 
 import numpy as np
 

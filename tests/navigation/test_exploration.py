@@ -11,6 +11,7 @@ import pytest
 from navigation.exploration import (ExplorationParams, coverage_points, order_tour, original_points,
                                     reachable_free, tour_coverage, _look_headings)
 from navigation.grid import OccupancyGrid
+from robot_api.geometry import wrap_angle
 
 
 def l_room():
@@ -49,7 +50,7 @@ def test_look_headings_cover_all_bearings_within_the_fov():
     pts = np.array([[math.cos(a), math.sin(a)] for a in np.radians([0, 10, 50, 100, 200, 350])])
     heads = _look_headings(0.0, 0.0, pts, math.radians(60), math.radians(6))
     for a in np.radians([0, 10, 50, 100, 200, 350]):
-        assert min(abs(math.remainder(a - h, 2 * math.pi)) for h in heads) <= math.radians(30)
+        assert min(abs(wrap_angle(a - h)) for h in heads) <= math.radians(30)
     assert len(heads) <= 4
 
 

@@ -10,6 +10,7 @@ import pytest
 
 from navigation.follower import (BackUp, FinalPose, ProgressChecker, ProgressParams, PurePursuit, Spin,
                                  Status, Wait)
+from robot_api.geometry import wrap_angle
 
 
 def simulate(ctrl, pose, *, dt=0.05, t_max=60.0, a_max=1.0, alpha_max=4.0):
@@ -28,7 +29,7 @@ def simulate(ctrl, pose, *, dt=0.05, t_max=60.0, a_max=1.0, alpha_max=4.0):
         w += float(np.clip(cmd.omega - w, -alpha_max * dt, alpha_max * dt))
         x += v * math.cos(th) * dt
         y += v * math.sin(th) * dt
-        th = math.remainder(th + w * dt, 2 * math.pi)
+        th = wrap_angle(th + w * dt)
         t += dt
         trace.append((x, y, th))
     return (x, y, th), np.array(trace), status, t
@@ -41,7 +42,7 @@ def test_pure_pursuit_follows_an_s_curve_and_ends_at_the_goal_heading():
     end, trace, status, _ = simulate(PurePursuit(path), (0.0, 0.0, 0.0))
     assert status is Status.SUCCEEDED
     assert math.hypot(end[0] - 4, end[1]) <= 0.06
-    assert abs(math.remainder(end[2] - math.pi / 2, 2 * math.pi)) <= math.radians(4)
+    assert abs(wrap_angle(end[2] - math.pi / 2)) <= math.radians(4)
     # never far from the path
     d = np.min(np.hypot(trace[:, None, 0] - path[None, :, 0], trace[:, None, 1] - path[None, :, 1]), axis=1)
     assert d.max() < 0.12
@@ -68,7 +69,7 @@ def test_final_pose_reaches_two_centimetres_and_two_degrees(goal):
     end, _, status, t = simulate(FinalPose(goal), (0.0, 0.0, 0.0), dt=0.02)
     assert status is Status.SUCCEEDED
     assert math.hypot(end[0] - goal[0], end[1] - goal[1]) <= 0.02
-    assert abs(math.remainder(end[2] - goal[2], 2 * math.pi)) <= math.radians(2)
+    assert abs(wrap_angle(end[2] - goal[2])) <= math.radians(2)
 
 
 def test_progress_checker_fails_after_the_allowance_only():
@@ -86,7 +87,7 @@ def test_recovery_primitives_finish_or_fail_in_budget():
     end, _, status, _ = simulate(BackUp(0.2, 0.1), (0.0, 0.0, 0.0))
     assert status is Status.SUCCEEDED and end[0] == pytest.approx(-0.2, abs=0.02)
     end, _, status, _ = simulate(Spin(math.pi), (0.0, 0.0, 0.0))
-    assert status is Status.SUCCEEDED and abs(math.remainder(end[2] - math.pi, 2 * math.pi)) < math.radians(6)
+    assert status is Status.SUCCEEDED and abs(wrap_angle(end[2] - math.pi)) < math.radians(6)
     b = BackUp(0.2, 0.1, budget=3.0)
     assert b.step((0, 0, 0), 0.0).status is Status.RUNNING
     assert b.step((0, 0, 0), 3.5).status is Status.FAILED  # blocked behind: fails in budget
@@ -120,7 +121,7 @@ def test_final_pose_in_the_simulator_beside_a_wall(tmp_path):
             r.cmd_vel(0, 0)
             sim.step(0.5)
             x, y, yaw = sim.truth.robot_pose()
-            if math.hypot(x - goal[0], y - goal[1]) <= 0.02 and abs(math.remainder(yaw - goal[2], 2 * math.pi)) <= math.radians(2):
+            if math.hypot(x - goal[0], y - goal[1]) <= 0.02 and abs(wrap_angle(yaw - goal[2])) <= math.radians(2):
                 ok += 1
             assert sim.truth.contacts == 0
     assert ok == 3
@@ -142,7 +143,7 @@ def test_final_pose_succeeds_only_within_its_position_tolerance():
     end, _, status, _ = simulate(fp, (1.0, 1.7 * tol, 0.0), dt=0.05, t_max=20.0)
     assert status is Status.SUCCEEDED
     assert math.hypot(end[0] - goal[0], end[1] - goal[1]) <= tol
-    assert abs(math.remainder(end[2] - goal[2], 2 * math.pi)) <= fp.p.yaw_tolerance
+    assert abs(wrap_angle(end[2] - goal[2])) <= fp.p.yaw_tolerance
 
 
 def test_lattice_goals_beside_walls_on_the_filter_estimate():

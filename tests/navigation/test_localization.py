@@ -11,6 +11,7 @@ import pytest
 from navigation.grid import OccupancyGrid
 from navigation.localization import LikelihoodField, ParticleFilter, ParticleFilterParams
 from simworlds import box_world
+from robot_api.geometry import wrap_angle
 
 
 def room(cols=60, rows=40, res=0.05):
@@ -109,7 +110,7 @@ def test_converges_on_synthetic_scans_from_a_wrong_guess():
         pf.update(noisy, angles, range_max=8.0)
     x, y, yaw = pf.estimate()
     assert math.hypot(x - truth[0], y - truth[1]) < 0.02
-    assert abs(math.remainder(yaw - truth[2], 2 * math.pi)) < math.radians(1.5)
+    assert abs(wrap_angle(yaw - truth[2])) < math.radians(1.5)
     assert pf.converged(xy=0.05, yaw=math.radians(3))
     assert pf.params.min_particles <= len(pf.particles) < pf.params.max_particles  # KLD shrank the set
 
@@ -153,7 +154,7 @@ def run_spin(world, guess, seed):
             s = r.read_scans()[-1]
             pf.update(s.ranges, s.angles, range_max=s.range_max, range_min=s.range_min, mount_xy=s.mount_xy, force=True)
         est, true = pf.estimate(), sim.truth.robot_pose()
-    return math.hypot(est[0] - true[0], est[1] - true[1]), abs(math.degrees(math.remainder(est[2] - true[2], 2 * math.pi)))
+    return math.hypot(est[0] - true[0], est[1] - true[1]), abs(math.degrees(wrap_angle(est[2] - true[2])))
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])

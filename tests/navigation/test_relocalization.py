@@ -11,6 +11,7 @@ import pytest
 
 from navigation.grid import OCCUPIED, OccupancyGrid
 from navigation.localization import LostDetector, LostParams, ParticleFilter, ScanMatch, scan_match
+from robot_api.geometry import wrap_angle
 
 ANGLES = -math.pi + 2 * math.pi * np.arange(360) / 360
 
@@ -136,5 +137,5 @@ def test_the_filter_re_converges_after_a_kidnap_of_a_metre_and_sixty_degrees():
     turn_in_place(pf, g, truth, odom, rng, 40)
     x, y, yaw = pf.estimate()
     assert math.hypot(x - truth[0], y - truth[1]) < 0.03
-    assert abs(math.remainder(yaw - truth[2], 2 * math.pi)) < math.radians(2)
+    assert abs(wrap_angle(yaw - truth[2])) < math.radians(2)
     assert pf.converged(xy=0.05, yaw=math.radians(3))

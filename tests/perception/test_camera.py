@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from perception import camera
-from perception.types import CameraInfo
+from robot_api.messages import CameraInfo
 
 
 def info(pitch=0.0):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from perception.colour import ColourClassifier, ColourParams, evaluate, features, load_samples
-from perception.types import COLOURS
+from robot_api.messages import COLOURS
 
 
 def test_features_scale_and_shape():

@@ -13,7 +13,7 @@ import pytest
 from navigation.grid import OccupancyGrid
 from perception import camera
 from perception.faces import FaceDetector, FaceParams, WallParams, approach_pose, nearest_wall_cell, wall_normal
-from perception.types import CameraInfo, GalleryEntry
+from robot_api.messages import CameraInfo, GalleryEntry
 
 MAPS = Path(__file__).resolve().parents[2].parent / "shared" / "maps"
 

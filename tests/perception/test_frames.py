@@ -11,7 +11,7 @@ import pytest
 from perception import frames
 from perception.frames import FrameQualityParams, FrozenCheck, SeqOffsetCheck
 from perception.sync import FrameSync, SyncParams
-from perception.types import CameraInfo, DepthImage, RgbImage
+from robot_api.messages import CameraInfo, DepthImage, RgbImage
 
 H, W = 24, 32
 

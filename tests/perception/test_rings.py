@@ -12,7 +12,7 @@ from navigation.grid import OccupancyGrid
 from perception import camera
 from perception.rings import (FreeSpace, RingDetector, RingParams, histogram_mask, pick_pose,
                               right_side_heading)
-from perception.types import CameraInfo
+from robot_api.messages import CameraInfo
 
 INFO = CameraInfo(320, 240, math.radians(60), 0.05, 12.0, 5.0, (0.10, 0.0, 0.35))
 R, TUBE = 0.07, 0.015

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from perception.robustifier import Robustifier, RobustifierParams, TypeParams, circular_mean
-from perception.types import ObjectDetection
+from robot_api.messages import ObjectDetection
+from robot_api.geometry import wrap_angle
 
 
 def det(kind, pos, *, t=0.0, seq=0, approach=None, colour=None, identity=None, score=None, quality=1.0, image=None):
@@ -101,7 +102,7 @@ def test_approach_headings_average_on_the_circle():
     for k, yaw in enumerate((3.1, -3.1, 3.0, -3.0)):
         rb.add(det("face", (1.0, 1.0, 0.3), t=k, seq=k, approach=(1.5, 1.0 + 0.01 * k, yaw)))
     (t,) = rb.tracks()
-    assert abs(math.remainder(t.approach[2] - math.pi, 2 * math.pi)) < 1e-9
+    assert abs(wrap_angle(t.approach[2] - math.pi)) < 1e-9
     assert t.approach[:2] == pytest.approx((1.5, 1.015))
 
 

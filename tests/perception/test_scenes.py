@@ -16,6 +16,7 @@ from perception.sync import FrameSync
 from sim._bullet import pb
 from sim.simulator import Simulation
 from simworlds import box_world
+from robot_api.geometry import wrap_angle
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -66,7 +67,7 @@ def test_rendered_faces_land_on_their_true_positions(world):
             n = truth[name]["normal"]
             want = np.array(truth[name]["position"][:2]) + 0.5 * np.array(n)
             assert math.dist((ax, ay), want) < 0.06
-            assert abs(math.remainder(ayaw - math.atan2(-n[1], -n[0]), 2 * math.pi)) < math.radians(5)
+            assert abs(wrap_angle(ayaw - math.atan2(-n[1], -n[0]))) < math.radians(5)
 
 
 def test_faces_from_a_turning_robot_through_the_frame_pairing(world):

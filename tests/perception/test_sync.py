@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from perception.sync import FrameSync, PoseBuffer, SyncParams
-from perception.types import DepthImage, RgbImage
+from robot_api.messages import DepthImage, RgbImage
 
 def rgb(t):
     """A small RGB frame whose content differs from stamp to stamp (a live camera)."""

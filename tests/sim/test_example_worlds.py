@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from mission.cli import main
-from perception.types import COLOURS
+from robot_api.messages import COLOURS
 from sim.story import check_story
 from sim.world import N_FACES, load_world, validate_world
 

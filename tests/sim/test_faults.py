@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from perception.types import DepthImage, RgbImage
+from robot_api.messages import DepthImage, RgbImage
 from sim import faults as F
 from sim import people
 from sim._bullet import pb
@@ -19,6 +19,7 @@ from sim.paraphrases import TOPICS, UNSURE
 from sim.config import SimConfig
 from sim.simulator import Simulation
 from simworlds import box_world
+from robot_api.geometry import wrap_angle
 
 COMMANDS = [(0.4, 0.3, 1.5), (0.0, -1.0, 1.0), (0.3, 0.0, 1.0)]
 
@@ -381,7 +382,7 @@ def test_kidnap_moves_the_robot_and_odometry_does_not_know(world):
     assert name == "kidnap" and 0.5 <= t < 0.6 and "moved 2.00 m" in detail
     before, after = hit["truth"][3][1], hit["truth"][-1][1]
     assert math.hypot(after[0] - before[0], after[1] - before[1]) == pytest.approx(2.0, abs=0.01)
-    assert abs(math.remainder(after[2] - before[2], 2 * math.pi)) == pytest.approx(math.pi / 2, abs=0.01)
+    assert abs(wrap_angle(after[2] - before[2])) == pytest.approx(math.pi / 2, abs=0.01)
     o = hit["odometry"][-1]
     assert abs(o.x) < 1e-6 and abs(o.y) < 1e-6 and abs(o.yaw) < 1e-6
     assert world.wall_clearance(after[0], after[1]) > 0.18 + 0.1  # a free place, not into a wall
@@ -403,7 +404,7 @@ def test_blocked_path_puts_a_box_the_laser_sees_ahead(world):
         x, y, yaw = sim.truth.robot_pose()
         ahead = math.hypot(bx - x, by - y)
         assert 0.9 < ahead < 2.1
-        assert abs(math.remainder(math.atan2(by - y, bx - x) - yaw, 2 * math.pi)) < 0.35
+        assert abs(wrap_angle(math.atan2(by - y, bx - x) - yaw)) < 0.35
         assert sim.scene.boxes[0] in sim.robot._obstacles
         scan = sim.robot.read_scans()[-1]
         front = np.abs(np.remainder(np.arange(360) * 2 * math.pi / 360 - math.pi - (math.atan2(by - y, bx - x) - yaw)

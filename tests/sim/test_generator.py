@@ -14,6 +14,7 @@ from mission.cli import main
 from sim.generator import generate_world
 from sim.story import check_story
 from sim.world import WorldError, load_world
+from robot_api.geometry import wrap_angle
 
 SEEDS = range(20)
 ROBOT = 0.18 + 0.05  # robot radius plus clearance
@@ -68,7 +69,7 @@ def test_valid_solvable_and_counts(generated, seed):
     # the initial guess is somewhat off the start
     (x, y, yaw), (gx, gy, gyaw) = world.start, world.initial_guess
     assert 0.09 <= math.hypot(gx - x, gy - y) <= 0.31
-    dyaw = abs(math.remainder(gyaw - yaw, 2 * math.pi))
+    dyaw = abs(wrap_angle(gyaw - yaw))
     assert math.radians(1.5) <= dyaw <= math.radians(10)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import inspect
 
-from behaviours.robot import Arm, Robot
+from robot_api.protocol import Arm, Robot
 from sim.simulator import Simulation
 from simworlds import box_world
 

@@ -12,13 +12,12 @@ satisfy it with small fakes. Importing this module needs no pybullet.
 
 from __future__ import annotations
 
-from typing import Protocol, Sequence, runtime_checkable
+from typing import Any, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
-from navigation.grid import OccupancyGrid
-from perception.types import (ArmState, CameraInfo, DepthImage, GalleryEntry, LaserScan, Odometry,
-                              RgbImage, Utterance)
+from robot_api.messages import (ArmState, CameraInfo, DepthImage, GalleryEntry, LaserScan, Odometry,
+                                RgbImage, Utterance)
 
 #: Arm joint names, in the order of ``ArmState.positions``.
 ARM_JOINTS: tuple[str, ...] = ("arm_lift", "arm_extend")
@@ -83,8 +82,8 @@ class Robot(Protocol):
     def listen(self) -> Utterance | None:
         """The next thing heard since the last call, or None (never blocks)."""
 
-    def static_map(self) -> OccupancyGrid:
-        """The static occupancy map."""
+    def static_map(self) -> Any:
+        """The static occupancy map (a ``navigation.grid.OccupancyGrid``: map_server semantics)."""
 
     def gallery(self) -> Sequence[GalleryEntry]:
         """The known people: name, face image, role, hair."""

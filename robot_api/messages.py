@@ -1,4 +1,4 @@
-"""Message and result types shared by the robot side and the simulator.
+"""Message types shared by the robot side and the simulator (the neutral layer).
 
 These are the sensor messages a real robot's drivers would publish (stamped images, camera
 intrinsics, laser scans, odometry, arm state, speech) and the detection types of perception.
@@ -18,12 +18,6 @@ COLOURS: tuple[str, ...] = ("black", "white", "red", "green", "blue", "yellow")
 HAIR_LENGTHS: tuple[str, ...] = ("short", "long")
 HAIR_COLOURS: tuple[str, ...] = ("dark", "bright")
 OBJECT_TYPES: tuple[str, ...] = ("face", "ring", "cylinder")
-
-
-def wrap_angle(a: float) -> float:
-    """Wrap an angle to (-pi, pi]."""
-    w = math.remainder(a, 2.0 * math.pi)
-    return math.pi if w == -math.pi else w
 
 
 @dataclass(frozen=True)
