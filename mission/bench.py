@@ -16,7 +16,7 @@ import statistics
 import time
 from pathlib import Path
 
-from mission.cli import EXIT_OK, InputError, resolve_world_path
+from mission.commands.common import EXIT_OK, InputError, resolve_world_path
 from robot_api.geometry import wrap_angle
 
 SHARED_MAPS = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
@@ -167,10 +167,10 @@ def cmd_bench_planners(args) -> int:
 
 def add_bench_parser(sub) -> None:
     """Add the ``bench`` subcommand (with ``planners``) to the ``mission`` subparsers."""
-    from mission.cli import _Parser
+    from mission.commands.common import Parser
 
     b = sub.add_parser("bench", help="benchmarks", description="Benchmarks of the navigation and perception code.")
-    bsub = b.add_subparsers(dest="bench_command", metavar="SUBCOMMAND", parser_class=_Parser)
+    bsub = b.add_subparsers(dest="bench_command", metavar="SUBCOMMAND", parser_class=Parser)
     p = bsub.add_parser("planners", help="lattice and grid planners beside textbook and networkx baselines",
                         description="S-maze, turtlebot3_world, willow_garage: median times, expansions, costs and "
                                     "ratios of our lattice A* and grid A* beside a pure-Python textbook lattice A* and "
@@ -810,7 +810,7 @@ PERC_RESOLUTIONS = ((320, 240), (640, 480))
 def perception_frames(world, width, height, *, seed=0):
     """Rendered RGB-D frames (default noise) at the perceive harness's viewing poses, with the
     true base pose and, for views of a well, the well's true centre in the base frame."""
-    from mission.perceive_cmd import PerceiveParams, _targets, _teleport, viewing_poses
+    from mission.commands.perceive import PerceiveParams, _targets, _teleport, viewing_poses
     from sim.config import CameraConfig, RobotConfig, SimConfig
     from sim.simulator import Simulation
 

@@ -19,7 +19,7 @@ import time
 from collections import defaultdict
 from contextlib import contextmanager
 
-from mission.cli import EXIT_FAILURE, EXIT_OK, InputError, resolve_world_path
+from mission.commands.common import EXIT_FAILURE, EXIT_OK, InputError, resolve_world_path
 
 COVERAGE_TARGET = 0.95  # the named parts cover at least this share of the wall time
 RTF_TARGET = 12.0  # issue 9: real-time factor on the default world, 2 cores, nothing else running

@@ -9,77 +9,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
+from mission.commands.common import (EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, InputError, Parser, check_output_dir,
+                                     check_output_file, has_display, load_world_arg, one_line)
 from navigation.grid import MapError
-
-EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
-
-
-class InputError(Exception):
-    """Bad input found by the CLI itself (an argument); printed as one line, exit 2."""
-
-
-def one_line(text: str) -> str:
-    """An error message as one printable line: newlines and other control characters escaped."""
-    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # argparse's own errors: one line, exit 2, naming the subcommand
-        sub = self.prog.partition(" ")[2]
-        self.exit(EXIT_BAD_INPUT, f"mission: error: {one_line(f'{sub}: ' if sub else '')}{one_line(message)}\n")
-
-    def _get_values(self, action, arg_strings):
-        # Python < 3.13 drops the value of `--seed=--` ('--' is stripped as the end of options) and
-        # hands the command an empty list instead of an int or a path: refuse it here
-        if action.option_strings and action.nargs is None and arg_strings == ["--"]:
-            raise argparse.ArgumentError(action, "expected one argument")
-        return super()._get_values(action, arg_strings)
-
-
-def check_output_file(option: str, arg: str) -> Path:
-    """An output file argument: a usable name whose directory exists, not a directory itself."""
-    out = _usable_path(option, arg)
-    try:
-        if out.is_dir():
-            raise InputError(f"{option} {arg}: expected a file name, got a directory")
-        if not out.parent.exists():
-            raise InputError(f"{option} {arg}: directory {out.parent} does not exist")
-        if not out.parent.is_dir():
-            raise InputError(f"{option} {arg}: {out.parent} is not a directory")
-    except OSError as exc:  # a name too long, ...
-        raise InputError(f"{option} {arg}: unusable path ({exc.strerror})") from None
-    return out
-
-
-def check_output_dir(option: str, arg: str) -> Path:
-    """An output directory argument: a directory, or a name that can be created (``mkdir -p``)."""
-    out = _usable_path(option, arg)
-    try:
-        if out.exists() and not out.is_dir():
-            raise InputError(f"{option} {arg}: exists and is not a directory")
-        above = out.parent
-        while not above.exists() and above != above.parent:
-            above = above.parent
-        if above.exists() and not above.is_dir():
-            raise InputError(f"{option} {arg}: {above} is not a directory")
-    except OSError as exc:
-        raise InputError(f"{option} {arg}: unusable path ({exc.strerror})") from None
-    return out
-
-
-def _usable_path(option: str, arg: str) -> Path:
-    if not arg or "\0" in arg:
-        raise InputError(f"{option} {arg!r}: expected a path (no empty name, no NUL character)")
-    try:
-        os.fsencode(arg)
-    except UnicodeError:
-        raise InputError(f"{option} {arg!r}: expected a path the file system can encode") from None
-    return Path(arg)
-
 
 def _version() -> str:
     from importlib.metadata import PackageNotFoundError, version
@@ -88,21 +23,6 @@ def _version() -> str:
         return version("gargamel-mission")
     except PackageNotFoundError:  # running from a source tree
         return "0.1.0+src"
-
-
-def resolve_world_path(arg: str) -> Path:
-    """``default`` is the bundled default world; anything else a path to a world file."""
-    if arg == "default":
-        from sim.assets import default_world_path
-
-        return default_world_path()
-    return Path(arg)
-
-
-def load_world_arg(arg: str):
-    from sim.world import load_world
-
-    return load_world(resolve_world_path(arg))
 
 
 # ------------------------------------------------------------------------------------ commands
@@ -176,7 +96,7 @@ def parse_commands(text: str) -> list[tuple[float, float, float]]:
 def cmd_drive(args) -> int:
     from sim.drive import drive
 
-    if args.gui and not _has_display():
+    if args.gui and not has_display():
         raise InputError("--gui: no display to open a window on (DISPLAY is not set); run without --gui")
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")
@@ -198,24 +118,18 @@ def cmd_drive(args) -> int:
     return EXIT_OK
 
 
-def _has_display() -> bool:
-    import os
-
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or sys.platform in ("darwin", "win32")
-
-
 # ------------------------------------------------------------------------------------ parser
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="mission", description="Gargamel's matchmaker: a behaviour-tree mission executive for a "
+    p = Parser(prog="mission", description="Gargamel's matchmaker: a behaviour-tree mission executive for a "
                                               "simulated TurtleBot with an RGB-D camera and an arm.")
     p.add_argument("--version", action="version", version=f"mission {_version()}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
 
     w = sub.add_parser("world", help="validate, render, generate and check world files",
                        description="World files (format 1): validate, render, generate, check.")
-    wsub = w.add_subparsers(dest="world_command", metavar="SUBCOMMAND", parser_class=_Parser)
+    wsub = w.add_subparsers(dest="world_command", metavar="SUBCOMMAND", parser_class=Parser)
     v = wsub.add_parser("validate", help="load and validate a world file",
                         description="Load a world file and check every rule of the format; exit 2 with one line naming the key on any problem.")
     v.add_argument("file", help="world YAML file, or 'default' for the bundled world")
@@ -249,16 +163,16 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(func=cmd_drive)
 
     from mission.bench import add_bench_parser
-    from mission.plan_cmd import add_plan_parser
-    from mission.eval_cmd import add_eval_parser
-    from mission.run_cmd import add_run_parser
+    from mission.commands.plan import add_plan_parser
+    from mission.commands.eval import add_eval_parser
+    from mission.commands.run import add_run_parser
 
     add_run_parser(sub)
     add_eval_parser(sub)
     add_plan_parser(sub)
     add_bench_parser(sub)
 
-    from mission.perceive_cmd import add_perceive_parser
+    from mission.commands.perceive import add_perceive_parser
 
     add_perceive_parser(sub)
     return p

@@ -32,7 +32,7 @@ Z95 = 1.959963984540054
 def parse_faults_arg(text: str, option: str = "--faults"):
     """The ``--faults SPEC`` argument as a ``FaultPlan``; a bad spec is an ``InputError``
     (one line: ``--faults SPEC: what is wrong``)."""
-    from mission.cli import InputError
+    from mission.commands.common import InputError
     from sim.faults import FaultSpecError, parse_faults
 
     try:
@@ -54,7 +54,7 @@ def matrix_cells() -> dict[str, str]:
 def parse_cells(text: str | None) -> dict[str, str]:
     """``--cells a,b,c`` (None: all cells). The nominal cell is always run: extra time is measured
     against it."""
-    from mission.cli import InputError
+    from mission.commands.common import InputError
 
     cells = matrix_cells()
     if text is None:

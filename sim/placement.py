@@ -19,6 +19,23 @@ from scipy import ndimage
 from navigation.grid import OccupancyGrid
 
 
+@dataclass(frozen=True)
+class WallMount:
+    """Where a wall object snaps: the point on the wall surface and the unit normal into the room."""
+
+    x: float
+    y: float
+    nx: float
+    ny: float
+    wall_distance: float  # distance from the object's `at` to the wall surface
+
+    @property
+    def yaw(self) -> float:
+        """Heading of the normal (the direction the picture looks), wrapped to (-pi, pi]."""
+        a = math.atan2(self.ny, self.nx)
+        return math.pi if a == -math.pi else a  # a normal (-1, -0.0) looks along +pi, not -pi
+
+
 @dataclass(frozen=True, eq=False)
 class WallField:
     """Distance transform of the free space to the nearest occupied cell (with its indices)."""
@@ -83,8 +100,6 @@ def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | 
         distance from ``at`` to the object plane along the normal. A point with no wall at all
         (or outside the grid) gets an infinite distance.
     """
-    from sim.world import WallMount
-
     field = field or WallField.from_grid(grid)
     x0, y0 = float(at[0]), float(at[1])
     r0, c0 = grid.world_to_cell(x0, y0)

@@ -18,7 +18,7 @@ from robot_api.messages import ArmState, CameraInfo, DepthImage, GalleryEntry, L
 
 from robot_api.geometry import wrap_angle
 from sim.people import Dialogue, speaking_time
-from sim.world import RING_RADIUS, RING_TUBE, gallery_faces
+from sim.world import RING_MASS, RING_RADIUS, RING_TUBE, gallery_faces
 
 ARM_JOINTS = ("arm_lift", "arm_extend")
 PEG_CATCH = 0.025  # m: a held ring whose centre comes down this close to an empty peg hangs on it
@@ -543,8 +543,6 @@ class SimRobot:
 
     # =============================================================== arm internals
     def _ring_mass(self, ring) -> float:
-        from sim.simulator import RING_MASS
-
         return RING_MASS
 
     def _tine_tip(self):

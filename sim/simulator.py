@@ -20,10 +20,9 @@ from sim._bullet import connect as bullet_connect, pb
 from sim.config import SimConfig
 from sim.meshes import PAINT, quad_mesh, ring_collision_boxes, ring_picture, torus_mesh, upscale_grey
 from sim.walls import build_walls
-from sim.world import FACE_SIZE, POSTER_SIZE, RING_RADIUS, RING_TUBE, World, gallery_faces
+from sim.world import FACE_SIZE, POSTER_SIZE, RING_MASS, RING_RADIUS, RING_TUBE, World, gallery_faces
 
 RING_STANDOFF = 0.08  # ring centre in front of the wall surface (on its peg), m
-RING_MASS = 0.05
 WELL_WALL = 0.01  # thickness of a well's tube wall, m
 COIN_RADIUS = 0.012
 COIN_THICKNESS = 0.004

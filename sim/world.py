@@ -19,6 +19,7 @@ import numpy as np
 
 from navigation.grid import MapError, OccupancyGrid, decode_image_bytes, special_file
 from robot_api.messages import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
+from sim.placement import WallField, WallMount, wall_mount
 
 FORMAT_VERSION = 1
 N_FACES = 100  # skimage.data.lfw_subset(): 100 faces then 100 non-faces
@@ -27,6 +28,7 @@ FACE_SIZE = 0.30  # edge of a face picture on a wall, metres
 POSTER_SIZE = 0.30
 RING_RADIUS = 0.07  # centre-line radius of the torus
 RING_TUBE = 0.015  # tube radius; the hole is RING_RADIUS - RING_TUBE = 5.5 cm
+RING_MASS = 0.05  # kg
 WALL_REACH = 1.0  # a wall must be within this of each face, ring and poster
 MIN_PASSAGE = 0.5  # cylinders leave at least this much room to walls and to each other
 NAME_RE = re.compile(r"^[a-z0-9_-]+$")
@@ -72,23 +74,6 @@ class Poster:
     height: float = 0.35
 
 
-@dataclass(frozen=True)
-class WallMount:
-    """Where a wall object snaps: the point on the wall surface and the unit normal into the room."""
-
-    x: float
-    y: float
-    nx: float
-    ny: float
-    wall_distance: float  # distance from the object's `at` to the wall surface
-
-    @property
-    def yaw(self) -> float:
-        """Heading of the normal (the direction the picture looks), wrapped to (-pi, pi]."""
-        a = math.atan2(self.ny, self.nx)
-        return math.pi if a == -math.pi else a  # a normal (-1, -0.0) looks along +pi, not -pi
-
-
 @dataclass(frozen=True, eq=False)
 class World:
     path: str
@@ -119,15 +104,11 @@ class World:
         """The wall mount for a point near a wall (cached per point)."""
         key = ("mount", at)
         if key not in self._cache:
-            from sim.placement import wall_mount
-
             self._cache[key] = wall_mount(self.grid, at, self._wall_field())
         return self._cache[key]
 
     def _wall_field(self):
         if "field" not in self._cache:
-            from sim.placement import WallField
-
             self._cache["field"] = WallField.from_grid(self.grid)
         return self._cache["field"]
 

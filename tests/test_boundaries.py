@@ -75,3 +75,40 @@ def test_robot_side_imports_without_pybullet():
             "        importlib.import_module(info.name)\n"
             "assert 'pybullet' not in sys.modules, 'robot side pulled in pybullet'\n")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def _module_graph():
+    import networkx as nx
+
+    mods = {}
+    for pkg in PACKAGES:
+        for path in (ROOT / pkg).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            mods[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    g = nx.DiGraph()
+    g.add_nodes_from(mods)
+    for name, path in mods.items():
+        tree = ast.parse(path.read_text(), filename=str(path))
+        for node in ast.walk(tree):  # function-level imports included
+            targets = []
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                targets = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            for t in targets:
+                if t in mods and t != name:
+                    g.add_edge(name, t)
+    return g
+
+
+def test_no_import_circles_between_modules():
+    import networkx as nx
+
+    cycles = sorted(" -> ".join(c + [c[0]]) for c in nx.simple_cycles(_module_graph()))
+    assert not cycles, "import circles (function-level imports included):\n" + "\n".join(cycles)
+
+
+def test_the_circle_check_sees_function_level_imports():
+    g = _module_graph()
+    assert g.has_edge("sim.simulator", "sim.robot")  # a function-level import in Simulation
+    assert g.has_edge("mission.cli", "mission.commands.run")

@@ -151,9 +151,9 @@ def guard():
         return heavy
 
     import mission.bench
-    import mission.eval_cmd
+    import mission.commands.eval
     import mission.fault_matrix
-    import mission.perceive_cmd
+    import mission.commands.perceive
     import mission.render
     import mission.run
     import navigation.lattice
@@ -162,9 +162,9 @@ def guard():
     import sim.generator
     import sim.simulator
 
-    targets = [(mission.run, "run_mission"), (mission.eval_cmd, "_one"), (mission.eval_cmd, "ProcessPoolExecutor"),
+    targets = [(mission.run, "run_mission"), (mission.commands.eval, "_one"), (mission.commands.eval, "ProcessPoolExecutor"),
                (mission.fault_matrix, "run_matrix"),
-               (sim.drive, "drive"), (mission.perceive_cmd, "perceive"), (sim.generator, "generate_world"),
+               (sim.drive, "drive"), (mission.commands.perceive, "perceive"), (sim.generator, "generate_world"),
                (mission.render, "render_world"), (sim.simulator.Simulation, "__init__"),
                (navigation.lattice.LatticePlanner, "plan"), (navigation.planner2d.GridPlanner, "plan")]
     targets += [(mission.bench, n) for n in ("bench_task", "_loc_timing", "_loc_spins", "_loc_drive",

@@ -9,7 +9,7 @@ import math
 import pytest
 
 from mission.cli import main
-from mission.perceive_cmd import PerceiveParams, route, viewing_poses
+from mission.commands.perceive import PerceiveParams, route, viewing_poses
 from simworlds import box_world, write_world
 from robot_api.geometry import wrap_angle
 

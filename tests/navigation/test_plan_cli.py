@@ -84,7 +84,7 @@ def test_bench_needs_at_least_5_runs(capsys):
 def test_plan_reports_compilation_apart(map_yaml, capsys):
     import numba
 
-    from mission.plan_cmd import compile_timer
+    from mission.commands.plan import compile_timer
 
     with compile_timer() as t:
         numba.njit(lambda x: x + 1)(1)  # a fresh function: compiled here

@@ -19,7 +19,7 @@ def test_golden_mask_takes_gold_and_not_grey_red_or_blue():
 
 @pytest.fixture(scope="module")
 def sim_with_coins():
-    from mission.cli import resolve_world_path
+    from mission.commands.common import resolve_world_path
     from sim.simulator import Simulation
     from sim.world import load_world
 
@@ -58,7 +58,7 @@ def test_degenerate_frames_give_nothing(sim_with_coins):
 
 def test_no_false_coins_all_around_the_default_world():
     # walls, faces, posters, yellow and other rings and wells: nothing golden lies on the floor
-    from mission.cli import resolve_world_path
+    from mission.commands.common import resolve_world_path
     from sim._bullet import pb
     from sim.simulator import Simulation
     from sim.world import load_world

@@ -365,7 +365,7 @@ def add_perceive_parser(sub) -> None:
 
 
 def cmd_perceive(args) -> int:
-    from mission.cli import InputError, load_world_arg
+    from mission.commands.common import InputError, load_world_arg
 
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")

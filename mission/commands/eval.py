@@ -37,7 +37,7 @@ def add_eval_parser(sub) -> None:
 
 
 def parse_seeds(text: str) -> list[int]:
-    from mission.cli import InputError
+    from mission.commands.common import InputError
 
     try:
         if "-" in text and "," not in text:
@@ -101,7 +101,7 @@ def cmd_eval(args) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
-    from mission.cli import InputError, check_output_dir, check_output_file
+    from mission.commands.common import InputError, check_output_dir, check_output_file
 
     seeds = parse_seeds(args.seeds)
     if not seeds:

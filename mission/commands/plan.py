@@ -12,7 +12,7 @@ import re
 import sys
 from contextlib import contextmanager
 
-from mission.cli import EXIT_FAILURE, EXIT_OK, InputError
+from mission.commands.common import EXIT_FAILURE, EXIT_OK, InputError
 
 MAX_COORD = 1e6  # metres: farther is a typo (and has no grid cell index)
 

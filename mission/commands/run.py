@@ -38,7 +38,7 @@ def add_run_parser(sub) -> None:
 def cmd_tree(args) -> int:
     import py_trees
 
-    from mission.cli import InputError, check_output_file
+    from mission.commands.common import InputError, check_output_file
     from mission.tree import create_root, init_blackboard
 
     out = check_output_file("-o", args.output) if args.output is not None else None
@@ -70,10 +70,10 @@ def cmd_tree(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from mission.cli import InputError, _has_display, check_output_dir, load_world_arg
+    from mission.commands.common import InputError, has_display, check_output_dir, load_world_arg
     from mission.run import run_mission
 
-    if args.gui and not _has_display():
+    if args.gui and not has_display():
         raise InputError("--gui: no display to open a window on (DISPLAY is not set); run without --gui")
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")

@@ -1,0 +1,1 @@
+"""The ``mission`` commands: one module per command; ``common`` for what they share."""
