@@ -45,10 +45,12 @@ STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, 
 
 
 def face_of(bb, name: str):
-    for f in bb.get(keys.FACES):
-        if getattr(f, "identity", None) == name:
-            return f
-    return None
+    """The confirmed face of ``name``; where two tracks claim the same person (a gallery person
+    hangs once; the other is a misidentified picture), the one with the most votes for them."""
+    faces = [f for f in bb.get(keys.FACES) if getattr(f, "identity", None) == name]
+    if len(faces) <= 1:
+        return faces[0] if faces else None
+    return max(faces, key=lambda f: ((getattr(f, "identity_votes", None) or {}).get(name, 0.0), getattr(f, "count", 0)))
 
 
 def gargamel(bb) -> str:

@@ -118,7 +118,7 @@ class FaceParams:
     max_depth: float = 3.0
     picture_size: float = 0.30
     identity_threshold: float = 0.8
-    gallery_search: float | None = 0.82
+    gallery_search: float | None = 0.86
     gallery_squeeze: tuple[float, ...] = (1.0, 0.8, 0.62)
     gallery_scales: tuple[float, ...] = (0.9, 1.0, 1.1)
     recentre_threshold: float = 0.6

@@ -398,3 +398,17 @@ def test_a_woman_missed_by_the_first_tour_is_met_on_the_denser_second_one():
     assert sum("exploring the arena again" in e for _, e in bb.get(keys.EVENTS)) == 1
     assert any(e.startswith("second exploration tour:") for _, e in bb.get(keys.EVENTS))
     assert len(bb.get(keys.EXPLORE_TOUR).points) > len(first[0].points)  # the denser tour
+
+
+def test_of_two_tracks_claiming_one_person_the_one_with_more_votes_is_them():
+    # a gallery person hangs once; a second track named after them is a misidentified picture
+    # (seed 6: a second 'gargamel' 0.6 m beside jana)
+    from types import SimpleNamespace as NS
+
+    bb = fresh_blackboard()
+    weak = NS(identity="gargamel", identity_votes={"gargamel": 4.1, "jana": 2.0}, count=9, position=(1.0, -0.4, 0.35))
+    strong = NS(identity="gargamel", identity_votes={"gargamel": 15.3}, count=18, position=(-2.8, 2.1, 0.35))
+    bb.set(keys.FACES, [weak, strong])
+    assert story.face_of(bb, "gargamel") is strong
+    bb.set(keys.FACES, [weak])
+    assert story.face_of(bb, "gargamel") is weak and story.face_of(bb, "jana") is None
