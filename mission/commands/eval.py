@@ -5,11 +5,12 @@ from __future__ import annotations
 import json
 import statistics
 import tempfile
+import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from mission.fault_matrix import reason_head
+from mission.fault_matrix import reason_head, wilson
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 MAX_SEEDS = 10_000  # one eval: more missions than this is a typo, not a plan
@@ -89,7 +90,11 @@ def summarize(reports: list[dict]) -> dict:
         accs = [row[acc_key] for row in rows if row.get(acc_key) is not None]
         perception[kind] = {**tot, "median_of_median_errors_m": round(statistics.median(errs), 4) if errs else None,
                             acc_key: round(statistics.mean(accs), 4) if accs else None}
+    lo, hi = wilson(len(ok), n)
     return {"missions": n, "succeeded": len(ok), "success_rate": round(len(ok) / n, 4) if n else None,
+            "success_wilson95": [round(lo, 4), round(hi, 4)],
+            "crashes": sum(1 for r in reports if r.get("crash")),
+            "hangs": sum(1 for r in reports if r.get("stopped_by_run_loop")),
             "failure_reasons": dict(reasons),
             "median_sim_time_s": round(statistics.median(sim_times), 1) if sim_times else None,
             "median_real_time_factor": round(statistics.median(rtf), 2) if rtf else None,
@@ -127,6 +132,7 @@ def cmd_eval(args) -> int:
     tmp = tempfile.TemporaryDirectory(prefix="mission-eval-") if not args.keep_worlds else None
     root = args.keep_worlds or tmp.name
     reports = []
+    wall0 = time.perf_counter()
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                   TimeElapsedColumn(), console=console) as bar:
         task = bar.add_task("missions", total=len(seeds))
@@ -141,14 +147,24 @@ def cmd_eval(args) -> int:
     reports.sort(key=lambda r: r["seed"])
     summary = summarize(reports)
     summary["faults"] = args.faults
+    wall = time.perf_counter() - wall0
+    sim_total = sum(r["sim_time_s"] for r in reports if r.get("sim_time_s") is not None)
+    # throughput of the whole evaluation (processes in parallel), beside the per-mission median
+    summary.update(jobs=args.jobs, wall_time_s=round(wall, 1),
+                   missions_per_hour=round(len(reports) * 3600.0 / wall, 1) if wall > 0 else None,
+                   sim_seconds_per_wall_second=round(sim_total / wall, 2) if wall > 0 else None)
     out = Console()
     t = Table("seed", "result", "sim time (s)", "RTF", "reason")
     for r in reports:
         t.add_row(str(r["seed"]), "ok" if r["success"] else "FAIL", str(r.get("sim_time_s")), str(r.get("real_time_factor")),
                   r["reason"])
     out.print(t)
-    out.print(f"success {summary['succeeded']}/{summary['missions']}; median sim time {summary['median_sim_time_s']} s; "
+    lo, hi = summary["success_wilson95"]
+    out.print(f"success {summary['succeeded']}/{summary['missions']} (Wilson 95% {lo:.2f}-{hi:.2f}); "
+              f"crashes {summary['crashes']}, hangs {summary['hangs']}; median sim time {summary['median_sim_time_s']} s; "
               f"median real-time factor {summary['median_real_time_factor']}")
+    out.print(f"wall {summary['wall_time_s']} s with {args.jobs} processes: {summary['missions_per_hour']} missions "
+              f"per hour, {summary['sim_seconds_per_wall_second']} simulated seconds per wall second")
     for reason, count in summary["failure_reasons"].items():
         out.print(f"  {count} x {reason}")
     for kind, p in summary["perception"].items():
