@@ -46,6 +46,14 @@ ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, COINS, SIGHTINGS, 
        REJECTED, FAVOURITE, APPROVED, COIN, TOSS, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RING_HOME, RELEASING, EVENTS, RECOVERIES)
 
 
+#: The keys the story's generic nodes (behaviours/nodes.py) and jobs read and write.
+STORY_KEYS = (POSE, FACES, RINGS, CYLINDERS, EXPLORED, PREFS, WOMAN,
+              REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME,
+              EVENTS, LOCALIZED, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, DROPPED, ATTEMPTS,
+              EXPLORE_INDEX, RECOVERIES, GARGAMEL, COINS, TOSS, EXPLORE_PASS,
+              RING_HOME, EXPLORE_TOUR)
+
+
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],

@@ -5,11 +5,9 @@ the job is what the story needs now; the action approaches, talks, uses the arm.
 priority order every tick (later story stages first), so the robot always does the most advanced
 step it can, and falls back to exploring when what it needs is still unknown.
 
-No single failed step ends a target (``Attempts``): a failed job tries again later (spaced in
-simulated time, never on the next tick), meanwhile the robot does whatever else it can; after a
-few failures the target is set aside, and it comes back when something new is known (new
-detections of it, more of the arena explored, a closer look at it) or when nothing else is left to
-try. Only after several such rounds is it given up, with a reason that names what was tried.
+No single failed step ends a target: every action is wrapped in ``behaviours.nodes.Attempts``
+(spaced retries, set aside, taken up again, given up with what was tried). What the jobs ask of
+the robot's beliefs is in ``mission.beliefs``; goal geometry in ``mission.goals``.
 """
 
 from __future__ import annotations
@@ -20,42 +18,22 @@ from typing import Callable
 import numpy as np
 import py_trees
 
-from behaviours import events, keys, recovery
+from behaviours import keys, recovery
+from behaviours.nodes import Attempts, Decide, Guard, is_aside, log, update_entry
 from behaviours.arm import DropRing, HangRing, PickRing, StowArm, TossCoin
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
 from behaviours.motion import Approach, Look
 from mission import goals
+from mission.beliefs import (COIN_JOB, PICK_JOB, face_of, favourite, gargamel, her_ring, her_well, objects_of, subject_face,
+                             woman)
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
 
-ATTEMPTS = 3  # failures of one job for one target in a round before it is set aside
-ROUNDS = 3  # rounds (set aside, taken up again) before a target is given up for good
-BACKOFF = (3.0, 20.0)  # s before the next try: first, at most (doubling)
-ASIDE_MIN = 10.0  # s a target stays set aside at least, whatever new is known
-STORY_KEYS = (keys.POSE, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.EXPLORED, keys.PREFS, keys.WOMAN,
-              keys.REJECTED, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.ANSWER, keys.OUTCOME,
-              keys.EVENTS, keys.LOCALIZED, keys.SIGHTINGS, keys.CHECKED, keys.LOOK_TARGET, keys.RELOOK_TARGET, keys.DROPPED, keys.ATTEMPTS,
-              keys.EXPLORE_INDEX, keys.RECOVERIES, keys.GARGAMEL, keys.COINS, keys.TOSS, keys.EXPLORE_PASS,
-              keys.RING_HOME, keys.EXPLORE_TOUR)
 
 
 # ------------------------------------------------------------------ what the robot knows
-
-
-def face_of(bb, name: str):
-    """The confirmed face of ``name``; where two tracks claim the same person (a gallery person
-    hangs once; the other is a misidentified picture), the one with the most votes for them."""
-    faces = [f for f in bb.get(keys.FACES) if getattr(f, "identity", None) == name]
-    if len(faces) <= 1:
-        return faces[0] if faces else None
-    return max(faces, key=lambda f: ((getattr(f, "identity_votes", None) or {}).get(name, 0.0), getattr(f, "count", 0)))
-
-
-def gargamel(bb) -> str:
-    """Gargamel's name: the gallery entry whose role is gargamel (``keys.GARGAMEL``)."""
-    return bb.get(keys.GARGAMEL) or "gargamel"
 
 
 class WhoIsWho(py_trees.behaviour.Behaviour):
@@ -83,258 +61,12 @@ class WhoIsWho(py_trees.behaviour.Behaviour):
         return Status.FAILURE
 
 
-def subject_face(name_fn: Callable):
-    return lambda bb: face_of(bb, name_fn(bb))
-
-
-def objects_of(bb, key: str, colour: str) -> list:
-    objs = [o for o in bb.get(key) if getattr(o, "colour", None) == colour]
-    if key == keys.RINGS:  # not the rings the robot put down itself
-        drops = bb.get(keys.DROPPED)
-        objs = [o for o in objs if all(math.hypot(o.position[0] - x, o.position[1] - y) > 0.5 for x, y in drops)]
-    return objs
-
-
-def nearest(objs, pose):
-    if not objs:
-        return None
-    return min(objs, key=lambda o: math.hypot(o.position[0] - pose[0], o.position[1] - pose[1]))
-
-
-def least_tried(bb, job_key: str, objs, pose):
-    """The object to try for a job's target: of those tried in fewest whole rounds (``Attempts``
-    counts failures per object), the nearest. Two rings of her colour: after a round of failures
-    at one (a false ring, one that cannot be reached), the other is tried."""
-    if not objs:
-        return None
-    e = bb.get(keys.ATTEMPTS).get(job_key) or {}
-    fails = e.get("by_subject", {})
-    return min(objs, key=lambda o: (fails.get(str(getattr(o, "id", None)), 0) // ATTEMPTS,
-                                    math.hypot(o.position[0] - pose[0], o.position[1] - pose[1])))
-
-
-def log(bb, robot, text: str) -> None:
-    events.log(bb, robot.now(), text)
-
-
-class Guard(py_trees.behaviour.Behaviour):
-    """SUCCESS when ``predicate(bb)`` holds, else FAILURE (a condition node)."""
-
-    def __init__(self, name: str, predicate: Callable):
-        super().__init__(name)
-        self.predicate = predicate
-        self.bb = self.attach_blackboard_client(name=name)
-        for k in STORY_KEYS:
-            self.bb.register_key(key=k, access=Access.READ)
-
-    def update(self) -> Status:
-        return Status.SUCCESS if self.predicate(self.bb) else Status.FAILURE
-
-
-class Decide(py_trees.behaviour.Behaviour):
-    """Apply ``action(bb, robot)`` to the story state; SUCCESS (or FAILURE if it returns False)."""
-
-    def __init__(self, name: str, action: Callable):
-        super().__init__(name)
-        self.action = action
-        self.bb = self.attach_blackboard_client(name=name)
-        for k in STORY_KEYS:
-            self.bb.register_key(key=k, access=Access.WRITE)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
-
-    def update(self) -> Status:
-        return Status.FAILURE if self.action(self.bb, self.robot) is False else Status.SUCCESS
-
-
-class Attempts(py_trees.decorators.Decorator):
-    """Retries the child for its target (``target(bb)``), spaced in simulated time; sets the target
-    aside after ``limit`` failures; takes it up again when something new is known; gives it up
-    (``give_up(bb, robot, target, reason)``, which changes the story so that the job's guard no
-    longer holds) after ``rounds`` rounds, the reason naming what was tried.
-
-    The bookkeeping lives on the blackboard (``keys.ATTEMPTS``, one entry per job and target):
-    failures in this round and in all, the reasons, the time of the next try, the round, whether
-    the target is set aside and what was known then (``signature``). While a try must wait or the
-    target is set aside, the decorator is FAILURE without ticking the child, so lower jobs
-    (exploring, looking again) run meanwhile. Each failure records a recovery: ``retry_later``
-    (or ``re_pick`` after a pick that found no ring on the hook), ``set_aside``, ``reconsider``.
-
-    Args:
-        subject: callable of the blackboard -> the tracked object the target is about (its new
-            detections bring a set-aside target back; a closer look goes there), or None.
-    """
-
-    def __init__(self, name: str, child, target: Callable, give_up: Callable, limit: int = ATTEMPTS,
-                 rounds: int = ROUNDS, subject: Callable | None = None, backoff: tuple[float, float] = BACKOFF,
-                 final: Callable[[str], bool] | None = None):
-        super().__init__(name=name, child=child)
-        self.final = final  # reason -> True where trying again cannot help (no coins left)
-        self.target, self.give_up, self.limit, self.rounds = target, give_up, limit, rounds
-        self.subject = subject
-        self.backoff = backoff
-        self.bb = self.attach_blackboard_client(name=name)
-        for k in STORY_KEYS:
-            self.bb.register_key(key=k, access=Access.WRITE)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
-
-    def key(self, target) -> str:
-        return f"{self.name}|{target}"
-
-    def signature(self) -> tuple:
-        """What the robot knows that could make a set-aside target worth another try."""
-        bb = self.bb
-        subj = self.subject(bb) if self.subject is not None else None
-        return (len(bb.get(keys.FACES)), len(bb.get(keys.RINGS)), len(bb.get(keys.CYLINDERS)),
-                bb.get(keys.EXPLORE_INDEX), bool(bb.get(keys.EXPLORED)), getattr(subj, "count", None))
-
-    def tick(self):
-        gate = self._gate()
-        if gate is not None:
-            self.feedback_message = gate
-            if self.status == Status.RUNNING:
-                self.stop(Status.FAILURE)
-            self.status = Status.FAILURE
-            yield self
-            return
-        yield from super().tick()
-
-    def _gate(self) -> str | None:
-        """Why the child must not run now (waiting to retry, set aside), or None."""
-        if self.status == Status.RUNNING or self.robot is None:
-            return None
-        t = self.target(self.bb)
-        entries = self.bb.get(keys.ATTEMPTS)
-        e = entries.get(self.key(t))
-        if e is None:
-            return None
-        now = self.robot.now()
-        if e["aside"]:
-            new = self.signature() != tuple(e["signature"])
-            if not (new and now - e["aside_since"] >= ASIDE_MIN):
-                return f"set aside since {e['aside_since']:.0f} s ({e['reasons'][-1]}): waits for something new"
-            _update(self.bb, self.key(t), aside=False, failures=0, not_before=now)
-            recovery.record(self.bb, now, "reconsider", f"{self.name} for {t}: something new is known")
-            log(self.bb, self.robot, f"{self.name} for {t}: taken up again (something new is known)")
-            return None
-        if now < e["not_before"]:
-            return f"next try at {e['not_before']:.0f} s (after: {e['reasons'][-1]})"
-        return None
-
-    def update(self) -> Status:
-        status = self.decorated.status
-        if status == Status.FAILURE:
-            self._failed(self.target(self.bb), self._reason(self.decorated))
-        elif status == Status.SUCCESS:  # done: a later job for the same target starts afresh
-            _forget(self.bb, self.key(self.target(self.bb)))
-        return status
-
-    def _failed(self, t, reason: str) -> None:
-        now = self.robot.now()
-        k = self.key(t)
-        e = dict(self.bb.get(keys.ATTEMPTS).get(k) or {"failures": 0, "total": 0, "reasons": [], "rounds": 0,
-                                                        "aside": False, "aside_since": None, "signature": None,
-                                                        "not_before": now, "misses": 0, "relooked": -1})
-        e["failures"] += 1
-        e["total"] += 1
-        e["reasons"] = e["reasons"] + [reason]
-        if "no ring on the hook" in reason:
-            e["misses"] += 1
-        subj = self.subject(self.bb) if self.subject is not None else None
-        sid = None if subj is None else str(getattr(subj, "id", None))
-        if sid is not None:
-            e["by_subject"] = {**e.get("by_subject", {}), sid: e.get("by_subject", {}).get(sid, 0) + 1}
-        log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}")
-        if self.final is not None and self.final(reason):
-            _forget(self.bb, k)
-            self.give_up(self.bb, self.robot, t, f"{reason}: nothing to try again")
-            return
-        if e["failures"] >= self.limit and sid is not None and self._switch(k, e, subj):
-            return
-        if e["failures"] >= self.limit:
-            e["rounds"] += 1
-            if e["rounds"] >= self.rounds:
-                _forget(self.bb, k)
-                self.give_up(self.bb, self.robot, t, tried(e))
-                return
-            subj = self.subject(self.bb) if self.subject is not None else None
-            e.update(aside=True, aside_since=now, signature=list(self.signature()),
-                     where=None if subj is None else (tuple(subj.position), None if subj.approach is None
-                                                      else tuple(subj.approach)))
-            recovery.record(self.bb, now, "set_aside", f"{self.name} for {t}: {e['failures']} failures ({reason})")
-            log(self.bb, self.robot, f"{self.name} for {t}: set aside after {e['failures']} failures")
-        else:
-            wait = min(self.backoff[0] * 2 ** (e["failures"] - 1), self.backoff[1])
-            e["not_before"] = now + wait
-            kind = "re_pick" if "no ring on the hook" in reason else "retry_later"
-            recovery.record(self.bb, now, kind, f"{self.name} for {t}: {reason}; next try in {wait:g} s")
-        _update(self.bb, k, **e)
-
-    def _switch(self, k: str, e: dict, failed) -> bool:
-        """A round of failures at one object, and another object for the same target has been
-        tried in fewer rounds (``least_tried``): try that one next (after the first backoff)
-        instead of setting the target aside; True when it does."""
-        _update(self.bb, k, **e)
-        other = self.subject(self.bb)
-        fails = e["by_subject"]
-        if other is None or str(getattr(other, "id", None)) == str(failed.id) or \
-                fails.get(str(getattr(other, "id", None)), 0) // self.limit >= fails[str(failed.id)] // self.limit:
-            return False
-        now = self.robot.now()
-        e = dict(e, failures=0, not_before=now + self.backoff[0])
-        _update(self.bb, k, **e)
-        x, y = other.position[0], other.position[1]
-        recovery.record(self.bb, now, "other_object", f"{self.name} for {self.target(self.bb)}: "
-                                                      f"{fails[str(failed.id)]} failures at one, another at ({x:.2f}, {y:.2f})")
-        log(self.bb, self.robot, f"{self.name} for {self.target(self.bb)}: trying the other one at ({x:.2f}, {y:.2f})")
-        return True
-
-    @staticmethod
-    def _reason(node) -> str:
-        for n in node.iterate():
-            if n.status == Status.FAILURE and n.feedback_message and not n.children:
-                return n.feedback_message
-        return node.feedback_message or "failed"
-
-
-def _forget(bb, key: str) -> None:
-    """Drop a job's attempts for a target (done, or given up: a later job starts afresh)."""
-    if key in bb.get(keys.ATTEMPTS):
-        entries = dict(bb.get(keys.ATTEMPTS))
-        entries.pop(key)
-        bb.set(keys.ATTEMPTS, entries)
-
-
-def _update(bb, key: str, **fields) -> None:
-    entries = dict(bb.get(keys.ATTEMPTS))
-    e = dict(entries.get(key) or {})
-    e.update(fields)
-    entries[key] = e
-    bb.set(keys.ATTEMPTS, entries)
-
-
-def tried(entry: dict) -> str:
-    """What was tried, for a give-up reason: 'tried 9 times in 3 rounds: no ring on the hook x5, ...'."""
-    reasons = entry["reasons"]
-    counts: dict[str, int] = {}
-    for r in reasons:
-        short = r.split(" (")[0]
-        counts[short] = counts.get(short, 0) + 1
-    what = ", ".join(f"{r} x{n}" if n > 1 else r for r, n in counts.items())
-    return f"tried {entry['total']} times in {entry['rounds']} rounds: {what}"
-
-
 def progress_summary(bb) -> str:
     """What the robot was at and what it had tried, for a reason given when time runs out."""
     parts = []
     w = bb.get(keys.WOMAN)
     if w is not None:
-        parts.append(f"courting {w}" + (f" ({_fav(bb)})" if _fav(bb) else ""))
+        parts.append(f"courting {w}" + (f" ({favourite(bb)})" if favourite(bb) else ""))
     elif bb.get(keys.PREFS) is None:
         parts.append("gargamel not found yet" if face_of(bb, gargamel(bb)) is None else "learning gargamel's taste")
     aside = [f"{k.replace('|', ' for ')} ({e['reasons'][-1]})" for k, e in bb.get(keys.ATTEMPTS).items() if e["aside"]]
@@ -347,35 +79,6 @@ def progress_summary(bb) -> str:
     if rec:
         parts.append("recoveries: " + ", ".join(f"{k} x{n}" for k, n in rec.items()))
     return "; ".join(parts)
-
-
-def pending(bb, now: float) -> list[str]:
-    """Jobs waiting to try again (not set aside): the story is not stuck while there are any."""
-    return [k for k, e in bb.get(keys.ATTEMPTS).items() if not e["aside"] and e["not_before"] > now]
-
-
-def set_aside(bb) -> list[str]:
-    return [k for k, e in bb.get(keys.ATTEMPTS).items() if e["aside"]]
-
-
-def is_aside(bb, job: str, target) -> bool:
-    e = bb.get(keys.ATTEMPTS).get(f"{job}|{target}")
-    return bool(e and e["aside"])
-
-
-def reconsider_all(bb, robot, why: str) -> int:
-    """Take every set-aside target up again (nothing else is left to try); how many."""
-    entries = dict(bb.get(keys.ATTEMPTS))
-    n = 0
-    for k, e in entries.items():
-        if e["aside"]:
-            entries[k] = {**e, "aside": False, "failures": 0, "not_before": robot.now()}
-            recovery.record(bb, robot.now(), "reconsider", f"{k.replace('|', ' for ')}: {why}")
-            n += 1
-    bb.set(keys.ATTEMPTS, entries)
-    if n:
-        log(bb, robot, f"{n} set-aside target(s) taken up again: {why}")
-    return n
 
 
 def fail(bb, robot, reason: str) -> None:
@@ -406,14 +109,6 @@ def face_goal(name_fn: Callable):
     return goal
 
 
-def her_well(bb):
-    return least_tried(bb, f"{COIN_JOB}|{_fav(bb)}", objects_of(bb, keys.CYLINDERS, _fav(bb)), bb.get(keys.POSE))
-
-
-def her_ring(bb):
-    return least_tried(bb, f"{PICK_JOB}|{_fav(bb)}", objects_of(bb, keys.RINGS, _fav(bb)), bb.get(keys.POSE))
-
-
 def well_goal(bb, services):
     """Poses beside the well of her favourite colour, right side toward it, from the robot's side
     around (mission.goals.well_candidates)."""
@@ -425,12 +120,8 @@ def well_goal(bb, services):
 #: m deeper past the ring's plane, m higher); a miss is an estimate off by a few cm.
 PICK_SEARCH = ((0.0, 0.0, 0.0), (0.0, 0.02, 0.0), (0.02, 0.01, 0.0), (-0.02, 0.01, 0.0), (0.0, 0.01, 0.015),
                (0.035, 0.01, 0.0), (-0.035, 0.01, 0.0), (0.0, 0.01, -0.015))
-PICK_JOB = "Pick the ring"
-COIN_JOB = "Toss the coin"
-
-
 def pick_offset(bb) -> tuple[float, float, float]:
-    e = bb.get(keys.ATTEMPTS).get(f"{PICK_JOB}|{_fav(bb)}")
+    e = bb.get(keys.ATTEMPTS).get(f"{PICK_JOB}|{favourite(bb)}")
     misses = e.get("misses", 0) if e else 0
     return PICK_SEARCH[misses % len(PICK_SEARCH)]
 
@@ -463,14 +154,6 @@ def ring_goal(bb, services=None):
         return None
     along, _, _ = pick_offset(bb)
     return goals.ring_candidates(r.position, services, bb.get(keys.POSE), approach=r.approach, along=along)
-
-
-def _woman(bb):
-    return bb.get(keys.WOMAN)
-
-
-def _fav(bb):
-    return bb.get(keys.FAVOURITE).get(bb.get(keys.WOMAN))
 
 
 # ------------------------------------------------------------------ the jobs
@@ -543,11 +226,11 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
         bb.set(keys.FAVOURITE, fav)
 
     seq = py_trees.composites.Sequence("Her colour", memory=True, children=[
-        Approach("Go to her", face_goal(_woman), extra_keys=(keys.FACES, keys.WOMAN)),
+        Approach("Go to her", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
         Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?", parse_colour,
             got, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,)),
     ])
-    action = Attempts("Ask her favourite colour", seq, target=_woman, subject=subject_face(_woman),
+    action = Attempts("Ask her favourite colour", seq, target=woman, subject=subject_face(woman),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not ask her ({reason})"))
     return py_trees.composites.Sequence("Learn her colour", memory=False, children=[Guard("Chosen, colour unknown?", ready), action])
 
@@ -555,14 +238,14 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
 def infeasible_job() -> py_trees.behaviour.Behaviour:
     """Once the arena is explored, a woman whose colour has no ring or no well cannot be courted."""
     def stuck(bb):
-        w, c = bb.get(keys.WOMAN), _fav(bb)
+        w, c = bb.get(keys.WOMAN), favourite(bb)
         if w is None or c is None or not bb.get(keys.EXPLORED):
             return False
         return (not objects_of(bb, keys.RINGS, c) and bb.get(keys.RING) != c) or \
                (not objects_of(bb, keys.CYLINDERS, c) and bb.get(keys.COIN) != c)
 
     def act(bb, robot):
-        c = _fav(bb)
+        c = favourite(bb)
         what = "ring" if not objects_of(bb, keys.RINGS, c) and bb.get(keys.RING) != c else "well"
         lost = any(kind == "ring_lost" and f"the {c} ring" in why for _, kind, why in bb.get(keys.RECOVERIES))
         if what == "ring" and lost:
@@ -576,7 +259,7 @@ def infeasible_job() -> py_trees.behaviour.Behaviour:
 def approval_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
-        return (w is not None and _fav(bb) is not None and bb.get(keys.APPROVED) != w
+        return (w is not None and favourite(bb) is not None and bb.get(keys.APPROVED) != w
                 and face_of(bb, gargamel(bb)) is not None)
 
     def picture(bb):
@@ -599,7 +282,7 @@ def approval_job() -> py_trees.behaviour.Behaviour:
         Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
             write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,)),
     ])
-    action = Attempts("Gargamel's approval", seq, target=_woman, subject=subject_face(gargamel),
+    action = Attempts("Gargamel's approval", seq, target=woman, subject=subject_face(gargamel),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
     return py_trees.composites.Sequence("Gargamel approves?", memory=False, children=[Guard("Her colour known, not approved?", ready), action])
 
@@ -655,7 +338,7 @@ def toward_well(bb):
 def coin_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
-        c = _fav(bb)
+        c = favourite(bb)
         # the hook must be free (the coin leaves where a held ring hangs); a ring of her colour on
         # the hook means her well has a coin already (the ring is picked only after the coin)
         return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) != c
@@ -669,12 +352,12 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         well = her_well(bb)
         if well is None:
             return False
-        bb.set(keys.TOSS, (robot.now(), _fav(bb), (float(well.position[0]), float(well.position[1])),
+        bb.set(keys.TOSS, (robot.now(), favourite(bb), (float(well.position[0]), float(well.position[1])),
                            frozenset(o.id for o in bb.get(keys.COINS))))
         return True
 
     def done(bb, robot):
-        c = _fav(bb)
+        c = favourite(bb)
         strays = coins_beside_the_well(bb)
         if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
             x, y = strays[0].position[0], strays[0].position[1]
@@ -701,7 +384,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         check,
         Decide("Coin done", done),
     ])
-    action = Attempts(COIN_JOB, seq, target=_fav, subject=her_well, final=lambda why: "no coins left" in why,
+    action = Attempts(COIN_JOB, seq, target=favourite, subject=her_well, final=lambda why: "no coins left" in why,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
                                                                   f"could not toss a coin into the {t} well ({reason})"))
     return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])
@@ -710,7 +393,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
 def ring_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
-        c = _fav(bb)
+        c = favourite(bb)
         return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) == c
                 and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
 
@@ -719,11 +402,11 @@ def ring_job() -> py_trees.behaviour.Behaviour:
         return None if got is None else got[0]
 
     def done(bb, robot):
-        bb.set(keys.RING, _fav(bb))
+        bb.set(keys.RING, favourite(bb))
         r = her_ring(bb)
         if r is not None:  # that ring has left the wall: not to be picked there again (unless hung back)
             bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
-            bb.set(keys.RING_HOME, (_fav(bb), tuple(float(v) for v in r.position),
+            bb.set(keys.RING_HOME, (favourite(bb), tuple(float(v) for v in r.position),
                                     None if r.approach is None else tuple(float(v) for v in r.approach)))
 
     def view_goal(bb, services):
@@ -749,7 +432,7 @@ def ring_job() -> py_trees.behaviour.Behaviour:
         PickRing("Pick the ring", ring_centre, extra_keys=ring_keys),
         Decide("Ring done", done),
     ])
-    action = Attempts(PICK_JOB, seq, target=_fav, subject=her_ring,
+    action = Attempts(PICK_JOB, seq, target=favourite, subject=her_ring,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
                                                                   f"could not pick the {t} ring ({reason})"))
     return py_trees.composites.Sequence("Get the ring", memory=False, children=[Guard("Coin in, ring not held?", ready), action])
@@ -758,7 +441,7 @@ def ring_job() -> py_trees.behaviour.Behaviour:
 def propose_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
-        c = _fav(bb)
+        c = favourite(bb)
         return w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.RING) == c
 
     def got(bb, value, text):
@@ -773,11 +456,11 @@ def propose_job() -> py_trees.behaviour.Behaviour:
             bb.set(keys.APPROVED, None)
 
     seq = py_trees.composites.Sequence("Proposal", memory=True, children=[
-        Approach("Go to her with the ring", face_goal(_woman), extra_keys=(keys.FACES, keys.WOMAN)),
+        Approach("Go to her with the ring", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
         Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got,
             write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED)),
     ])
-    action = Attempts("Propose", seq, target=_woman, subject=subject_face(_woman),
+    action = Attempts("Propose", seq, target=woman, subject=subject_face(woman),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
     return py_trees.composites.Sequence("Propose", memory=False, children=[Guard("Ring in hand?", ready), action])
 
@@ -944,7 +627,7 @@ def look_again_job() -> py_trees.behaviour.Behaviour:
         entries = bb.get(keys.ATTEMPTS)
         k = min(ks, key=lambda k: math.hypot(entries[k]["where"][0][0] - pose[0], entries[k]["where"][0][1] - pose[1]))
         bb.set(keys.RELOOK_TARGET, k)
-        _update(bb, k, relooked=entries[k]["rounds"])
+        update_entry(bb, k, relooked=entries[k]["rounds"])
         recovery.record(bb, robot.now(), "re_look", f"{k.replace('|', ' for ')}: set aside, looking at it again")
         return True
 
@@ -984,7 +667,7 @@ def _wrong_ring(bb) -> bool:
     she can be courted to the end: approved, her well and her ring both known (the coin needs a
     free hook). Freed any earlier and she may turn out infeasible while a later woman wants the
     very ring just put away."""
-    ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), _fav(bb)
+    ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), favourite(bb)
     return (ring is not None and w is not None and c is not None and ring != c and bb.get(keys.APPROVED) == w
             and (bb.get(keys.COIN) == c or bool(objects_of(bb, keys.CYLINDERS, c)))
             and bool(objects_of(bb, keys.RINGS, c)))

@@ -38,6 +38,7 @@ from behaviours.arm import HookWatch
 from behaviours.localize import Localize, LocalizeParams
 from behaviours.sense import Sense
 from behaviours.wander import wander_subtree
+from behaviours.nodes import Decide, Guard, pending, reconsider_all
 from mission import story
 
 Access = py_trees.common.Access
@@ -94,9 +95,9 @@ def localize_job(params: LocalizeParams = LocalizeParams(attempts=4, retry_delay
         story.fail(bb, robot, f"could not localize ({localize.feedback_message})")
 
     return py_trees.composites.Sequence("Localize first", memory=False, children=[
-        story.Guard("Not localized?", not_localized),
+        Guard("Not localized?", not_localized),
         py_trees.composites.Selector("Localize or give up", memory=False, children=[
-            localize, story.Decide("Give up localizing", give_up)]),
+            localize, Decide("Give up localizing", give_up)]),
     ])
 
 
@@ -104,20 +105,20 @@ def give_up_job() -> py_trees.behaviour.Behaviour:
     """Explored, and no job applies: the story cannot go on. Not while a job waits to try again;
     and a target set aside is taken up again first (nothing else is left to try)."""
     def give_up(bb, robot):
-        if story.pending(bb, robot.now()):
+        if pending(bb, robot.now()):
             return False
-        if story.reconsider_all(bb, robot, "nothing else left to try"):
+        if reconsider_all(bb, robot, "nothing else left to try"):
             return False
         if story.second_pass(bb, robot):
             return False
         story.fail(bb, robot, story.give_up_reason(bb, robot))
-    return story.Decide("Give up", give_up)
+    return Decide("Give up", give_up)
 
 
 def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
     """The whole mission tree (no robot needed to build or render it)."""
     priorities = py_trees.composites.Selector("Priorities", memory=False, children=[
-        story.Guard("Mission over?", lambda bb: bb.get(keys.OUTCOME) is not None),
+        Guard("Mission over?", lambda bb: bb.get(keys.OUTCOME) is not None),
         story.WhoIsWho(),
         TimeBudget(budget=time_budget),
         HookWatch(),

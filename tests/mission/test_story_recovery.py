@@ -12,11 +12,11 @@ import math
 
 import py_trees
 
-from behaviours import keys
+from behaviours import keys, nodes
 from behaviours.arm import HookWatch
 from behaviours.recovery import counts
 from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for, tick
-from mission import story
+from mission import beliefs, story
 from test_story_tree import GALLERY, face, people, run_story, world_objects
 
 S = py_trees.common.Status
@@ -53,7 +53,7 @@ def _attempts(fails: int):
     robot = FakeRobot()
     child = Flaky(fails)
     gave_up = []
-    node = story.Attempts("Job", child, target=lambda bb: "t", give_up=lambda bb, r, t, why: gave_up.append(why))
+    node = nodes.Attempts("Job", child, target=lambda bb: "t", give_up=lambda bb, r, t, why: gave_up.append(why))
     node.setup(robot=robot)
     child.setup(robot=robot)
     return bb, robot, node, child, gave_up
@@ -89,7 +89,7 @@ def test_a_set_aside_target_comes_back_when_something_new_is_known():
     bb.set(keys.EXPLORE_INDEX, 4)  # more of the arena explored
     st = _run(node, robot, 15.0)
     assert S.SUCCESS in st and st[:st.index(S.SUCCESS)].count(S.FAILURE) == st.index(S.SUCCESS)
-    assert child.starts[3] >= 9.0 + story.ASIDE_MIN  # taken up again after ASIDE_MIN, and it works now
+    assert child.starts[3] >= 9.0 + nodes.ASIDE_MIN  # taken up again after ASIDE_MIN, and it works now
     assert "Job|t" not in bb.get(keys.ATTEMPTS)  # done: forgotten
     assert _kinds(bb) == {"reconsider": 1, "retry_later": 2, "set_aside": 1}
     assert not gave_up
@@ -107,7 +107,7 @@ def test_given_up_only_after_every_round_with_what_was_tried():
         if gave_up:
             break
         robot.step(0.1)
-    assert len(child.starts) == story.ATTEMPTS * story.ROUNDS
+    assert len(child.starts) == nodes.ATTEMPTS * nodes.ROUNDS
     assert gave_up == ["tried 9 times in 3 rounds: no goal x9"]
     assert _kinds(bb) == {"reconsider": 2, "retry_later": 6, "set_aside": 2}
     assert "Job|t" not in bb.get(keys.ATTEMPTS)  # a fresh start, should the target come up again
@@ -340,9 +340,9 @@ def test_after_a_round_of_failures_at_one_object_the_other_is_tried_before_setti
     bb.set(keys.POSE, (0.0, 0.0, 0.0))
 
     def subject(bb):  # the ring a try goes to: a (nearer) until it has had a round of failures
-        return story.least_tried(bb, "Job|green", [a, b], bb.get(keys.POSE))
+        return beliefs.least_tried(bb, "Job|green", [a, b], bb.get(keys.POSE))
 
-    node = story.Attempts("Job", child, target=lambda bb: "green", give_up=lambda *a: None, subject=subject)
+    node = nodes.Attempts("Job", child, target=lambda bb: "green", give_up=lambda *a: None, subject=subject)
     node.setup(robot=robot)
     child.setup(robot=robot)
     _run(node, robot, 60.0)
@@ -409,6 +409,6 @@ def test_of_two_tracks_claiming_one_person_the_one_with_more_votes_is_them():
     weak = NS(identity="gargamel", identity_votes={"gargamel": 4.1, "jana": 2.0}, count=9, position=(1.0, -0.4, 0.35))
     strong = NS(identity="gargamel", identity_votes={"gargamel": 15.3}, count=18, position=(-2.8, 2.1, 0.35))
     bb.set(keys.FACES, [weak, strong])
-    assert story.face_of(bb, "gargamel") is strong
+    assert beliefs.face_of(bb, "gargamel") is strong
     bb.set(keys.FACES, [weak])
-    assert story.face_of(bb, "gargamel") is weak and story.face_of(bb, "jana") is None
+    assert beliefs.face_of(bb, "gargamel") is weak and beliefs.face_of(bb, "jana") is None
