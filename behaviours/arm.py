@@ -15,6 +15,7 @@ from typing import Callable
 import py_trees
 
 from behaviours import events, keys, recovery
+from behaviours.connect import Connected
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -42,7 +43,7 @@ def right_offset(pose, point) -> tuple[float, float]:
     return (s * dx - c * dy, c * dx + s * dy)
 
 
-class _ArmSequence(py_trees.behaviour.Behaviour):
+class _ArmSequence(Connected, py_trees.behaviour.Behaviour):
     """Runs a list of steps: joint targets to reach, or actions; subclasses build the list."""
 
     def __init__(self, name: str, params: ArmParams | None = None):
@@ -51,10 +52,6 @@ class _ArmSequence(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def steps(self) -> list | None:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -100,7 +97,7 @@ class _ArmSequence(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
     def terminate(self, new_status: Status) -> None:
-        if new_status == Status.INVALID and self.robot is not None:  # preempted: retract safely
+        if new_status == Status.INVALID and self.connected:  # preempted: retract safely
             self.robot.arm.command(extend=0.0)
 
 
@@ -297,7 +294,7 @@ class HangRing(_PutDown):
                 ("do", self._check("ring hung back on its peg")), ("move", {"lift": p.stow_lift})]
 
 
-class HookWatch(py_trees.behaviour.Behaviour):
+class HookWatch(Connected, py_trees.behaviour.Behaviour):
     """Notices a ring lost from the hook: the story holds a ring (``RING``) but the hook has felt
     no load for ``ticks`` ticks in a row while nothing put it down (``RELEASING``). Then the ring
     is no longer held (``RING`` None), the place where it fell (under the tine, right of the
@@ -317,11 +314,7 @@ class HookWatch(py_trees.behaviour.Behaviour):
             self.bb.register_key(key=k, access=Access.WRITE)
         for k in (keys.POSE, keys.RELEASING):
             self.bb.register_key(key=k, access=Access.READ)
-        self.robot = None
         self._light = 0
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def update(self) -> Status:
         ring = self.bb.get(keys.RING)

@@ -8,13 +8,14 @@ from typing import Callable
 import py_trees
 
 from behaviours import keys
+from behaviours.connect import Connected
 from behaviours.recovery import record
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
 
 
-class Say(py_trees.behaviour.Behaviour):
+class Say(Connected, py_trees.behaviour.Behaviour):
     """Say a sentence (``text`` may be a callable of the blackboard client). SUCCESS at once."""
 
     def __init__(self, name: str, text, *, extra_keys: tuple[str, ...] = ()):
@@ -23,10 +24,6 @@ class Say(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def update(self) -> Status:
         text = self.text(self.bb) if callable(self.text) else self.text
@@ -34,7 +31,7 @@ class Say(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-class Show(py_trees.behaviour.Behaviour):
+class Show(Connected, py_trees.behaviour.Behaviour):
     """Show a picture on the robot's screen (``image`` a callable of the blackboard client);
     FAILURE when there is nothing to show."""
 
@@ -44,10 +41,6 @@ class Show(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def update(self) -> Status:
         img = self.image(self.bb)
@@ -66,7 +59,7 @@ REASK_PREFIXES: dict[str, tuple[str, ...]] = {
 }
 
 
-class Ask(py_trees.behaviour.Behaviour):
+class Ask(Connected, py_trees.behaviour.Behaviour):
     """Ask a question and understand the answer; ask again, rephrased, when it is not understood.
 
     Says ``question``, listens up to ``listen_budget`` s (simulated time) after it has said it (its
@@ -121,15 +114,11 @@ class Ask(py_trees.behaviour.Behaviour):
                 self.bb.register_key(key=k, access=Access.WRITE)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
-        self.robot = None
         self.heard: list[str] = []
         self.tried: list[str] = []  # what each finished ask got: "silence" or "unclear '<reply>'"
         self._asked = 0
         self._t_ask = 0.0
         self._deadline = 0.0
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def initialise(self) -> None:
         self._asked = 0

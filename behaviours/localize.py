@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import py_trees
 
 from behaviours import events, keys, recovery
+from behaviours.connect import Connected
 from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
@@ -29,7 +30,7 @@ class LocalizeParams:
     global_retry: bool = True  # attempts after the first start from particles over the whole free space
 
 
-class Localize(py_trees.behaviour.Behaviour):
+class Localize(Connected, py_trees.behaviour.Behaviour):
     """Turn in place at least one full turn; SUCCESS once the filter has converged. An attempt
     that has not converged within its budget (simulated time) is retried ``retry_delay`` s later,
     standing still, up to ``attempts`` attempts (each retry is a ``retry_later`` recovery; with
@@ -53,12 +54,7 @@ class Localize(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)
         self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
         self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
-        self.robot = None
         self.services = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
-        self.services = kwargs.get("services")
 
     def initialise(self) -> None:
         self._attempt = 1
@@ -138,5 +134,5 @@ class Localize(py_trees.behaviour.Behaviour):
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
-        if self.robot is not None:
+        if self.connected:
             self.robot.cmd_vel(0.0, 0.0)

@@ -10,6 +10,7 @@ import numpy as np
 import py_trees
 
 from behaviours import events, keys, recovery
+from behaviours.connect import Connected
 from navigation.errors import PlanningError, StartOccupied
 from navigation.follower import (BackUp, Command, FinalPose, ProgressChecker, ProgressParams, PurePursuit,
                                  PurePursuitParams, Spin, Status as Ctrl, Wait)
@@ -29,7 +30,7 @@ class ApproachParams:
     escape_radius: float = 0.3  # m: a start within the robot radius of an obstacle plans from a free cell this near
 
 
-class Approach(py_trees.behaviour.Behaviour):
+class Approach(Connected, py_trees.behaviour.Behaviour):
     """Drive to a goal pose.
 
     ``coarse``: grid planner (cost-aware A*) and regulated pure pursuit, ending within about
@@ -67,16 +68,11 @@ class Approach(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
-        self.robot = None
         self.services = None
         self.goal = None
         self.candidates: list = []
         self.path = None
         self.replans = 0
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
-        self.services = kwargs["services"]
 
     def initialise(self) -> None:
         self._t0 = self.robot.now()
@@ -272,7 +268,7 @@ class Approach(py_trees.behaviour.Behaviour):
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
-        if self.robot is not None:
+        if self.connected:
             self.robot.cmd_vel(0.0, 0.0)
 
 
@@ -285,7 +281,7 @@ def _as_candidates(goal) -> list:
     return [tuple(float(v) for v in g) for g in goal if g is not None]
 
 
-class Look(py_trees.behaviour.Behaviour):
+class Look(Connected, py_trees.behaviour.Behaviour):
     """Turn in place to each heading in turn and hold still there for ``dwell`` seconds (so the
     camera sees the scene without motion). Headings come from a callable at initialise.
 
@@ -310,10 +306,6 @@ class Look(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def initialise(self) -> None:
         self._heads = list(self.headings_fn(self.bb) or ())
@@ -356,5 +348,5 @@ class Look(py_trees.behaviour.Behaviour):
         self._resume_i = 0 if new_status == Status.SUCCESS else getattr(self, "_i", 0)
         if new_status == Status.SUCCESS:
             self._resume_key = None
-        if self.robot is not None:
+        if self.connected:
             self.robot.cmd_vel(0.0, 0.0)

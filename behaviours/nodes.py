@@ -16,6 +16,7 @@ from typing import Callable
 import py_trees
 
 from behaviours import events, keys, recovery
+from behaviours.connect import Connected
 from behaviours.keys import STORY_KEYS
 
 Access = py_trees.common.Access
@@ -45,7 +46,7 @@ class Guard(py_trees.behaviour.Behaviour):
         return Status.SUCCESS if self.predicate(self.bb) else Status.FAILURE
 
 
-class Decide(py_trees.behaviour.Behaviour):
+class Decide(Connected, py_trees.behaviour.Behaviour):
     """Apply ``action(bb, robot)`` to the story state; SUCCESS (or FAILURE if it returns False)."""
 
     def __init__(self, name: str, action: Callable):
@@ -54,16 +55,12 @@ class Decide(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         for k in STORY_KEYS:
             self.bb.register_key(key=k, access=Access.WRITE)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def update(self) -> Status:
         return Status.FAILURE if self.action(self.bb, self.robot) is False else Status.SUCCESS
 
 
-class Attempts(py_trees.decorators.Decorator):
+class Attempts(Connected, py_trees.decorators.Decorator):
     """Retries the child for its target (``target(bb)``), spaced in simulated time; sets the target
     aside after ``limit`` failures; takes it up again when something new is known; gives it up
     (``give_up(bb, robot, target, reason)``, which changes the story so that the job's guard no
@@ -92,10 +89,6 @@ class Attempts(py_trees.decorators.Decorator):
         self.bb = self.attach_blackboard_client(name=name)
         for k in STORY_KEYS:
             self.bb.register_key(key=k, access=Access.WRITE)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def key(self, target) -> str:
         return f"{self.name}|{target}"
@@ -120,7 +113,7 @@ class Attempts(py_trees.decorators.Decorator):
 
     def _gate(self) -> str | None:
         """Why the child must not run now (waiting to retry, set aside), or None."""
-        if self.status == Status.RUNNING or self.robot is None:
+        if self.status == Status.RUNNING or not self.connected:
             return None
         t = self.target(self.bb)
         entries = self.bb.get(keys.ATTEMPTS)

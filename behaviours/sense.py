@@ -9,6 +9,7 @@ import math
 import py_trees
 
 from behaviours import events, keys, recovery
+from behaviours.connect import Connected
 from robot_api.geometry import compose, inverse
 from robot_api.geometry import wrap_angle
 
@@ -16,7 +17,7 @@ Access = py_trees.common.Access
 Status = py_trees.common.Status
 
 
-class Sense(py_trees.behaviour.Behaviour):
+class Sense(Connected, py_trees.behaviour.Behaviour):
     """Reads every sensor message since the last tick and updates the robot's beliefs.
 
     Detectors run only once the robot is localized (the camera streams from then on). While
@@ -37,15 +38,15 @@ class Sense(py_trees.behaviour.Behaviour):
             self.bb.register_key(key=k, access=Access.WRITE)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)  # cleared when the scans stop matching the map
         self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
-        self.robot = None
         self.services = None
         self._camera_rate = 0.0
         self._odom = None
         self._announced: set = set()
 
     def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
-        self.services = kwargs["services"]
+        super().setup(**kwargs)
+        if self.services is None:
+            raise ValueError(f"Sense {self.name!r}: setup() needs services=... (behaviours.services.RobotServices)")
         self.services.pf.initialise(self.robot.initial_pose_guess())
 
     def update(self) -> Status:

@@ -8,6 +8,7 @@ from dataclasses import replace
 import py_trees
 
 from behaviours import events, keys, recovery
+from behaviours.connect import Connected
 from behaviours.motion import Approach, Look
 from navigation.exploration import ExplorationParams, coverage_points
 from robot_api.geometry import wrap_angle
@@ -22,7 +23,7 @@ Status = py_trees.common.Status
 SECOND_PASS = ExplorationParams(max_range=1.8, max_incidence=math.radians(50))
 
 
-class NextPoint(py_trees.behaviour.Behaviour):
+class NextPoint(Connected, py_trees.behaviour.Behaviour):
     """SUCCESS while an exploration point is left (computing the tour from the static map at the
     first call of each pass: ``params``, then ``SECOND_PASS``); once every point has been visited:
     RUNNING for the tick that sets EXPLORED, then FAILURE.
@@ -40,10 +41,6 @@ class NextPoint(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.EXPLORE_PASS, access=Access.READ)
         for k in (keys.EXPLORE_TOUR, keys.EXPLORED, keys.EVENTS):
             self.bb.register_key(key=k, access=Access.WRITE)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def update(self) -> Status:
         tour = self.bb.get(keys.EXPLORE_TOUR)
@@ -110,7 +107,7 @@ def _goal(bb, services=None):
     return (at[0], at[1], yaw) if at is not None else None
 
 
-class SkipPoint(py_trees.behaviour.Behaviour):
+class SkipPoint(Connected, py_trees.behaviour.Behaviour):
     """The current point could not be reached: say so (an event) and succeed, so that the
     exploration goes on with the next point. A point skipped for the first time comes back at the
     end of the tour (an obstacle in the way may be gone by then, or a free place beside a well
@@ -127,10 +124,6 @@ class SkipPoint(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
         for k in (keys.EXPLORE_TOUR, keys.EVENTS, keys.RECOVERIES):
             self.bb.register_key(key=k, access=Access.WRITE)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def update(self) -> Status:
         why = getattr(self.reason_from, "feedback_message", "") or "unreachable"

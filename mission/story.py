@@ -19,6 +19,7 @@ import numpy as np
 import py_trees
 
 from behaviours import keys, recovery
+from behaviours.connect import Connected
 from behaviours.nodes import Attempts, Decide, Guard, is_aside, log, update_entry
 from behaviours.arm import DropRing, HangRing, PickRing, StowArm, TossCoin
 from behaviours.greet import Ask, Show
@@ -36,7 +37,7 @@ Status = py_trees.common.Status
 # ------------------------------------------------------------------ what the robot knows
 
 
-class WhoIsWho(py_trees.behaviour.Behaviour):
+class WhoIsWho(Connected, py_trees.behaviour.Behaviour):
     """Reads the gallery once: who is Gargamel (by role, not by name). Always FAILURE (the
     selector goes on to the jobs).
 
@@ -48,10 +49,6 @@ class WhoIsWho(py_trees.behaviour.Behaviour):
         super().__init__(name)
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.GARGAMEL, access=Access.WRITE)
-        self.robot = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def update(self) -> Status:
         if self.bb.get(keys.GARGAMEL) is None:

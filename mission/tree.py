@@ -34,6 +34,7 @@ from __future__ import annotations
 import py_trees
 
 from behaviours import keys
+from behaviours.connect import Connected
 from behaviours.arm import HookWatch
 from behaviours.localize import Localize, LocalizeParams
 from behaviours.sense import Sense
@@ -45,7 +46,7 @@ Access = py_trees.common.Access
 Status = py_trees.common.Status
 
 
-class TimeBudget(py_trees.behaviour.Behaviour):
+class TimeBudget(Connected, py_trees.behaviour.Behaviour):
     """SUCCESS (after recording the failure) once the mission's simulated time is past the
     budget; FAILURE before that, so the selector goes on to the jobs.
 
@@ -62,11 +63,7 @@ class TimeBudget(py_trees.behaviour.Behaviour):
         for k in (keys.WOMAN, keys.FAVOURITE, keys.PREFS, keys.FACES, keys.GARGAMEL, keys.ATTEMPTS, keys.REJECTED,
                   keys.RECOVERIES):
             self.bb.register_key(key=k, access=Access.READ)
-        self.robot = None
         self._t0 = None
-
-    def setup(self, **kwargs) -> None:
-        self.robot = kwargs["robot"]
 
     def update(self) -> Status:
         now = self.robot.now()

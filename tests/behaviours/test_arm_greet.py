@@ -137,3 +137,15 @@ def test_ask_preempted_terminates_once():
     run(bb, b, robot, 3)
     b.stop(S.INVALID)
     assert calls == [S.INVALID]
+
+
+def test_a_behaviour_ticked_before_setup_says_so_in_one_sentence():
+    import pytest
+
+    from behaviours.greet import Say
+
+    b = Say("Greet", "hello")
+    with pytest.raises(RuntimeError, match="'Greet' is not set up: call setup\\(robot=..."):
+        b.tick_once()
+    with pytest.raises(ValueError, match="setup\\(\\) needs robot="):
+        b.setup()
