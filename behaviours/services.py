@@ -19,12 +19,13 @@ from navigation.lattice import LatticeParams, LatticePlanner
 from navigation.localization import LostDetector, LostParams, ParticleFilter, ParticleFilterParams
 from navigation.planner2d import GridPlanner
 from perception.sync import FrameSync
+from robot_api.platform import ROBOT_RADIUS
 
 
 @dataclass(frozen=True)
 class ServiceParams:
-    robot_radius: float = 0.18
-    inflation: InflationParams = field(default_factory=lambda: InflationParams(robot_radius=0.18, inflation_radius=0.55))
+    robot_radius: float = ROBOT_RADIUS
+    inflation: InflationParams = field(default_factory=lambda: InflationParams(robot_radius=ROBOT_RADIUS, inflation_radius=0.55))
     lattice: LatticeParams = field(default_factory=LatticeParams)
     localization: ParticleFilterParams = field(default_factory=ParticleFilterParams)
     lost: LostParams = field(default_factory=LostParams)  # when the scans stop matching the map

@@ -12,6 +12,7 @@ from behaviours.connect import Connected
 from behaviours.motion import Approach, Look
 from navigation.exploration import ExplorationParams, coverage_points
 from robot_api.geometry import wrap_angle
+from robot_api.platform import ROBOT_RADIUS
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -89,7 +90,7 @@ def _current(bb):
     return tour.points[i] if tour is not None and i < len(tour.points) else None
 
 
-POINT_CLEARANCE = 0.18 + 0.10  # m from obstacles a viewpoint needs (robot radius + margin)
+POINT_CLEARANCE = ROBOT_RADIUS + 0.10  # m from obstacles a viewpoint needs (robot radius + margin)
 POINT_SHIFT = 0.6  # m a viewpoint may move to get that clearance
 
 

@@ -27,8 +27,8 @@ from behaviours.arm import TIP_REACH, ArmParams
 from perception.faces import wall_normal
 from perception.rings import RingParams, right_side_heading
 from robot_api.geometry import wrap_angle
+from robot_api.platform import ROBOT_RADIUS
 
-ROBOT_RADIUS = 0.18
 FACE_MARGIN = 0.03  # m of clearance beyond the robot radius in front of a face
 VIEW_MARGIN = 0.08
 WELL_RADIUS = 0.12  # m, the wells' radius (MISSION.md: about 0.12 m)

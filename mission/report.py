@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from robot_api.platform import ROBOT_RADIUS
 
 MATCH_RADIUS = {"face": 0.5, "ring": 0.35, "cylinder": 0.35}  # m: farther is a false confirmation
-ROBOT_RADIUS = 0.18
 
 
 def true_objects(sim) -> dict[str, list[dict]]:

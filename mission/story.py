@@ -21,7 +21,7 @@ import py_trees
 from behaviours import keys, recovery
 from behaviours.connect import Connected
 from behaviours.nodes import Attempts, Decide, Guard, is_aside, log, update_entry
-from behaviours.arm import DropRing, HangRing, PickRing, StowArm, TossCoin
+from behaviours.arm import TIP_REACH, DropRing, HangRing, PickRing, StowArm, TossCoin
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
 from behaviours.motion import Approach, Look
@@ -728,7 +728,8 @@ def drop_ring_job() -> py_trees.behaviour.Behaviour:
         pose = bb.get(keys.POSE)
         c, s = math.cos(pose[2]), math.sin(pose[2])
         drops = list(bb.get(keys.DROPPED))
-        drops.append((pose[0] + 0.39 * s, pose[1] - 0.39 * c))  # it lies under the tine, right of the base
+        reach = TIP_REACH + robot.arm.limits()["arm_extend"][1]  # DropRing puts it down at full extension
+        drops.append((pose[0] + reach * s, pose[1] - reach * c))  # it lies under the tine, right of the base
         bb.set(keys.DROPPED, drops)
 
     seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),

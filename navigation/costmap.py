@@ -28,6 +28,7 @@ from numba import njit
 from scipy import ndimage
 
 from navigation.grid import OCCUPIED, UNKNOWN, OccupancyGrid
+from robot_api.platform import ROBOT_RADIUS
 
 LETHAL = 254
 INSCRIBED = 253
@@ -48,7 +49,7 @@ class InflationParams:
             planning on a finished map) or as free space (False).
     """
 
-    robot_radius: float = 0.18
+    robot_radius: float = ROBOT_RADIUS
     inflation_radius: float = 0.55
     cost_scaling_factor: float = 10.0
     unknown_is_lethal: bool = True

@@ -24,11 +24,12 @@ from scipy import ndimage
 
 from navigation.grid import OccupancyGrid
 from robot_api.geometry import wrap_angle
+from robot_api.platform import ROBOT_RADIUS
 
 
 @dataclass(frozen=True)
 class ExplorationParams:
-    robot_radius: float = 0.18
+    robot_radius: float = ROBOT_RADIUS
     clearance: float = 0.12  # extra free space around a viewpoint beyond the robot radius (m)
     spacing: float = 0.30  # candidate lattice step (m)
     max_range: float = 2.5  # walls count as seen from at most this far (m)

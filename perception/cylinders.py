@@ -38,6 +38,7 @@ from perception import camera
 from perception.rings import FreeSpace
 from robot_api.messages import CameraInfo, ObjectDetection
 from robot_api.geometry import wrap_angle
+from robot_api.platform import ROBOT_RADIUS
 
 Pose = tuple[float, float, float]
 
@@ -94,7 +95,7 @@ class CylinderParams:
     max_wells: int = 4
     max_misses: int = 2
     approach_distance: float = 0.5
-    robot_radius: float = 0.18
+    robot_radius: float = ROBOT_RADIUS
     clearance_margin: float = 0.05
     push_step: float = 0.03
     push_iterations: int = 30

@@ -50,6 +50,7 @@ from perception import camera
 from perception.faces import WallParams, wall_normal
 from robot_api.messages import CameraInfo, ObjectDetection
 from robot_api.geometry import wrap_angle
+from robot_api.platform import ROBOT_RADIUS
 
 Pose = tuple[float, float, float]
 
@@ -70,7 +71,7 @@ class FreeSpace:
     clearance (0 outside it).
     """
 
-    def __init__(self, grid, *, robot_radius: float = 0.18, margin: float = 0.05):
+    def __init__(self, grid, *, robot_radius: float = ROBOT_RADIUS, margin: float = 0.05):
         self.grid = grid
         self.robot_radius = float(robot_radius)
         self.margin = float(margin)
@@ -227,7 +228,7 @@ class RingParams:
     min_mask_pixels: int = 20
     pick_distance: float = 0.42
     pick_range: tuple[float, float] = (0.30, 0.46)
-    robot_radius: float = 0.18
+    robot_radius: float = ROBOT_RADIUS
     clearance_margin: float = 0.05
     wall: WallParams = WallParams(search_radius=0.35)
     max_wall_gap: float = 0.2  # m from the ring's centre to the wall behind it; farther is no ring

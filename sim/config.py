@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from robot_api.platform import ROBOT_RADIUS
+
 
 @dataclass(frozen=True)
 class NoiseConfig:
@@ -87,7 +89,7 @@ class ArmConfig:
 
 @dataclass(frozen=True)
 class RobotConfig:
-    radius: float = 0.18
+    radius: float = ROBOT_RADIUS
     body_height: float = 0.25
     clearance: float = 0.01  # bottom of the body above the floor
     mass: float = 5.0

@@ -20,10 +20,10 @@ import numpy as np
 from navigation.grid import MapError, OccupancyGrid, decode_image_bytes, special_file
 from robot_api.messages import COLOURS, HAIR_COLOURS, HAIR_LENGTHS
 from sim.placement import WallField, WallMount, wall_mount
+from robot_api.platform import ROBOT_RADIUS
 
 FORMAT_VERSION = 1
 N_FACES = 100  # skimage.data.lfw_subset(): 100 faces then 100 non-faces
-ROBOT_RADIUS = 0.18
 FACE_SIZE = 0.30  # edge of a face picture on a wall, metres
 POSTER_SIZE = 0.30
 RING_RADIUS = 0.07  # centre-line radius of the torus
