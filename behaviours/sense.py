@@ -49,6 +49,11 @@ class Sense(Connected, py_trees.behaviour.Behaviour):
             raise ValueError(f"Sense {self.name!r}: setup() needs services=... (behaviours.services.RobotServices)")
         self.services.pf.initialise(self.robot.initial_pose_guess())
 
+    def take_odometry(self, odom) -> None:
+        """The latest odometry, read from the robot by someone else (a harness that fed the
+        particle filter itself): the next tick goes on from it."""
+        self._odom = odom
+
     def update(self) -> Status:
         r, s = self.robot, self.services
         odoms = r.read_odometry()

@@ -337,7 +337,7 @@ class BaselineParticleUpdate:
 def _loc_timing(counts, repeats, seed):
     import numpy as np
 
-    from navigation.localization import ParticleFilter, ParticleFilterParams, _weights
+    from navigation.localization import ParticleFilter, ParticleFilterParams, beam_weights
     from sim.assets import default_world_path
     from sim.simulator import Simulation
     from sim.world import load_world
@@ -372,7 +372,7 @@ def _loc_timing(counts, repeats, seed):
         ok = np.isfinite(r) & (r < scan.range_max) & (r > scan.range_min)
         base.particles = pf.particles.copy()
         ref = base.loglik(r[ok], a[ok], scan.mount_xy)
-        ours = _weights(pf.particles[:, 0].copy(), pf.particles[:, 1].copy(), pf.particles[:, 2].copy(),
+        ours = beam_weights(pf.particles[:, 0].copy(), pf.particles[:, 1].copy(), pf.particles[:, 2].copy(),
                         np.ascontiguousarray(r[ok]), np.ascontiguousarray(a[ok]), float(scan.mount_xy[0]),
                         float(scan.mount_xy[1]), world.grid.origin[0], world.grid.origin[1],
                         math.cos(world.grid.origin[2]), math.sin(world.grid.origin[2]), pf.field.resolution,
@@ -810,7 +810,7 @@ PERC_RESOLUTIONS = ((320, 240), (640, 480))
 def perception_frames(world, width, height, *, seed=0):
     """Rendered RGB-D frames (default noise) at the perceive harness's viewing poses, with the
     true base pose and, for views of a well, the well's true centre in the base frame."""
-    from mission.commands.perceive import PerceiveParams, _targets, _teleport, viewing_poses
+    from mission.commands.perceive import PerceiveParams, viewing_poses, world_targets
     from sim.config import CameraConfig, RobotConfig, SimConfig
     from sim.simulator import Simulation
 
@@ -819,8 +819,8 @@ def perception_frames(world, width, height, *, seed=0):
     with Simulation(world, seed=seed, noise="default", config=cfg) as sim:
         r = sim.robot
         info, grid, gallery = r.camera_info(), r.static_map(), r.gallery()
-        for v in viewing_poses(world, _targets(sim), PerceiveParams(), mount_x=info.mount_xyz[0]):
-            _teleport(sim, v["pose"])
+        for v in viewing_poses(world, world_targets(sim), PerceiveParams(), mount_x=info.mount_xyz[0]):
+            sim.robot.teleport(*v["pose"])
             r.set_camera_rate(5.0)
             sim.step(0.25)
             r.set_camera_rate(0.0)

@@ -104,7 +104,7 @@ class LikelihoodField:
 
 
 @njit(cache=True)
-def _weights(px, py, pth, ranges, angles, mount_x, mount_y, ox, oy, cos_o, sin_o, res, rows, cols, field,
+def beam_weights(px, py, pth, ranges, angles, mount_x, mount_y, ox, oy, cos_o, sin_o, res, rows, cols, field,
              outside):  # pragma: no cover - compiled
     n = px.shape[0]
     m = ranges.shape[0]
@@ -301,7 +301,7 @@ class ParticleFilter:
             return False
         g = self.grid
         ox, oy, oyaw = g.origin
-        w = _weights(self.particles[:, 0].copy(), self.particles[:, 1].copy(), self.particles[:, 2].copy(),
+        w = beam_weights(self.particles[:, 0].copy(), self.particles[:, 1].copy(), self.particles[:, 2].copy(),
                      np.ascontiguousarray(r), np.ascontiguousarray(a), float(mount_xy[0]), float(mount_xy[1]),
                      ox, oy, math.cos(oyaw), math.sin(oyaw), self.field.resolution, self.field.p.shape[0],
                      self.field.p.shape[1], self.field.p, self.field.outside)

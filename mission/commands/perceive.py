@@ -167,7 +167,7 @@ def route(views: list[dict], start) -> list[dict]:
     return out
 
 
-def _targets(sim) -> list[dict]:
+def world_targets(sim) -> list[dict]:
     t = sim.truth
     out = [{"kind": "face", "position": f["position"], "normal": f["normal"], "well": None} for f in t.faces()]
     out += [{"kind": "ring", "position": r["position"], "normal": r["normal"], "well": None} for r in t.rings()]
@@ -201,15 +201,6 @@ def _ms(values) -> dict:
 
 
 # ================================================================================ the run
-def _teleport(sim, pose) -> None:
-    from sim._bullet import pb
-
-    r = sim.robot
-    pb.resetBasePositionAndOrientation(r._body, (pose[0], pose[1], r._z0),
-                                       pb.getQuaternionFromEuler((0.0, 0.0, pose[2])), physicsClientId=sim.client)
-    pb.resetBaseVelocity(r._body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=sim.client)
-
-
 def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceiveParams | None = None,
              progress: Callable[[int, int], None] | None = None, faults: str = "none") -> dict:
     """Run the harness on a loaded world; returns the result dict (see the module docstring)."""
@@ -242,7 +233,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
         pf = services.pf
         pf.recovery = False
 
-        targets = _targets(sim)
+        targets = world_targets(sim)
         mount_x = robot.camera_info().mount_xyz[0]
         views = route(viewing_poses(world, targets, p, mount_x=mount_x), world.start)
         covered = {v["target"] for v in views}
@@ -255,7 +246,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
             if progress is not None:
                 progress(n_view, len(views))
             pose = v["pose"]
-            _teleport(sim, pose)
+            sim.robot.teleport(*pose)
             # re-localize: a small cloud around a perturbed pose, forced updates on fresh scans
             bb.set(keys.LOCALIZED, False)
             guess = (pose[0] + rng.normal(0.0, p.init_offset_sigma), pose[1] + rng.normal(0.0, p.init_offset_sigma),
@@ -271,7 +262,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
                               mount_xy=s.mount_xy, force=True)
                 robot.read_images()  # frames taken before the filter settled are not used
                 if odoms:
-                    sense._odom = odoms[-1]
+                    sense.take_odometry(odoms[-1])
             services.sync = FrameSync(services.sync.params)
             est = pf.estimate()
             true = sim.truth.robot_pose()
