@@ -820,7 +820,7 @@ def perception_frames(world, width, height, *, seed=0):
         r = sim.robot
         info, grid, gallery = r.camera_info(), r.static_map(), r.gallery()
         for v in viewing_poses(world, world_targets(sim), PerceiveParams(), mount_x=info.mount_xyz[0]):
-            sim.robot.teleport(*v["pose"])
+            sim.place_robot(v["pose"])
             r.set_camera_rate(5.0)
             sim.step(0.25)
             r.set_camera_rate(0.0)

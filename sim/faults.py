@@ -630,7 +630,7 @@ class FaultInjector:
                 a = float(rng.uniform(-math.pi, math.pi))
                 nx, ny = x + scale * d * math.cos(a), y + scale * d * math.sin(a)
                 if region and self._place_ok(robot, nx, ny, rad, region=region, margin=0.1):
-                    robot.teleport(nx, ny, yaw + dth)
+                    robot._teleport(nx, ny, yaw + dth)
                     self.inject(t, "kidnap", f"moved {math.hypot(nx - x, ny - y):.2f} m and {dth:+.2f} rad, "
                                              f"from ({x:.2f}, {y:.2f}) to ({nx:.2f}, {ny:.2f})")
                     return

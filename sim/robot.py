@@ -632,10 +632,10 @@ class SimRobot:
                 break
 
     # =============================================================== fault internals (sim/faults.py)
-    def teleport(self, x: float, y: float, yaw: float) -> None:
+    def _teleport(self, x: float, y: float, yaw: float) -> None:
         """Put the robot down at (x, y, yaw), at rest, with whatever hangs on its hook (the kidnap
-        fault; harnesses such as ``mission perceive``). Simulator side only: odometry is not
-        told; the distance travelled does not count the jump."""
+        fault, ``Simulation.place_robot``). Odometry is not told; the distance travelled does not
+        count the jump. Not on the robot's public view: the robot side cannot move itself so."""
         c = self._client
         pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=c)
         new_pos, new_orn = (x, y, self._z0), pb.getQuaternionFromEuler((0, 0, wrap_angle(yaw)))

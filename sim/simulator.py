@@ -150,6 +150,12 @@ class Simulation:
             self.steps += 1
             self.robot._after_physics()
 
+    def place_robot(self, pose) -> None:
+        """Put the robot at ``pose`` (x, y, yaw), at rest (harnesses such as ``mission perceive``;
+        the kidnap fault does the same). Odometry is not told. The simulator side's power: the
+        robot's own view (``robot_api.protocol.Robot``) has no way to do it."""
+        self.robot._teleport(float(pose[0]), float(pose[1]), float(pose[2]))
+
     def close(self) -> None:
         if getattr(self, "client", -1) >= 0:
             try:

@@ -246,7 +246,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
             if progress is not None:
                 progress(n_view, len(views))
             pose = v["pose"]
-            sim.robot.teleport(*pose)
+            sim.place_robot(pose)
             # re-localize: a small cloud around a perturbed pose, forced updates on fresh scans
             bb.set(keys.LOCALIZED, False)
             guess = (pose[0] + rng.normal(0.0, p.init_offset_sigma), pose[1] + rng.normal(0.0, p.init_offset_sigma),
