@@ -355,6 +355,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
 
     def done(bb, robot):
         c = favourite(bb)
+        bb.set(keys.TOSSED, list(bb.get(keys.TOSSED)) + [c])
         strays = coins_beside_the_well(bb)
         if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
             x, y = strays[0].position[0], strays[0].position[1]
@@ -381,9 +382,17 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         check,
         Decide("Coin done", done),
     ])
+    def give_up(bb, robot, t, reason):
+        if "no coins left" in reason and t in bb.get(keys.TOSSED):
+            # a coin went over her well before and the check judged it a miss (a coin seen on the
+            # floor beside it, which may be a false sighting): going on with it is her only chance
+            bb.set(keys.COIN, t)
+            log(bb, robot, f"no coins left; a coin went over the {t} well before (judged a miss): going on with it")
+            return
+        reject(bb, robot, bb.get(keys.WOMAN), f"could not toss a coin into the {t} well ({reason})")
+
     action = Attempts(COIN_JOB, seq, target=favourite, subject=her_well, final=lambda why: "no coins left" in why,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
-                                                                  f"could not toss a coin into the {t} well ({reason})"))
+                      give_up=give_up)
     return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])
 
 

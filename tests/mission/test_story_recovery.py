@@ -412,3 +412,23 @@ def test_of_two_tracks_claiming_one_person_the_one_with_more_votes_is_them():
     assert beliefs.face_of(bb, "gargamel") is strong
     bb.set(keys.FACES, [weak])
     assert beliefs.face_of(bb, "gargamel") is weak and beliefs.face_of(bb, "jana") is None
+
+
+def test_with_no_coins_left_after_a_toss_judged_a_miss_the_story_goes_on_with_it():
+    # moderate faults, seed 2: every toss landed in the well, but false coin sightings beside it
+    # made the robot toss again until no coin was left, and then every woman of that colour was
+    # put out. With one coin: a (false) stray after it, then 'no coins left': she is courted on
+    bb, robot, services, tracker = _story(world_objects())
+    robot.arm.coins = 1
+    seen = []
+
+    def false_stray():
+        if len(robot.arm.released) == 1 and not seen:
+            tracker.objects.append(Obj(41, "coin", (2.5, 2.1, 0.0)))
+            seen.append(robot.t)
+
+    _run_tree(bb, robot, services, on_tick=false_stray)
+    assert seen and bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    assert len(robot.arm.released) == 1 and bb.get(keys.TOSSED) == ["green"]
+    assert _kinds(bb)["re_toss"] == 1 and "anna" not in bb.get(keys.REJECTED)
+    assert any("no coins left; a coin went over the green well before" in e for _, e in bb.get(keys.EVENTS))
