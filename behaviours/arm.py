@@ -96,6 +96,20 @@ class _ArmSequence(Connected, py_trees.behaviour.Behaviour):
             self._started = False
         return Status.SUCCESS
 
+    def _through_ring(self, pose, target, what: str) -> float | None:
+        """The extension that puts the tine ``ring_past`` beyond the plane of a ring at ``target``
+        (a ring to pick, or the peg to hang one on), or None with the reason in the feedback."""
+        p = self.params
+        right, fwd = right_offset(pose, target)
+        ext = right + p.ring_past - TIP_REACH
+        lo, hi = self.robot.arm.limits()["arm_extend"]
+        if hi < ext <= hi + p.ring_past / 2:  # a little far: the tine still passes the ring's plane
+            ext = hi
+        if not (lo <= ext <= hi) or abs(fwd) > 0.03:
+            self.feedback_message = f"{what} out of reach: {right:.2f} m right, {fwd:.2f} m ahead"
+            return None
+        return ext
+
     def terminate(self, new_status: Status) -> None:
         if new_status == Status.INVALID and self.connected:  # preempted: retract safely
             self.robot.arm.command(extend=0.0)
@@ -172,14 +186,8 @@ class PickRing(_ArmSequence):
             self.feedback_message = "no ring to pick"
             return None
         p = self.params
-        right, fwd = right_offset(pose, target)
-        ext = right + p.ring_past - TIP_REACH
-        lim = self.robot.arm.limits()
-        lo, hi = lim["arm_extend"]
-        if hi < ext <= hi + p.ring_past / 2:  # a little far: the tine still passes the ring's plane
-            ext = hi
-        if not (lo <= ext <= hi) or abs(fwd) > 0.03:
-            self.feedback_message = f"ring out of reach: {right:.2f} m right, {fwd:.2f} m ahead"
+        ext = self._through_ring(pose, target, "ring")
+        if ext is None:
             return None
         z = target[2]
 
@@ -280,13 +288,8 @@ class HangRing(_PutDown):
             self.feedback_message = "no peg to hang the ring on"
             return None
         p = self.params
-        right, fwd = right_offset(pose, target)
-        ext = right + p.ring_past - TIP_REACH
-        lo, hi = self.robot.arm.limits()["arm_extend"]
-        if hi < ext <= hi + p.ring_past / 2:
-            ext = hi
-        if not (lo <= ext <= hi) or abs(fwd) > 0.03:
-            self.feedback_message = f"peg out of reach: {right:.2f} m right, {fwd:.2f} m ahead"
+        ext = self._through_ring(pose, target, "peg")
+        if ext is None:
             return None
         z = target[2]
         return [("move", {"lift": z - p.ring_below + p.ring_lift, "extend": 0.0}), ("move", {"extend": ext}),
