@@ -23,6 +23,20 @@ def place(sim, x, y, yaw):
                                        physicsClientId=sim.client)
 
 
+def lift_off(sim, rz):
+    """The pick as PickRing does it, from where the robot stands: tine in 2 cm below the ring's
+    centre, out 0.20 m, lift 10 cm, retract."""
+    r = sim.robot
+    r.arm.command(lift=rz - 0.02, extend=0.0)
+    sim.step(1.0)
+    r.arm.command(extend=0.20)
+    sim.step(2.0)
+    r.arm.command(lift=rz + 0.08)
+    sim.step(1.0)
+    r.arm.command(extend=0.0)
+    sim.step(2.0)
+
+
 def pick(world, along=0.0, out=0.0):
     """Stand with the right side to the ring's wall, tine 4 cm past the ring's plane; shift the
     base ``along`` the wall and ``out`` from it; lift-extend-lift-retract. Returns (load, held colour)."""
@@ -150,14 +164,7 @@ def test_drop_ring_lets_it_fall(world):
         rx, ry, rz = ring["position"]
         a = sim.config.robot.arm
         place(sim, rx, ry + a.tip_reach + 0.20 - 0.04, 0.0)
-        r.arm.command(lift=rz - 0.02, extend=0.0)
-        sim.step(1.0)
-        r.arm.command(extend=0.20)
-        sim.step(2.0)
-        r.arm.command(lift=rz + 0.08)
-        sim.step(1.0)
-        r.arm.command(extend=0.0)
-        sim.step(2.0)
+        lift_off(sim, rz)
         assert sim.truth.held_ring_colour() == "green" and r.arm.state().hook_load > 0.3
         # put it down as behaviours.arm.DropRing does: out, down, open, pull the tine out
         r.arm.command(lift=0.46)
@@ -183,17 +190,7 @@ def test_a_ring_hung_back_on_its_peg_stays_there_and_can_be_picked_again(world, 
         a = sim.config.robot.arm
         place(sim, rx, ry + a.tip_reach + 0.20 - 0.04, 0.0)
 
-        def pick_up():
-            r.arm.command(lift=rz - 0.02, extend=0.0)
-            sim.step(1.0)
-            r.arm.command(extend=0.20)
-            sim.step(2.0)
-            r.arm.command(lift=rz + 0.08)
-            sim.step(1.0)
-            r.arm.command(extend=0.0)
-            sim.step(2.0)
-
-        pick_up()
+        lift_off(sim, rz)
         assert sim.truth.held_ring_colour() == "green"
         r.arm.command(lift=0.46)  # carried at the travel height, then back (the base ``along`` off)
         sim.step(1.5)
@@ -213,7 +210,7 @@ def test_a_ring_hung_back_on_its_peg_stays_there_and_can_be_picked_again(world, 
         sim.step(3.0)
         assert math.dist(sim.truth.rings()[0]["position"], (rx, ry, rz)) < 1e-3  # it stays there
         place(sim, rx, ry + a.tip_reach + 0.20 - 0.04, 0.0)
-        pick_up()
+        lift_off(sim, rz)
         assert sim.truth.held_ring_colour() == "green"  # and the hook takes it again
 
 
@@ -224,14 +221,7 @@ def test_a_ring_lowered_away_from_any_peg_stays_on_the_hook(world):
         rx, ry, rz = ring["position"]
         a = sim.config.robot.arm
         place(sim, rx, ry + a.tip_reach + 0.20 - 0.04, 0.0)
-        r.arm.command(lift=rz - 0.02, extend=0.0)
-        sim.step(1.0)
-        r.arm.command(extend=0.20)
-        sim.step(2.0)
-        r.arm.command(lift=rz + 0.08)
-        sim.step(1.0)
-        r.arm.command(extend=0.0)
-        sim.step(2.0)
+        lift_off(sim, rz)
         place(sim, rx + 0.06, ry + a.tip_reach + 0.20 - 0.04, 0.0)  # 6 cm along the wall: no peg there
         r.arm.command(extend=0.20)
         sim.step(2.0)
