@@ -9,6 +9,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.connect import Connected
+from behaviours.language import parse_yes_no
 from behaviours.recovery import record
 
 Access = py_trees.common.Access
@@ -56,33 +57,52 @@ class Show(Connected, py_trees.behaviour.Behaviour):
 REASK_PREFIXES: dict[str, tuple[str, ...]] = {
     "unclear": ("Sorry, I did not catch that. ", "Sorry, I did not understand. ", "Let me ask once more. "),
     "silence": ("Sorry, I did not hear you. ", "Sorry, I did not catch that. ", "Let me ask once more. "),
+    "disagree": ("Sorry, I am not sure I understood. ", "Let me ask once more. ", "One more time, please. "),
 }
 
 
+#: What ``Ask.votes`` holds for a value nobody is checking.
+_NOTHING = object()
+
+
 class Ask(Connected, py_trees.behaviour.Behaviour):
-    """Ask a question and understand the answer; ask again, rephrased, when it is not understood.
+    """Ask a question and understand the answer; ask again, rephrased, when it is not understood;
+    with ``check``, hear the answer twice before acting on it.
 
     Says ``question``, listens up to ``listen_budget`` s (simulated time) after it has said it (its
     own voice takes ``len(text) / speech_rate`` s) for a reply and parses it with ``parse`` (text
     -> value, or None when the reply does not say). An unclear reply (None) or silence (no reply
-    within the budget) makes it ask again, at most ``retries`` times (so
-    ``retries + 1`` asks in all); each re-ask is recorded as a ``re_ask`` recovery whose trigger
-    is ``"unclear: '<reply>'"`` or ``"silence"``. A re-ask uses the next of ``rephrasings`` (texts
-    or callables of the blackboard client, cycling) or, without them, the question behind a
-    "Sorry, I did not catch that."-style prefix. After the last ask FAILURE, with a feedback
-    message that names what was tried: ``"no answer after 3 asks (silence, unclear 'hmm',
-    silence)"``. On success ``on_answer(bb, value, text)`` records the answer.
+    within the budget) makes it ask again, at most ``retries`` times; each re-ask is recorded as a
+    ``re_ask`` recovery whose trigger is ``"unclear: '<reply>'"`` or ``"silence"``. A re-ask uses
+    the next of ``rephrasings`` (texts or callables of the blackboard client, cycling) or, without
+    them, the question behind a "Sorry, I did not catch that."-style prefix. Once the re-asks are
+    spent FAILURE, with a feedback message that names what was tried: ``"no answer after 3 asks
+    (silence, unclear 'hmm', silence)"``. On success ``on_answer(bb, value, text)`` records the
+    answer.
+
+    A misheard reply can parse to the wrong value ("Certainly not." heard as "Certainly"), and a
+    wrong answer acted on costs far more than a question: the story courts the wrong woman, or
+    gives one up who would have said yes. With ``check`` (``(bb, value) -> text``, the question
+    that checks an understood value: "Did I hear you right: you like dark hair?") every value
+    needs two understood replies that agree. After the first one the check is asked (not a
+    re-ask: it is part of the question); its reply is parsed with ``parse``, and for a value that
+    is not itself a yes or no, a plain yes ("Exactly.") agrees with the value checked and a plain
+    no withdraws it. Replies that disagree ("dark", then "bright") or a withdrawn value make it
+    ask the question again (a ``re_ask``, trigger ``"disagree: 'dark' then 'bright'"`` or
+    ``"denied: 'dark'"``); the first value heard twice wins.
 
     Args:
         name: the behaviour's name.
         question: the text, or a callable of the blackboard client.
         parse: text -> value or None.
         on_answer: ``(bb, value, text)`` called once on an understood answer.
-        retries: re-asks after the first ask.
+        retries: re-asks after the first ask (a check is not one).
         listen_budget: seconds (simulated) to wait for a reply after each ask has been said.
         speech_rate: characters per second of the robot's own voice (the wait for a reply starts
             once the question is said); None: the wait starts when the question starts.
         rephrasings: the question asked differently, for the re-asks.
+        check: ``(bb, value) -> text``: the question that checks an understood value; None: the
+            first understood reply is taken.
 
     Blackboard:
         EVENTS [w], RECOVERIES [w], plus ``write_keys`` [w] and ``extra_keys`` [r] for the callbacks.
@@ -90,7 +110,7 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
 
     def __init__(self, name: str, question, parse: Callable[[str], object], on_answer: Callable,
                  *, retries: int = 2, listen_budget: float = 8.0, rephrasings: Sequence = (),
-                 speech_rate: float | None = 14.0,
+                 speech_rate: float | None = 14.0, check: Callable | None = None,
                  write_keys: tuple[str, ...] = (), extra_keys: tuple[str, ...] = ()):
         super().__init__(name)
         if retries < 0:
@@ -103,6 +123,7 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         self.retries = int(retries)
         self.listen_budget = float(listen_budget)
         self.rephrasings = tuple(rephrasings)
+        self.check = check
         if speech_rate is not None and not speech_rate > 0:
             raise ValueError(f"speech_rate: expected > 0 characters/s or None, got {speech_rate}")
         self.speech_rate = speech_rate
@@ -115,16 +136,22 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
         self.heard: list[str] = []
-        self.tried: list[str] = []  # what each finished ask got: "silence" or "unclear '<reply>'"
+        self.tried: list[str] = []  # what each ask that went wrong got: "silence", "unclear '<reply>'", ...
+        self.votes: dict = {}  # value -> understood replies that said it (with ``check``)
+        self._checking = _NOTHING  # the value the last ask checked
         self._asked = 0
+        self._reasked = 0
         self._t_ask = 0.0
         self._deadline = 0.0
 
     def initialise(self) -> None:
         self._asked = 0
+        self._reasked = 0
         self.heard = []
         self.tried = []
-        self._ask(None)
+        self.votes = {}
+        self._checking = _NOTHING
+        self._ask(self._text(None))
 
     def _text(self, why: str | None) -> str:
         """The question for the next ask (``why`` went wrong with the last one, None: the first)."""
@@ -132,14 +159,13 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
             return q(self.bb) if callable(q) else q
         if why is None:
             return render(self.question)
-        k = self._asked - 1  # 0 for the first re-ask
+        k = self._reasked - 1  # 0 for the first re-ask
         if self.rephrasings:
             return render(self.rephrasings[k % len(self.rephrasings)])
         prefixes = REASK_PREFIXES[why]
         return prefixes[k % len(prefixes)] + render(self.question)
 
-    def _ask(self, why: str | None) -> None:
-        q = self._text(why)
+    def _ask(self, q: str) -> None:
         while self.robot.listen() is not None:  # drop anything heard before the question
             pass
         self.robot.say(q)
@@ -148,16 +174,33 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         self._deadline = self._t_ask + self.listen_budget + (len(q) / self.speech_rate if self.speech_rate else 0.0)
 
     def _retry_or_fail(self, why: str, trigger: str) -> Status:
-        """After an ask that went wrong: ask again (recorded), or FAILURE once the asks are spent."""
+        """After an ask that went wrong: ask again (recorded), or FAILURE once the re-asks are spent."""
         self.tried.append(trigger.replace(": ", " ", 1))
-        if self._asked > self.retries:
+        self._checking = _NOTHING
+        if self._reasked >= self.retries:
             n = self._asked
             self.feedback_message = f"no answer after {n} ask{'s' if n != 1 else ''} ({', '.join(self.tried)})"
             return Status.FAILURE
+        self._reasked += 1
         record(self.bb, self.robot.now(), "re_ask", trigger)
-        self._ask(why)
+        self._ask(self._text(why))
         self.feedback_message = f"asked again ({trigger})"
         return Status.RUNNING
+
+    def _understood(self, text: str):
+        """The value a reply gives (``_NOTHING``: none), and the trigger of a re-ask it calls for."""
+        value = self.parse(text)
+        checked = self._checking
+        if value is None and checked is not _NOTHING and not isinstance(checked, bool):
+            yes = parse_yes_no(text)  # a yes or a no to "Did I hear you right: <value>?"
+            if yes:
+                value = checked
+            elif yes is False:
+                self.votes[checked] -= 1
+                return _NOTHING, f"denied: {checked!r}"
+        if value is None:
+            return _NOTHING, f"unclear: {_short(text)!r}"
+        return value, None
 
     def update(self) -> Status:
         u = self.robot.listen()
@@ -166,9 +209,18 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
                 return self._retry_or_fail("silence", "silence")
             return Status.RUNNING
         self.heard.append(u.text)
-        value = self.parse(u.text)
-        if value is None:
-            return self._retry_or_fail("unclear", f"unclear: {_short(u.text)!r}")
+        value, trigger = self._understood(u.text)
+        if value is _NOTHING:
+            return self._retry_or_fail("disagree" if trigger.startswith("denied") else "unclear", trigger)
+        self.votes[value] = self.votes.get(value, 0) + 1
+        if self.check is not None and self.votes[value] < 2:
+            others = [v for v, n in self.votes.items() if n > 0 and v != value]
+            if others:
+                return self._retry_or_fail("disagree", f"disagree: {others[-1]!r} then {value!r}")
+            self._checking = value
+            self._ask(self.check(self.bb, value))
+            self.feedback_message = f"checking {value!r}"
+            return Status.RUNNING
         self.on_answer(self.bb, value, u.text)
         self.feedback_message = f"understood {value!r}"
         return Status.SUCCESS

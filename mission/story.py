@@ -156,6 +156,12 @@ def ring_goal(bb, services=None):
 # ------------------------------------------------------------------ the jobs
 
 
+#: Re-asks of a question whose answer is heard twice before the story acts on it (Ask's ``check``):
+#: every answer that decides whom to court, which ring to fetch, or whether she is out is checked,
+#: since a misheard answer acted on costs a trip across the arena or the woman who would say yes.
+CHECKED_RETRIES = 3
+
+
 def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
     def known(bb):
         prefs = bb.get(keys.PREFS)
@@ -169,9 +175,11 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
 
     approach = Approach("Go to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL))
     ask_len = Ask("Ask hair length", "Hello Gargamel! I am your matchmaker. Do you like women with long or short hair?",
-                  parse_hair_length, got_length, write_keys=(keys.PREFS,))
+                  parse_hair_length, got_length, retries=CHECKED_RETRIES, write_keys=(keys.PREFS,),
+                  check=lambda bb, v: f"Did I hear you right: you like women with {v} hair?")
     ask_col = Ask("Ask hair colour", "And do you like dark or bright hair?", parse_hair_colour, got_colour,
-                  write_keys=(keys.PREFS,))
+                  retries=CHECKED_RETRIES, write_keys=(keys.PREFS,),
+                  check=lambda bb, v: f"Did I hear you right: you like {v} hair?")
 
     def give_up(bb, robot, target, reason):
         fail(bb, robot, f"could not learn what gargamel likes ({reason})")
@@ -225,7 +233,8 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Her colour", memory=True, children=[
         Approach("Go to her", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
         Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?", parse_colour,
-            got, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,)),
+            got, retries=CHECKED_RETRIES, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,),
+            check=lambda bb, v: f"Did I hear you right: your favourite colour is {v}?"),
     ])
     action = Attempts("Ask her favourite colour", seq, target=woman, subject=subject_face(woman),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not ask her ({reason})"))
@@ -277,7 +286,8 @@ def approval_job() -> py_trees.behaviour.Behaviour:
         Approach("Back to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL)),
         Show("Show her picture", picture, extra_keys=(keys.FACES, keys.WOMAN)),
         Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
-            write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,)),
+            retries=CHECKED_RETRIES, write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,),
+            check=lambda bb, v: f"Just to be sure: do you like {bb.get(keys.WOMAN)}?"),
     ])
     action = Attempts("Gargamel's approval", seq, target=woman, subject=subject_face(gargamel),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
@@ -463,8 +473,9 @@ def propose_job() -> py_trees.behaviour.Behaviour:
 
     seq = py_trees.composites.Sequence("Proposal", memory=True, children=[
         Approach("Go to her with the ring", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
-        Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got,
-            write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED)),
+        Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got, retries=CHECKED_RETRIES,
+            write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED),
+            check=lambda bb, v: "Just to be sure: will you marry Gargamel?"),
     ])
     action = Attempts("Propose", seq, target=woman, subject=subject_face(woman),
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))

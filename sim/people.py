@@ -49,6 +49,8 @@ NO_RING = ("Without a ring? Come back when you have one.", "Where is the ring?",
 WRONG_RING = "That ring is not the colour I love."
 NO_PICTURE = ("Show me her picture first.", "Who? Let me see her face.", "I need to see her picture.")
 UNKNOWN_NAME = ("Who is that?", "I don't know anyone by that name.")
+#: Replies to a check of what was heard ("Did I hear you right: ...?") that restates the truth.
+CHECK_YES = ("Yes, that's right.", "Exactly.", "Yes.", "That's right.")
 
 
 def _tokens(text: str) -> list[str]:
@@ -118,7 +120,7 @@ class Dialogue:
                     return WRONG_RING, None
                 return self._pick(YES_MARRY if person.will_marry else NO_MARRY), (("marry", bool(person.will_marry)),)
             if toks & {"colour", "color"} and toks & {"favourite", "favorite"}:
-                return (self._pick(COLOUR_PHRASES[person.favourite_colour]),
+                return (self._checked(toks, COLOUR_PHRASES, person.favourite_colour),
                         (("favourite_colour", person.favourite_colour),))
         else:
             names = toks & self.women
@@ -136,14 +138,25 @@ class Dialogue:
                 ask_len = bool(toks & {"long", "short", "length"})
                 ask_col = bool(toks & {"dark", "bright", "blonde", "blond"}) or ("colour" in toks or "color" in toks)
                 if ask_len and not ask_col:
-                    return self._pick(LENGTH_PHRASES[length]), (("hair_length", length),)
+                    return self._checked(toks, LENGTH_PHRASES, length), (("hair_length", length),)
                 if ask_col and not ask_len:
-                    return self._pick(HAIR_COLOUR_PHRASES[colour]), (("hair_colour", colour),)
+                    return self._checked(toks, HAIR_COLOUR_PHRASES, colour), (("hair_colour", colour),)
                 return (f"{self._pick(LENGTH_PHRASES[length])} {self._pick(HAIR_COLOUR_PHRASES[colour])}",
                         (("hair_length", length), ("hair_colour", colour)))
         if toks & {"hello", "hi", "greetings", "hey"}:
             return self._pick(GREETINGS), None
         return self._pick(NOT_UNDERSTOOD), None
+
+    def _checked(self, toks: set[str], phrases: dict[str, tuple[str, ...]], truth: str) -> str:
+        """The answer ``truth`` in one of its ``phrases``; to a check of what was heard ("Did I hear
+        you right: ...?", the tokens "hear" and "right") that restates a label, a yes ("Exactly.")
+        or the answer again when the label is the truth, a no and the answer when it is not."""
+        said = toks & set(phrases)
+        if not ({"hear", "right"} <= toks and len(said) == 1):
+            return self._pick(phrases[truth])
+        if said == {truth}:
+            return self._pick(CHECK_YES + phrases[truth])
+        return f"No. {self._pick(phrases[truth])}"
 
     def delay(self) -> float:
         lo, hi = self.reply_delay

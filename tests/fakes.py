@@ -9,6 +9,7 @@ the robot stands in front of them.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -177,9 +178,12 @@ class FakeRobot:
 
     @staticmethod
     def _answer(p: Person, text: str):
-        t = text.lower()
-        for topic in ("marry", "favourite colour", "long or short", "dark or bright", "like her"):
-            if topic in t:
+        """The person's answer for the topic of the question (its check, "Did I hear you right:
+        you like women with long hair?", is the same topic and gets the same answer)."""
+        words = set(re.findall(r"[a-z]+", text.lower()))
+        for topic, said in (("marry", {"marry"}), ("favourite colour", {"favourite"}), ("long or short", {"long", "short"}),
+                            ("dark or bright", {"dark", "bright"}), ("like her", {"like"})):
+            if words & said:
                 return p.answers.get(topic)
         return p.answers.get("other")
 

@@ -143,3 +143,83 @@ def test_ask_starts_afresh_after_a_failure():
 def test_bad_options_raise_at_the_boundary(kw):
     with pytest.raises(ValueError):
         Ask("ask", QUESTION, parse_colour, lambda *a: None, **kw)
+
+
+# ------------------------------------------------------------------ hearing an answer twice (check)
+
+CHECK = "Did I hear you right: your favourite colour is {}?"
+
+
+def check_colour(bb, value):
+    return CHECK.format(value)
+
+
+def check_marry(bb, value):
+    return "Just to be sure: will you marry Gargamel?"
+
+
+def test_a_checked_answer_needs_a_second_reply_that_agrees():
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["Blue.", "Azure, like the sky."])
+    b, got = ask(robot, check=check_colour)
+    st = drive(bb, b, robot, 200)
+    assert st[-1] == S.SUCCESS and got["v"] == "blue"
+    assert robot.said == [QUESTION, CHECK.format("blue")]
+    assert bb.get(keys.RECOVERIES) == ()  # the check is part of the question, not a recovery
+
+
+def test_a_plain_yes_to_the_check_agrees_and_a_no_withdraws_the_value():
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["Red.", "Exactly."])
+    b, got = ask(robot, check=check_colour)
+    assert drive(bb, b, robot, 200)[-1] == S.SUCCESS and got["v"] == "red"
+
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["Red.", "No.", "Green.", "Yes, that's right."])
+    b, got = ask(robot, check=check_colour)
+    assert drive(bb, b, robot, 300)[-1] == S.SUCCESS and got["v"] == "green"
+    assert kinds_and_triggers(bb) == [("re_ask", "denied: 'red'")]
+    assert robot.said == [QUESTION, CHECK.format("red"), REASK_PREFIXES["disagree"][0] + QUESTION,
+                          CHECK.format("green")]
+
+
+def test_a_misheard_refusal_is_caught_by_the_check():
+    """"Certainly not." heard as "Certainly": the check hears a no, the question asked again
+    settles it (the first value heard twice wins)."""
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["Certainly", "Certainly not.", "No, I don't know him well enough."])
+    b, got = ask(robot, parse_yes_no, check=check_marry)
+    st = drive(bb, b, robot, 300)
+    assert st[-1] == S.SUCCESS and got["v"] is False
+    assert kinds_and_triggers(bb) == [("re_ask", "disagree: True then False")]
+    assert counts(bb.get(keys.RECOVERIES)) == {"re_ask": 1}
+    assert len(robot.said) == 3
+
+
+def test_a_yes_to_the_check_of_a_yes_no_answer_is_the_answer_again_not_agreement():
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["it not!", "Yes!", "Why not!"])  # "Why not!" misheard as "it not!"
+    b, got = ask(robot, parse_yes_no, check=check_marry)
+    st = drive(bb, b, robot, 300)
+    assert st[-1] == S.SUCCESS and got["v"] is True
+    assert kinds_and_triggers(bb) == [("re_ask", "disagree: False then True")]
+
+
+def test_answers_that_never_agree_fail_naming_them():
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["Red.", "Blue.", "Green.", "Yellow."])
+    b, got = ask(robot, check=check_colour, retries=2)
+    st = drive(bb, b, robot, 400)
+    assert st[-1] == S.FAILURE and not got
+    assert b.feedback_message == ("no answer after 4 asks (disagree 'red' then 'blue', "
+                                  "disagree 'blue' then 'green', disagree 'green' then 'yellow')")
+    assert counts(bb.get(keys.RECOVERIES)) == {"re_ask": 2}
+
+
+def test_a_silent_check_is_asked_again_and_the_first_reply_still_counts():
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["Black.", None, "Black, always black."])
+    b, got = ask(robot, check=check_colour, listen_budget=3.0, speech_rate=None)
+    st = drive(bb, b, robot, 300)
+    assert st[-1] == S.SUCCESS and got["v"] == "black"
+    assert kinds_and_triggers(bb) == [("re_ask", "silence")]

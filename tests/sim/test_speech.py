@@ -88,6 +88,24 @@ def test_gargamel_answers_both_when_asked_what_he_likes(world):
     assert text[len(first) + 1:] in people.HAIR_COLOUR_PHRASES["dark"]
 
 
+def test_a_check_of_what_was_heard_is_confirmed_or_corrected(world):
+    """"Did I hear you right: ...?" restating the truth gets a yes or the answer again; restating
+    anything else gets a no and the true answer (anna likes green; gargamel long, dark hair)."""
+    right, wrong = set(), set()
+    for seed in range(8):
+        with Simulation(world, seed=seed, noise="none") as sim:
+            face_front(sim, "anna")
+            right.add(ask(sim, "Did I hear you right: your favourite colour is green?"))
+            wrong.add(ask(sim, "Did I hear you right: your favourite colour is red?"))
+            face_front(sim, "gargamel")
+            right.add(ask(sim, "Did I hear you right: you like women with long hair?"))
+            wrong.add(ask(sim, "Did I hear you right: you like bright hair?"))
+    assert right <= set(people.CHECK_YES + people.COLOUR_PHRASES["green"] + people.LENGTH_PHRASES["long"])
+    assert right & set(people.CHECK_YES) and right - set(people.CHECK_YES)  # both kinds of yes
+    assert all(w.startswith("No. ") for w in wrong)
+    assert {w[4:] for w in wrong} <= set(people.COLOUR_PHRASES["green"] + people.HAIR_COLOUR_PHRASES["dark"])
+
+
 def test_gargamel_needs_the_picture_and_answers_by_approval(tmp_path):
     doc = box_world_doc()
     doc["people"][0]["approves"] = []
