@@ -40,7 +40,7 @@ from behaviours.localize import Localize, LocalizeParams
 from behaviours.sense import Sense
 from behaviours.wander import wander_subtree
 from behaviours.nodes import Decide, Guard, pending, reconsider_all
-from mission import story
+from mission import arm_jobs, look_jobs, story
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -121,18 +121,18 @@ def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:
         HookWatch(),
         localize_job(),
         story.propose_job(),
-        story.hang_back_job(),
-        story.drop_ring_job(),
-        story.ring_job(),
-        story.coin_job(),
+        arm_jobs.hang_back_job(),
+        arm_jobs.drop_ring_job(),
+        arm_jobs.ring_job(),
+        arm_jobs.coin_job(),
         story.approval_job(),
         story.found_again_job(),
         story.infeasible_job(),
         story.ask_colour_job(),
         story.choose_woman_job(),
         story.ask_gargamel_job(),
-        story.look_closer_job(),
-        story.look_again_job(),
+        look_jobs.look_closer_job(),
+        look_jobs.look_again_job(),
         wander_subtree(),
         give_up_job(),
     ])

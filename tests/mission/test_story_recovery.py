@@ -16,7 +16,7 @@ from behaviours import keys, nodes
 from behaviours.arm import HookWatch
 from behaviours.recovery import counts
 from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for, tick
-from mission import beliefs, story
+from mission import arm_jobs, beliefs
 from test_story_tree import GALLERY, face, people, run_story, world_objects
 
 S = py_trees.common.Status
@@ -280,7 +280,7 @@ def test_coins_at_the_wells_foot_or_far_away_are_not_strays():
                         Obj(2, "coin", (2.1, 2.0, 0.0)),  # at the foot of the well (its rim is 0.12 m out)
                         Obj(3, "coin", (3.5, 2.0, 0.0)),  # 1.5 m away: not this toss
                         Obj(4, "coin", (2.0, 2.5, 0.0))])  # beside it: missed
-    assert [o.id for o in story.coins_beside_the_well(bb)] == [4]
+    assert [o.id for o in arm_jobs.coins_beside_the_well(bb)] == [4]
 
 
 def test_a_ring_missed_by_the_first_tour_is_searched_for_in_a_second_one():

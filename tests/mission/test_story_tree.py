@@ -139,12 +139,12 @@ def test_time_budget_ends_the_mission():
 
 
 def test_a_confirmed_face_without_a_name_is_worth_one_closer_look():
-    from mission.story import _open_sightings
+    from mission.look_jobs import open_sightings
 
     bb = fresh_blackboard()
     unnamed = face(7, "unknown", 3.0, 3.9, 0, -1)
     bb.set(keys.FACES, [face(1, "gargamel", 1.5, 3.9, 0, -1), unnamed])
     bb.set(keys.SIGHTINGS, [])
-    assert [t.id for t in _open_sightings(bb)] == [7]
+    assert [t.id for t in open_sightings(bb)] == [7]
     bb.set(keys.CHECKED, {7})  # looked at once: not again
-    assert _open_sightings(bb) == []
+    assert open_sightings(bb) == []

@@ -1,0 +1,313 @@
+"""The arm's part of the story: the coin into her well, her ring off its peg, a wrong ring hung
+back on its peg (or put down), each as a guarded job for the priority selector (see
+``mission.story``), with the goal geometry each one needs.
+
+A pick or a toss that misses is noticed (no ring on the hook; a coin on the floor beside the well)
+and tried again from an adjusted pose; every action is wrapped in ``behaviours.nodes.Attempts``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+
+from behaviours import keys, recovery
+from behaviours.arm import TIP_REACH, DropRing, HangRing, PickRing, StowArm, TossCoin
+from behaviours.motion import Approach, Look
+from behaviours.nodes import Attempts, Decide, Guard, log
+from mission import goals
+from mission.beliefs import COIN_JOB, PICK_JOB, favourite, her_ring, her_well, objects_of
+from mission.story import reject
+
+
+def well_goal(bb, services):
+    """Poses beside the well of her favourite colour, right side toward it, from the robot's side
+    around (mission.goals.well_candidates)."""
+    well = her_well(bb)
+    return None if well is None else goals.well_candidates(well.position, services, bb.get(keys.POSE))
+
+
+#: After a pick that found no ring on the hook, the next tries shift the tine: (m along the wall,
+#: m deeper past the ring's plane, m higher); a miss is an estimate off by a few cm.
+PICK_SEARCH = ((0.0, 0.0, 0.0), (0.0, 0.02, 0.0), (0.02, 0.01, 0.0), (-0.02, 0.01, 0.0), (0.0, 0.01, 0.015),
+               (0.035, 0.01, 0.0), (-0.035, 0.01, 0.0), (0.0, 0.01, -0.015))
+def pick_offset(bb) -> tuple[float, float, float]:
+    e = bb.get(keys.ATTEMPTS).get(f"{PICK_JOB}|{favourite(bb)}")
+    misses = e.get("misses", 0) if e else 0
+    return PICK_SEARCH[misses % len(PICK_SEARCH)]
+
+
+def pick_target(bb, services=None):
+    """Her ring's centre (x, y, z) to put the tine through, shifted by the search after misses,
+    and the wall normal it hangs on; None when unknown."""
+    r = her_ring(bb)
+    if r is None:
+        return None
+    pose = bb.get(keys.POSE)
+    if r.approach is not None:
+        n = (-math.sin(r.approach[2]), math.cos(r.approach[2]))  # the pick pose's right vector is -normal
+    elif services is not None:
+        n = goals.object_normal(r, services.grid, pose[:2])
+    else:
+        n = None
+    along, deeper, up = pick_offset(bb)
+    x, y, z = (float(v) for v in r.position)
+    if n is not None:
+        t = (-n[1], n[0])
+        x, y = x + along * t[0] - deeper * n[0], y + along * t[1] - deeper * n[1]
+    return (x, y, z + up), n
+
+
+def ring_goal(bb, services=None):
+    """Pick poses for her ring (mission.goals.ring_candidates), shifted with the search."""
+    r = her_ring(bb)
+    if r is None or services is None:
+        return None
+    along, _, _ = pick_offset(bb)
+    return goals.ring_candidates(r.position, services, bb.get(keys.POSE), approach=r.approach, along=along)
+
+
+RING_VIEW_DISTANCES = (0.7, 0.85, 1.0)  # m: the close look at a ring before picking it
+RING_LOOK_DWELL = 2.0  # s still there: 10 frames at the camera's 5 Hz
+
+
+TOSS_CHECK_DISTANCES = (1.1, 1.0, 1.25, 0.9)  # m from the well's centre: the floor around it is in view
+STRAY_COIN = (0.03, 1.2)  # m beyond the well's rim, and at most from its centre: a coin that missed
+
+
+def _dist_to_toss(bb, coin) -> float:
+    toss = bb.get(keys.TOSS)
+    return math.hypot(coin.position[0] - toss[2][0], coin.position[1] - toss[2][1])
+
+
+def coins_beside_the_well(bb) -> list:
+    """Coins seen on the floor since the last toss, beside its well (not at its foot)."""
+    toss = bb.get(keys.TOSS)
+    if toss is None:
+        return []
+    _, _, _, before = toss
+    return [o for o in bb.get(keys.COINS) if o.id not in before
+            and goals.WELL_RADIUS + STRAY_COIN[0] <= _dist_to_toss(bb, o) <= STRAY_COIN[1]]
+
+
+def toss_view_goal(offset: float):
+    """Poses facing the tossed-at well from ``TOSS_CHECK_DISTANCES``, at ``offset`` rad around
+    it from the robot's side (then further round), to see the floor beside it."""
+    def goal(bb, services):
+        toss, pose = bb.get(keys.TOSS), bb.get(keys.POSE)
+        if toss is None or pose is None:
+            return None
+        wx, wy = toss[2]
+        base = math.atan2(pose[1] - wy, pose[0] - wx) + offset
+        out = []
+        for d in TOSS_CHECK_DISTANCES:
+            for k in range(12):
+                a = base + (k + 1) // 2 * (1 if k % 2 else -1) * math.pi / 12
+                x, y = wx + d * math.cos(a), wy + d * math.sin(a)
+                if services.clearance(x, y) >= goals.ROBOT_RADIUS + 0.05:
+                    out.append((x, y, math.atan2(wy - y, wx - x)))
+        return out
+    return goal
+
+
+def toward_well(bb):
+    """Headings at the tossed-at well and either side of it (the floor around it)."""
+    toss, pose = bb.get(keys.TOSS), bb.get(keys.POSE)
+    if toss is None or pose is None:
+        return ()
+    a = math.atan2(toss[2][1] - pose[1], toss[2][0] - pose[0])
+    return (a, a + 0.45, a - 0.45)
+
+
+def coin_job() -> py_trees.behaviour.Behaviour:
+    def ready(bb):
+        w = bb.get(keys.WOMAN)
+        c = favourite(bb)
+        # the hook must be free (the coin leaves where a held ring hangs); a ring of her colour on
+        # the hook means her well has a coin already (the ring is picked only after the coin)
+        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) != c
+                and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)))
+
+    def well_centre(bb):
+        well = her_well(bb)
+        return None if well is None else (well.position[0], well.position[1])
+
+    def remember(bb, robot):
+        well = her_well(bb)
+        if well is None:
+            return False
+        bb.set(keys.TOSS, (robot.now(), favourite(bb), (float(well.position[0]), float(well.position[1])),
+                           frozenset(o.id for o in bb.get(keys.COINS))))
+        return True
+
+    def done(bb, robot):
+        c = favourite(bb)
+        bb.set(keys.TOSSED, list(bb.get(keys.TOSSED)) + [c])
+        strays = coins_beside_the_well(bb)
+        if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
+            x, y = strays[0].position[0], strays[0].position[1]
+            log(bb, robot, f"a coin lies beside the {c} well at ({x:.2f}, {y:.2f}): toss again")
+            recovery.record(bb, robot.now(), "re_toss", f"a coin seen on the floor {_dist_to_toss(bb, strays[0]):.2f} m "
+                                                        f"from the {c} well's centre after the toss")
+            bb.set(keys.TOSS, None)
+            return
+        bb.set(keys.COIN, c)
+        log(bb, robot, f"coin tossed into the {c} well")
+
+    well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS, keys.ATTEMPTS)
+    check = py_trees.decorators.FailureIsSuccess(name="Check the toss (best effort)", child=py_trees.composites.Sequence(
+        "Check the toss", memory=True, children=[
+            Approach("Step back from the well", toss_view_goal(0.0), extra_keys=well_keys),
+            Look("Look at the floor by the well", toward_well, dwell=1.0, extra_keys=well_keys),
+            Approach("Round the well", toss_view_goal(2 * math.pi / 3), extra_keys=well_keys),
+            Look("Look at the floor there", toward_well, dwell=1.0, extra_keys=well_keys)]))
+    seq = py_trees.composites.Sequence("Wishing well", memory=True, children=[
+        StowArm("Stow"),
+        Approach("Go to the well", well_goal, mode="fine", extra_keys=well_keys),
+        Decide("Remember the toss", remember),
+        TossCoin("Toss a coin", well_centre, extra_keys=well_keys),
+        check,
+        Decide("Coin done", done),
+    ])
+    def give_up(bb, robot, t, reason):
+        if "no coins left" in reason and t in bb.get(keys.TOSSED):
+            # a coin went over her well before and the check judged it a miss (a coin seen on the
+            # floor beside it, which may be a false sighting): going on with it is her only chance
+            bb.set(keys.COIN, t)
+            log(bb, robot, f"no coins left; a coin went over the {t} well before (judged a miss): going on with it")
+            return
+        reject(bb, robot, bb.get(keys.WOMAN), f"could not toss a coin into the {t} well ({reason})")
+
+    action = Attempts(COIN_JOB, seq, target=favourite, subject=her_well, final=lambda why: "no coins left" in why,
+                      give_up=give_up)
+    return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])
+
+
+def ring_job() -> py_trees.behaviour.Behaviour:
+    def ready(bb):
+        w = bb.get(keys.WOMAN)
+        c = favourite(bb)
+        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) == c
+                and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
+
+    def ring_centre(bb):
+        got = pick_target(bb)
+        return None if got is None else got[0]
+
+    def done(bb, robot):
+        bb.set(keys.RING, favourite(bb))
+        r = her_ring(bb)
+        if r is not None:  # that ring has left the wall: not to be picked there again (unless hung back)
+            bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
+            bb.set(keys.RING_HOME, (favourite(bb), tuple(float(v) for v in r.position),
+                                    None if r.approach is None else tuple(float(v) for v in r.approach)))
+
+    def view_goal(bb, services):
+        r = her_ring(bb)
+        return None if r is None else goals.view_candidates(r, services, bb.get(keys.POSE), distances=RING_VIEW_DISTANCES)
+
+    def toward(bb):
+        r, pose = her_ring(bb), bb.get(keys.POSE)
+        return () if r is None else (math.atan2(r.position[1] - pose[1], r.position[0] - pose[0]),)
+
+    ring_keys = (keys.RINGS, keys.WOMAN, keys.FAVOURITE, keys.DROPPED, keys.ATTEMPTS)
+    # the hole is 11 cm across: the pick needs the ring's centre to about 2 cm, so the robot first
+    # looks at it from close in front, still, and the close, frontal detections (weighted by
+    # quality) refine the estimate the pick pose comes from; after a miss it looks again
+    close_look = py_trees.decorators.FailureIsSuccess(name="Close look (best effort)", child=py_trees.composites.Sequence(
+        "Close look", memory=True, children=[
+            Approach("Go before the ring", view_goal, extra_keys=ring_keys),
+            Look("Look at the ring", toward, dwell=RING_LOOK_DWELL, extra_keys=ring_keys)]))
+    seq = py_trees.composites.Sequence("Ring", memory=True, children=[
+        StowArm("Stow"),
+        close_look,
+        Approach("Go to the ring", ring_goal, mode="fine", extra_keys=ring_keys),
+        PickRing("Pick the ring", ring_centre, extra_keys=ring_keys),
+        Decide("Ring done", done),
+    ])
+    action = Attempts(PICK_JOB, seq, target=favourite, subject=her_ring,
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                                  f"could not pick the {t} ring ({reason})"))
+    return py_trees.composites.Sequence("Get the ring", memory=False, children=[Guard("Coin in, ring not held?", ready), action])
+
+
+def _wrong_ring(bb) -> bool:
+    """A ring on the hook that the woman now courted does not want (the last one refused), and
+    she can be courted to the end: approved, her well and her ring both known (the coin needs a
+    free hook). Freed any earlier and she may turn out infeasible while a later woman wants the
+    very ring just put away."""
+    ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), favourite(bb)
+    return (ring is not None and w is not None and c is not None and ring != c and bb.get(keys.APPROVED) == w
+            and (bb.get(keys.COIN) == c or bool(objects_of(bb, keys.CYLINDERS, c)))
+            and bool(objects_of(bb, keys.RINGS, c)))
+
+
+def _home(bb):
+    """Where the ring on the hook hung before it was picked, or None (unknown, or given up)."""
+    home = bb.get(keys.RING_HOME)
+    return None if home is None or home[0] != bb.get(keys.RING) else home
+
+
+def hang_back_job() -> py_trees.behaviour.Behaviour:
+    """The wrong ring on the hook goes back on the peg it was taken from (the pick in reverse,
+    from a pick pose), so that a later woman who wants it can still have it: a ring dropped on the
+    floor is lost to the hook. After every try has failed, the hook is freed on the floor instead
+    (``drop_ring_job``)."""
+    def ready(bb):
+        return _wrong_ring(bb) and _home(bb) is not None
+
+    def peg(bb):
+        home = _home(bb)
+        return None if home is None else home[1]
+
+    def goal(bb, services):
+        home = _home(bb)
+        if home is None or services is None:
+            return None
+        return goals.ring_candidates(home[1], services, bb.get(keys.POSE), approach=home[2])
+
+    def done(bb, robot):
+        colour, (x, y, _), _ = _home(bb)
+        bb.set(keys.RING, None)
+        bb.set(keys.RING_HOME, None)
+        bb.set(keys.DROPPED, [d for d in bb.get(keys.DROPPED) if math.hypot(d[0] - x, d[1] - y) > 0.05])
+        recovery.record(bb, robot.now(), "rehang", f"the {colour} ring back on its peg at ({x:.2f}, {y:.2f}) "
+                                                   f"for a later woman, not dropped on the floor")
+        log(bb, robot, f"hung the {colour} ring back at ({x:.2f}, {y:.2f})")
+
+    def give_up(bb, robot, t, reason):
+        bb.set(keys.RING_HOME, None)  # the hook is freed on the floor instead
+        log(bb, robot, f"could not hang the {t} ring back ({reason}): putting it down")
+
+    home_keys = (keys.RING_HOME, keys.RING)
+    seq = py_trees.composites.Sequence("Hang it back", memory=True, children=[
+        Approach("Go to its peg", goal, mode="fine", extra_keys=home_keys),
+        HangRing("Hang the ring on its peg", peg, extra_keys=home_keys),
+        Decide("Ring hung back", done)])
+    action = Attempts("Hang the ring back", seq, target=lambda bb: bb.get(keys.RING), give_up=give_up)
+    return py_trees.composites.Sequence("Hang the old ring back", memory=False,
+                                        children=[Guard("Wrong ring on the hook, its peg known?", ready), action])
+
+
+def drop_ring_job() -> py_trees.behaviour.Behaviour:
+    """A wrong ring on the hook whose peg is unknown, or that would not hang back: drop it on the
+    floor, so the hook is free for her ring."""
+    def ready(bb):
+        return _wrong_ring(bb) and _home(bb) is None
+
+    def done(bb, robot):
+        bb.set(keys.RING, None)
+        pose = bb.get(keys.POSE)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        drops = list(bb.get(keys.DROPPED))
+        reach = TIP_REACH + robot.arm.limits()["arm_extend"][1]  # DropRing puts it down at full extension
+        drops.append((pose[0] + reach * s, pose[1] - reach * c))  # it lies under the tine, right of the base
+        bb.set(keys.DROPPED, drops)
+
+    seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),
+                                                                              Decide("Hook free", done)])
+    action = Attempts("Drop the ring", seq, target=lambda bb: bb.get(keys.RING),
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                                  f"could not free the hook of the {t} ring ({reason})"))
+    return py_trees.composites.Sequence("Drop the old ring", memory=False, children=[Guard("Wrong ring on the hook?", ready), action])

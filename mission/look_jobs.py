@@ -1,0 +1,139 @@
+"""Active perception in the story: a sighting not yet confirmed, or a face not yet named, is
+looked at from the front, still, so that it is confirmed (or rejected) instead of missed; a target
+set aside after failures is looked at again, so that fresh detections re-estimate it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+
+from behaviours import keys, recovery
+from behaviours.motion import Approach, Look
+from behaviours.nodes import Attempts, Decide, Guard, is_aside, log, update_entry
+from mission import goals
+
+
+LOOK_JOB = "Look closer"
+
+
+def open_sightings(bb):
+    """Objects worth a closer look, once each: tracks seen but not confirmed, and confirmed faces
+    whose identity is not known (seen only obliquely or far: a frontal look names them)."""
+    checked = bb.get(keys.CHECKED)
+    unnamed = [f for f in bb.get(keys.FACES) if getattr(f, "identity", None) in (None, "unknown")]
+    return [t for t in list(bb.get(keys.SIGHTINGS)) + unnamed if t.id not in checked]
+
+
+def _next_sighting(bb):
+    """The sighting to look at next: the nearest one not set aside, else the nearest one."""
+    pose = bb.get(keys.POSE)
+    opens = open_sightings(bb)
+    if not opens or pose is None:
+        return None
+    return min(opens, key=lambda o: (is_aside(bb, LOOK_JOB, o.id),
+                                     math.hypot(o.position[0] - pose[0], o.position[1] - pose[1])))
+
+
+def _sighting(bb, track_id):
+    return next((o for o in open_sightings(bb) if o.id == track_id), None)
+
+
+def look_closer_job() -> py_trees.behaviour.Behaviour:
+    """An object seen once or twice but not confirmed: go and look at it from the front, still,
+    so that it is confirmed (or rejected) instead of missed. One that cannot be looked at is set
+    aside, and looked at again when something new is known."""
+    def pick(bb, robot):
+        t = _next_sighting(bb)
+        if t is None:
+            return False
+        bb.set(keys.LOOK_TARGET, t)
+        return True
+
+    def goal(bb, services):
+        t = bb.get(keys.LOOK_TARGET)
+        return None if t is None else goals.view_candidates(t, services, bb.get(keys.POSE))
+
+    def heading(bb):
+        t, pose = bb.get(keys.LOOK_TARGET), bb.get(keys.POSE)
+        return (math.atan2(t.position[1] - pose[1], t.position[0] - pose[0]),) if t is not None else ()
+
+    def done(bb, robot):
+        t = bb.get(keys.LOOK_TARGET)
+        if t is not None:
+            bb.set(keys.CHECKED, set(bb.get(keys.CHECKED)) | {t.id})
+            bb.set(keys.LOOK_TARGET, None)
+
+    def give_up(bb, robot, target, reason):
+        bb.set(keys.CHECKED, set(bb.get(keys.CHECKED)) | {target})
+        log(bb, robot, f"sighting {target} not looked at: {reason}")
+
+    def target(bb):
+        t = _next_sighting(bb)
+        return None if t is None else t.id
+
+    seq = py_trees.composites.Sequence("Closer look", memory=True, children=[
+        Decide("Nearest sighting", pick),
+        Approach("Go in front of it", goal, extra_keys=(keys.LOOK_TARGET,)),
+        Look("Look at it", heading, dwell=2.0, extra_keys=(keys.LOOK_TARGET,)),
+        Decide("Looked", done),
+    ])
+    action = Attempts(LOOK_JOB, seq, target=target, give_up=give_up, limit=1,
+                      subject=lambda bb: _sighting(bb, target(bb)))
+    return py_trees.composites.Sequence("Check a sighting", memory=False,
+                                        children=[Guard("Unconfirmed sighting?", lambda bb: bool(open_sightings(bb))), action])
+
+
+def look_again_job() -> py_trees.behaviour.Behaviour:
+    """A target set aside (its approach, pick or toss failed): go and look at it again from the
+    front, so that fresh detections re-estimate it; once per round. New detections of it then
+    bring it back (``Attempts``)."""
+    def candidates(bb):
+        out = []
+        for k, e in bb.get(keys.ATTEMPTS).items():
+            if e["aside"] and e.get("where") is not None and e.get("relooked", -1) < e["rounds"]:
+                out.append(k)
+        return out
+
+    def pick(bb, robot):
+        ks = candidates(bb)
+        if not ks:
+            return False
+        pose = bb.get(keys.POSE)
+        entries = bb.get(keys.ATTEMPTS)
+        k = min(ks, key=lambda k: math.hypot(entries[k]["where"][0][0] - pose[0], entries[k]["where"][0][1] - pose[1]))
+        bb.set(keys.RELOOK_TARGET, k)
+        update_entry(bb, k, relooked=entries[k]["rounds"])
+        recovery.record(bb, robot.now(), "re_look", f"{k.replace('|', ' for ')}: set aside, looking at it again")
+        return True
+
+    def where(bb):
+        e = bb.get(keys.ATTEMPTS).get(bb.get(keys.RELOOK_TARGET))
+        return None if e is None else _Seen(tuple(e["where"][0]), e["where"][1])
+
+    def goal(bb, services):
+        obj = where(bb)
+        return None if obj is None else goals.view_candidates(obj, services, bb.get(keys.POSE))
+
+    def heading(bb):
+        obj, pose = where(bb), bb.get(keys.POSE)
+        return () if obj is None else (math.atan2(obj.position[1] - pose[1], obj.position[0] - pose[0]),)
+
+    seq = py_trees.composites.Sequence("Look again", memory=True, children=[
+        Decide("A set-aside target", pick),
+        py_trees.decorators.FailureIsSuccess(name="Best effort", child=py_trees.composites.Sequence(
+            "Go and look", memory=True, children=[
+                Approach("Go in front of it", goal, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
+                Look("Look at it again", heading, dwell=2.0, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS))])),
+    ])
+    return py_trees.composites.Sequence("Look again at a set-aside target", memory=False,
+                                        children=[Guard("Set aside, not looked at again?", lambda bb: bool(candidates(bb))),
+                                                  seq])
+
+
+class _Seen:
+    """Where a set-aside target was (a stand-in with the fields the goal functions read)."""
+
+    def __init__(self, position, approach):
+        self.position, self.approach = position, approach
