@@ -1,4 +1,9 @@
-"""Motion behaviours: approach a goal pose (coarse or fine), with a recovery ladder; look around."""
+"""Motion behaviours: approach a goal pose (coarse or fine), with a recovery ladder; look around.
+
+Neither has a time budget of its own: ``approach(...)`` and ``look(...)`` build them under a
+``behaviours.budget.SimBudget`` (simulated time, shown in the tree), which is how the mission uses
+them; ``Approach`` and ``Look`` alone are for tests and harnesses that bound the time themselves.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +15,7 @@ import numpy as np
 import py_trees
 
 from behaviours import events, keys, recovery
+from behaviours.budget import SimBudget
 from behaviours.connect import Connected
 from navigation.errors import PlanningError, StartOccupied
 from navigation.follower import (BackUp, Command, FinalPose, ProgressChecker, ProgressParams, PurePursuit,
@@ -22,7 +28,6 @@ Status = py_trees.common.Status
 
 @dataclass(frozen=True)
 class ApproachParams:
-    budget: float = 90.0  # s of simulated time for the whole approach
     fine_switch: float = 0.25  # m from the goal: fine mode hands over to the final-pose controller
     coarse_xy_tolerance: float = 0.10
     coarse_yaw_tolerance: float = math.radians(8)
@@ -38,8 +43,8 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
     along it, then the precise final-pose controller (2 cm, 2 degrees) for arm work.
 
     When the robot stops making progress it climbs a recovery ladder like Nav2's: replan on a
-    refreshed costmap, back up, spin, wait; then FAILURE. The whole approach has a budget in
-    simulated time. Preemption stops the base.
+    refreshed costmap, back up, spin, wait; then FAILURE. Its time budget is a ``SimBudget``
+    around it (``approach()``). Preemption stops the base.
 
     Args:
         name: behaviour name.
@@ -48,7 +53,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             is taken; taking another than the first is an ``alternative_goal`` recovery), or
             None / an empty list (FAILURE: nothing to approach).
         mode: ``coarse`` or ``fine``.
-        params: budget and tolerances.
+        params: tolerances and progress checks.
 
     Blackboard:
         POSE [r], EVENTS [w], RECOVERIES [w]
@@ -200,10 +205,6 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             self.feedback_message = self._error
             self.robot.cmd_vel(0.0, 0.0)
             return Status.FAILURE
-        if now - self._t0 > self.params.budget:
-            self.feedback_message = f"budget of {self.params.budget:g} s exceeded"
-            self.robot.cmd_vel(0.0, 0.0)
-            return Status.FAILURE
         pose = tuple(self.bb.get(keys.POSE))
         if self._recovery is not None:
             cmd = self._recovery.step(pose, now)
@@ -294,14 +295,14 @@ class Look(Connected, py_trees.behaviour.Behaviour):
     """
 
     def __init__(self, name: str, headings: Callable[[object], tuple], *, dwell: float = 1.2,
-                 tolerance: float = math.radians(6), budget: float = 40.0, extra_keys: tuple[str, ...] = (),
+                 tolerance: float = math.radians(6), extra_keys: tuple[str, ...] = (),
                  resume: Callable[[object], object] | None = None, turn_rate: float = 1.5):
         super().__init__(name)
         self.turn_rate = turn_rate
         self.headings_fn = headings
         self.resume_fn = resume
         self._resume_key, self._resume_i = None, 0
-        self.dwell, self.tolerance, self.budget = dwell, tolerance, budget
+        self.dwell, self.tolerance = dwell, tolerance
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         for k in extra_keys:
@@ -323,10 +324,6 @@ class Look(Connected, py_trees.behaviour.Behaviour):
         if self._i >= len(self._heads):
             self.robot.cmd_vel(0.0, 0.0)
             return Status.SUCCESS
-        if now - self._t0 > self.budget:
-            self.robot.cmd_vel(0.0, 0.0)
-            self.feedback_message = "budget exceeded"
-            return Status.FAILURE
         yaw = self.bb.get(keys.POSE)[2]
         err = wrap_angle(self._heads[self._i] - yaw)
         if self._held is None and abs(err) > self.tolerance:
@@ -350,3 +347,17 @@ class Look(Connected, py_trees.behaviour.Behaviour):
             self._resume_key = None
         if self.connected:
             self.robot.cmd_vel(0.0, 0.0)
+
+
+APPROACH_BUDGET = 90.0  # s of simulated time for a whole approach
+LOOK_BUDGET = 40.0  # s of simulated time for a look (every heading and its dwell)
+
+
+def approach(name: str, goal: Callable, *, budget: float = APPROACH_BUDGET, **kwargs) -> SimBudget:
+    """An ``Approach`` (same arguments) under a ``SimBudget`` of ``budget`` s."""
+    return SimBudget(Approach(name, goal, **kwargs), budget)
+
+
+def look(name: str, headings: Callable, *, budget: float = LOOK_BUDGET, **kwargs) -> SimBudget:
+    """A ``Look`` (same arguments) under a ``SimBudget`` of ``budget`` s."""
+    return SimBudget(Look(name, headings, **kwargs), budget)

@@ -203,8 +203,9 @@ class Attempts(Connected, py_trees.decorators.Decorator):
 
     @staticmethod
     def _reason(node) -> str:
-        for n in node.iterate():
-            if n.status == Status.FAILURE and n.feedback_message and not n.children:
+        for n in node.iterate():  # the deepest node that failed of itself (not because a child did)
+            if n.status == Status.FAILURE and n.feedback_message and \
+                    not any(c.status == Status.FAILURE for c in n.children):
                 return n.feedback_message
         return node.feedback_message or "failed"
 

@@ -9,7 +9,7 @@ import py_trees
 
 from behaviours import events, keys, recovery
 from behaviours.connect import Connected
-from behaviours.motion import Approach, Look
+from behaviours.motion import approach, look
 from navigation.exploration import ExplorationParams, coverage_points
 from robot_api.geometry import wrap_angle
 from robot_api.platform import ROBOT_RADIUS
@@ -175,12 +175,12 @@ def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None
     skipped (no look from wherever the robot stopped: it would see the wrong walls). Preemptible
     at any tick; resumes at the same point, and at the same heading of its look (the index is on
     the blackboard)."""
-    go = Approach("Go to point", _goal, mode="coarse", extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX))
-    look = py_trees.decorators.FailureIsSuccess(
-        name="Look (best effort)", child=Look("Look around", _headings, dwell=LOOK_DWELL,
+    go = approach("Go to point", _goal, mode="coarse", extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX))
+    look_around = py_trees.decorators.FailureIsSuccess(
+        name="Look (best effort)", child=look("Look around", _headings, dwell=LOOK_DWELL,
                                           extra_keys=(keys.EXPLORE_TOUR, keys.EXPLORE_INDEX),
                                           resume=lambda bb: bb.get(keys.EXPLORE_INDEX)))
     visit = py_trees.composites.Selector("Visit (or skip)", memory=True, children=[
-        py_trees.composites.Sequence("Visit", memory=True, children=[go, look]),
+        py_trees.composites.Sequence("Visit", memory=True, children=[go, look_around]),
         SkipPoint(reason_from=go)])
     return py_trees.composites.Sequence(name, memory=True, children=[NextPoint(params=params), visit, AdvancePoint()])

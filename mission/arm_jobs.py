@@ -14,7 +14,7 @@ import py_trees
 
 from behaviours import keys, recovery
 from behaviours.arm import TIP_REACH, DropRing, HangRing, PickRing, StowArm, TossCoin
-from behaviours.motion import Approach, Look
+from behaviours.motion import approach, look
 from behaviours.nodes import Attempts, Decide, Guard, log
 from mission import goals
 from mission.beliefs import COIN_JOB, PICK_JOB, favourite, her_ring, her_well, objects_of
@@ -158,13 +158,13 @@ def coin_job() -> py_trees.behaviour.Behaviour:
     well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS, keys.ATTEMPTS)
     check = py_trees.decorators.FailureIsSuccess(name="Check the toss (best effort)", child=py_trees.composites.Sequence(
         "Check the toss", memory=True, children=[
-            Approach("Step back from the well", toss_view_goal(0.0), extra_keys=well_keys),
-            Look("Look at the floor by the well", toward_well, dwell=1.0, extra_keys=well_keys),
-            Approach("Round the well", toss_view_goal(2 * math.pi / 3), extra_keys=well_keys),
-            Look("Look at the floor there", toward_well, dwell=1.0, extra_keys=well_keys)]))
+            approach("Step back from the well", toss_view_goal(0.0), extra_keys=well_keys),
+            look("Look at the floor by the well", toward_well, dwell=1.0, extra_keys=well_keys),
+            approach("Round the well", toss_view_goal(2 * math.pi / 3), extra_keys=well_keys),
+            look("Look at the floor there", toward_well, dwell=1.0, extra_keys=well_keys)]))
     seq = py_trees.composites.Sequence("Wishing well", memory=True, children=[
         StowArm("Stow"),
-        Approach("Go to the well", well_goal, mode="fine", extra_keys=well_keys),
+        approach("Go to the well", well_goal, mode="fine", extra_keys=well_keys),
         Decide("Remember the toss", remember),
         TossCoin("Toss a coin", well_centre, extra_keys=well_keys),
         check,
@@ -217,12 +217,12 @@ def ring_job() -> py_trees.behaviour.Behaviour:
     # quality) refine the estimate the pick pose comes from; after a miss it looks again
     close_look = py_trees.decorators.FailureIsSuccess(name="Close look (best effort)", child=py_trees.composites.Sequence(
         "Close look", memory=True, children=[
-            Approach("Go before the ring", view_goal, extra_keys=ring_keys),
-            Look("Look at the ring", toward, dwell=RING_LOOK_DWELL, extra_keys=ring_keys)]))
+            approach("Go before the ring", view_goal, extra_keys=ring_keys),
+            look("Look at the ring", toward, dwell=RING_LOOK_DWELL, extra_keys=ring_keys)]))
     seq = py_trees.composites.Sequence("Ring", memory=True, children=[
         StowArm("Stow"),
         close_look,
-        Approach("Go to the ring", ring_goal, mode="fine", extra_keys=ring_keys),
+        approach("Go to the ring", ring_goal, mode="fine", extra_keys=ring_keys),
         PickRing("Pick the ring", ring_centre, extra_keys=ring_keys),
         Decide("Ring done", done),
     ])
@@ -282,7 +282,7 @@ def hang_back_job() -> py_trees.behaviour.Behaviour:
 
     home_keys = (keys.RING_HOME, keys.RING)
     seq = py_trees.composites.Sequence("Hang it back", memory=True, children=[
-        Approach("Go to its peg", goal, mode="fine", extra_keys=home_keys),
+        approach("Go to its peg", goal, mode="fine", extra_keys=home_keys),
         HangRing("Hang the ring on its peg", peg, extra_keys=home_keys),
         Decide("Ring hung back", done)])
     action = Attempts("Hang the ring back", seq, target=lambda bb: bb.get(keys.RING), give_up=give_up)

@@ -10,7 +10,7 @@ import math
 import py_trees
 
 from behaviours import keys, recovery
-from behaviours.motion import Approach, Look
+from behaviours.motion import approach, look
 from behaviours.nodes import Attempts, Decide, Guard, is_aside, log, update_entry
 from mission import goals
 
@@ -75,8 +75,8 @@ def look_closer_job() -> py_trees.behaviour.Behaviour:
 
     seq = py_trees.composites.Sequence("Closer look", memory=True, children=[
         Decide("Nearest sighting", pick),
-        Approach("Go in front of it", goal, extra_keys=(keys.LOOK_TARGET,)),
-        Look("Look at it", heading, dwell=2.0, extra_keys=(keys.LOOK_TARGET,)),
+        approach("Go in front of it", goal, extra_keys=(keys.LOOK_TARGET,)),
+        look("Look at it", heading, dwell=2.0, extra_keys=(keys.LOOK_TARGET,)),
         Decide("Looked", done),
     ])
     action = Attempts(LOOK_JOB, seq, target=target, give_up=give_up, limit=1,
@@ -124,8 +124,8 @@ def look_again_job() -> py_trees.behaviour.Behaviour:
         Decide("A set-aside target", pick),
         py_trees.decorators.FailureIsSuccess(name="Best effort", child=py_trees.composites.Sequence(
             "Go and look", memory=True, children=[
-                Approach("Go in front of it", goal, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
-                Look("Look at it again", heading, dwell=2.0, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS))])),
+                approach("Go in front of it", goal, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
+                look("Look at it again", heading, dwell=2.0, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS))])),
     ])
     return py_trees.composites.Sequence("Look again at a set-aside target", memory=False,
                                         children=[Guard("Set aside, not looked at again?", lambda bb: bool(candidates(bb))),

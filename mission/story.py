@@ -25,7 +25,7 @@ from behaviours.connect import Connected
 from behaviours.nodes import Attempts, Decide, Guard, log
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
-from behaviours.motion import Approach
+from behaviours.motion import approach
 from mission import goals
 from mission.beliefs import face_of, favourite, gargamel, objects_of, subject_face, woman
 
@@ -126,7 +126,7 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
     def got_colour(bb, value, text):
         bb.set(keys.PREFS, (bb.get(keys.PREFS)[0], value))
 
-    approach = Approach("Go to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL))
+    go = approach("Go to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL))
     ask_len = Ask("Ask hair length", "Hello Gargamel! I am your matchmaker. Do you like women with long or short hair?",
                   parse_hair_length, got_length, retries=CHECKED_RETRIES, write_keys=(keys.PREFS,),
                   check=lambda bb, v: f"Did I hear you right: you like women with {v} hair?")
@@ -138,7 +138,7 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
         fail(bb, robot, f"could not learn what gargamel likes ({reason})")
 
     action = Attempts("Talk to Gargamel", py_trees.composites.Sequence("Gargamel", memory=True,
-                                                                         children=[approach, ask_len, ask_col]),
+                                                                         children=[go, ask_len, ask_col]),
                       target=gargamel, give_up=give_up, subject=subject_face(gargamel))
     return py_trees.composites.Sequence("Learn his taste", memory=False,
                                         children=[Guard("Gargamel seen, taste unknown?", known), action])
@@ -184,7 +184,7 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
         bb.set(keys.FAVOURITE, fav)
 
     seq = py_trees.composites.Sequence("Her colour", memory=True, children=[
-        Approach("Go to her", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
+        approach("Go to her", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
         Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?", parse_colour,
             got, retries=CHECKED_RETRIES, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,),
             check=lambda bb, v: f"Did I hear you right: your favourite colour is {v}?"),
@@ -236,7 +236,7 @@ def approval_job() -> py_trees.behaviour.Behaviour:
             bb.set(keys.WOMAN, None)
 
     seq = py_trees.composites.Sequence("Show Gargamel", memory=True, children=[
-        Approach("Back to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL)),
+        approach("Back to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL)),
         Show("Show her picture", picture, extra_keys=(keys.FACES, keys.WOMAN)),
         Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
             retries=CHECKED_RETRIES, write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,),
@@ -265,7 +265,7 @@ def propose_job() -> py_trees.behaviour.Behaviour:
             bb.set(keys.APPROVED, None)
 
     seq = py_trees.composites.Sequence("Proposal", memory=True, children=[
-        Approach("Go to her with the ring", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
+        approach("Go to her with the ring", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
         Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got, retries=CHECKED_RETRIES,
             write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED),
             check=lambda bb, v: "Just to be sure: will you marry Gargamel?"),

@@ -73,15 +73,8 @@ def test_a_start_within_the_robot_radius_of_a_wall_drives_out_first_then_reaches
     assert any("start within the robot radius" in e for _, e in bb.get(keys.EVENTS))
 
 
-def test_budget_expires_to_failure():
-    bb, robot, a = make((5.0, 3.0, 0.0), params=ApproachParams(budget=3.0))
-    st = drive(bb, a, robot, 100)
-    assert st[-1] == S.FAILURE and len(st) in (31, 32)
-    assert "budget" in a.feedback_message and robot.cmd == (0.0, 0.0)
-
-
 def test_blocked_robot_climbs_the_recovery_ladder_then_fails():
-    bb, robot, a = make((5.0, 3.0, 0.0), params=ApproachParams(budget=200.0, no_progress=3.0))
+    bb, robot, a = make((5.0, 3.0, 0.0), params=ApproachParams(no_progress=3.0))
     robot.blocked = True  # wheels turn, the base does not move
     st = drive(bb, a, robot, 2000)
     assert st[-1] == S.FAILURE and "every recovery" in a.feedback_message
