@@ -150,7 +150,11 @@ def guard():
             raise HeavyWorkStarted(f"a generated argument list started real work: {name}")
         return heavy
 
-    import mission.bench
+    import mission.bench.exploration
+    import mission.bench.lattice_goals
+    import mission.bench.localization
+    import mission.bench.perception
+    import mission.bench.planners
     import mission.commands.eval
     import mission.fault_matrix
     import mission.commands.perceive
@@ -167,9 +171,12 @@ def guard():
                (sim.drive, "drive"), (mission.commands.perceive, "perceive"), (sim.generator, "generate_world"),
                (mission.render, "render_world"), (sim.simulator.Simulation, "__init__"),
                (navigation.lattice.LatticePlanner, "plan"), (navigation.planner2d.GridPlanner, "plan")]
-    targets += [(mission.bench, n) for n in ("bench_task", "_loc_timing", "_loc_spins", "_loc_drive",
-                                              "_exploration_world", "lattice_goal_tasks", "run_lattice_goal",
-                                              "perception_frames", "bench_perception_resolution") if hasattr(mission.bench, n)]
+    targets += [(mission.bench.planners, "bench_task"),
+                (mission.bench.localization, "loc_timing"), (mission.bench.localization, "loc_spins"),
+                (mission.bench.localization, "loc_drive"), (mission.bench.exploration, "exploration_world"),
+                (mission.bench.lattice_goals, "lattice_goal_tasks"), (mission.bench.lattice_goals, "run_lattice_goal"),
+                (mission.bench.perception, "perception_frames"),
+                (mission.bench.perception, "bench_perception_resolution")]
     with pytest.MonkeyPatch.context() as mp:
         for obj, name in targets:
             mp.setattr(obj, name, stop(f"{getattr(obj, '__name__', obj)}.{name}"))

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from mission.bench_mission import PartTimer, bench_mission, instrumented
+from mission.bench.mission import PartTimer, bench_mission, instrumented
 
 
 def test_nested_parts_count_only_their_own_time():

@@ -150,7 +150,7 @@ def test_lattice_goals_beside_walls_on_the_filter_estimate():
     """Two trials of `mission bench lattice-goals`: goals 0.40-0.42 m from a wall with the wall on
     the right (checked by a ray cast to the right), reached within 2 cm and 2 degrees of the TRUE
     pose while steering on the particle filter's estimate, without touching a wall."""
-    from mission.bench import lattice_goal_tasks, run_lattice_goal
+    from mission.bench.lattice_goals import lattice_goal_tasks, run_lattice_goal
     from sim.assets import default_world_path
     from sim.world import load_world
 
