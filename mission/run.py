@@ -51,7 +51,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
                 perception: Callable | None = build_perception, faults="none") -> dict:
     """Run one mission; returns the report dict.
 
-    ``faults`` is a fault spec for the simulator (``sim/faults.py``); the robot side never sees
+    ``faults`` is a fault spec for the simulator (``sim/faults/spec.py``); the robot side never sees
     it. A malformed spec raises ``sim.faults.FaultSpecError`` before anything runs or is written.
     """
     from sim.simulator import Simulation

@@ -24,7 +24,7 @@ def drive(world: World, commands, *, seed: int = 0, noise: str = "default", fram
             as ``rgb_NNNN.png`` and every depth frame as ``depth_NNNN.png`` (16-bit, millimetres,
             0 = no return).
         control_dt: how often sensors are drained (s).
-        faults: a fault spec for the simulator (``sim/faults.py``); ``none`` changes nothing.
+        faults: a fault spec for the simulator (``sim/faults/spec.py``); ``none`` changes nothing.
         config: the simulator's ``SimConfig`` (None: the defaults).
 
     Returns:

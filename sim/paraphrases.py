@@ -1,5 +1,5 @@
 """How people answer when they do not use the simulator's usual phrasings (the ``paraphrase``
-fault in ``sim/faults.py``).
+fault in ``sim/faults/people.py``).
 
 Written from how people talk, apart from the robot's parser and its word lists, so that the
 parser is not tested on the words it was built from: other sentence shapes, synonyms, idioms

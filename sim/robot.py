@@ -157,7 +157,7 @@ class SimRobot:
         pb.resetJointState(self._body, self._j_lift, a.stow_lift - self._z0, physicsClientId=c)
         self.arm._apply()
         self._obstacles = set(sim.scene.walls) | {w.body for w in sim.scene.wells}
-        self._faults = sim.faults  # the simulator's fault injector (sim/faults.py), or None
+        self._faults = sim.faults  # the simulator's fault injector (sim/faults/), or None
 
         # --- drive state
         self._cmd = (0.0, 0.0)
@@ -631,7 +631,7 @@ class SimRobot:
                 self._event(f"ring {ring.colour} hung on a peg")
                 break
 
-    # =============================================================== fault internals (sim/faults.py)
+    # =============================================================== fault internals (sim/faults/)
     def _teleport(self, x: float, y: float, yaw: float) -> None:
         """Put the robot down at (x, y, yaw), at rest, with whatever hangs on its hook (the kidnap
         fault, ``Simulation.place_robot``). Odometry is not told; the distance travelled does not

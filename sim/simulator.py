@@ -91,7 +91,7 @@ class Simulation:
         noise: ``none``, ``default`` or ``harsh`` (overrides ``config.noise``), or None to keep it.
         config: robot, sensor and physics parameters.
         gui: open a pybullet window (needs a display).
-        faults: a fault spec (``sim/faults.py``: a preset or ``name=intensity[@start[+duration]],...``)
+        faults: a fault spec (``sim/faults/spec.py``: a preset or ``name=intensity[@start[+duration]],...``)
             or a parsed ``FaultPlan``; ``none`` (the default) injects nothing and changes nothing.
             A malformed spec raises ``FaultSpecError`` before anything is built.
     """

@@ -26,8 +26,9 @@ import math
 import sys
 from pathlib import Path
 
-from sim.generator import (GeneratorParams, Layout, _parallel, _spur, outer_walls, rasterise, reachable,
-                           world_yaml, write_world_files)
+from sim.generator import (GeneratorParams, Layout, outer_walls, rasterise, reachable, world_yaml,
+                           write_world_files)
+from sim.generator.layout import parallel, spur
 from sim.placement import WallField, wall_mount
 from sim.story import check_story
 from sim.world import Cylinder, Person, Poster, Ring, load_world
@@ -38,10 +39,10 @@ T = 0.075  # wall polygon width: 2 to 3 cells at 0.05 m
 ROTATION = math.radians(1.5)
 
 WALLS = [
-    _parallel(2, 2.0, -0.03, 1.9, W, H, T),  # room, south wall (y = 4), door from x = 1.9 to 3.0
-    _spur(2, 3.0, 2.0, W, H, T),  # room, east wall (x = 3, from the north wall down to y = 4)
-    _spur(0, 4.0, 2.0, W, H, T),  # alcove wall (x = 4, from the south wall up to y = 2)
-    _parallel(3, 1.5, 1.0, 2.6, W, H, T),  # free-standing wall (x = 1.5, y = 1.0 to 2.6)
+    parallel(2, 2.0, -0.03, 1.9, W, H, T),  # room, south wall (y = 4), door from x = 1.9 to 3.0
+    spur(2, 3.0, 2.0, W, H, T),  # room, east wall (x = 3, from the north wall down to y = 4)
+    spur(0, 4.0, 2.0, W, H, T),  # alcove wall (x = 4, from the south wall up to y = 2)
+    parallel(3, 1.5, 1.0, 2.6, W, H, T),  # free-standing wall (x = 1.5, y = 1.0 to 2.6)
 ]
 
 # (name, face, at, hair, favourite colour, will marry)

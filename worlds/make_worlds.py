@@ -11,7 +11,7 @@ validates it, checks that its story has a solution, and also checks the comfort 
 generator keeps (straight wall behind each wall object, spacing between faces and between rings,
 room around the wells, every approach spot reachable from the start). Any failure exits 1.
 
-These layouts are meant to look unlike sim/generator.py's (a rectangle with spurs, a room or a
+These layouts are meant to look unlike those of sim/generator/ (a rectangle with spurs, a room or a
 corridor wall): an L-shaped hall, a corridor with rooms off it, a pillared hall with a partition,
 a long gallery with alcoves, and a crooked room with a 45-degree wall and a rounded corner.
 """
@@ -32,7 +32,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from navigation.grid import OccupancyGrid  # noqa: E402
-from sim.generator import GeneratorParams, _Spot, _straight_wall, reachable  # noqa: E402
+from sim.generator import GeneratorParams, reachable  # noqa: E402
+from sim.generator.placement import Spot, straight_wall  # noqa: E402
 from sim.placement import WallField  # noqa: E402
 from sim.story import check_story  # noqa: E402
 from sim.world import ROBOT_RADIUS, WorldError, load_world  # noqa: E402
@@ -307,9 +308,9 @@ def comfort_problems(world) -> list[str]:
         m = world.wall_mount(at)
         if not 0.1 <= m.wall_distance <= 0.35:
             problems.append(f"{key}: {m.wall_distance:.2f} m from its wall (want 0.1-0.35)")
-        if not _straight_wall(grid, m, p):
+        if not straight_wall(grid, m, p):
             problems.append(f"{key}: not on a straight stretch of wall (corner or wall end within {p.corner_clearance} m)")
-        s = _Spot(kind, at, (m.x, m.y), (m.nx, m.ny))
+        s = Spot(kind, at, (m.x, m.y), (m.nx, m.ny))
         for o, okey in spots:
             d = math.hypot(m.x - o.mount[0], m.y - o.mount[1])
             need = p.object_spacing
@@ -343,12 +344,12 @@ def comfort_problems(world) -> list[str]:
         problems.append("robot.initial_guess: too close to a wall")
     if not reachable(grid, world.start, [s for s, _ in spots], wells, p):
         # say which
-        from sim.generator import _components, _label_at, robot_space
-        labels, _ = _components(robot_space(grid, wells, clearance=p.robot_clearance))
-        lab = _label_at(grid, labels, *world.start[:2])
+        from sim.generator.layout import components, label_at, robot_space
+        labels, _ = components(robot_space(grid, wells, clearance=p.robot_clearance))
+        lab = label_at(grid, labels, *world.start[:2])
         for s, key in spots:
             ax, ay = s.mount[0] + s.normal[0] * p.approach_distance, s.mount[1] + s.normal[1] * p.approach_distance
-            if _label_at(grid, labels, ax, ay) != lab:
+            if label_at(grid, labels, ax, ay) != lab:
                 problems.append(f"{key}: approach spot ({ax:.2f}, {ay:.2f}) not reachable from the start")
         problems.append("not every approach spot is reachable in one connected free space")
     return problems

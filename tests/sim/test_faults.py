@@ -1,4 +1,4 @@
-"""Fault injection (sim/faults.py): spec parsing, stream independence, nominal bytes unchanged, and
+"""Fault injection (sim/faults/): spec parsing, stream independence, nominal bytes unchanged, and
 for each fault a short open-loop simulation showing its effect on the sensor data against ground
 truth (noise none unless said)."""
 
