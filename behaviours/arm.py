@@ -51,7 +51,6 @@ class _ArmSequence(Connected, py_trees.behaviour.Behaviour):
         self.params = params or ArmParams()
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
-        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
 
     def steps(self) -> list | None:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -305,7 +304,7 @@ class HookWatch(Connected, py_trees.behaviour.Behaviour):
     tick; FAILURE otherwise (the selector goes on to the jobs).
 
     Blackboard:
-        RING [w], DROPPED [w], POSE [r], RELEASING [r], EVENTS [w], RECOVERIES [w]
+        RING [w], DROPPED [w], POSE [r], RELEASING [r]
     """
 
     def __init__(self, name: str = "Ring still on the hook?", params: ArmParams | None = None, ticks: int = 3):
@@ -313,7 +312,7 @@ class HookWatch(Connected, py_trees.behaviour.Behaviour):
         self.params = params or ArmParams()
         self.ticks = ticks
         self.bb = self.attach_blackboard_client(name=name)
-        for k in (keys.RING, keys.DROPPED, keys.EVENTS, keys.RECOVERIES):
+        for k in (keys.RING, keys.DROPPED):
             self.bb.register_key(key=k, access=Access.WRITE)
         for k in (keys.POSE, keys.RELEASING):
             self.bb.register_key(key=k, access=Access.READ)

@@ -7,7 +7,6 @@ from typing import Callable
 
 import py_trees
 
-from behaviours import keys
 from behaviours.connect import Connected
 from behaviours.language import parse_yes_no
 from behaviours.recovery import record
@@ -105,7 +104,7 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
             first understood reply is taken.
 
     Blackboard:
-        EVENTS [w], RECOVERIES [w], plus ``write_keys`` [w] and ``extra_keys`` [r] for the callbacks.
+        ``write_keys`` [w] and ``extra_keys`` [r] for the callbacks.
     """
 
     def __init__(self, name: str, question, parse: Callable[[str], object], on_answer: Callable,
@@ -128,11 +127,8 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
             raise ValueError(f"speech_rate: expected > 0 characters/s or None, got {speech_rate}")
         self.speech_rate = speech_rate
         self.bb = self.attach_blackboard_client(name=name)
-        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
-        self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         for k in write_keys:
-            if k not in (keys.EVENTS, keys.RECOVERIES):
-                self.bb.register_key(key=k, access=Access.WRITE)
+            self.bb.register_key(key=k, access=Access.WRITE)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
         self.heard: list[str] = []

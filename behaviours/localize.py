@@ -42,7 +42,7 @@ class Localize(Connected, py_trees.behaviour.Behaviour):
         params: turn rate, budget, attempts and convergence thresholds.
 
     Blackboard:
-        POSE [r], POSE_SPREAD [r], LOCALIZED [w], EVENTS [w], RECOVERIES [w]
+        POSE [r], POSE_SPREAD [r], LOCALIZED [w]
     """
 
     def __init__(self, name: str = "Localize", params: LocalizeParams | None = None):
@@ -52,8 +52,6 @@ class Localize(Connected, py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.POSE_SPREAD, access=Access.READ)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)
-        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
-        self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         self.services = None
 
     def initialise(self) -> None:

@@ -56,7 +56,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
         params: tolerances and progress checks.
 
     Blackboard:
-        POSE [r], EVENTS [w], RECOVERIES [w]
+        POSE [r]
     """
 
     def __init__(self, name: str, goal: Callable[[object], tuple | list | None], *, mode: str = "coarse",
@@ -69,8 +69,6 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
         self.params = params or ApproachParams()
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
-        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
-        self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
         self.services = None

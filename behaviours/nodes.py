@@ -32,6 +32,16 @@ def log(bb, robot, text: str) -> None:
     events.log(bb, robot.now(), text)
 
 
+def _declare(bb, writes: tuple[str, ...]) -> None:
+    """WRITE access to ``writes``, READ to the rest of ``STORY_KEYS`` (a callback of the story may
+    read any of them)."""
+    unknown = [k for k in writes if k not in STORY_KEYS]
+    if unknown:
+        raise ValueError(f"writes: {unknown[0]!r} is not one of the story's keys (behaviours.keys.STORY_KEYS)")
+    for k in STORY_KEYS:
+        bb.register_key(key=k, access=Access.WRITE if k in writes else Access.READ)
+
+
 class Guard(py_trees.behaviour.Behaviour):
     """SUCCESS when ``predicate(bb)`` holds, else FAILURE (a condition node)."""
 
@@ -47,14 +57,16 @@ class Guard(py_trees.behaviour.Behaviour):
 
 
 class Decide(Connected, py_trees.behaviour.Behaviour):
-    """Apply ``action(bb, robot)`` to the story state; SUCCESS (or FAILURE if it returns False)."""
+    """Apply ``action(bb, robot)`` to the story state; SUCCESS (or FAILURE if it returns False).
 
-    def __init__(self, name: str, action: Callable):
+    ``writes``: the keys the action sets (declared WRITE; the others of ``STORY_KEYS`` READ). The
+    logs need none (``behaviours.events``)."""
+
+    def __init__(self, name: str, action: Callable, *, writes: tuple[str, ...]):
         super().__init__(name)
         self.action = action
         self.bb = self.attach_blackboard_client(name=name)
-        for k in STORY_KEYS:
-            self.bb.register_key(key=k, access=Access.WRITE)
+        _declare(self.bb, writes)
 
     def update(self) -> Status:
         return Status.FAILURE if self.action(self.bb, self.robot) is False else Status.SUCCESS
@@ -76,19 +88,20 @@ class Attempts(Connected, py_trees.decorators.Decorator):
     Args:
         subject: callable of the blackboard -> the tracked object the target is about (its new
             detections bring a set-aside target back; a closer look goes there), or None.
+        writes: the keys ``give_up`` sets (declared WRITE, with ``keys.ATTEMPTS``; the others of
+            ``STORY_KEYS`` READ).
     """
 
-    def __init__(self, name: str, child, target: Callable, give_up: Callable, limit: int = ATTEMPTS,
-                 rounds: int = ROUNDS, subject: Callable | None = None, backoff: tuple[float, float] = BACKOFF,
-                 final: Callable[[str], bool] | None = None):
+    def __init__(self, name: str, child, target: Callable, give_up: Callable, *, writes: tuple[str, ...],
+                 limit: int = ATTEMPTS, rounds: int = ROUNDS, subject: Callable | None = None,
+                 backoff: tuple[float, float] = BACKOFF, final: Callable[[str], bool] | None = None):
         super().__init__(name=name, child=child)
         self.final = final  # reason -> True where trying again cannot help (no coins left)
         self.target, self.give_up, self.limit, self.rounds = target, give_up, limit, rounds
         self.subject = subject
         self.backoff = backoff
         self.bb = self.attach_blackboard_client(name=name)
-        for k in STORY_KEYS:
-            self.bb.register_key(key=k, access=Access.WRITE)
+        _declare(self.bb, (keys.ATTEMPTS, *writes))
 
     def key(self, target) -> str:
         return f"{self.name}|{target}"

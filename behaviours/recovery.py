@@ -1,6 +1,7 @@
 """Recoveries are explicit and counted (as in Nav2's behaviour-tree tests): every recovery the
-robot side runs is recorded on the blackboard as ``(sim time, kind, trigger)`` through ``set()``,
-so py_trees' activity stream (and the report) sees each one.
+robot side runs is recorded on the blackboard as ``(sim time, kind, trigger)`` through ``set()``
+by the journal (``behaviours.events``: the one writer of the logs), so py_trees' activity stream
+(and the report) sees each one.
 
 Kinds (one word each, so they can be counted):
 
@@ -19,16 +20,19 @@ from __future__ import annotations
 from collections import Counter
 
 from behaviours import keys
+from behaviours.events import journal
 
 KINDS = ("replan", "back_up", "spin", "wait", "clear_costmap", "alternative_goal", "other_object", "retry_later", "set_aside",
          "reconsider", "relocalize", "re_look", "re_pick", "ring_lost", "re_toss", "re_ask", "rehang")
 
 
 def record(bb, now: float, kind: str, trigger: str) -> None:
-    """Append one recovery to ``keys.RECOVERIES`` (the client needs WRITE access to it)."""
+    """Append one recovery to ``keys.RECOVERIES`` (through the journal; ``bb``, the caller's
+    blackboard client, needs no access to the log)."""
     if kind not in KINDS:
         raise ValueError(f"recovery kind: expected one of {', '.join(KINDS)}, got {kind!r}")
-    bb.set(keys.RECOVERIES, tuple(bb.get(keys.RECOVERIES)) + ((float(now), kind, str(trigger)),))
+    j = journal()
+    j.set(keys.RECOVERIES, tuple(j.get(keys.RECOVERIES)) + ((float(now), kind, str(trigger)),))
 
 
 def counts(recoveries) -> dict[str, int]:

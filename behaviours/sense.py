@@ -27,17 +27,16 @@ class Sense(Connected, py_trees.behaviour.Behaviour):
     localize job spins again.
 
     Blackboard:
-        POSE [w], POSE_SPREAD [w], FACES [w], RINGS [w], CYLINDERS [w], SIGHTINGS [w], LOCALIZED [w],
-        EVENTS [w], RECOVERIES [w]
+        POSE [w], POSE_SPREAD [w], FACES [w], RINGS [w], CYLINDERS [w], COINS [w], SIGHTINGS [w],
+        LOCALIZED [w]; the logs through the journal (``behaviours.events``)
     """
 
     def __init__(self, name: str = "Sense"):
         super().__init__(name)
         self.bb = self.attach_blackboard_client(name=name)
-        for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.COINS, keys.SIGHTINGS, keys.EVENTS):
+        for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.COINS, keys.SIGHTINGS):
             self.bb.register_key(key=k, access=Access.WRITE)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)  # cleared when the scans stop matching the map
-        self.bb.register_key(key=keys.RECOVERIES, access=Access.WRITE)
         self.services = None
         self._camera_rate = 0.0
         self._odom = None

@@ -30,7 +30,7 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
     RUNNING for the tick that sets EXPLORED, then FAILURE.
 
     Blackboard:
-        POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORE_PASS [r], EXPLORED [w], EVENTS [w]
+        POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORE_PASS [r], EXPLORED [w]
     """
 
     def __init__(self, name: str = "Next point?", params: ExplorationParams | None = None):
@@ -40,7 +40,7 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_PASS, access=Access.READ)
-        for k in (keys.EXPLORE_TOUR, keys.EXPLORED, keys.EVENTS):
+        for k in (keys.EXPLORE_TOUR, keys.EXPLORED):
             self.bb.register_key(key=k, access=Access.WRITE)
 
     def update(self) -> Status:
@@ -115,7 +115,7 @@ class SkipPoint(Connected, py_trees.behaviour.Behaviour):
     found since); skipped again, it is left.
 
     Blackboard:
-        EXPLORE_INDEX [r], EXPLORE_TOUR [w], EVENTS [w], RECOVERIES [w]
+        EXPLORE_INDEX [r], EXPLORE_TOUR [w]
     """
 
     def __init__(self, name: str = "Skip the point", reason_from: py_trees.behaviour.Behaviour | None = None):
@@ -123,7 +123,7 @@ class SkipPoint(Connected, py_trees.behaviour.Behaviour):
         self.reason_from = reason_from
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
-        for k in (keys.EXPLORE_TOUR, keys.EVENTS, keys.RECOVERIES):
+        for k in (keys.EXPLORE_TOUR,):
             self.bb.register_key(key=k, access=Access.WRITE)
 
     def update(self) -> Status:

@@ -18,7 +18,7 @@ from behaviours.motion import approach, look
 from behaviours.nodes import Attempts, Decide, Guard, log
 from mission import goals
 from mission.beliefs import COIN_JOB, PICK_JOB, favourite, her_ring, her_well, objects_of
-from mission.story import reject
+from mission.story import REJECT_WRITES, reject
 
 
 def well_goal(bb, services):
@@ -165,10 +165,10 @@ def coin_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Wishing well", memory=True, children=[
         StowArm("Stow"),
         approach("Go to the well", well_goal, mode="fine", extra_keys=well_keys),
-        Decide("Remember the toss", remember),
+        Decide("Remember the toss", remember, writes=(keys.TOSS,)),
         TossCoin("Toss a coin", well_centre, extra_keys=well_keys),
         check,
-        Decide("Coin done", done),
+        Decide("Coin done", done, writes=(keys.TOSSED, keys.TOSS, keys.COIN)),
     ])
     def give_up(bb, robot, t, reason):
         if "no coins left" in reason and t in bb.get(keys.TOSSED):
@@ -180,6 +180,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         reject(bb, robot, bb.get(keys.WOMAN), f"could not toss a coin into the {t} well ({reason})")
 
     action = Attempts(COIN_JOB, seq, target=favourite, subject=her_well, final=lambda why: "no coins left" in why,
+                      writes=(keys.COIN, *REJECT_WRITES),
                       give_up=give_up)
     return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])
 
@@ -224,9 +225,9 @@ def ring_job() -> py_trees.behaviour.Behaviour:
         close_look,
         approach("Go to the ring", ring_goal, mode="fine", extra_keys=ring_keys),
         PickRing("Pick the ring", ring_centre, extra_keys=ring_keys),
-        Decide("Ring done", done),
+        Decide("Ring done", done, writes=(keys.RING, keys.DROPPED, keys.RING_HOME)),
     ])
-    action = Attempts(PICK_JOB, seq, target=favourite, subject=her_ring,
+    action = Attempts(PICK_JOB, seq, target=favourite, subject=her_ring, writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
                                                                   f"could not pick the {t} ring ({reason})"))
     return py_trees.composites.Sequence("Get the ring", memory=False, children=[Guard("Coin in, ring not held?", ready), action])
@@ -284,8 +285,9 @@ def hang_back_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Hang it back", memory=True, children=[
         approach("Go to its peg", goal, mode="fine", extra_keys=home_keys),
         HangRing("Hang the ring on its peg", peg, extra_keys=home_keys),
-        Decide("Ring hung back", done)])
-    action = Attempts("Hang the ring back", seq, target=lambda bb: bb.get(keys.RING), give_up=give_up)
+        Decide("Ring hung back", done, writes=(keys.RING, keys.RING_HOME, keys.DROPPED))])
+    action = Attempts("Hang the ring back", seq, target=lambda bb: bb.get(keys.RING), give_up=give_up,
+                      writes=(keys.RING_HOME,))
     return py_trees.composites.Sequence("Hang the old ring back", memory=False,
                                         children=[Guard("Wrong ring on the hook, its peg known?", ready), action])
 
@@ -306,8 +308,8 @@ def drop_ring_job() -> py_trees.behaviour.Behaviour:
         bb.set(keys.DROPPED, drops)
 
     seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),
-                                                                              Decide("Hook free", done)])
-    action = Attempts("Drop the ring", seq, target=lambda bb: bb.get(keys.RING),
+                                                                              Decide("Hook free", done, writes=(keys.RING, keys.DROPPED))])
+    action = Attempts("Drop the ring", seq, target=lambda bb: bb.get(keys.RING), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
                                                                   f"could not free the hook of the {t} ring ({reason})"))
     return py_trees.composites.Sequence("Drop the old ring", memory=False, children=[Guard("Wrong ring on the hook?", ready), action])

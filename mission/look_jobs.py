@@ -74,12 +74,12 @@ def look_closer_job() -> py_trees.behaviour.Behaviour:
         return None if t is None else t.id
 
     seq = py_trees.composites.Sequence("Closer look", memory=True, children=[
-        Decide("Nearest sighting", pick),
+        Decide("Nearest sighting", pick, writes=(keys.LOOK_TARGET,)),
         approach("Go in front of it", goal, extra_keys=(keys.LOOK_TARGET,)),
         look("Look at it", heading, dwell=2.0, extra_keys=(keys.LOOK_TARGET,)),
-        Decide("Looked", done),
+        Decide("Looked", done, writes=(keys.CHECKED, keys.LOOK_TARGET)),
     ])
-    action = Attempts(LOOK_JOB, seq, target=target, give_up=give_up, limit=1,
+    action = Attempts(LOOK_JOB, seq, target=target, give_up=give_up, writes=(keys.CHECKED,), limit=1,
                       subject=lambda bb: _sighting(bb, target(bb)))
     return py_trees.composites.Sequence("Check a sighting", memory=False,
                                         children=[Guard("Unconfirmed sighting?", lambda bb: bool(open_sightings(bb))), action])
@@ -121,7 +121,7 @@ def look_again_job() -> py_trees.behaviour.Behaviour:
         return () if obj is None else (math.atan2(obj.position[1] - pose[1], obj.position[0] - pose[0]),)
 
     seq = py_trees.composites.Sequence("Look again", memory=True, children=[
-        Decide("A set-aside target", pick),
+        Decide("A set-aside target", pick, writes=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
         py_trees.decorators.FailureIsSuccess(name="Best effort", child=py_trees.composites.Sequence(
             "Go and look", memory=True, children=[
                 approach("Go in front of it", goal, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS)),

@@ -78,6 +78,12 @@ def progress_summary(bb) -> str:
     return "; ".join(parts)
 
 
+#: The keys ``fail``, ``reject`` and ``second_pass`` set: a node whose callback calls one declares them.
+FAIL_WRITES = (keys.OUTCOME,)
+REJECT_WRITES = (keys.REJECTED, keys.WOMAN, keys.APPROVED)
+SECOND_PASS_WRITES = (keys.EXPLORE_PASS, keys.EXPLORE_TOUR, keys.EXPLORE_INDEX, keys.EXPLORED)
+
+
 def fail(bb, robot, reason: str) -> None:
     if bb.get(keys.OUTCOME) is None:
         bb.set(keys.OUTCOME, ("failure", reason))
@@ -137,7 +143,7 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
     def give_up(bb, robot, target, reason):
         fail(bb, robot, f"could not learn what gargamel likes ({reason})")
 
-    action = Attempts("Talk to Gargamel", py_trees.composites.Sequence("Gargamel", memory=True,
+    action = Attempts("Talk to Gargamel", writes=FAIL_WRITES, child=py_trees.composites.Sequence("Gargamel", memory=True,
                                                                          children=[go, ask_len, ask_col]),
                       target=gargamel, give_up=give_up, subject=subject_face(gargamel))
     return py_trees.composites.Sequence("Learn his taste", memory=False,
@@ -170,7 +176,7 @@ def choose_woman_job() -> py_trees.behaviour.Behaviour:
         return prefs is not None and None not in prefs and bb.get(keys.WOMAN) is None
     return py_trees.composites.Sequence("Choose a woman", memory=False,
                                         children=[Guard("Taste known, nobody chosen?", ready),
-                                                  Decide("Pick the nearest match", choose_woman)])
+                                                  Decide("Pick the nearest match", choose_woman, writes=(keys.WOMAN,))])
 
 
 def ask_colour_job() -> py_trees.behaviour.Behaviour:
@@ -189,7 +195,7 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
             got, retries=CHECKED_RETRIES, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,),
             check=lambda bb, v: f"Did I hear you right: your favourite colour is {v}?"),
     ])
-    action = Attempts("Ask her favourite colour", seq, target=woman, subject=subject_face(woman),
+    action = Attempts("Ask her favourite colour", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not ask her ({reason})"))
     return py_trees.composites.Sequence("Learn her colour", memory=False, children=[Guard("Chosen, colour unknown?", ready), action])
 
@@ -212,7 +218,7 @@ def infeasible_job() -> py_trees.behaviour.Behaviour:
         else:
             reject(bb, robot, bb.get(keys.WOMAN), f"no {what} of colour {c} in the arena")
     return py_trees.composites.Sequence("Cannot court her", memory=False,
-                                        children=[Guard("Explored, her ring or well missing?", stuck), Decide("Next candidate", act)])
+                                        children=[Guard("Explored, her ring or well missing?", stuck), Decide("Next candidate", act, writes=REJECT_WRITES)])
 
 
 def approval_job() -> py_trees.behaviour.Behaviour:
@@ -242,7 +248,7 @@ def approval_job() -> py_trees.behaviour.Behaviour:
             retries=CHECKED_RETRIES, write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,),
             check=lambda bb, v: f"Just to be sure: do you like {bb.get(keys.WOMAN)}?"),
     ])
-    action = Attempts("Gargamel's approval", seq, target=woman, subject=subject_face(gargamel),
+    action = Attempts("Gargamel's approval", seq, target=woman, subject=subject_face(gargamel), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
     return py_trees.composites.Sequence("Gargamel approves?", memory=False, children=[Guard("Her colour known, not approved?", ready), action])
 
@@ -270,7 +276,7 @@ def propose_job() -> py_trees.behaviour.Behaviour:
             write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED),
             check=lambda bb, v: "Just to be sure: will you marry Gargamel?"),
     ])
-    action = Attempts("Propose", seq, target=woman, subject=subject_face(woman),
+    action = Attempts("Propose", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
     return py_trees.composites.Sequence("Propose", memory=False, children=[Guard("Ring in hand?", ready), action])
 
@@ -313,7 +319,7 @@ def found_again_job() -> py_trees.behaviour.Behaviour:
             rejected.pop(n)
         bb.set(keys.REJECTED, rejected)
     return py_trees.composites.Sequence("She is back", memory=False, children=[
-        Guard("Her missing ring or well found?", lambda bb: bool(back(bb))), Decide("Back in the story", act)])
+        Guard("Her missing ring or well found?", lambda bb: bool(back(bb))), Decide("Back in the story", act, writes=(keys.REJECTED,))])
 
 
 def _courtable(bb, c) -> bool:

@@ -51,7 +51,7 @@ class TimeBudget(Connected, py_trees.behaviour.Behaviour):
     budget; FAILURE before that, so the selector goes on to the jobs.
 
     Blackboard:
-        OUTCOME [w], EVENTS [w]
+        OUTCOME [w]
     """
 
     def __init__(self, name: str = "Time budget", budget: float = 900.0):
@@ -59,7 +59,6 @@ class TimeBudget(Connected, py_trees.behaviour.Behaviour):
         self.budget = budget
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.OUTCOME, access=Access.WRITE)
-        self.bb.register_key(key=keys.EVENTS, access=Access.WRITE)
         for k in (keys.WOMAN, keys.FAVOURITE, keys.PREFS, keys.FACES, keys.GARGAMEL, keys.ATTEMPTS, keys.REJECTED,
                   keys.RECOVERIES):
             self.bb.register_key(key=k, access=Access.READ)
@@ -94,7 +93,7 @@ def localize_job(params: LocalizeParams = LocalizeParams(attempts=4, retry_delay
     return py_trees.composites.Sequence("Localize first", memory=False, children=[
         Guard("Not localized?", not_localized),
         py_trees.composites.Selector("Localize or give up", memory=False, children=[
-            localize, Decide("Give up localizing", give_up)]),
+            localize, Decide("Give up localizing", give_up, writes=story.FAIL_WRITES)]),
     ])
 
 
@@ -109,7 +108,7 @@ def give_up_job() -> py_trees.behaviour.Behaviour:
         if story.second_pass(bb, robot):
             return False
         story.fail(bb, robot, story.give_up_reason(bb, robot))
-    return Decide("Give up", give_up)
+    return Decide("Give up", give_up, writes=(keys.ATTEMPTS, *story.SECOND_PASS_WRITES, *story.FAIL_WRITES))
 
 
 def create_root(time_budget: float = 900.0) -> py_trees.behaviour.Behaviour:

@@ -32,6 +32,9 @@ def add_run_parser(sub) -> None:
                                    "need graphviz's `dot` program.")
     t.add_argument("--format", choices=("dot", "svg", "png", "ascii"), default="ascii", help="output format (default ascii)")
     t.add_argument("-o", "--output", help="output file (default: stdout for dot and ascii)")
+    t.add_argument("--blackboard", action="store_true",
+                   help="also the data flow: each blackboard key with the nodes that declare writing it (blue "
+                        "edges in dot) and reading it (green); ascii: a table of keys, writers and readers")
     t.set_defaults(func=cmd_tree)
 
 
@@ -52,8 +55,10 @@ def cmd_tree(args) -> int:
     root = create_root()
     if args.format == "ascii":
         text = py_trees.display.ascii_tree(root)
+        if args.blackboard:
+            text = text.rstrip("\n") + "\n\n" + blackboard_table(root)
     else:
-        text = py_trees.display.dot_tree(root).to_string()
+        text = py_trees.display.dot_tree(root, with_blackboard_variables=args.blackboard).to_string()
     if args.format in ("svg", "png"):
         res = subprocess.run(["dot", f"-T{args.format}", "-o", str(out)], input=text.encode(), capture_output=True)
         if res.returncode != 0:
@@ -67,6 +72,26 @@ def cmd_tree(args) -> int:
         out.write_text(text)
         print(f"wrote {out}")
     return EXIT_OK
+
+
+def blackboard_table(root) -> str:
+    """Each blackboard key the tree declares, with the nodes that write it and how many read it."""
+    writers: dict[str, list[str]] = {}
+    readers: dict[str, int] = {}
+    for n in root.iterate():
+        for c in getattr(n, "blackboards", []):
+            for k in c.write:
+                writers.setdefault(k, []).append(n.name)
+            for k in c.read:
+                readers[k] = readers.get(k, 0) + 1
+    lines = ["blackboard key               writers (declared)                                  readers"]
+    for k in sorted(set(writers) | set(readers)):
+        w = ", ".join(writers.get(k, [])) or "-"
+        lines.append(f"{k:<28} {w:<51} {readers.get(k, 0)}")
+    n_w = sum(len(v) for v in writers.values())
+    lines.append(f"{n_w} write declarations for {len(set(writers) | set(readers))} keys; "
+                 "the logs (/story/events, /story/recoveries) are written by the journal, outside the tree")
+    return "\n".join(lines) + "\n"
 
 
 def cmd_run(args) -> int:

@@ -53,7 +53,7 @@ def _attempts(fails: int):
     robot = FakeRobot()
     child = Flaky(fails)
     gave_up = []
-    node = nodes.Attempts("Job", child, target=lambda bb: "t", give_up=lambda bb, r, t, why: gave_up.append(why))
+    node = nodes.Attempts("Job", child, target=lambda bb: "t", give_up=lambda bb, r, t, why: gave_up.append(why), writes=())
     node.setup(robot=robot)
     child.setup(robot=robot)
     return bb, robot, node, child, gave_up
@@ -342,7 +342,7 @@ def test_after_a_round_of_failures_at_one_object_the_other_is_tried_before_setti
     def subject(bb):  # the ring a try goes to: a (nearer) until it has had a round of failures
         return beliefs.least_tried(bb, "Job|green", [a, b], bb.get(keys.POSE))
 
-    node = nodes.Attempts("Job", child, target=lambda bb: "green", give_up=lambda *a: None, subject=subject)
+    node = nodes.Attempts("Job", child, target=lambda bb: "green", give_up=lambda *a: None, subject=subject, writes=())
     node.setup(robot=robot)
     child.setup(robot=robot)
     _run(node, robot, 60.0)
