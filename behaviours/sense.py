@@ -1,5 +1,6 @@
-"""Sensing to the blackboard: odometry and scans -> localization -> pose; paired RGB-D frames ->
-detectors -> robustifier -> the objects the robot knows."""
+"""Sensing to the blackboard: odometry and scans -> localization -> pose (``PoseFromScans``); paired
+RGB-D frames -> detectors -> robustifier -> the objects the robot knows (``ObjectsFromRgbd``);
+``Sense`` is the two in sequence."""
 
 from __future__ import annotations
 
@@ -17,47 +18,41 @@ Access = py_trees.common.Access
 Status = py_trees.common.Status
 
 
-class Sense(Connected, py_trees.behaviour.Behaviour):
-    """Reads every sensor message since the last tick and updates the robot's beliefs.
+class PoseFromScans(Connected, py_trees.behaviour.Behaviour):
+    """Odometry and scans -> the particle filter -> the pose. Reads every odometry and scan
+    message since the last tick: predicts to each scan's time, weights by it, publishes the
+    estimate and its spread; keeps the odometry-to-map transform and the pose history that the
+    RGB-D pairing stamps frames with (on the services). Always SUCCESS.
 
-    Detectors run only once the robot is localized (the camera streams from then on). While
-    localized, every scan is scored against the map from the estimate; when the scans stop
-    matching (kidnapped, or the filter lost track) the robot is no longer localized: the particles
-    spread with the filter's recovery on, a ``relocalize`` recovery is recorded and the tree's
-    localize job spins again.
+    While localized, every scan is scored against the map from the estimate (and marks the
+    obstacle layer); when the scans stop matching (kidnapped, or the filter lost track) the robot
+    is no longer localized: the particles spread with the filter's recovery on, a ``relocalize``
+    recovery is recorded and the tree's localize job spins again.
 
     Blackboard:
-        POSE [w], POSE_SPREAD [w], FACES [w], RINGS [w], CYLINDERS [w], COINS [w], SIGHTINGS [w],
-        LOCALIZED [w]; the logs through the journal (``behaviours.events``)
+        POSE [w], POSE_SPREAD [w], LOCALIZED [w]; the logs through the journal (``behaviours.events``)
     """
 
-    def __init__(self, name: str = "Sense"):
+    def __init__(self, name: str = "Pose from scans"):
         super().__init__(name)
         self.bb = self.attach_blackboard_client(name=name)
-        for k in (keys.POSE, keys.POSE_SPREAD, keys.FACES, keys.RINGS, keys.CYLINDERS, keys.COINS, keys.SIGHTINGS):
+        for k in (keys.POSE, keys.POSE_SPREAD):
             self.bb.register_key(key=k, access=Access.WRITE)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)  # cleared when the scans stop matching the map
         self.services = None
-        self._camera_rate = 0.0
-        self._odom = None
-        self._announced: set = set()
 
     def setup(self, **kwargs) -> None:
         super().setup(**kwargs)
         if self.services is None:
-            raise ValueError(f"Sense {self.name!r}: setup() needs services=... (behaviours.services.RobotServices)")
+            raise ValueError(f"{type(self).__name__} {self.name!r}: setup() needs services=... "
+                             "(behaviours.services.RobotServices)")
+        self.services.odom = None
         self.services.pf.initialise(self.robot.initial_pose_guess())
-
-    def take_odometry(self, odom) -> None:
-        """The latest odometry, read from the robot by someone else (a harness that fed the
-        particle filter itself): the next tick goes on from it."""
-        self._odom = odom
 
     def update(self) -> Status:
         r, s = self.robot, self.services
         odoms = r.read_odometry()
         scans = r.read_scans()
-        images = r.read_images()
         localized = bool(self.bb.get(keys.LOCALIZED))
         if odoms:
             stamps = [o.stamp for o in odoms]
@@ -73,21 +68,63 @@ class Sense(Connected, py_trees.behaviour.Behaviour):
                         localized = False
                     else:
                         s.mark_scan(scan, est)
-            self._odom = odoms[-1]
-            s.pf.predict(self._odom.pose)
-        if self._odom is None:
+            s.odom = odoms[-1]
+            s.pf.predict(s.odom.pose)
+        if s.odom is None:
             return Status.SUCCESS
         est = s.pf.estimate()
-        s.map_from_odom = compose(est, inverse(self._odom.pose))
+        s.map_from_odom = compose(est, inverse(s.odom.pose))
         for o in odoms:
             s.sync.add_pose(o.stamp, compose(s.map_from_odom, o.pose))
         self.bb.set(keys.POSE, est)
         self.bb.set(keys.POSE_SPREAD, s.pf.spread())
-
         if localized:
             s.pf.recovery = False  # localized: no random particles any more (unmapped wells lower the likelihood)
+        return Status.SUCCESS
+
+    def _lost(self, now: float, est) -> None:
+        """The scans stopped matching the map: re-localize."""
+        s = self.services
+        trigger = s.lost.trigger()
+        s.start_relocalization()
+        self.bb.set(keys.LOCALIZED, False)
+        recovery.record(self.bb, now, "relocalize", trigger)
+        events.log(self.bb, now, f"lost localization at ({est[0]:.2f}, {est[1]:.2f}, {est[2]:.2f}): "
+                                 f"{trigger}; re-localizing")
+
+
+class ObjectsFromRgbd(Connected, py_trees.behaviour.Behaviour):
+    """RGB-D frames -> pairs -> detectors -> tracked objects. Reads every camera frame since the
+    last tick and pairs RGB with depth by stamp, each with the pose it was taken from (bad frames
+    are dropped and counted: ``perception/frames.py``; a pair the camera moved between is dropped
+    as ``moved``). Once localized the camera streams (faster while standing still), every pair
+    goes through the detectors, their detections into the tracker, and the confirmed objects and
+    the unconfirmed sightings onto the blackboard. Always SUCCESS.
+
+    Blackboard:
+        LOCALIZED [r], FACES [w], RINGS [w], CYLINDERS [w], COINS [w], SIGHTINGS [w]; the logs through
+        the journal
+    """
+
+    def __init__(self, name: str = "Objects from RGB-D"):
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name)
+        for k in (keys.FACES, keys.RINGS, keys.CYLINDERS, keys.COINS, keys.SIGHTINGS):
+            self.bb.register_key(key=k, access=Access.WRITE)
+        self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
+        self.services = None
+        self._camera_rate = 0.0
+        self._announced: set = set()
+
+    def update(self) -> Status:
+        r, s = self.robot, self.services
+        images = r.read_images()
+        odom = getattr(s, "odom", None)
+        if odom is None:  # no pose yet to pair frames with
+            return Status.SUCCESS
+        localized = bool(self.bb.get(keys.LOCALIZED))
         if localized:  # detectors run once localized: the camera streams, faster when standing still
-            still = abs(self._odom.v) < s.params.still_v and abs(self._odom.omega) < s.params.still_omega
+            still = abs(odom.v) < s.params.still_v and abs(odom.omega) < s.params.still_omega
             rate = s.params.camera_rate if still else s.params.camera_rate_moving
             if rate != self._camera_rate:
                 r.set_camera_rate(rate)
@@ -116,16 +153,6 @@ class Sense(Connected, py_trees.behaviour.Behaviour):
             self._publish(r.now())
         return Status.SUCCESS
 
-    def _lost(self, now: float, est) -> None:
-        """The scans stopped matching the map: re-localize."""
-        s = self.services
-        trigger = s.lost.trigger()
-        s.start_relocalization()
-        self.bb.set(keys.LOCALIZED, False)
-        recovery.record(self.bb, now, "relocalize", trigger)
-        events.log(self.bb, now, f"lost localization at ({est[0]:.2f}, {est[1]:.2f}, {est[2]:.2f}): "
-                                              f"{trigger}; re-localizing")
-
     def _publish(self, now: float) -> None:
         s = self.services
         if hasattr(s.tracker, "tracks"):
@@ -142,5 +169,20 @@ class Sense(Connected, py_trees.behaviour.Behaviour):
                     if kind == "cylinder":
                         s.mark_disc(x, y, 0.13)
 
-    def terminate(self, new_status: Status) -> None:
-        pass
+
+class Sense(py_trees.composites.Sequence):
+    """Reads every sensor message since the last tick and updates the robot's beliefs, in two
+    children in the manner of py_trees_ros' ToBlackboard: ``PoseFromScans`` (odometry and scans
+    -> pose), then ``ObjectsFromRgbd`` (RGB-D pairs -> detections -> tracked objects). Always
+    SUCCESS. A harness that ticks it without a tree sets it up with
+    ``py_trees.trees.setup(sense, robot=..., services=...)`` (every node of it, once)."""
+
+    def __init__(self, name: str = "Sense"):
+        self.pose = PoseFromScans()
+        self.objects = ObjectsFromRgbd()
+        super().__init__(name, memory=False, children=[self.pose, self.objects])
+
+    def take_odometry(self, odom) -> None:
+        """The latest odometry, read from the robot by someone else (a harness that fed the
+        particle filter itself): the next tick goes on from it."""
+        self.pose.services.odom = odom

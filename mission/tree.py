@@ -3,7 +3,8 @@
 ::
 
     Matchmaker (Parallel: sensing and jobs side by side)
-    ├── Sense                       sensors -> localization, detections -> blackboard
+    ├── Sense (Sequence)            Pose from scans: odometry, scans -> particle filter -> pose;
+    │                               Objects from RGB-D: pairs -> detectors -> tracked objects
     └── Priorities (Selector, reactive: re-decided every tick)
         ├── Mission over?           the story has an outcome
         ├── Time budget             past the budget: failure "time budget exceeded"

@@ -229,7 +229,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
         for k in keys.ALL:
             bb.register_key(key=k, access=py_trees.common.Access.WRITE)
         sense = Sense()
-        sense.setup(robot=robot, services=services)
+        py_trees.trees.setup(sense, robot=robot, services=services)
         pf = services.pf
         pf.recovery = False
 

@@ -66,7 +66,7 @@ def test_bad_frames_are_dropped_counted_and_sensing_goes_on():
     services = services_for(robot, tracker=FakeTracker())
     services.detectors = [det]
     sense = Sense()
-    sense.setup(robot=robot, services=services)
+    py_trees.trees.setup(sense, robot=robot, services=services)
     bb.set(keys.LOCALIZED, True)
     for _ in range(25):
         sense.tick_once()
@@ -89,7 +89,7 @@ def test_pairs_exposed_while_turning_are_counted_as_moved():
     services = services_for(robot, tracker=FakeTracker())
     services.detectors = [det]
     sense = Sense()
-    sense.setup(robot=robot, services=services)
+    py_trees.trees.setup(sense, robot=robot, services=services)
     bb.set(keys.LOCALIZED, True)
     robot.cmd_vel(0.0, 0.5)  # 15 mrad between an RGB exposure and its depth, over the 5 mrad allowed
     for _ in range(15):

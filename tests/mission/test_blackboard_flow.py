@@ -32,7 +32,7 @@ def test_few_declared_writers_per_key_and_one_for_the_pose():
     w = write_declarations(create_root())
     total = sum(len(v) for v in w.values())
     assert total / len(keys.ALL) <= 3.0, f"{total} write declarations for {len(keys.ALL)} keys"
-    assert len(w[keys.POSE]) <= 2 and w[keys.POSE] == ["Sense"]
+    assert len(w[keys.POSE]) <= 2 and w[keys.POSE] == ["Pose from scans"]
     assert keys.EVENTS not in w and keys.RECOVERIES not in w  # the logs: the journal, outside the tree
 
 
@@ -71,7 +71,7 @@ def test_every_write_of_a_story_run_is_a_set_by_a_declared_writer():
     assert bb.get(keys.OUTCOME) == ("success", "bella said yes")
     assert not mutated, f"changed in place (not through set()): {mutated[:5]}"
     # the run wrote through many writers: the sensing, the story's decisions and the journal
-    assert writers[keys.POSE, "Sense"] > 100 and (keys.EVENTS, JOURNAL) in writers
+    assert writers[keys.POSE, "Pose from scans"] > 100 and (keys.EVENTS, JOURNAL) in writers
     assert {k for k, _ in writers} >= {keys.WOMAN, keys.FAVOURITE, keys.APPROVED, keys.COIN, keys.RING, keys.OUTCOME,
                                        keys.REJECTED, keys.RECOVERIES}
     py_trees.blackboard.Blackboard.disable_activity_stream()
@@ -82,11 +82,11 @@ def test_mission_tree_draws_the_data_flow(capsys):
 
     assert main(["tree", "--format", "dot", "--blackboard"]) == 0
     dot = capsys.readouterr().out
-    assert 'Sense -> "/robot/pose" [color=blue' in dot  # the one writer of the pose
+    assert '"Pose from scans" -> "/robot/pose" [color=blue' in dot  # the one writer of the pose
     assert '"Pick the nearest match" -> "/story/woman" [color=blue' in dot
     assert '"Pick the nearest match" -> "/robot/pose" [color=blue' not in dot  # reads it, does not write it
     assert main(["tree", "--blackboard"]) == 0
     table = capsys.readouterr().out
     pose = next(line for line in table.splitlines() if line.startswith("/robot/pose "))
-    assert pose.split()[1] == "Sense" and "90 write declarations" not in pose
+    assert pose.split()[1:4] == ["Pose", "from", "scans"]
     assert "write declarations for 33 keys" in table
