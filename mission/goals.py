@@ -14,7 +14,7 @@ the first candidate it can reach and says which one it took.
 - viewing: ``view_candidates``: in front of an object, facing it, at viewing distances and angles.
 
 The wall normal of an object comes from its tracked approach pose where it has one, else from
-the static map (``perception.faces.wall_normal``, toward the robot).
+the static map (``perception.walls.wall_normal``, toward the robot).
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import math
 import numpy as np
 
 from behaviours.arm import TIP_REACH, ArmParams
-from perception.faces import wall_normal
 from perception.rings import RingParams, right_side_heading
+from perception.walls import wall_normal
 from robot_api.geometry import wrap_angle
 from robot_api.platform import ROBOT_RADIUS
 

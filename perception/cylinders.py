@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from perception import camera
-from perception.rings import FreeSpace
+from perception.walls import FreeSpace
 from robot_api.messages import CameraInfo, ObjectDetection
 from robot_api.geometry import wrap_angle
 from robot_api.platform import ROBOT_RADIUS

@@ -16,6 +16,7 @@ The pipeline for one RGB-D pair (``RingDetector.detect``), after the report's se
 3. Filters: the hole's size against the physical hole at the ring's depth, roundness (ellipse
    fill and aspect; a ring seen obliquely is an upright ellipse), the hole seen behind the ring
    by at least ``min_gap`` (rejects flat pictures), and the centre's height above the floor.
+   A candidate that gives no ring is counted under its ``Rejection`` (``RingDetector.rejected``).
 4. The distance-histogram mask: depths of the pixels around the hole in ``bins`` bins; the
    fullest bin, grown over neighbouring bins holding at least ``hist_keep`` of its count, and
    only in front of the hole's depth, is the ring mask (the report keeps the fullest bin; a ring
@@ -25,7 +26,7 @@ The pipeline for one RGB-D pair (``RingDetector.detect``), after the report's se
    the mean depth of a tube's visible half (pi/4 of the tube radius). ``extra['distance']`` is the
    report's plain mean masked distance.
 6. Colour: the mean RGB of the mask, labelled by the colour classifier.
-7. Pick pose: the wall near the ring (``faces.wall_normal``: nearest wall cell, Hough line), its
+7. Pick pose: the wall near the ring (``walls.wall_normal``: nearest wall cell, Hough line), its
    normal taken toward the camera (the side the ring was seen from: a ring on a wall is visible
    only from its own side); the base centre ``pick_distance`` out from the wall surface along the
    normal, aligned with the ring centre along the wall, heading along the wall so that the
@@ -41,133 +42,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import cv2
 import numpy as np
 from scipy import ndimage
 
 from perception import camera
-from perception.faces import WallParams, wall_normal
+from perception.walls import FreeSpace, WallParams, wall_normal
 from robot_api.messages import CameraInfo, ObjectDetection
 from robot_api.geometry import wrap_angle
 from robot_api.platform import ROBOT_RADIUS
 
 Pose = tuple[float, float, float]
-
-
-# ================================================================================ the map
-class FreeSpace:
-    """Clearance and connectivity of the robot's free space in a static map.
-
-    Args:
-        grid: the static map (``navigation.grid.OccupancyGrid``: ``free``, ``resolution``,
-            ``world_to_cell``, ``world_to_grid_continuous``, ``cell_to_world``, ``in_bounds``).
-        robot_radius: the base's radius (m).
-        margin: clearance wanted beyond the radius (m).
-
-    Every cell that is not free (occupied or unknown) is an obstacle. ``clearance(x, y)`` is the
-    distance (m) from a map point to the nearest obstacle cell's square; ``component(x, y)`` the
-    label of the connected region of cells whose centres have ``robot_radius + margin`` of
-    clearance (0 outside it).
-    """
-
-    def __init__(self, grid, *, robot_radius: float = ROBOT_RADIUS, margin: float = 0.05):
-        self.grid = grid
-        self.robot_radius = float(robot_radius)
-        self.margin = float(margin)
-        blocked = ~np.asarray(grid.free, dtype=bool)
-        if blocked.any():
-            d, idx = ndimage.distance_transform_edt(~blocked, return_indices=True)
-        else:
-            d = np.full(blocked.shape, np.inf)
-            idx = np.zeros((2,) + blocked.shape, dtype=int)
-        self.blocked = blocked
-        self.nearest = idx
-        # surface distance of each cell centre: centre-to-centre minus half a cell (exact for the
-        # cell faces of axis-aligned walls, within res * 0.21 for diagonal ones)
-        self.dist = np.where(blocked, 0.0, d * grid.resolution - grid.resolution / 2.0)
-        self.space = self.dist >= self.required
-        self.labels, self.n_components = ndimage.label(self.space)
-
-    @property
-    def required(self) -> float:
-        """The clearance (m) the robot needs: radius + margin."""
-        return self.robot_radius + self.margin
-
-    def clearance(self, x: float, y: float) -> float:
-        """Distance (m) from map point ``(x, y)`` to the nearest obstacle cell (0 inside one or
-        outside the grid)."""
-        g = self.grid
-        r, c = g.world_to_cell(x, y)
-        if not g.in_bounds(r, c) or self.blocked[r, c]:
-            return 0.0
-        if not np.isfinite(self.dist[r, c]):
-            return math.inf
-        wr, wc = int(self.nearest[0, r, c]), int(self.nearest[1, r, c])
-        pr, pc = g.world_to_grid_continuous(x, y)
-        dr = max(wr - pr, 0.0, pr - (wr + 1))
-        dc = max(wc - pc, 0.0, pc - (wc + 1))
-        best = math.hypot(dr, dc) * g.resolution
-        # the EDT's nearest cell is nearest to the cell centre; check the neighbours' nearest too
-        for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
-            if g.in_bounds(rr, cc) and not self.blocked[rr, cc]:
-                wr, wc = int(self.nearest[0, rr, cc]), int(self.nearest[1, rr, cc])
-                dr = max(wr - pr, 0.0, pr - (wr + 1))
-                dc = max(wc - pc, 0.0, pc - (wc + 1))
-                best = min(best, math.hypot(dr, dc) * g.resolution)
-        return best
-
-    def component(self, x: float, y: float) -> int:
-        """The robot-space component label at ``(x, y)`` (0: not in the robot's space)."""
-        r, c = self.grid.world_to_cell(x, y)
-        if not self.grid.in_bounds(r, c):
-            return 0
-        return int(self.labels[r, c])
-
-    def component_near(self, x: float, y: float, *, radius: float = 0.4) -> int:
-        """The component at ``(x, y)``, or where the point itself lacks the clearance (a robot
-        close to a wall), the most common label within ``radius`` (m); 0 if none."""
-        lab = self.component(x, y)
-        if lab:
-            return lab
-        g = self.grid
-        r, c = g.world_to_cell(x, y)
-        k = max(1, int(math.ceil(radius / g.resolution)))
-        r0, r1 = max(0, r - k), min(g.rows, r + k + 1)
-        c0, c1 = max(0, c - k), min(g.cols, c + k + 1)
-        if r1 <= r0 or c1 <= c0:
-            return 0
-        win = self.labels[r0:r1, c0:c1]
-        vals = win[win > 0]
-        if vals.size == 0:
-            return 0
-        return int(np.bincount(vals).argmax())
-
-    def surface_distance(self, x: float, y: float, direction: tuple[float, float], *, max_distance: float = 0.5,
-                         step: float | None = None) -> float | None:
-        """Distance (m) from ``(x, y)`` along unit ``direction`` to the first obstacle cell, or
-        None within ``max_distance``. Marches in steps of a quarter cell, then bisects."""
-        g = self.grid
-        step = step or g.resolution / 4.0
-        dx, dy = direction
-
-        def hit(t: float) -> bool:
-            r, c = g.world_to_cell(x + t * dx, y + t * dy)
-            return (not g.in_bounds(r, c)) or bool(self.blocked[r, c])
-
-        if hit(0.0):
-            return 0.0
-        t = 0.0
-        while t < max_distance:
-            t1 = t + step
-            if hit(t1):
-                lo, hi = t, t1
-                for _ in range(8):
-                    mid = 0.5 * (lo + hi)
-                    lo, hi = (lo, mid) if hit(mid) else (mid, hi)
-                return 0.5 * (lo + hi)
-            t = t1
-        return None
 
 
 # ================================================================================ parameters
@@ -203,7 +90,7 @@ class RingParams:
             clearance (all within the arm's reach).
         robot_radius, clearance_margin: the pick pose needs ``robot_radius + clearance_margin``
             of clearance to every non-free map cell.
-        wall: parameters of the wall search (``faces.wall_normal``).
+        wall: parameters of the wall search (``walls.wall_normal``).
         max_wall_gap: a ring hangs on a wall: a detection whose centre is farther than this (m)
             from the wall behind it is dropped (the opening of a well, a gap between objects).
         classify: label the mean colour with the colour classifier.
@@ -257,6 +144,26 @@ class HoleCandidate:
     centroid: tuple[float, float]
     hole_depth: float
     mask: np.ndarray  # bool, over ``box``
+
+
+class Rejection(StrEnum):
+    """Why a hole candidate gave no ring (``RingDetector.rejected`` counts each), in the order
+    the detector checks them."""
+
+    SMALL_HOLE = "small_hole"  # the hole's area is below min_hole_pixels
+    ASPECT = "aspect"  # hole width / height outside min_aspect..max_aspect
+    NOT_ROUND = "not_round"  # the hole fills less than min_fill of its box's ellipse
+    NO_RING_EDGE = "no_ring_edge"  # fewer than 4 near-edge pixels around the hole
+    EDGE_DEPTH = "edge_depth"  # the ring's edge depth outside min_depth..max_depth
+    FLAT = "flat"  # the hole lies less than min_gap behind the ring (a flat picture)
+    NO_RETURN = "no_return"  # no depth in the hole even beyond the cut (a dropout)
+    FLAT_BEYOND_CUT = "flat_beyond_cut"  # beyond the cut the hole shows nothing farther than the ring
+    HOLE_SIZE = "hole_size"  # the hole's height is off the physical hole's at the edge's depth
+    NO_SURFACE = "no_surface"  # no ring surface grows from the hole's edge
+    SMALL_MASK = "small_mask"  # fewer than min_mask_pixels in the histogram mask
+    HEIGHT = "height"  # the centre's height outside min_height..max_height
+    DUPLICATE = "duplicate"  # within a hole radius of a ring whose hole lies deeper
+    OFF_WALL = "off_wall"  # no wall within max_wall_gap behind the centre
 
 
 # ================================================================================ depth steps
@@ -348,7 +255,7 @@ def pick_pose(ring_xy: tuple[float, float], camera_xy: tuple[float, float], robo
               grid, free: FreeSpace, *, params: RingParams | None = None) -> tuple[Pose | None, dict]:
     """The pick pose for a ring at map point ``ring_xy`` seen from ``camera_xy``.
 
-    The wall's normal is taken toward the camera (``faces.wall_normal``); the base centre stands
+    The wall's normal is taken toward the camera (``walls.wall_normal``); the base centre stands
     ``pick_distance`` from the wall surface along it, level with the ring along the wall, heading
     so that its right side faces the wall. The pose needs ``robot_radius + clearance_margin`` of
     clearance and must lie in the robot's connected free space (the component at ``robot_xy``,
@@ -419,6 +326,9 @@ class RingDetector:
         params: detector parameters.
         classifier: a colour classifier with ``classify(rgb) -> (label, fraction)``; None loads
             the bundled one (``perception.colour``) when ``params.classify``.
+
+    ``rejected`` counts, over every frame, the candidates that gave no ring by ``Rejection``;
+    ``detected`` the rings returned; ``stats()`` gives both.
     """
 
     def __init__(self, info: CameraInfo, grid=None, params: RingParams | None = None, *, classifier=None):
@@ -432,6 +342,13 @@ class RingDetector:
 
             classifier = ColourClassifier.from_samples()
         self.classifier = classifier if self.params.classify else None
+        self.rejected: dict[Rejection, int] = {r: 0 for r in Rejection}
+        self.detected = 0
+
+    def stats(self) -> dict:
+        """Rings detected and candidates rejected by reason (the reasons that never happened left
+        out), over every frame so far."""
+        return {"detected": self.detected, "rejected": {str(k): v for k, v in self.rejected.items() if v}}
 
     # -- one frame
     def detect(self, rgb: np.ndarray | None, depth: np.ndarray, pose: Pose, *, stamp: float = 0.0,
@@ -463,7 +380,9 @@ class RingDetector:
         found = []
         for cand in hole_candidates(z, edges, min_pixels=p.min_hole_pixels):
             det = self._measure(cand, z, raw, edges, rgb, t_map, depth)
-            if det is not None:
+            if isinstance(det, Rejection):
+                self.rejected[det] += 1
+            else:
                 found.append(det)
         # one ring, one detection: of candidates within a hole radius of each other (in the map),
         # keep the one whose hole lies deepest behind its ring
@@ -472,6 +391,8 @@ class RingDetector:
         for d in found:
             if all(np.linalg.norm(np.subtract(d[0], k[0])) > p.ring_radius - p.tube_radius for k in kept):
                 kept.append(d)
+            else:
+                self.rejected[Rejection.DUPLICATE] += 1
         out = []
         for centre, extra, colour in kept:
             approach = None
@@ -480,6 +401,7 @@ class RingDetector:
                                                     self.free, params=p)
                 gap = extra["pick"]["wall_distance"]
                 if gap is None or gap > p.max_wall_gap:  # rings hang on walls: a 'ring' in the open is not one
+                    self.rejected[Rejection.OFF_WALL] += 1
                     continue
             label = None
             if colour is not None and self.classifier is not None:
@@ -490,6 +412,7 @@ class RingDetector:
                 stamp=stamp, type="ring", position=(float(centre[0]), float(centre[1]), float(centre[2])),
                 approach=approach, colour_rgb=colour, colour_label=label, frame_seq=seq,
                 quality=float(1.0 / (1.0 + zc * zc)), extra=extra))
+        self.detected += len(out)
         return out
 
     def _ring_surface(self, zz: np.ndarray, allowed: np.ndarray, edges: np.ndarray, hole: np.ndarray,
@@ -516,24 +439,25 @@ class RingDetector:
         out = mask[1:-1, 1:-1] == 2
         return out if out.any() else None
 
-    def _measure(self, cand: HoleCandidate, z: np.ndarray, raw: np.ndarray, edges: np.ndarray, rgb, t_map,
-                 uncut: np.ndarray | None = None):
-        """Filters and measurements of one hole candidate; None where it is no ring.
+    def _check_hole(self, cand: HoleCandidate, z: np.ndarray, edges: np.ndarray, uncut: np.ndarray | None):
+        """The filters on the hole itself (step 3): its size, roundness, the ring's near edge
+        around it and the depth seen through it. Returns a ``Rejection``, or ``(z_edge,
+        hole_full, (x0, y0))``: the ring edge's median depth and the hole's mask in a window
+        grown around its box, with the window's top-left pixel.
 
         ``uncut`` is the depth before the ``max_depth`` cut: a hole with no depth left after the
         cut must show something farther than the ring in it (a wall just beyond the cut, its
         noise straddling it, leaves speckle 'holes' in itself that show the same wall)."""
         p = self.params
-        info = self.info
         H, W = z.shape
         x, y, bw, bh = cand.box
         if cand.area < p.min_hole_pixels:
-            return None
+            return Rejection.SMALL_HOLE
         aspect = bw / bh
         if not (p.min_aspect <= aspect <= p.max_aspect):
-            return None
+            return Rejection.ASPECT
         if cand.area < p.min_fill * math.pi / 4.0 * bw * bh:
-            return None
+            return Rejection.NOT_ROUND
         # the ring's near edge around the hole: its depth gives the expected hole size
         hole_r = p.ring_radius - p.tube_radius
         grow = max(2, int(round(0.6 * bh)))
@@ -545,24 +469,40 @@ class RingDetector:
         zb = z[y0:y1, x0:x1]
         eb = edges[y0:y1, x0:x1] & ring_band
         if eb.sum() < 4:
-            return None
+            return Rejection.NO_RING_EDGE
         z_edge = float(np.median(zb[eb]))
         if not (p.min_depth <= z_edge <= p.max_depth):
-            return None
+            return Rejection.EDGE_DEPTH
         if cand.hole_depth - z_edge < p.min_gap:  # a flat picture: what the hole shows is no farther
-            return None
+            return Rejection.FLAT
         if not math.isfinite(cand.hole_depth) and uncut is not None:
             seen = np.asarray(uncut)[y:y + bh, x:x + bw][cand.mask]
             seen = seen[np.isfinite(seen)]
             if seen.size < max(3, cand.mask.sum() // 4):
                 # no return in the hole at all, even beyond the cut: a patch of missing depth
                 # (a dropout), not a view through a ring (its wall is well within the range)
-                return None
+                return Rejection.NO_RETURN
             if float(np.median(seen)) - z_edge < p.min_gap:
-                return None  # what lies beyond the cut in the hole is no farther than the 'ring'
-        expect_h = 2.0 * hole_r * info.fy / z_edge
+                # what lies beyond the cut in the hole is no farther than the 'ring'
+                return Rejection.FLAT_BEYOND_CUT
+        expect_h = 2.0 * hole_r * self.info.fy / z_edge
         if abs(bh - expect_h) > p.size_tolerance * expect_h + 1.5:
-            return None
+            return Rejection.HOLE_SIZE
+        return z_edge, hole_full, (x0, y0)
+
+    def _measure(self, cand: HoleCandidate, z: np.ndarray, raw: np.ndarray, edges: np.ndarray, rgb, t_map,
+                 uncut: np.ndarray | None = None):
+        """Filters and measurements of one hole candidate: ``(world, extra, colour)``, or the
+        ``Rejection`` that says why it is no ring. ``uncut``: see ``_check_hole``."""
+        p = self.params
+        info = self.info
+        H, W = z.shape
+        x, y, bw, bh = cand.box
+        hole = self._check_hole(cand, z, edges, uncut)
+        if isinstance(hole, Rejection):
+            return hole
+        z_edge, hole_full, (x0, y0) = hole
+        hole_r = p.ring_radius - p.tube_radius
         # the region the whole ring covers around the hole: outer radius / hole radius
         outer = (p.ring_radius + p.tube_radius) / hole_r
         cu, cv = cand.centroid
@@ -585,13 +525,13 @@ class RingDetector:
         surface = self._ring_surface(zz, ell & ~hole_here & np.isfinite(zz), edges[v0:v1, u0:u1] & ~hole_here,
                                      hole_here, z_edge)
         if surface is None:
-            return None
+            return Rejection.NO_SURFACE
         vals = np.where(surface, zz, np.nan)
         below = cand.hole_depth if math.isfinite(cand.hole_depth) else z_edge + 0.5
         mask = histogram_mask(vals, bins=p.bins, keep=p.hist_keep, below=below)
         n = int(mask.sum())
         if n < p.min_mask_pixels:
-            return None
+            return Rejection.SMALL_MASK
         zm = zz[mask]
         distance = float(zm.mean())  # the report's mean masked distance
         # the ring's vertical diameter lies in its plane through the centre: the tube above and
@@ -612,7 +552,7 @@ class RingDetector:
         pt = ray * z_centre
         world = camera.transform(pt, t_map)
         if not (p.min_height <= world[2] <= p.max_height):
-            return None
+            return Rejection.HEIGHT
         colour = None
         if rgb is not None:
             c = np.asarray(rgb)[v0:v1, u0:u1][mask].astype(np.float64).mean(axis=0)

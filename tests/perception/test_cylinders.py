@@ -11,7 +11,7 @@ import pytest
 from navigation.grid import OccupancyGrid
 from perception.cylinders import (CylinderDetector, CylinderParams, approach_pose, ransac_circle,
                                   refine_circle, remove_planes, voxel_downsample)
-from perception.rings import FreeSpace
+from perception.walls import FreeSpace
 from robot_api.messages import CameraInfo
 
 INFO = CameraInfo(320, 240, math.radians(60), 0.05, 12.0, 5.0, (0.10, 0.0, 0.35))

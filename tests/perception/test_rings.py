@@ -10,8 +10,8 @@ import pytest
 
 from navigation.grid import OccupancyGrid
 from perception import camera
-from perception.rings import (FreeSpace, RingDetector, RingParams, histogram_mask, pick_pose,
-                              right_side_heading)
+from perception.rings import Rejection, RingDetector, RingParams, histogram_mask, pick_pose, right_side_heading
+from perception.walls import FreeSpace
 from robot_api.messages import CameraInfo
 
 INFO = CameraInfo(320, 240, math.radians(60), 0.05, 12.0, 5.0, (0.10, 0.0, 0.35))
@@ -114,6 +114,23 @@ def test_wrong_sized_hole_is_rejected():
     finally:
         R = r0
     assert detector().detect(rgb, depth, (0.0, 0.0, 0.0)) == []
+
+
+def test_rejections_are_counted_by_reason():
+    rgb, depth, _ = draw_ring(1.0, (0.0, 0.35), rng=np.random.default_rng(0), sigma=0.002)
+    det = detector(min_height=0.5)
+    assert det.detect(rgb, depth, (0.0, 0.0, 0.0)) == []
+    assert det.rejected[Rejection.HEIGHT] == 1 and det.stats()["detected"] == 0
+    global R
+    r0 = R
+    try:
+        R = 0.14
+        rgb, depth, _ = draw_ring(1.2, (0.0, 0.4))
+    finally:
+        R = r0
+    det = detector()
+    assert det.detect(rgb, depth, (0.0, 0.0, 0.0)) == []
+    assert det.stats()["rejected"].get("hole_size") == 1
 
 
 def test_histogram_mask_keeps_the_fullest_bin_and_its_full_neighbours():
