@@ -112,3 +112,53 @@ def test_the_circle_check_sees_function_level_imports():
     g = _module_graph()
     assert g.has_edge("sim.simulator", "sim.robot")  # a function-level import in Simulation
     assert g.has_edge("mission.cli", "mission.commands.run")
+
+
+#: Private (underscore) modules imported from outside their package, and why.
+PRIVATE_MODULE_USERS = {
+    ("mission/bench/mission.py", "sim._bullet"): "the profiler wraps pybullet's own calls to time them",
+}
+
+
+def private_imports(path: Path):
+    """(what, line) for each import of a private name or module of ours from another module:
+    ``from a.b import _c``, ``import a._b`` or ``from a._b import c`` outside package ``a``."""
+    rel = path.relative_to(ROOT).as_posix()
+    own_pkg = rel.split("/")[0]
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            mod = node.module
+            if mod.split(".")[0] not in PACKAGES:
+                continue
+            for a in node.names:
+                sub = ROOT.joinpath(*mod.split("."), a.name)
+                own_private_module = mod.split(".")[0] == own_pkg and (sub.with_suffix(".py").exists() or sub.is_dir())
+                if a.name.startswith("_") and not own_private_module:
+                    yield f"from {mod} import {a.name}", node.lineno
+            private_mod = any(part.startswith("_") for part in mod.split(".")[1:])
+            if private_mod and mod.split(".")[0] != own_pkg and (rel, mod) not in PRIVATE_MODULE_USERS:
+                yield f"from {mod} import ...", node.lineno
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                parts = a.name.split(".")
+                if parts[0] in PACKAGES and any(p.startswith("_") for p in parts[1:]) and parts[0] != own_pkg \
+                        and (rel, a.name) not in PRIVATE_MODULE_USERS:
+                    yield f"import {a.name}", node.lineno
+
+
+def test_no_private_name_is_imported_across_modules():
+    bad = [f"{p.relative_to(ROOT)}:{line}: {what}"
+           for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))
+           for what, line in private_imports(p)]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_private_import_check_catches_one(tmp_path, monkeypatch):
+    fake = ROOT / "mission" / "_probe_private_import.py"
+    try:
+        fake.write_text("from behaviours.nodes import _declare\nfrom sim._bullet import pb\n")
+        found = [w for w, _ in private_imports(fake)]
+    finally:
+        fake.unlink()
+    assert found == ["from behaviours.nodes import _declare", "from sim._bullet import ..."]
