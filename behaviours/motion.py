@@ -18,8 +18,8 @@ from behaviours import events, keys, recovery
 from behaviours.budget import SimBudget
 from behaviours.connect import Connected
 from navigation.errors import PlanningError, StartOccupied
-from navigation.follower import (BackUp, Command, FinalPose, ProgressChecker, ProgressParams, PurePursuit,
-                                 PurePursuitParams, Spin, Status as Ctrl, Wait)
+from navigation.follower import (BackUp, Command, PathExecutor, ProgressChecker, ProgressParams, PurePursuitParams,
+                                 Spin, Status as Ctrl, Wait)
 from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
@@ -171,10 +171,8 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
         params = PurePursuitParams(goal_xy_tolerance=self.params.coarse_xy_tolerance,
                                    goal_yaw_tolerance=self.params.coarse_yaw_tolerance,
                                    use_goal_heading=True)
-        poses = np.array(self.path.poses, dtype=float)
-        poses[-1, 2] = self.goal[2]
-        self._ctrl = PurePursuit(poses, params, clearance=self.services.clearance)
-        self._stage = "follow"
+        self._ctrl = PathExecutor(self.path.poses, self.goal, params=params, clearance=self.services.clearance,
+                                  final=self.mode == "fine", fine_switch=self.params.fine_switch)
 
     def _plan_from(self, kind: str, start: tuple):
         try:
@@ -214,32 +212,26 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             self._plan()
             if self._error is not None:
                 return self.update()
-        if self._stage == "follow" and self.services.costmap(now) is not None \
+        if self._ctrl.stage == "follow" and self.services.costmap(now) is not None \
                 and self.services.costmap_version != self._cm_version:
             self._cm_version = self.services.costmap_version
-            ahead = self.path.poses[self._ctrl._idx:]
+            ahead = self._ctrl.ahead()
             if self.services.path_blocked(ahead[1:], now):  # a new obstacle on the way: replan now
                 events.log(self.bb, now, f"{self.name}: obstacle on the path, replanning")
                 self._plan()
                 if self._error is not None:
                     return self.update()
-        if self.mode == "fine" and self._stage == "follow":
-            if math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]) <= self.params.fine_switch:
-                self._ctrl = FinalPose(self.goal)
-                self._stage = "final"
-        cmd: Command = self._ctrl.step(pose, now)
+        cmd: Command | None = self._ctrl.step(pose, now)
+        if cmd is None:  # the pursuit ended: the final-pose controller takes over
+            return Status.RUNNING
         if cmd.status is Ctrl.SUCCEEDED:
-            if self.mode == "fine" and self._stage == "follow":
-                self._ctrl = FinalPose(self.goal)
-                self._stage = "final"
-                return Status.RUNNING
             self.robot.cmd_vel(0.0, 0.0)
             self.feedback_message = "arrived"
             return Status.SUCCESS
         if not self._progress.check(pose, now):
             return self._recover(now)
         self.robot.cmd_vel(cmd.v, cmd.omega)
-        self.feedback_message = f"{self._stage}: {math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]):.2f} m to go"
+        self.feedback_message = f"{self._ctrl.stage}: {math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]):.2f} m to go"
         return Status.RUNNING
 
     LADDER = ("replan", "clear_costmap", "back_up", "spin", "wait")

@@ -6,6 +6,9 @@
 - :class:`FinalPose`: a precise final-pose controller (polar coordinates, Siegwart & Nourbakhsh,
   *Introduction to Autonomous Mobile Robots* 3.6) for lattice goals: ends within 2 cm and 2 degrees.
 - :class:`ProgressChecker`: no progress for ``time_allowance`` seconds means failure.
+- :class:`PathExecutor`: a planned path driven to its goal: pure pursuit along it and, for a goal
+  that needs the final pose precisely (arm work), the hand-over to :class:`FinalPose` near the
+  goal. The mission's ``Approach`` and the benchmarks drive paths with it.
 
 Each controller is stepped by the caller, ``step(pose, now) -> Command``; none of them blocks.
 Poses ``(x, y, yaw)`` in the map frame (m, rad); commands (v m/s, omega rad/s).
@@ -226,6 +229,47 @@ class FinalPose:
         beta = wrap_angle(gyaw - yaw - alpha)
         w = p.k_alpha * alpha + p.k_beta * beta
         return Command(float(v), float(np.clip(w, -p.omega_max, p.omega_max)))
+
+
+class PathExecutor:
+    """Drives a planned path to its goal: pure pursuit along ``poses`` (the last pose's heading
+    replaced by the goal's) and, with ``final``, the hand-over to :class:`FinalPose` once within
+    ``fine_switch`` m of the goal, or when the pursuit ends first; that controller ends within
+    2 cm and 2 degrees. ``stage`` is ``"follow"`` or ``"final"``.
+
+    ``step(pose, now)`` returns the controller's :class:`Command` (SUCCEEDED at the goal), or None
+    on the tick the pursuit ends and the final controller takes over (no new command then).
+    """
+
+    def __init__(self, poses, goal, *, params: PurePursuitParams | None = None,
+                 clearance: Callable[[float, float], float] | None = None, final: bool = False,
+                 fine_switch: float = 0.25):
+        poses = np.array(poses, dtype=float)
+        poses[-1, 2] = goal[2]
+        self.goal = tuple(float(v) for v in goal)
+        self.poses = poses
+        self.final, self.fine_switch = final, fine_switch
+        self._ctrl = PurePursuit(poses, params, clearance=clearance)
+        self.stage = "follow"
+
+    def ahead(self) -> np.ndarray:
+        """The path's poses from the robot's projection on it onwards (the whole path once the
+        final controller drives)."""
+        return self.poses[self._ctrl._idx:] if self.stage == "follow" else self.poses[-1:]
+
+    def _hand_over(self) -> None:
+        self._ctrl = FinalPose(self.goal)
+        self.stage = "final"
+
+    def step(self, pose, now: float) -> Command | None:
+        if self.final and self.stage == "follow" and \
+                math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]) <= self.fine_switch:
+            self._hand_over()
+        cmd = self._ctrl.step(pose, now)
+        if cmd.status is Status.SUCCEEDED and self.final and self.stage == "follow":
+            self._hand_over()
+            return None
+        return cmd
 
 
 @dataclass(frozen=True)

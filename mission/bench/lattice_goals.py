@@ -104,7 +104,7 @@ def run_lattice_goal(world, cm, task, seed, *, budget_s=90.0, fine_switch=0.25, 
 
     import numpy as np
 
-    from navigation.follower import FinalPose, PurePursuit, PurePursuitParams, Status
+    from navigation.follower import PathExecutor, PurePursuitParams, Status
     from navigation.localization import ParticleFilter
     from sim.simulator import Simulation
 
@@ -115,11 +115,9 @@ def run_lattice_goal(world, cm, task, seed, *, budget_s=90.0, fine_switch=0.25, 
         r, c = g.world_to_cell(x, y)
         return float(cm.distance[r, c]) if g.in_bounds(r, c) else 0.0
 
-    poses = np.array(task["path"].poses, dtype=float)
-    poses[-1, 2] = goal[2]
-    ctrl = PurePursuit(poses, PurePursuitParams(goal_xy_tolerance=0.10, goal_yaw_tolerance=math.radians(8),
-                                                use_goal_heading=True), clearance=clearance)
-    stage = "follow"
+    ctrl = PathExecutor(task["path"].poses, goal, params=PurePursuitParams(
+        goal_xy_tolerance=0.10, goal_yaw_tolerance=math.radians(8), use_goal_heading=True),
+        clearance=clearance, final=True, fine_switch=fine_switch)
     with Simulation(dataclasses.replace(world, start=start), seed=seed, noise="default") as sim:
         r = sim.robot
         pf = ParticleFilter(world.grid, np.random.default_rng(seed))
@@ -132,13 +130,10 @@ def run_lattice_goal(world, cm, task, seed, *, budget_s=90.0, fine_switch=0.25, 
             for s in r.read_scans():
                 pf.update(s.ranges, s.angles, **scan_kwargs(s))
             est = pf.estimate()
-            if stage == "follow" and math.hypot(est[0] - goal[0], est[1] - goal[1]) <= fine_switch:
-                ctrl, stage = FinalPose(goal), "final"
             cmd = ctrl.step(est, sim.time)
+            if cmd is None:  # the final-pose controller takes over
+                continue
             if cmd.status is Status.SUCCEEDED:
-                if stage == "follow":
-                    ctrl, stage = FinalPose(goal), "final"
-                    continue
                 done = True
                 break
             r.cmd_vel(cmd.v, cmd.omega)

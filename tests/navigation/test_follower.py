@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from navigation.follower import (BackUp, FinalPose, ProgressChecker, ProgressParams, PurePursuit, Spin,
-                                 Status, Wait)
+from navigation.follower import (BackUp, FinalPose, PathExecutor, ProgressChecker, ProgressParams, PurePursuit,
+                                 PurePursuitParams, Spin, Status, Wait)
 from robot_api.geometry import wrap_angle
 
 
@@ -171,3 +171,44 @@ def test_lattice_goals_beside_walls_on_the_filter_estimate():
         res = run_lattice_goal(world, cm, task, seed=100 + i)
         assert res["succeeded"] and res["contacts"] == 0
         assert res["err_cm"] <= 2.0 and res["err_deg"] <= 2.0
+
+
+def drive_executor(ex, pose, *, dt=0.05, t_max=60.0):
+    """The unicycle of ``simulate`` driven by a PathExecutor (None: the last command goes on)."""
+    x, y, th = pose
+    v = w = 0.0
+    t, handovers, stages = 0.0, 0, []
+    while t < t_max:
+        cmd = ex.step((x, y, th), t)
+        stages.append(ex.stage)
+        if cmd is None:
+            handovers += 1
+        elif cmd.status is not Status.RUNNING:
+            return (x, y, th), cmd.status, handovers, stages
+        else:
+            v += float(np.clip(cmd.v - v, -0.05, 0.05))
+            w += float(np.clip(cmd.omega - w, -0.2, 0.2))
+        x += v * math.cos(th) * dt
+        y += v * math.sin(th) * dt
+        th = wrap_angle(th + w * dt)
+        t += dt
+    return (x, y, th), Status.RUNNING, handovers, stages
+
+
+@pytest.mark.parametrize("fine_switch", [0.25, 0.0])
+def test_path_executor_hands_over_to_the_final_pose_controller(fine_switch):
+    """Fine: pure pursuit to within fine_switch of the goal (or to its end: fine_switch 0), then
+    the final-pose controller to 2 cm and 2 degrees; coarse: pure pursuit's own tolerance."""
+    path = np.column_stack([np.linspace(0.0, 3.0, 61), np.linspace(0.0, 0.6, 61), np.zeros(61)])
+    goal = (3.0, 0.6, math.radians(30))
+    params = PurePursuitParams(goal_xy_tolerance=0.10, goal_yaw_tolerance=math.radians(8), use_goal_heading=True)
+    ex = PathExecutor(path, goal, params=params, final=True, fine_switch=fine_switch)
+    (x, y, th), status, handovers, stages = drive_executor(ex, (0.0, 0.0, 0.0))
+    assert status is Status.SUCCEEDED and stages[0] == "follow" and stages[-1] == "final"
+    assert math.hypot(x - goal[0], y - goal[1]) <= 0.02 and abs(wrap_angle(th - goal[2])) <= math.radians(2)
+    assert handovers == (1 if fine_switch == 0.0 else 0)  # the tick the pursuit ended, without a command
+    assert len(ex.ahead()) == 1  # the final controller drives: only the goal is ahead
+    coarse = PathExecutor(path, goal, params=params, final=False)
+    (x, y, th), status, handovers, stages = drive_executor(coarse, (0.0, 0.0, 0.0))
+    assert status is Status.SUCCEEDED and set(stages) == {"follow"} and handovers == 0
+    assert math.hypot(x - goal[0], y - goal[1]) <= 0.10 and abs(wrap_angle(th - goal[2])) <= math.radians(8)
