@@ -51,7 +51,7 @@ class RobotServices:
         robot: the ``Robot`` (protocol).
         rng: random generator of the particle filter.
         params: parameters.
-        detectors: objects with ``detect(rgb, depth, pose, stamp=, seq=) -> list[ObjectDetection]``.
+        detectors: ``robot_api.protocol.Detector`` objects: ``detect(rgb, depth, pose, stamp=, seq=) -> list[ObjectDetection]``.
         tracker: the robustifier: ``add(detection)``, ``confirmed(type) -> list``.
     """
 

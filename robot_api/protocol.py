@@ -90,3 +90,19 @@ class Robot(Protocol):
 
     def initial_pose_guess(self) -> tuple[float, float, float]:
         """The rough start pose the robot is told (map frame)."""
+
+
+@runtime_checkable
+class Detector(Protocol):
+    """An object detector on one registered RGB-D pair (faces, rings, wells, coins): what
+    ``behaviours.sense.ObjectsFromRgbd`` runs on every pair once the robot is localized.
+
+    ``rgb``: (H, W, 3) uint8 (None for a depth-only detector); ``depth``: (H, W) float32 metres
+    along the optical axis, NaN for no return, registered to ``rgb``; ``pose``: the camera's base
+    pose (x, y, yaw) in the map frame when the pair was taken; ``stamp``, ``seq``: the pair's.
+    Returns the objects seen, in the map frame (``robot_api.messages.ObjectDetection``); a frame
+    it cannot use gives an empty list, never an exception.
+    """
+
+    def detect(self, rgb: np.ndarray | None, depth: np.ndarray, pose: tuple[float, float, float], *,
+               stamp: float = 0.0, seq: int = 0) -> list: ...

@@ -102,6 +102,7 @@ def bench_perception_resolution(frames, info, grid, gallery, *, baseline_frames,
     for d in dets.values():  # warm-up (caches, cascade load)
         d.detect(frames[0]["rgb"], frames[0]["depth"], frames[0]["pose"])
     times = {k: [] for k in dets}
+    ring_before = dets["ring"].stats()
     for f in frames:
         for k, d in dets.items():
             t = time.perf_counter()
@@ -112,6 +113,10 @@ def bench_perception_resolution(frames, info, grid, gallery, *, baseline_frames,
     for k in dets:
         out[f"{k}_ms"] = 1e3 * statistics.median(times[k])
     out["all_ms"] = 1e3 * statistics.median(per_frame)
+    ring_after = dets["ring"].stats()  # the ring filters' rejections on these frames, by named step
+    out["ring_detected"] = ring_after["detected"] - ring_before["detected"]
+    out["ring_rejected"] = {k: n - ring_before["rejected"].get(k, 0) for k, n in ring_after["rejected"].items()
+                            if n - ring_before["rejected"].get(k, 0)}
 
     cyl = dets["cylinder"]
     well_frames = [f for f in frames if f["well"] is not None][:baseline_frames]
@@ -221,6 +226,8 @@ def _print_perception(r, iterations) -> None:
     print(f"{r['width']}x{r['height']}: {r['frames']} rendered frames ({', '.join(r['worlds'])}), median ms per frame:")
     print(f"  faces {r['face_ms']:7.2f}   rings {r['ring_ms']:7.2f}   cylinders {r['cylinder_ms']:7.2f}   "
           f"all together {r['all_ms']:7.2f}")
+    rej = ", ".join(f"{k} {n}" for k, n in sorted(r["ring_rejected"].items(), key=lambda kv: -kv[1])) or "none"
+    print(f"  rings: {r['ring_detected']} detections; candidates rejected by step: {rej}")
     if "cylinder_fit_ms" not in r:
         print("  no frame looks at a well: no cylinder fit comparison")
         return
