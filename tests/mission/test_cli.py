@@ -121,3 +121,12 @@ def test_tree_svg_with_graphviz_and_py_trees_render_from_the_factory(tmp_path):
     assert r.returncode == 0, r.stderr
     dot = (tmp_path / "matchmaker.dot").read_text()
     assert "Priorities" in dot and "Propose" in dot
+
+
+def test_python_dash_m_mission_is_the_mission_command(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "mission", "tree", "--format", "ascii"], capture_output=True, text=True,
+                       timeout=120, cwd=tmp_path)
+    assert r.returncode == 0 and "Priorities" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "mission", "run", "--seed", "x"], capture_output=True, text=True,
+                       timeout=120, cwd=tmp_path)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--seed" in r.stderr
