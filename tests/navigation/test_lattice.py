@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from navigation import baselines, lattice
+from navigation import baselines
 from navigation.costmap import inflate
+from navigation.dijkstra16 import dijkstra16
 from navigation.errors import GoalOccupied, NoPathFound, PlanningTimedOut, StartOccupied
 from navigation.grid import OCCUPIED, OccupancyGrid
 from navigation.lattice import LatticeParams, LatticePlanner
@@ -157,7 +158,7 @@ def test_obstacle_heuristic_equals_an_independent_dijkstra_and_lazy_settling_cha
     free = np.flatnonzero(np.isfinite(planner._w))
     goal = int(free[len(free) // 2])
     ref = _scipy_dijkstra16(planner._w, rows, cols, goal)
-    ours = lattice.dijkstra16(planner._w, rows, cols, goal)
+    ours = dijkstra16(planner._w, rows, cols, goal)
     assert (np.isfinite(ours) == np.isfinite(ref)).all() and np.isfinite(ours).sum() > 200
     np.testing.assert_allclose(ours[np.isfinite(ref)], ref[np.isfinite(ref)], rtol=1e-12)
     # settling only up to one cell: every value settled so far is already the final one

@@ -94,7 +94,7 @@ def drop_coin(world, offset):
         sim.step(1.5)
         r.arm.command(extend=0.20)
         sim.step(2.0)
-        tip = r._tine_tip()[0]
+        tip = r.arm._tine_tip()[0]
         before = r.arm.state().coins_left
         assert r.arm.release_coin()
         sim.step(2.0)
