@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -175,6 +176,9 @@ def build_parser() -> argparse.ArgumentParser:
     from mission.commands.perceive import add_perceive_parser
 
     add_perceive_parser(sub)
+    from mission.commands.flight import add_parsers as add_flight_parsers
+
+    add_flight_parsers(sub)
     return p
 
 
@@ -203,6 +207,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("mission: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the output went into `head` or a pager that quit: not an error
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return EXIT_OK
 
 
 if __name__ == "__main__":  # pragma: no cover

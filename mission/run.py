@@ -20,6 +20,7 @@ import py_trees
 from behaviours import keys, recovery
 from behaviours.services import RobotServices
 from mission import report as scoring
+from mission.flight.why import STEP_KEYS, StepTracker, explain
 from mission.tree import create_root, init_blackboard
 
 REPORT_VERSION = 1
@@ -48,8 +49,10 @@ def build_perception(robot):
 
 def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = False, report_dir: Path | None = None,
                 params: RunParams | None = None, progress: Callable[[dict], None] | None = None,
-                perception: Callable | None = build_perception, faults="none") -> dict:
+                perception: Callable | None = build_perception, faults="none", record: Path | None = None) -> dict:
     """Run one mission; returns the report dict.
+
+    ``record``: write the flight recording there (``mission.flight.recorder``; None: no recording).
 
     ``faults`` is a fault spec for the simulator (``sim/faults/spec.py``); the robot side never sees
     it. A malformed spec raises ``sim.faults.FaultSpecError`` before anything runs or is written.
@@ -61,34 +64,53 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
     with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults) as sim:
         robot = sim.robot
         detectors, tracker = perception(robot) if perception is not None else ((), None)
+        recorder = None
+        if record is not None:
+            from mission.commands.perceive import world_targets
+            from mission.flight.recorder import FlightRecorder
+
+            Path(record).parent.mkdir(parents=True, exist_ok=True)
+            recorder = FlightRecorder(record, robot)
+            detectors = recorder.detectors(detectors)
         services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
                                  detectors=detectors, tracker=tracker)
         init_blackboard()
         root = create_root(time_budget=world.time_budget)
         tree = py_trees.trees.BehaviourTree(root)
-        tree.setup(timeout=15.0, robot=robot, services=services)
+        tree.setup(timeout=15.0, robot=recorder.robot if recorder else robot, services=services)
+        if recorder is not None:
+            recorder.start(tree, world.grid, truth_objects=[
+                {"kind": o["kind"], "position": o["position"]} for o in world_targets(sim)])
         bb = py_trees.blackboard.Client(name="run")
         for k in keys.ALL:
             bb.register_key(key=k, access=py_trees.common.Access.READ)
         true_traj, est_traj = [], []
+        steps = StepTracker()
         hard_stop = world.time_budget + p.grace
         stopped_by_loop = False
-        while True:
-            tree.tick()
-            x, y, _ = sim.truth.robot_pose()
-            true_traj.append((x, y))
-            pose = bb.get(keys.POSE)
-            if pose is not None:
-                est_traj.append((pose[0], pose[1]))
-            if progress is not None:
-                progress({"sim_time": sim.time, "phase": _phase(root), "confirmed": _counts(bb),
-                          "outcome": bb.get(keys.OUTCOME)})
-            if bb.get(keys.OUTCOME) is not None:  # (a job finishing makes the root SUCCESS for a tick: not the end)
-                break
-            if sim.time >= hard_stop:
-                stopped_by_loop = True
-                break
-            sim.step(p.tick)
+        try:
+            while True:
+                tree.tick()
+                if recorder is not None:
+                    recorder.tick(sim.time, true_pose=sim.truth.robot_pose(), faults=sim.truth.faults)
+                steps.update(sim.time, {k: bb.get(k) for k in STEP_KEYS})
+                x, y, _ = sim.truth.robot_pose()
+                true_traj.append((x, y))
+                pose = bb.get(keys.POSE)
+                if pose is not None:
+                    est_traj.append((pose[0], pose[1]))
+                if progress is not None:
+                    progress({"sim_time": sim.time, "phase": _phase(root), "confirmed": _counts(bb),
+                              "outcome": bb.get(keys.OUTCOME)})
+                if bb.get(keys.OUTCOME) is not None:  # (a job finishing makes the root SUCCESS for a tick: not the end)
+                    break
+                if sim.time >= hard_stop:
+                    stopped_by_loop = True
+                    break
+                sim.step(p.tick)
+        finally:
+            if recorder is not None:
+                recorder.close()
         robot.cmd_vel(0.0, 0.0)
         outcome = bb.get(keys.OUTCOME) or ("failure", "time budget exceeded")
         wall = time.perf_counter() - wall0
@@ -131,7 +153,13 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
                            "list": [[round(t, 2), kind, trigger] for t, kind, trigger in bb.get(keys.RECOVERIES)]},
             "transcript": [[round(t, 2), who, text] for t, who, text in sim.truth.transcript],
             "faults": sim.truth.fault_report(),
+            "why": explain(outcome, rejected=bb.get(keys.REJECTED), attempts=bb.get(keys.ATTEMPTS),
+                           recoveries=recovery.counts(bb.get(keys.RECOVERIES)), steps=steps.steps,
+                           at=round(sim.time, 2)),
         }
+        if recorder is not None:
+            report["recording"] = {"file": str(record), "bytes": Path(record).stat().st_size,
+                                   "messages": dict(sorted(recorder.counts.items()))}
         if report_dir is not None:
             _write_outputs(Path(report_dir), report, sim, root, true_traj, est_traj, confirmed)
     return report

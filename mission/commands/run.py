@@ -22,7 +22,12 @@ def add_run_parser(sub) -> None:
                    help="simulator faults: a preset (none, mild, moderate, severe) or "
                         "name=intensity[@start[+duration]],... (README: Faults; default none)")
     r.add_argument("--gui", action="store_true", help="open a pybullet window (needs a display)")
-    r.add_argument("--report", metavar="DIR", help="write report.json, map.png, tree.dot and the face shown to Gargamel here")
+    r.add_argument("--report", metavar="DIR", help="write report.json, map.png, tree.dot, the face shown to Gargamel "
+                                                   "and the flight recording (flight.mcap) here")
+    rec = r.add_mutually_exclusive_group()
+    rec.add_argument("--record", metavar="FILE", help="write the flight recording (MCAP) to FILE (default: "
+                                                      "flight.mcap in the --report directory)")
+    rec.add_argument("--no-record", action="store_true", help="no flight recording")
     r.add_argument("--quiet", action="store_true", help="no status line, no summary table")
     r.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     r.set_defaults(func=cmd_run)
@@ -95,7 +100,7 @@ def blackboard_table(root) -> str:
 
 
 def cmd_run(args) -> int:
-    from mission.commands.common import InputError, has_display, check_output_dir, load_world_arg
+    from mission.commands.common import InputError, has_display, check_output_dir, check_output_file, load_world_arg
     from mission.run import run_mission
 
     if args.gui and not has_display():
@@ -104,6 +109,11 @@ def cmd_run(args) -> int:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")
     if args.report is not None:
         check_output_dir("--report", args.report)
+    record = None
+    if args.record is not None:
+        record = check_output_file("--record", args.record)
+    elif args.report is not None and not args.no_record:
+        record = Path(args.report) / "flight.mcap"
     from mission.fault_matrix import parse_faults_arg
 
     parse_faults_arg(args.faults)
@@ -128,7 +138,7 @@ def cmd_run(args) -> int:
             elif int(s["sim_time"]) % 30 == 0:
                 console.print(line, highlight=False)
     report = run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
-                         report_dir=Path(args.report) if args.report else None, progress=progress)
+                         report_dir=Path(args.report) if args.report else None, progress=progress, record=record)
     if args.json:
         print(json.dumps(report, indent=2))
     elif not args.quiet:

@@ -1,0 +1,96 @@
+"""JSON schemas of the recording's channels.
+
+Where Foxglove has a well-known schema for what a channel carries, the channel uses it under its
+Foxglove name (``foxglove.LaserScan``, ``foxglove.PoseInFrame``, ``foxglove.Grid``,
+``foxglove.Log``, ``foxglove.SceneUpdate``), written here from the field lists of Foxglove's
+schema reference, so that Foxglove's 3D, Log and Map panels show the recording without any set-up;
+the other channels carry our own records (the tree, blackboard writes, commands).
+"""
+
+from __future__ import annotations
+
+import json
+
+
+def _obj(props: dict, *, title: str | None = None, required: tuple[str, ...] = ()) -> dict:
+    out = {"type": "object", "properties": props}
+    if title:
+        out["title"] = title
+    if required:
+        out["required"] = list(required)
+    return out
+
+
+NUMBER = {"type": "number"}
+INTEGER = {"type": "integer"}
+STRING = {"type": "string"}
+BOOLEAN = {"type": "boolean"}
+TIME = _obj({"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}},
+            title="time")
+DURATION = _obj({"sec": INTEGER, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}, title="duration")
+VECTOR2 = _obj({"x": NUMBER, "y": NUMBER}, title="foxglove.Vector2")
+VECTOR3 = _obj({"x": NUMBER, "y": NUMBER, "z": NUMBER}, title="foxglove.Vector3")
+QUATERNION = _obj({"x": NUMBER, "y": NUMBER, "z": NUMBER, "w": NUMBER}, title="foxglove.Quaternion")
+POSE = _obj({"position": VECTOR3, "orientation": QUATERNION}, title="foxglove.Pose")
+COLOR = _obj({"r": NUMBER, "g": NUMBER, "b": NUMBER, "a": NUMBER}, title="foxglove.Color")
+
+
+def _enum(title: str, names: tuple[str, ...]) -> dict:
+    return {"title": title, "oneOf": [{"title": n, "const": i} for i, n in enumerate(names)]}
+
+
+LOG_LEVEL = _enum("foxglove.LogLevel", ("UNKNOWN", "DEBUG", "INFO", "WARNING", "ERROR", "FATAL"))
+NUMERIC_TYPE = _enum("foxglove.NumericType", ("UNKNOWN", "UINT8", "INT8", "UINT16", "INT16", "UINT32", "INT32",
+                                              "FLOAT32", "FLOAT64"))
+
+FOXGLOVE: dict[str, dict] = {
+    "foxglove.LaserScan": _obj({"timestamp": TIME, "frame_id": STRING, "pose": POSE, "start_angle": NUMBER,
+                                "end_angle": NUMBER, "ranges": {"type": "array", "items": NUMBER},
+                                "intensities": {"type": "array", "items": NUMBER}}, title="foxglove.LaserScan"),
+    "foxglove.PoseInFrame": _obj({"timestamp": TIME, "frame_id": STRING, "pose": POSE}, title="foxglove.PoseInFrame"),
+    "foxglove.Log": _obj({"timestamp": TIME, "level": LOG_LEVEL, "message": STRING, "name": STRING, "file": STRING,
+                          "line": {"type": "integer", "minimum": 0}}, title="foxglove.Log"),
+    "foxglove.Grid": _obj({"timestamp": TIME, "frame_id": STRING, "pose": POSE,
+                           "column_count": {"type": "integer", "minimum": 0}, "cell_size": VECTOR2,
+                           "row_stride": {"type": "integer", "minimum": 0},
+                           "cell_stride": {"type": "integer", "minimum": 0},
+                           "fields": {"type": "array", "items": _obj({"name": STRING,
+                                                                      "offset": {"type": "integer", "minimum": 0},
+                                                                      "type": NUMERIC_TYPE})},
+                           "data": {"type": "string", "contentEncoding": "base64"}}, title="foxglove.Grid"),
+}
+_PRIMITIVE = {"pose": POSE, "size": VECTOR3, "color": COLOR}
+_TEXT = {"pose": POSE, "billboard": BOOLEAN, "font_size": NUMBER, "scale_invariant": BOOLEAN, "color": COLOR,
+         "text": STRING}
+_ENTITY = _obj({"timestamp": TIME, "frame_id": STRING, "id": STRING, "lifetime": DURATION, "frame_locked": BOOLEAN,
+                "metadata": {"type": "array", "items": _obj({"key": STRING, "value": STRING})},
+                "cubes": {"type": "array", "items": _obj(_PRIMITIVE)},
+                "spheres": {"type": "array", "items": _obj(_PRIMITIVE)},
+                "cylinders": {"type": "array", "items": _obj({**_PRIMITIVE, "bottom_scale": NUMBER, "top_scale": NUMBER})},
+                "texts": {"type": "array", "items": _obj(_TEXT)}}, title="foxglove.SceneEntity")
+FOXGLOVE["foxglove.SceneUpdate"] = _obj({
+    "deletions": {"type": "array", "items": _obj({"timestamp": TIME, "type": _enum("foxglove.SceneEntityDeletionType",
+                                                                                    ("MATCHING_ID", "ALL")),
+                                                   "id": STRING})},
+    "entities": {"type": "array", "items": _ENTITY}}, title="foxglove.SceneUpdate")
+
+_ANY = {}
+OURS: dict[str, dict] = {
+    "gargamel.TreeStructure": _obj({"nodes": {"type": "array", "items": _obj(
+        {"id": INTEGER, "name": STRING, "type": STRING, "parent": {"type": ["integer", "null"]},
+         "children": {"type": "array", "items": INTEGER}}, required=("id", "name", "type", "parent", "children"))}},
+        title="gargamel.TreeStructure", required=("nodes",)),
+    "gargamel.TreeTick": _obj({"tick": INTEGER, "time": NUMBER,
+                               "ticked": {"type": "array", "items": {"type": "array"}},
+                               "changed": {"type": "array", "items": INTEGER}},
+                              title="gargamel.TreeTick", required=("tick", "time", "ticked", "changed")),
+    "gargamel.BlackboardWrite": _obj({"tick": INTEGER, "key": STRING, "writer": STRING, "value": _ANY,
+                                      "same": BOOLEAN}, title="gargamel.BlackboardWrite",
+                                     required=("tick", "key", "writer")),
+    "gargamel.Record": _obj({"tick": INTEGER, "time": NUMBER}, title="gargamel.Record", required=("tick", "time")),
+}
+SCHEMAS: dict[str, dict] = {**FOXGLOVE, **OURS}
+
+
+def schema_bytes(name: str) -> bytes:
+    return json.dumps(SCHEMAS[name], separators=(",", ":")).encode()
