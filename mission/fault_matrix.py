@@ -132,17 +132,22 @@ def trim(report: dict) -> dict:
     return out
 
 
-def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str) -> dict:
+def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str, recordings: str | None = None) -> dict:
+    from mission.commands.eval import keep_recording
     from mission.run import run_mission
     from sim.world import load_world
 
+    record = Path(world_path).parent / f"flight-{cell}.mcap" if recordings else None
     try:
         world = load_world(world_path)
-        report = run_mission(world, seed=seed, noise=noise, faults=spec)
+        report = run_mission(world, seed=seed, noise=noise, faults=spec, record=record)
     except Exception as exc:  # a crash is a result too: it must show, not stop the matrix
         report = {"seed": seed, "success": False, "crash": True, "reason": f"crash: {type(exc).__name__}: {exc}",
                   "sim_time_s": None}
+    keep_recording(report, record, recordings, f"{cell}-seed-{seed}.mcap")
     out = trim(report)
+    if report.get("recording"):
+        out["recording"] = report["recording"]["file"]
     out["cell"] = cell
     return out
 
@@ -168,7 +173,8 @@ def run_matrix(args, seeds: list[int], console, *, runner=None) -> int:
                       TimeElapsedColumn(), console=console) as bar:
             task = bar.add_task("fault matrix", total=len(tasks))
             with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-                futures = {pool.submit(runner or _cell_run, c, spec, s, args.noise, worlds[s]): (c, s)
+                extra = (args.recordings,) if getattr(args, "recordings", None) else ()
+                futures = {pool.submit(runner or _cell_run, c, spec, s, args.noise, worlds[s], *extra): (c, s)
                            for c, spec, s in tasks}
                 for f in as_completed(futures):
                     r = f.result()

@@ -34,6 +34,9 @@ def add_eval_parser(sub) -> None:
                         "moderate, severe, on every seed; per cell success rate with a Wilson 95%% interval, "
                         "failure reasons, hangs, crashes, extra sim time against nominal, recoveries")
     e.add_argument("--cells", metavar="A,B,...", help="with --matrix: only these cells (nominal always runs)")
+    e.add_argument("--recordings", metavar="DIR",
+                   help="keep the flight recordings of failed missions here as seed-N.mcap (the others are "
+                        "deleted); default: not recorded")
     e.set_defaults(func=cmd_eval)
 
 
@@ -57,19 +60,39 @@ def parse_seeds(text: str) -> list[int]:
     return list(seeds)
 
 
-def _one(seed: int, noise: str, root: str, faults: str = "none") -> dict:
+def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None) -> dict:
     from mission.run import run_mission
     from sim.generator import generate_world
     from sim.world import load_world
 
     path = generate_world(seed, Path(root) / f"world-{seed}")
     world = load_world(path)
+    record = Path(root) / f"world-{seed}" / "flight.mcap" if recordings else None
     try:
-        return run_mission(world, seed=seed, noise=noise, faults=faults)
+        report = run_mission(world, seed=seed, noise=noise, faults=faults, record=record)
     except Exception as exc:  # a crash is a result too: it must show, not stop the evaluation
-        return {"world": world.name, "seed": seed, "success": False, "crash": True,
-                "reason": f"crash: {type(exc).__name__}: {exc}",
-                "sim_time_s": None, "real_time_factor": None, "perception": {}}
+        report = {"world": world.name, "seed": seed, "success": False, "crash": True,
+                  "reason": f"crash: {type(exc).__name__}: {exc}",
+                  "sim_time_s": None, "real_time_factor": None, "perception": {}}
+    keep_recording(report, record, recordings, f"seed-{seed}.mcap")
+    return report
+
+
+def keep_recording(report: dict, record: Path | None, recordings: str | None, name: str) -> None:
+    """A failed mission's recording moved into ``recordings`` (its path in the report); a
+    successful one's deleted."""
+    if record is None or not record.exists():
+        return
+    if report.get("success"):
+        record.unlink()
+        report.pop("recording", None)
+        return
+    import shutil
+
+    dest = Path(recordings) / name
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    shutil.move(str(record), dest)
+    report["recording"] = {**report.get("recording", {}), "file": str(dest)}
 
 
 def summarize(reports: list[dict]) -> dict:
@@ -117,6 +140,8 @@ def cmd_eval(args) -> int:
         check_output_file("-o", args.output)
     if args.keep_worlds is not None:
         check_output_dir("--keep-worlds", args.keep_worlds)
+    if args.recordings is not None:
+        check_output_dir("--recordings", args.recordings)
     from mission.fault_matrix import parse_cells, parse_faults_arg, run_matrix
 
     plan = parse_faults_arg(args.faults)
@@ -137,7 +162,7 @@ def cmd_eval(args) -> int:
                   TimeElapsedColumn(), console=console) as bar:
         task = bar.add_task("missions", total=len(seeds))
         with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {pool.submit(_one, s, args.noise, root, args.faults): s for s in seeds}
+            futures = {pool.submit(_one, s, args.noise, root, args.faults, args.recordings): s for s in seeds}
             for f in as_completed(futures):
                 r = f.result()
                 reports.append(r)

@@ -12,7 +12,8 @@ tick. What a tick leaves behind:
 - ``/blackboard``: every write (py_trees' activity stream): key, writer, value (detections and
   tracked objects in full, arrays over ``ARRAY_LIMIT`` elements as shape, dtype and checksum), and
   ``same`` where the value is the one written last (its value then left out);
-- ``/events``, ``/transcript`` (``foxglove.Log``), ``/recoveries``, ``/cmd_vel``, ``/arm``,
+- ``/events``, ``/transcript`` (``foxglove.Log``), ``/recoveries``, ``/cmd_vel``, ``/arm`` (its
+  commands, and its joints whenever they move),
   ``/pose`` (``foxglove.PoseInFrame``; the spread on ``/pose/spread``), ``/plan`` (each path an
   approach makes), ``/detections`` (per RGB-D pair), ``/objects`` (confirmed objects,
   ``foxglove.SceneUpdate``), ``/faults``;
@@ -274,7 +275,7 @@ class FlightRecorder:
         self._events_seen = 0
         self._recoveries_seen = 0
         self._faults_seen = 0
-        self._announced: dict[str, str] = {}
+        self._arm_last: dict | None = None
         self._closed = False
 
     # ------------------------------------------------------------------ writing
@@ -313,9 +314,9 @@ class FlightRecorder:
         return [RecordingDetector(d, self, n) for d, n in zip(detectors, names)]
 
     # ------------------------------------------------------------------ the start
-    def start(self, tree: py_trees.trees.BehaviourTree, grid, *, truth_objects=()) -> None:
-        """The tree's structure, the static map, the true objects; the tick visitor and the
-        blackboard's activity stream switched on."""
+    def start(self, tree: py_trees.trees.BehaviourTree, grid, *, truth_objects=(), faults: str = "none") -> None:
+        """The tree's structure, the static map, the fault spec (the first ``/faults`` message),
+        the true objects; the tick visitor and the blackboard's activity stream switched on."""
         nodes = []
 
         def visit(n, parent):
@@ -329,6 +330,7 @@ class FlightRecorder:
 
         visit(tree.root, None)
         self._write("/tree/structure", {"nodes": nodes}, 0.0)
+        self.record("/faults", {"spec": str(faults)}, 0.0)
         tree.visitors.append(self._capture)
         py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=1_000_000)
         occ = np.flipud(np.asarray(grid.data))  # row 0 of the grid is its top (largest y); Foxglove's is y = 0
@@ -373,6 +375,12 @@ class FlightRecorder:
             spread = store.get(keys.POSE_SPREAD)
             if spread is not None:
                 self.record("/pose/spread", {"xy": spread[0], "yaw": spread[1], "mode": spread[2]}, t)
+        arm = self.robot.arm.state()
+        positions = {k: round(float(v), 4) for k, v in arm.positions.items()}
+        if positions != self._arm_last:  # the arm's joints, as the robot senses them, when they move
+            self._arm_last = positions
+            self.record("/arm", {"state": {"positions": positions, "hook_load": round(float(arm.hook_load), 3),
+                                           "coins_left": int(arm.coins_left)}}, t)
         if true_pose is not None:
             self._write("/truth/pose", {"timestamp": stamp(t), "frame_id": "map", "pose": pose_msg(*true_pose)}, t)
         for f in list(faults)[self._faults_seen:]:

@@ -1,0 +1,165 @@
+"""The flight recorder: what it writes (every channel, Foxglove's schemas, one /tree record per
+tick), the tree captured before composites invalidate their children, and the commands that read a
+recording back (replay, diff, why). Missions on the small e2e world with a short budget."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import jsonschema
+import py_trees
+import pytest
+from mcap.reader import make_reader
+
+from fakes import FakeRobot, fresh_blackboard
+from mission.cli import main
+from mission.flight.reading import Recording
+from mission.flight.recorder import CHANNELS, FlightRecorder
+from mission.flight.schemas import FOXGLOVE, SCHEMAS
+from simworlds import write_world
+from sim.world import load_world
+from test_mission_e2e import small_world_doc
+
+S = py_trees.common.Status
+
+
+def messages(path):
+    out: dict[str, list] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        schemas = {c.topic: reader.get_summary().schemas[c.schema_id].name
+                   for c in reader.get_summary().channels.values()}
+        for _s, channel, m in reader.iter_messages():
+            out.setdefault(channel.topic, []).append((m.log_time, json.loads(m.data)))
+    return out, schemas
+
+
+@pytest.fixture(scope="module")
+def short_runs(tmp_path_factory):
+    """The small world with a 70 s budget (Gargamel has answered by then): seed 3 twice, seed 4
+    once, each recorded."""
+    from mission.run import run_mission
+
+    tmp = tmp_path_factory.mktemp("flight")
+    doc = small_world_doc()
+    doc["time_budget"] = 70
+    world = load_world(write_world(tmp, doc))
+    out = {}
+    for name, seed in (("a", 3), ("a2", 3), ("b", 4)):
+        out[name] = tmp / f"{name}.mcap"
+        out[name + "_report"] = run_mission(world, seed=seed, record=out[name])
+    return out
+
+
+def test_every_channel_is_written_with_its_schema_and_one_tree_record_per_tick(short_runs):
+    msgs, schemas = messages(short_runs["a"])
+    assert schemas == CHANNELS
+    empty = {t for t in CHANNELS if not msgs.get(t)}
+    assert empty <= {"/recoveries"}, f"channels with no messages: {empty}"  # no recovery needed in 70 s here
+    report = short_runs["a_report"]
+    ticks = msgs["/tree"]
+    assert [m["tick"] for _, m in ticks] == list(range(len(ticks)))
+    assert len(ticks) == round(report["sim_time_s"] / 0.1) + 1  # a tick every 0.1 s, the first at 0
+    for topic, name in CHANNELS.items():  # every message valid against its channel's schema
+        for _, m in msgs.get(topic, [])[:50]:
+            jsonschema.validate(m, SCHEMAS[name])
+    assert set(FOXGLOVE) <= set(CHANNELS.values())  # Foxglove's panels need no set-up
+    # stamped in simulated time
+    t_last, last = ticks[-1]
+    assert abs(t_last * 1e-9 - last["time"]) < 1e-6 and abs(last["time"] - report["sim_time_s"]) < 0.11
+    scan = msgs["/scan"][-1][1]
+    assert len(scan["ranges"]) == 360 and math.isclose(scan["end_angle"] - scan["start_angle"], 2 * math.pi, rel_tol=0.02)
+    writers = {m["writer"] for _, m in msgs["/blackboard"]}
+    assert {"Pose from scans", "Journal", "Objects from RGB-D"} <= writers
+    assert report["recording"]["messages"]["/tree"] == len(ticks)
+
+
+def test_the_tree_is_captured_before_composites_invalidate_their_children(tmp_path):
+    """Tick 0: the ring job is under way (its approach RUNNING, with a message); tick 1: a
+    higher-priority job takes over and py_trees invalidates every node of the ring job. The
+    recording still has each node as it was last ticked, with its message."""
+    fresh_blackboard()
+
+    class Going(py_trees.behaviour.Behaviour):
+        def update(self):
+            self.feedback_message = "follow: 1.20 m to go"
+            return S.RUNNING
+
+    class FromTick(py_trees.behaviour.Behaviour):
+        def __init__(self, name, k):
+            super().__init__(name)
+            self.k, self.n = k, 0
+
+        def update(self):
+            self.n += 1
+            return S.SUCCESS if self.n > self.k else S.FAILURE
+
+    going = Going("Go to the ring")
+    ring = py_trees.composites.Sequence("Ring", memory=True, children=[py_trees.behaviours.Success("Stow"), going])
+    root = py_trees.composites.Selector("Priorities", memory=False, children=[FromTick("Propose", 1), ring])
+    tree = py_trees.trees.BehaviourTree(root)
+    robot = FakeRobot()
+    rec = FlightRecorder(tmp_path / "f.mcap", robot)
+    rec.start(tree, robot.static_map())
+    for _ in range(2):
+        tree.tick()
+        rec.tick(robot.now())
+        robot.step(0.1)
+    rec.close()
+    assert going.status == S.INVALID and ring.status == S.INVALID  # what py_trees leaves after tick 1
+    r = Recording(tmp_path / "f.mcap")
+    names = {n["id"]: n["name"] for n in r.nodes}
+    st = {names[i]: v for i, v in r.statuses_at(1).items()}
+    assert st["Go to the ring"] == ("RUNNING", "follow: 1.20 m to go", 0)
+    assert st["Stow"][::2] == ("SUCCESS", 0) and st["Propose"] == ("SUCCESS", "", 1)
+
+
+def test_diff_same_world_and_seed_is_identical_another_seed_is_not(short_runs, capsys):
+    assert main(["diff", str(short_runs["a"]), str(short_runs["a2"])]) == 0
+    assert "identical on the robot-side channels" in capsys.readouterr().out
+    assert main(["diff", str(short_runs["a"]), str(short_runs["b"])]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("first difference at tick ")
+
+
+def test_replay_at_a_time_shows_each_node_as_last_ticked(short_runs, capsys):
+    assert main(["replay", str(short_runs["a"]), "--at", "20", "--format", "json"]) == 0
+    snap = json.loads(capsys.readouterr().out)
+    assert abs(snap["time"] - 20.0) < 0.11
+    by_name = {n["name"]: n for n in snap["nodes"]}
+    assert by_name["Matchmaker"]["status"] == "RUNNING" and by_name["Pose from scans"]["status"] == "SUCCESS"
+    assert "/robot/pose" in snap["blackboard"]
+    assert main(["replay", str(short_runs["a"]), "--tick", "5"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("tick 5 of ") and "[*] Matchmaker: RUNNING" in text and "blackboard:" in text
+
+
+def test_why_of_a_world_without_a_willing_woman_names_the_reason_and_her_case(tmp_path):
+    path = write_world(tmp_path, small_world_doc(will_marry=False))
+    r = subprocess.run([sys.executable, "-m", "mission", "run", "--world", str(path), "--quiet", "--record",
+                        str(tmp_path / "f.mcap")], capture_output=True, text=True, timeout=900)
+    assert r.returncode == 1, r.stderr
+    r = subprocess.run([sys.executable, "-m", "mission", "why", str(tmp_path / "f.mcap"), "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    why = json.loads(r.stdout)
+    assert why["outcome"] == "failure" and why["reason"] == "no willing woman"
+    assert why["women"] == {"anna": "she refused"}
+    assert [s for _, s in why["steps"]][-2:] == ["anna is out: she refused", "mission failed: no willing woman"]
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["replay", "nothere.mcap"], "nothere.mcap: no such file"),
+    (["why", "{bad}"], "not a flight recording"),
+    (["diff", "{bad}", "{bad}"], "not a flight recording"),
+])
+def test_bad_recordings_are_one_line_exit_2(tmp_path, capsys, argv, expected):
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"not mcap")
+    argv = [a.replace("{bad}", str(bad)) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and expected in err
