@@ -121,6 +121,13 @@ def _targets():
         t.append((SimArm, name, "sim: arm"))
     for name in ("say", "listen"):
         t.append((SimRobot, name, "sim: speech"))
+    from mission.flight import recorder as flight
+
+    for name in ("start", "tick", "record", "log", "command", "scan", "close"):
+        t.append((flight.FlightRecorder, name, "recording: flight recorder"))
+    for name in ("read_odometry", "read_scans", "listen", "say", "cmd_vel"):
+        t.append((flight.RecordingRobot, name, "recording: flight recorder"))
+    t.append((flight.RecordingDetector, "detect", "recording: flight recorder"))
     return t
 
 
@@ -189,17 +196,23 @@ def physics_floor(world, steps: int, *, seed: int, noise: str) -> float:
         return time.perf_counter() - t0
 
 
-def bench_mission(world, *, seed: int = 0, noise: str = "default") -> dict:
-    """Run one mission instrumented, then the physics floor; returns the figures (JSON-ready)."""
+def bench_mission(world, *, seed: int = 0, noise: str = "default", record: bool = True) -> dict:
+    """Run one mission instrumented (with its flight recording, as ``mission run --report``
+    makes it, unless ``record`` is False), then the physics floor; returns the figures (JSON-ready)."""
+    import tempfile
+    from pathlib import Path
+
     from mission.run import run_mission
 
     load_before = _load()
     timer = PartTimer()
-    with instrumented(timer):
+    with instrumented(timer), tempfile.TemporaryDirectory(prefix="bench-mission-") as tmp:
         run = timer.wrap("unattributed (run loop)", run_mission)
+        flight = Path(tmp) / "flight.mcap" if record else None
         t0 = time.perf_counter()
-        report = run(world, seed=seed, noise=noise, perception=timed_perception(timer))
+        report = run(world, seed=seed, noise=noise, perception=timed_perception(timer), record=flight)
         wall = time.perf_counter() - t0
+        recording_bytes = flight.stat().st_size if flight is not None else None
     sim_time = float(report["sim_time_s"])
     hz = _physics_hz()
     steps = int(round(sim_time * hz))
@@ -220,6 +233,7 @@ def bench_mission(world, *, seed: int = 0, noise: str = "default") -> dict:
         "parts": parts, "parts_sum_s": sum(p["wall_s"] for p in parts), "named_parts_s": named,
         "named_share": named / wall if wall > 0 else 0.0,
         "timed_calls": timer.total_calls, "timing_overhead_s": per_call * timer.total_calls,
+        "recording_bytes": recording_bytes,
         "load": {"cpus": os.cpu_count(), "loadavg_before": load_before, "loadavg_after": load_after},
     }
 
@@ -252,6 +266,8 @@ def add_parser(bsub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     p.add_argument("--noise", default="default", choices=("none", "default", "harsh"),
                    help="sensor noise profile (default: default)")
+    p.add_argument("--no-record", action="store_true", help="without the flight recording (default: recorded, "
+                                                            "as mission run --report records)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_bench_mission)
 
@@ -262,7 +278,7 @@ def cmd_bench_mission(args) -> int:
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")
     world = load_world(resolve_world_path(args.world))
-    res = bench_mission(world, seed=args.seed, noise=args.noise)
+    res = bench_mission(world, seed=args.seed, noise=args.noise, record=not args.no_record)
     ok = res["named_share"] >= COVERAGE_TARGET
     if args.json:
         print(json.dumps(res, indent=2))
@@ -286,6 +302,11 @@ def cmd_bench_mission(args) -> int:
     print(f"  named parts cover {100 * res['named_share']:.1f} % of the wall time (target >= "
           f"{100 * COVERAGE_TARGET:g} %): {'PASS' if ok else 'FAIL'}; timing cost about "
           f"{res['timing_overhead_s']:.2f} s for {res['timed_calls']} timed calls (in the figures)")
+    rec = next((p for p in res["parts"] if p["part"].startswith("recording")), None)
+    if res["recording_bytes"] is not None:
+        share = 100 * rec["share"] if rec else 0.0
+        print(f"  flight recording: {res['recording_bytes'] / 1e6:.1f} MB, {share:.1f} % of the wall time "
+              f"(targets <= 30 MB, <= 5 %): {'PASS' if share <= 5 and res['recording_bytes'] <= 30e6 else 'FAIL'}")
     rtf = res["real_time_factor"] or 0.0
     print(f"  real-time factor >= {RTF_TARGET:g} (default world, 2 cores, nothing else running): {rtf:.2f}  "
           f"{'PASS' if rtf >= RTF_TARGET else 'FAIL'}")
