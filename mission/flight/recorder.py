@@ -16,7 +16,8 @@ tick. What a tick leaves behind:
   commands, and its joints whenever they move),
   ``/pose`` (``foxglove.PoseInFrame``; the spread on ``/pose/spread``), ``/plan`` (each path an
   approach makes), ``/detections`` (per RGB-D pair), ``/objects`` (confirmed objects,
-  ``foxglove.SceneUpdate``), ``/faults``;
+  ``foxglove.SceneUpdate``), ``/faults``; ``/tf`` (``foxglove.FrameTransform``: map to base_link
+  from the estimate, so that the laser's scans sit where the robot believes it is);
 - the robot-side inputs: ``/odom`` (to the micrometre), ``/scan`` (``foxglove.LaserScan``, ranges
   to the millimetre), ``/heard``;
 - ``/map`` (``foxglove.Grid``) once;
@@ -55,6 +56,7 @@ CHANNELS: dict[str, str] = {
     "/cmd_vel": "gargamel.Record",
     "/arm": "gargamel.Record",
     "/pose": "foxglove.PoseInFrame",
+    "/tf": "foxglove.FrameTransform",
     "/pose/spread": "gargamel.Record",
     "/plan": "gargamel.Record",
     "/detections": "gargamel.Record",
@@ -371,7 +373,10 @@ class FlightRecorder:
         store = py_trees.blackboard.Blackboard.storage
         pose = store.get(keys.POSE)
         if pose is not None:
-            self._write("/pose", {"timestamp": stamp(t), "frame_id": "map", "pose": pose_msg(*pose)}, t)
+            p = pose_msg(*pose)
+            self._write("/pose", {"timestamp": stamp(t), "frame_id": "map", "pose": p}, t)
+            self._write("/tf", {"timestamp": stamp(t), "parent_frame_id": "map", "child_frame_id": "base_link",
+                                "translation": p["position"], "rotation": p["orientation"]}, t)
             spread = store.get(keys.POSE_SPREAD)
             if spread is not None:
                 self.record("/pose/spread", {"xy": spread[0], "yaw": spread[1], "mode": spread[2]}, t)

@@ -3,7 +3,8 @@
 Where Foxglove has a well-known schema for what a channel carries, the channel uses it under its
 Foxglove name (``foxglove.LaserScan``, ``foxglove.PoseInFrame``, ``foxglove.Grid``,
 ``foxglove.Log``, ``foxglove.SceneUpdate``), written here from the field lists of Foxglove's
-schema reference, so that Foxglove's 3D, Log and Map panels show the recording without any set-up;
+schema reference (``foxglove.FrameTransform`` too, for the robot's frame), so that Foxglove's 3D,
+Log and Map panels show the recording without any set-up;
 the other channels carry our own records (the tree, blackboard writes, commands).
 """
 
@@ -47,6 +48,8 @@ FOXGLOVE: dict[str, dict] = {
     "foxglove.LaserScan": _obj({"timestamp": TIME, "frame_id": STRING, "pose": POSE, "start_angle": NUMBER,
                                 "end_angle": NUMBER, "ranges": {"type": "array", "items": NUMBER},
                                 "intensities": {"type": "array", "items": NUMBER}}, title="foxglove.LaserScan"),
+    "foxglove.FrameTransform": _obj({"timestamp": TIME, "parent_frame_id": STRING, "child_frame_id": STRING,
+                                     "translation": VECTOR3, "rotation": QUATERNION}, title="foxglove.FrameTransform"),
     "foxglove.PoseInFrame": _obj({"timestamp": TIME, "frame_id": STRING, "pose": POSE}, title="foxglove.PoseInFrame"),
     "foxglove.Log": _obj({"timestamp": TIME, "level": LOG_LEVEL, "message": STRING, "name": STRING, "file": STRING,
                           "line": {"type": "integer", "minimum": 0}}, title="foxglove.Log"),
