@@ -61,7 +61,7 @@ def cmd_world_generate(args) -> int:
 
 
 def cmd_world_check(args) -> int:
-    from sim.story import check_story
+    from sim.solvability import check_story
 
     world = load_world_arg(args.file)
     result = check_story(world)

@@ -30,7 +30,7 @@ from sim.generator import (GeneratorParams, Layout, outer_walls, rasterise, reac
                            write_world_files)
 from sim.generator.layout import parallel, spur
 from sim.placement import WallField, wall_mount
-from sim.story import check_story
+from sim.solvability import check_story
 from sim.world import Cylinder, Person, Poster, Ring, load_world
 from robot_api.geometry import wrap_angle
 

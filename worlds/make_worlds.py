@@ -35,7 +35,7 @@ from navigation.grid import OccupancyGrid  # noqa: E402
 from sim.generator import GeneratorParams, reachable  # noqa: E402
 from sim.generator.placement import Spot, straight_wall  # noqa: E402
 from sim.placement import WallField  # noqa: E402
-from sim.story import check_story  # noqa: E402
+from sim.solvability import check_story  # noqa: E402
 from sim.world import ROBOT_RADIUS, WorldError, load_world  # noqa: E402
 from robot_api.geometry import wrap_angle
 

@@ -18,7 +18,7 @@ every approach spot (0.5 m in front of each wall object, 0.45 m around each well
 robot of radius 0.18 m with 5 cm to spare, in one connected free space.
 
 The written world is loaded back with :func:`sim.world.load_world` and its story checked with
-:func:`sim.story.check_story`; placement is retried (same generator) until both pass, a bounded
+:func:`sim.solvability.check_story`; placement is retried (same generator) until both pass, a bounded
 number of times, then :class:`GenerationError` is raised.
 
 The package, one module per step:
@@ -43,7 +43,7 @@ from sim.generator.params import RESOLUTION, GeneratorParams
 from sim.generator.placement import assemble, reachable, try_place
 from sim.generator.writing import world_yaml, write_world_files
 from sim.placement import WallField
-from sim.story import check_story
+from sim.solvability import check_story
 from sim.world import World, WorldError, load_world, validate_world
 
 __all__ = ["RESOLUTION", "WOMAN_NAMES", "GenerationError", "GeneratorParams", "Layout", "generate_world",

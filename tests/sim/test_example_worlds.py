@@ -15,7 +15,7 @@ import pytest
 
 from mission.cli import main
 from robot_api.messages import COLOURS
-from sim.story import check_story
+from sim.solvability import check_story
 from sim.world import N_FACES, load_world, validate_world
 
 WORLDS_DIR = Path(__file__).resolve().parents[2] / "worlds"

@@ -12,7 +12,7 @@ from scipy import ndimage
 
 from mission.cli import main
 from sim.generator import generate_world
-from sim.story import check_story
+from sim.solvability import check_story
 from sim.world import WorldError, load_world
 from robot_api.geometry import wrap_angle
 

@@ -8,7 +8,7 @@ import pytest
 
 from mission.cli import main
 from sim.assets import default_world_path
-from sim.story import check_story
+from sim.solvability import check_story
 from sim.world import load_world
 
 # a 4 m x 4 m box at 0.1 m per cell: walls are the border cells
