@@ -134,7 +134,7 @@ def trim(report: dict) -> dict:
 
 def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str) -> dict:
     from mission.run import run_mission
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     try:
         world = load_world(world_path)

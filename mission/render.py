@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.world import FACE_SIZE, POSTER_SIZE, RING_RADIUS, RING_TUBE, ROBOT_RADIUS, World
+from robot_api.platform import ROBOT_RADIUS
+from sim.world import FACE_SIZE, POSTER_SIZE, RING_RADIUS, RING_TUBE, World
 
 #: RGB of the occupancy classes (walls dark, free light, unknown grey).
 WALL_RGB = (0.18, 0.18, 0.20)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from sim.world import load_world
+from sim.world_file import load_world
 
 RES = 0.05
 

@@ -32,7 +32,7 @@ from robot_api.messages import COLOURS  # noqa: E402
 from sim._bullet import pb  # noqa: E402
 from sim.config import SimConfig  # noqa: E402
 from sim.simulator import Simulation  # noqa: E402
-from sim.world import load_world  # noqa: E402
+from sim.world_file import load_world  # noqa: E402
 
 RES = 0.05
 W, H = 6.0, 4.0  # room (m); inner wall surfaces at 0.1 and W - 0.1, H - 0.1

@@ -31,7 +31,8 @@ from sim.generator import (GeneratorParams, Layout, outer_walls, rasterise, reac
 from sim.generator.layout import parallel, spur
 from sim.placement import WallField, wall_mount
 from sim.solvability import check_story
-from sim.world import Cylinder, Person, Poster, Ring, load_world
+from sim.world import Cylinder, Person, Poster, Ring
+from sim.world_file import load_world
 from robot_api.geometry import wrap_angle
 
 W = H = 6.0

@@ -32,11 +32,13 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from navigation.grid import OccupancyGrid  # noqa: E402
+from robot_api.platform import ROBOT_RADIUS  # noqa: E402
 from sim.generator import GeneratorParams, reachable  # noqa: E402
 from sim.generator.placement import Spot, straight_wall  # noqa: E402
 from sim.placement import WallField  # noqa: E402
 from sim.solvability import check_story  # noqa: E402
-from sim.world import ROBOT_RADIUS, WorldError, load_world  # noqa: E402
+from sim.world import WorldError  # noqa: E402
+from sim.world_file import load_world  # noqa: E402
 from robot_api.geometry import wrap_angle
 
 RES = 0.05

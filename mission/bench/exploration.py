@@ -18,7 +18,7 @@ def exploration_world(seed, workdir):
 
     from navigation.exploration import ExplorationParams, coverage_points, original_points, tour_coverage
     from sim.generator import generate_world
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     world = load_world(generate_world(seed, workdir / f"world-{seed}"))
     start = tuple(world.start[:2])

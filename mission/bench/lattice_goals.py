@@ -157,7 +157,7 @@ def cmd_bench_lattice_goals(args) -> int:
     import numpy as np
 
     from sim.assets import default_world_path
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     if args.trials < 1:
         raise InputError(f"--trials {args.trials}: expected at least 1")

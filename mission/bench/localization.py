@@ -47,7 +47,7 @@ def _box_world_doc(start=(1.2, 0.8, 0.0)) -> dict:
 def _load_doc(doc: dict, directory: Path):
     import yaml
 
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / "world.yaml"
@@ -114,7 +114,7 @@ def loc_timing(counts, repeats, seed):
     from navigation.localization import ParticleFilter, ParticleFilterParams, beam_weights
     from sim.assets import default_world_path
     from sim.simulator import Simulation
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     world = load_world(default_world_path())
     with Simulation(world, seed=seed, noise="default") as sim:
@@ -190,7 +190,7 @@ def _spin(world, guess, seed):
 
 def loc_spins(seeds, workdir):
     from sim.generator import generate_world
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     out = []
     for seed in seeds:

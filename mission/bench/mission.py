@@ -257,7 +257,7 @@ def add_parser(bsub) -> None:
 
 
 def cmd_bench_mission(args) -> int:
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")

@@ -162,7 +162,7 @@ def cmd_bench_perception(args) -> int:
 
     from sim.assets import default_world_path
     from sim.generator import generate_world
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     if args.min_frames < 50:
         raise InputError(f"--min-frames {args.min_frames}: expected at least 50 (the bench reports medians)")

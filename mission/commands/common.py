@@ -90,7 +90,7 @@ def resolve_world_path(arg: str) -> Path:
 
 
 def load_world_arg(arg: str):
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     return load_world(resolve_world_path(arg))
 

@@ -60,7 +60,7 @@ def parse_seeds(text: str) -> list[int]:
 def _one(seed: int, noise: str, root: str, faults: str = "none") -> dict:
     from mission.run import run_mission
     from sim.generator import generate_world
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     path = generate_world(seed, Path(root) / f"world-{seed}")
     world = load_world(path)

@@ -17,7 +17,7 @@ corners, spaced apart); wells stand in open floor with wider passages than the v
 every approach spot (0.5 m in front of each wall object, 0.45 m around each well) is reachable by a
 robot of radius 0.18 m with 5 cm to spare, in one connected free space.
 
-The written world is loaded back with :func:`sim.world.load_world` and its story checked with
+The written world is loaded back with :func:`sim.world_file.load_world` and its story checked with
 :func:`sim.solvability.check_story`; placement is retried (same generator) until both pass, a bounded
 number of times, then :class:`GenerationError` is raised.
 
@@ -44,7 +44,8 @@ from sim.generator.placement import assemble, reachable, try_place
 from sim.generator.writing import world_yaml, write_world_files
 from sim.placement import WallField
 from sim.solvability import check_story
-from sim.world import World, WorldError, load_world, validate_world
+from sim.world import World, WorldError
+from sim.world_file import load_world, validate_world
 
 __all__ = ["RESOLUTION", "WOMAN_NAMES", "GenerationError", "GeneratorParams", "Layout", "generate_world",
            "layout_ok", "outer_walls", "random_cast", "random_layout", "rasterise", "reachable", "robot_space",

@@ -13,8 +13,8 @@ import numpy as np
 from scipy import ndimage
 
 from navigation.grid import OccupancyGrid, grey_to_occupancy
+from robot_api.platform import ROBOT_RADIUS
 from sim.generator.params import GeneratorParams
-from sim.world import ROBOT_RADIUS
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim.world import ROBOT_RADIUS
+from robot_api.platform import ROBOT_RADIUS
 
 RESOLUTION = 0.05
 

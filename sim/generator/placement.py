@@ -15,11 +15,12 @@ import numpy as np
 
 from navigation.grid import OccupancyGrid
 from robot_api.geometry import wrap_angle
+from robot_api.platform import ROBOT_RADIUS
 from sim.generator.cast import Cast
 from sim.generator.layout import components, label_at, robot_space
 from sim.generator.params import GeneratorParams
 from sim.placement import WallField, wall_mount
-from sim.world import FACE_SIZE, N_FACES, ROBOT_RADIUS, Cylinder, Person, Poster, Ring
+from sim.world import FACE_SIZE, N_FACES, Cylinder, Person, Poster, Ring
 
 
 @dataclass

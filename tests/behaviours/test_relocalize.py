@@ -25,7 +25,7 @@ def mission_tree(noise: str = "default", seed: int = 0):
     from mission.tree import create_root, init_blackboard
     from sim.assets import default_world_path
     from sim.simulator import Simulation
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     world = load_world(default_world_path())
     with Simulation(world, seed=seed, noise=noise) as sim:

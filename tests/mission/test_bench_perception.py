@@ -6,7 +6,7 @@ from __future__ import annotations
 from mission.bench.perception import bench_perception_resolution, perception_frames
 from perception.rings import Rejection
 from sim.assets import default_world_path
-from sim.world import load_world
+from sim.world_file import load_world
 
 
 def test_the_ring_filters_rejections_are_counted_by_step():

@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from simworlds import box_rows, box_world_doc, write_world
-from sim.world import load_world
+from sim.world_file import load_world
 
 
 def small_world_doc(*, will_marry=True):

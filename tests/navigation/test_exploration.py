@@ -76,7 +76,7 @@ def test_original_method_runs_and_ours_is_shorter_for_more_coverage():
 @pytest.mark.parametrize("seed", [1, 4])
 def test_generated_worlds_are_covered(tmp_path, seed):
     from sim.generator import generate_world
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     w = load_world(generate_world(seed, tmp_path))
     tour = coverage_points(w.grid, w.start[:2])

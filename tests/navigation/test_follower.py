@@ -152,7 +152,7 @@ def test_lattice_goals_beside_walls_on_the_filter_estimate():
     pose while steering on the particle filter's estimate, without touching a wall."""
     from mission.bench.lattice_goals import lattice_goal_tasks, run_lattice_goal
     from sim.assets import default_world_path
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     world = load_world(default_world_path())
     tasks, _, cm = lattice_goal_tasks(world, 2, np.random.default_rng(7))

@@ -456,7 +456,7 @@ def place_world(grid: OccupancyGrid, map_path: Path, *, seed: int = 0) -> dict:
 @pytest.mark.parametrize("name", REAL_MAPS)
 def test_world_placed_on_real_map_validates(real_grids, name, tmp_path, capsys):
     from mission.cli import main
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     doc = place_world(real_grids[name], MAPS / f"{name}.yaml")
     path = tmp_path / "world.yaml"

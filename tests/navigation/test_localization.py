@@ -160,7 +160,7 @@ def run_spin(world, guess, seed):
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_localization_spin_recovers_a_guess_half_a_metre_and_twenty_degrees_off(tmp_path, seed):
     from sim.generator import generate_world
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     world = load_world(generate_world(seed, tmp_path))
     x, y, yaw = world.start

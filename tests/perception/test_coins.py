@@ -21,7 +21,7 @@ def test_golden_mask_takes_gold_and_not_grey_red_or_blue():
 def sim_with_coins():
     from mission.commands.common import resolve_world_path
     from sim.simulator import Simulation
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     world = load_world(resolve_world_path("default"))
     with Simulation(world, seed=3, noise="default") as sim:
@@ -61,7 +61,7 @@ def test_no_false_coins_all_around_the_default_world():
     from mission.commands.common import resolve_world_path
     from sim._bullet import pb
     from sim.simulator import Simulation
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     world = load_world(resolve_world_path("default"))
     found = 0

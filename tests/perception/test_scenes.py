@@ -107,7 +107,7 @@ def _tool():
 def colour_world(tmp_path_factory):
     import yaml
 
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     tool = _tool()
     path = tmp_path_factory.mktemp("colours") / "world.yaml"

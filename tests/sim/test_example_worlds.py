@@ -16,7 +16,8 @@ import pytest
 from mission.cli import main
 from robot_api.messages import COLOURS
 from sim.solvability import check_story
-from sim.world import N_FACES, load_world, validate_world
+from sim.world import N_FACES
+from sim.world_file import load_world, validate_world
 
 WORLDS_DIR = Path(__file__).resolve().parents[2] / "worlds"
 WORLD_FILES = sorted(WORLDS_DIR.glob("*/world.yaml"))

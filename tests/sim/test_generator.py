@@ -13,7 +13,8 @@ from scipy import ndimage
 from mission.cli import main
 from sim.generator import generate_world
 from sim.solvability import check_story
-from sim.world import WorldError, load_world
+from sim.world import WorldError
+from sim.world_file import load_world
 from robot_api.geometry import wrap_angle
 
 SEEDS = range(20)

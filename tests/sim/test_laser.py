@@ -14,7 +14,7 @@ from navigation.grid import OccupancyGrid
 from sim._bullet import pb
 from sim.laser import PlaneLaser, slice_boxes
 from sim.simulator import Simulation
-from sim.world import load_world
+from sim.world_file import load_world
 
 DEFAULT = Path(__file__).resolve().parents[2] / "sim" / "data" / "default" / "world.yaml"
 MAPS = Path(__file__).resolve().parents[3] / "shared" / "maps"

@@ -9,7 +9,7 @@ import pytest
 from mission.cli import main
 from sim.assets import default_world_path
 from sim.solvability import check_story
-from sim.world import load_world
+from sim.world_file import load_world
 
 # a 4 m x 4 m box at 0.1 m per cell: walls are the border cells
 ROWS = "\n".join(["#" * 40] + ["#" + "." * 38 + "#"] * 38 + ["#" * 40])

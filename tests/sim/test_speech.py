@@ -11,7 +11,7 @@ from sim import people
 from sim._bullet import pb
 from sim.simulator import Simulation
 from simworlds import box_world, box_world_doc, write_world
-from sim.world import load_world
+from sim.world_file import load_world
 
 
 def place(sim, x, y, yaw):

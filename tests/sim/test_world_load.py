@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from navigation.grid import FREE, OCCUPIED
-from sim.world import Cylinder, Person, Poster, Ring, gallery_faces, load_world
+from sim.world import Cylinder, Person, Poster, Ring, gallery_faces
+from sim.world_file import load_world
 
 
 def test_small_world_loads_every_field(world_doc, write_world):
