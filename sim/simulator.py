@@ -99,7 +99,7 @@ class Simulation:
     def __init__(self, world: World, *, seed: int = 0, noise: str | None = "default",
                  config: SimConfig | None = None, gui: bool = False, faults="none"):
         from sim.faults import FaultInjector, FaultPlan, parse_faults
-        from sim.robot import SimRobot
+        from sim.robot import RobotContext, RobotStreams, SimRobot
 
         plan = faults if isinstance(faults, FaultPlan) else parse_faults(faults)
 
@@ -128,7 +128,10 @@ class Simulation:
             self._build_world()
             self.fault_plan = plan
             self.faults = FaultInjector(plan, self) if plan else None
-            self.robot = SimRobot(self)
+            self.robot = SimRobot(RobotContext(
+                client=self.client, world=self.world, config=self.config, scene=self.scene, dt=self.dt,
+                clock=lambda: self.time, streams=RobotStreams(**self.rngs), spawn_coin=self.spawn_coin,
+                faults=self.faults))
             self.truth = SimTruth(self)
         except Exception:
             self.close()

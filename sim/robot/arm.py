@@ -24,7 +24,7 @@ G = 9.81
 class SimArm:
     """The side arm (see ``ArmConfig``): lift and extension joints, a hook tine, coins.
 
-    ``robot`` is the ``SimRobot`` it is mounted on (its body, client, simulation and event log).
+    ``robot`` is the ``SimRobot`` it is mounted on (its body, client, context and event log).
     """
 
     def __init__(self, robot):
@@ -56,7 +56,7 @@ class SimArm:
             vel[name] = qd
         load = sum(ring_mass for ring_mass in (self._ring_mass(h) for h in self._held)) * G
         if load > 0:
-            load *= 1.0 + 0.02 * float(r._sim.rngs["arm"].standard_normal())
+            load *= 1.0 + 0.02 * float(r._ctx.streams.arm.standard_normal())
         return ArmState(stamp=r.now(), positions=pos, velocities=vel, hook_load=float(load), coins_left=self._coins)
 
     def release_coin(self) -> bool:
@@ -65,7 +65,7 @@ class SimArm:
         r = self._robot
         tip, vel = self._tine_tip()
         self._coins -= 1
-        r._sim.spawn_coin((tip[0], tip[1], tip[2] - 0.025), vel)
+        r._ctx.spawn_coin((tip[0], tip[1], tip[2] - 0.025), vel)
         r._event(f"coin released at ({tip[0]:.2f}, {tip[1]:.2f}, {tip[2]:.2f})")
         return True
 
@@ -123,7 +123,7 @@ class SimArm:
         yaw = pb.getEulerFromQuaternion(orn)[2]
         out_dir = np.array([math.sin(yaw), -math.cos(yaw), 0.0])  # the robot's right
         root = tip - out_dir * a.tine_length
-        for ring in r._sim.scene.rings:
+        for ring in r._ctx.scene.rings:
             if ring.peg is None:
                 continue
             rpos, rorn = pb.getBasePositionAndOrientation(ring.body, physicsClientId=c)
@@ -162,7 +162,7 @@ class SimArm:
         if self._targets["arm_lift"] - (q_lift + r._z0) >= -0.002:  # the lift is not going down
             return
         c = r._client
-        sc = r._sim.scene
+        sc = r._ctx.scene
         taken = [ring.centre for ring in sc.rings if ring.peg is not None]
         for ring in list(self._held):
             rpos, _ = pb.getBasePositionAndOrientation(ring.body, physicsClientId=c)

@@ -14,6 +14,7 @@ from robot_api.messages import GalleryEntry
 
 from robot_api.geometry import wrap_angle
 from sim.robot.arm import SimArm
+from sim.robot.context import RobotContext
 from sim.robot.sensors import SensorsMixin
 from sim.robot.speech import SpeechMixin
 from sim.world import RING_RADIUS, gallery_faces
@@ -39,12 +40,12 @@ def _approach(current: float, target: float, max_delta: float) -> float:
 class SimRobot(SensorsMixin, SpeechMixin):
     """The robot as the robot side sees it (the ``Robot`` protocol)."""
 
-    def __init__(self, sim):
-        self._sim = sim
-        self._client = sim.client
-        self._cfg = sim.config.robot
-        self._noise = sim.config.noise
-        world = sim.world
+    def __init__(self, ctx: RobotContext):
+        self._ctx = ctx  # what the robot gets of the simulation (sim/robot/context.py)
+        self._client = ctx.client
+        self._cfg = ctx.config.robot
+        self._noise = ctx.config.noise
+        world = ctx.world
         cfg = self._cfg
         c = self._client
 
@@ -80,8 +81,8 @@ class SimRobot(SensorsMixin, SpeechMixin):
         self.arm = SimArm(self)
         pb.resetJointState(self._body, self._j_lift, a.stow_lift - self._z0, physicsClientId=c)
         self.arm._apply()
-        self._obstacles = set(sim.scene.walls) | {w.body for w in sim.scene.wells}
-        self._faults = sim.faults  # the simulator's fault injector (sim/faults/), or None
+        self._obstacles = set(ctx.scene.walls) | {w.body for w in ctx.scene.wells}
+        self._faults = ctx.faults  # the simulator's fault injector (sim/faults/), or None
 
         # --- drive state
         self._cmd = (0.0, 0.0)
@@ -111,7 +112,7 @@ class SimRobot(SensorsMixin, SpeechMixin):
     # =============================================================== protocol
     # (the sensors' methods are in SensorsMixin, say/show/listen in SpeechMixin, the arm is SimArm)
     def now(self) -> float:
-        return self._sim.time
+        return self._ctx.clock()
 
     def cmd_vel(self, v: float, omega: float) -> None:
         cfg = self._cfg
@@ -122,13 +123,13 @@ class SimRobot(SensorsMixin, SpeechMixin):
             self._faults.command(self.now(), self._cmd)
 
     def static_map(self):
-        return self._sim.world.grid
+        return self._ctx.world.grid
 
     def gallery(self):
         return self._gallery
 
     def initial_pose_guess(self) -> tuple[float, float, float]:
-        return tuple(self._sim.world.initial_guess)
+        return tuple(self._ctx.world.initial_guess)
 
     # =============================================================== physics hooks
     def _true_pose(self) -> tuple[float, float, float]:
@@ -137,7 +138,7 @@ class SimRobot(SensorsMixin, SpeechMixin):
         return (pos[0], pos[1], yaw)
 
     def _before_physics(self) -> None:
-        cfg, c, dt = self._cfg, self._client, self._sim.dt
+        cfg, c, dt = self._cfg, self._client, self._ctx.dt
         cmd = self._cmd if self._faults is None else self._faults.motor_target(self.now(), self._cmd)
         v_ref = _approach(self._ref[0], cmd[0], cfg.a_max * dt)
         w_ref = _approach(self._ref[1], cmd[1], cfg.alpha_max * dt)

@@ -2,7 +2,7 @@
 
 ``SensorsMixin`` holds their state (set up by ``_init_sensors``), their protocol methods
 (``read_odometry``, ``read_scans``, ``camera_info``, ``set_camera_rate``, ``read_images``) and
-their internals. It reads what ``SimRobot`` sets up before it: ``_sim``, ``_client``, ``_cfg``,
+their internals. It reads what ``SimRobot`` sets up before it: ``_ctx``, ``_client``, ``_cfg``,
 ``_noise``, ``_body``, ``_faults`` and ``_true_pose``. Every message is queued when its time comes
 (``_after_physics_sensors``, after each physics step) and handed out by the ``read_*`` methods;
 a fault injector (``sim/faults/``) sees scans, odometry increments and frames on their way.
@@ -25,12 +25,12 @@ class SensorsMixin:
     """Odometry, laser and camera of ``SimRobot`` (see the module docstring)."""
 
     def _init_sensors(self, world) -> None:
-        sim = self._sim
+        ctx = self._ctx
         cfg = self._cfg
         c = self._client
 
         # --- odometry (odom frame starts at (0, 0, 0))
-        rng = sim.rngs["odometry"]
+        rng = ctx.streams.odometry
         nz = self._noise
         self._odo_rng = rng
         self._odo_scale = (1.0 + nz.linear_scale_sigma * float(rng.standard_normal()),
@@ -54,7 +54,7 @@ class SensorsMixin:
             from sim.laser import PlaneLaser
 
             self._laser = PlaneLaser(c, height=sc.height, grid=world.grid, wall_height=world.wall_height,
-                                     wall_bodies=sim.scene.walls)
+                                     wall_bodies=ctx.scene.walls)
 
         # --- camera
         cc = cfg.camera
@@ -93,7 +93,7 @@ class SensorsMixin:
             self._next_rgb = self._next_depth = math.inf
             return
         lag = self._cfg.camera.depth_lag
-        t = self.now() + self._sim.dt
+        t = self.now() + self._ctx.dt
         self._next_rgb = t + max(0.0, -lag)
         self._next_depth = t + max(0.0, lag)
 
@@ -106,7 +106,7 @@ class SensorsMixin:
     def _integrate_odometry(self, yaw: float, lx: float, ly: float, az: float) -> None:
         """Odometry: integrate the measured body motion of this step (world-frame linear velocity
         ``lx, ly`` and yaw rate ``az`` of the base at heading ``yaw``)."""
-        dt = self._sim.dt
+        dt = self._ctx.dt
         v = math.cos(yaw) * lx + math.sin(yaw) * ly
         ds, dth = v * dt, az * dt
         nz, rng = self._noise, self._odo_rng
@@ -153,8 +153,8 @@ class SensorsMixin:
         r0 = self._scan_start_r
         frac = None
         if self._laser is not None:
-            sim = self._sim
-            self._laser.refresh((len(sim.scene.coins), tuple(sim.scene.boxes)))
+            scene = self._ctx.scene
+            self._laser.refresh((len(scene.coins), tuple(scene.boxes)))
             frac = self._laser.fractions(np.column_stack([lx + r0 * d[:, 0], ly + r0 * d[:, 1]]), d, sc.range_max - r0)
         if frac is None:  # pybullet's rays (the reference, and the fallback of the plane model)
             starts = np.column_stack([lx + r0 * d[:, 0], ly + r0 * d[:, 1], np.full(len(ang), sc.height)])
@@ -164,7 +164,7 @@ class SensorsMixin:
             frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
         ranges = r0 + frac * (sc.range_max - r0)
         if self._noise.scan_sigma > 0:
-            ranges = ranges + self._noise.scan_sigma * self._sim.rngs["scan"].standard_normal(len(ranges))
+            ranges = ranges + self._noise.scan_sigma * self._ctx.streams.scan.standard_normal(len(ranges))
         ranges = np.where(frac >= 1.0, np.inf, np.maximum(ranges, sc.range_min))
         if self._faults is not None:
             ranges = self._faults.scan(self, t, ranges)
@@ -187,12 +187,12 @@ class SensorsMixin:
     def _dynamic_state(self) -> tuple:
         c = self._client
         out = []
-        for r in self._sim.scene.rings:
+        for r in self._ctx.scene.rings:
             if r.peg is None:
                 out.extend(pb.getBasePositionAndOrientation(r.body, physicsClientId=c)[0])
-        for b in self._sim.scene.coins:
+        for b in self._ctx.scene.coins:
             out.extend(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0])
-        for b in self._sim.scene.boxes:  # boxes of the blocked_path fault (none without faults)
+        for b in self._ctx.scene.boxes:  # boxes of the blocked_path fault (none without faults)
             out.extend(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0])
         return tuple(out)
 
@@ -218,7 +218,7 @@ class SensorsMixin:
         view = pb.computeViewMatrix(eye, target, up, physicsClientId=self._client)
         _, _, rgba, depth, _ = pb.getCameraImage(
             cc.width, cc.height, view, self._proj, renderer=pb.ER_TINY_RENDERER,
-            flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0, lightDirection=self._sim.config.light_direction,
+            flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0, lightDirection=self._ctx.config.light_direction,
             physicsClientId=self._client)
         self.renders += 1
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(cc.height, cc.width, 4)[:, :, :3].copy()
@@ -238,7 +238,7 @@ class SensorsMixin:
             if self._noise.rgb_sigma > 0:
                 # N(0, sigma) per channel, rounded and clipped; drawn and added in float32 in place
                 # (exact to 3e-5 grey levels, the same distribution; numpy's float32 normals)
-                n = self._sim.rngs["rgb"].standard_normal(img.shape, dtype=np.float32)
+                n = self._ctx.streams.rgb.standard_normal(img.shape, dtype=np.float32)
                 n *= np.float32(self._noise.rgb_sigma)
                 n += img
                 np.rint(n, out=n)
@@ -256,7 +256,7 @@ class SensorsMixin:
             sigma += np.float32(0.0012)
             if self._noise.depth_scale != 1.0:
                 sigma *= np.float32(self._noise.depth_scale)
-            n = self._sim.rngs["depth"].standard_normal(z.shape, dtype=np.float32)
+            n = self._ctx.streams.depth.standard_normal(z.shape, dtype=np.float32)
             n *= sigma
             z += n
             z[(z < cc.min_range) | (z > cc.max_range)] = np.nan

@@ -3,7 +3,7 @@ replies of the person it stands in front of (``sim.people.Dialogue``), when they
 
 ``SpeechMixin`` holds the speech state (set up by ``_init_speech``), the protocol methods
 ``say``, ``show`` and ``listen`` and ``_deliver_speech`` (after each physics step). It reads
-what ``SimRobot`` sets up: ``_sim``, ``_faults``, ``_true_pose`` and the arm's held ring. The
+what ``SimRobot`` sets up: ``_ctx``, ``_faults``, ``_true_pose`` and the arm's held ring. The
 transcript and the pictures shown are ground truth (``SimTruth.transcript``, ``SimTruth.shown``).
 """
 
@@ -22,8 +22,8 @@ class SpeechMixin:
     """Speech of ``SimRobot`` (see the module docstring)."""
 
     def _init_speech(self, world) -> None:
-        sim = self._sim
-        self._dialogue = Dialogue(world, sim.rngs["speech"], sim.config.speech_reply_delay)
+        ctx = self._ctx
+        self._dialogue = Dialogue(world, ctx.streams.speech, ctx.config.speech_reply_delay)
         self._speaking_until = 0.0
         self._pending: list[tuple[float, str, str]] = []
         self._heard: deque[Utterance] = deque()
