@@ -135,7 +135,7 @@ def trim(report: dict) -> dict:
 def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str, recordings: str | None = None) -> dict:
     from mission.commands.eval import keep_recording
     from mission.run import run_mission
-    from sim.world import load_world
+    from sim.world_file import load_world
 
     record = Path(world_path).parent / f"flight-{cell}.mcap" if recordings else None
     try:
