@@ -20,7 +20,7 @@ from mission.flight.reading import Recording
 from mission.flight.recorder import CHANNELS, FlightRecorder
 from mission.flight.schemas import FOXGLOVE, SCHEMAS
 from simworlds import write_world
-from sim.world import load_world
+from sim.world_file import load_world
 from test_mission_e2e import small_world_doc
 
 S = py_trees.common.Status
