@@ -133,7 +133,7 @@ def trim(report: dict) -> dict:
 
 
 def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str, recordings: str | None = None) -> dict:
-    from mission.commands.eval import keep_recording
+    from mission.flight.recorder import keep_recording
     from mission.run import run_mission
     from sim.world_file import load_world
 

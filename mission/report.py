@@ -162,3 +162,14 @@ def write_map_png(path, sim, true_traj, est_traj, confirmed: dict[str, list]) ->
     ax.legend(loc="upper right", fontsize=7)
     ax.set_aspect("equal")
     fig.savefig(str(path))
+
+
+def world_targets(sim) -> list[dict]:
+    """Every object of the world from the simulator's truth: kind, position, wall normal (faces,
+    rings, posters) and well index (cylinders)."""
+    t = sim.truth
+    out = [{"kind": "face", "position": f["position"], "normal": f["normal"], "well": None} for f in t.faces()]
+    out += [{"kind": "ring", "position": r["position"], "normal": r["normal"], "well": None} for r in t.rings()]
+    out += [{"kind": "poster", "position": q["position"], "normal": q["normal"], "well": None} for q in t.posters()]
+    out += [{"kind": "cylinder", "position": w["position"], "normal": None, "well": i} for i, w in enumerate(t.wells())]
+    return out

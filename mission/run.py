@@ -66,7 +66,6 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
         detectors, tracker = perception(robot) if perception is not None else ((), None)
         recorder = None
         if record is not None:
-            from mission.commands.perceive import world_targets
             from mission.flight.recorder import FlightRecorder
 
             Path(record).parent.mkdir(parents=True, exist_ok=True)
@@ -80,7 +79,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
         tree.setup(timeout=15.0, robot=recorder.robot if recorder else robot, services=services)
         if recorder is not None:
             recorder.start(tree, world.grid, faults=faults, truth_objects=[
-                {"kind": o["kind"], "position": o["position"]} for o in world_targets(sim)])
+                {"kind": o["kind"], "position": o["position"]} for o in scoring.world_targets(sim)])
         bb = py_trees.blackboard.Client(name="run")
         for k in keys.ALL:
             bb.register_key(key=k, access=py_trees.common.Access.READ)

@@ -27,7 +27,8 @@ PERC_RESOLUTIONS = ((320, 240), (640, 480))
 def perception_frames(world, width, height, *, seed=0):
     """Rendered RGB-D frames (default noise) at the perceive harness's viewing poses, with the
     true base pose and, for views of a well, the well's true centre in the base frame."""
-    from mission.commands.perceive import PerceiveParams, viewing_poses, world_targets
+    from mission.commands.perceive import PerceiveParams, viewing_poses
+    from mission.report import world_targets
     from sim.config import CameraConfig, RobotConfig, SimConfig
     from sim.simulator import Simulation
 

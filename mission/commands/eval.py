@@ -74,25 +74,10 @@ def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str
         report = {"world": world.name, "seed": seed, "success": False, "crash": True,
                   "reason": f"crash: {type(exc).__name__}: {exc}",
                   "sim_time_s": None, "real_time_factor": None, "perception": {}}
+    from mission.flight.recorder import keep_recording
+
     keep_recording(report, record, recordings, f"seed-{seed}.mcap")
     return report
-
-
-def keep_recording(report: dict, record: Path | None, recordings: str | None, name: str) -> None:
-    """A failed mission's recording moved into ``recordings`` (its path in the report); a
-    successful one's deleted."""
-    if record is None or not record.exists():
-        return
-    if report.get("success"):
-        record.unlink()
-        report.pop("recording", None)
-        return
-    import shutil
-
-    dest = Path(recordings) / name
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    shutil.move(str(record), dest)
-    report["recording"] = {**report.get("recording", {}), "file": str(dest)}
 
 
 def summarize(reports: list[dict]) -> dict:

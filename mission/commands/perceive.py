@@ -167,15 +167,6 @@ def route(views: list[dict], start) -> list[dict]:
     return out
 
 
-def world_targets(sim) -> list[dict]:
-    t = sim.truth
-    out = [{"kind": "face", "position": f["position"], "normal": f["normal"], "well": None} for f in t.faces()]
-    out += [{"kind": "ring", "position": r["position"], "normal": r["normal"], "well": None} for r in t.rings()]
-    out += [{"kind": "poster", "position": q["position"], "normal": q["normal"], "well": None} for q in t.posters()]
-    out += [{"kind": "cylinder", "position": w["position"], "normal": None, "well": i} for i, w in enumerate(t.wells())]
-    return out
-
-
 # ================================================================================ timing
 class TimedDetector:
     """Wraps a detector; records the wall-clock time (s) of each ``detect`` call."""
@@ -233,7 +224,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
         pf = services.pf
         pf.recovery = False
 
-        targets = world_targets(sim)
+        targets = scoring.world_targets(sim)
         mount_x = robot.camera_info().mount_xyz[0]
         views = route(viewing_poses(world, targets, p, mount_x=mount_x), world.start)
         covered = {v["target"] for v in views}

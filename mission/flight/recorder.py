@@ -32,6 +32,7 @@ from __future__ import annotations
 import base64
 import json
 import math
+import shutil
 import zlib
 from pathlib import Path
 
@@ -455,3 +456,18 @@ def _entity(eid: str, kind: str, position, t: float, *, label: str, colour: str 
             "frame_locked": False, "metadata": [{"key": "kind", "value": kind}],
             "cubes": [], "spheres": [prim] if kind != "cylinder" else [],
             "cylinders": [dict(prim, bottom_scale=1.0, top_scale=1.0)] if kind == "cylinder" else [], "texts": [text]}
+
+
+def keep_recording(report: dict, record: Path | None, recordings: str | None, name: str) -> None:
+    """A failed mission's recording moved into ``recordings`` (its path in the report); a
+    successful one's deleted."""
+    if record is None or not record.exists():
+        return
+    if report.get("success"):
+        record.unlink()
+        report.pop("recording", None)
+        return
+    dest = Path(recordings) / name
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    shutil.move(str(record), dest)
+    report["recording"] = {**report.get("recording", {}), "file": str(dest)}
