@@ -59,8 +59,7 @@ class PoseFromScans(Connected, py_trees.behaviour.Behaviour):
             for scan in scans:  # predict to the scan's time, then weight by it
                 i = min(bisect.bisect_left(stamps, scan.stamp - 1e-9), len(odoms) - 1)
                 s.pf.predict(odoms[i].pose)
-                s.pf.update(scan.ranges, scan.angles, range_max=scan.range_max, range_min=scan.range_min,
-                            mount_xy=scan.mount_xy)
+                s.pf.update_scan(scan)
                 if localized:
                     est = s.pf.estimate()
                     if s.check_localization(scan, est):

@@ -16,7 +16,8 @@ import numpy as np
 from navigation.costmap import Costmap, InflationParams, ObstacleLayer, ObstacleLayerParams, inflate
 from navigation.grid import OCCUPIED, OccupancyGrid
 from navigation.lattice import LatticeParams, LatticePlanner
-from navigation.localization import LostDetector, LostParams, ParticleFilter, ParticleFilterParams
+from navigation.localization import ParticleFilter, ParticleFilterParams
+from navigation.lost import LostDetector, LostParams
 from navigation.planner2d import GridPlanner
 from perception.sync import FrameSync
 from robot_api.platform import ROBOT_RADIUS
@@ -164,7 +165,7 @@ class RobotServices:
     # ------------------------------------------------------------------ localization
     def check_localization(self, scan, pose) -> bool:
         """Score one scan against the map from ``pose`` (the localized estimate); True when the
-        scans have stopped matching the map (see ``navigation.localization.LostDetector``)."""
+        scans have stopped matching the map (see ``navigation.lost.LostDetector``)."""
         m = self.lost.score(pose, scan.ranges, scan.angles, range_min=scan.range_min, range_max=scan.range_max,
                             mount_xy=scan.mount_xy)
         return self.lost.update(m)

@@ -11,7 +11,6 @@ import json
 import math
 import statistics
 
-from mission.bench.common import scan_kwargs
 from mission.commands.common import EXIT_OK, InputError, resolve_world_path
 from robot_api.geometry import wrap_angle
 
@@ -128,7 +127,7 @@ def run_lattice_goal(world, cm, task, seed, *, budget_s=90.0, fine_switch=0.25, 
             sim.step(feed_period)
             pf.predict(r.read_odometry()[-1].pose)
             for s in r.read_scans():
-                pf.update(s.ranges, s.angles, **scan_kwargs(s))
+                pf.update_scan(s)
             est = pf.estimate()
             cmd = ctrl.step(est, sim.time)
             if cmd is None:  # the final-pose controller takes over

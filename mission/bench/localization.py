@@ -175,14 +175,14 @@ def _spin(world, guess, seed):
             sim.step(0.1)
             pf.predict(r.read_odometry()[-1].pose)
             for s in r.read_scans():
-                pf.update(s.ranges, s.angles, **scan_kwargs(s))
+                pf.update_scan(s)
         r.cmd_vel(0.0, 0.0)
         sim.step(0.5)
         pf.predict(r.read_odometry()[-1].pose)
         for _ in range(3):
             sim.step(0.1)
             s = r.read_scans()[-1]
-            pf.update(s.ranges, s.angles, force=True, **scan_kwargs(s))
+            pf.update_scan(s, force=True)
         est, true = pf.estimate(), sim.truth.robot_pose()
     return (100 * math.hypot(est[0] - true[0], est[1] - true[1]),
             abs(math.degrees(wrap_angle(est[2] - true[2]))))
@@ -225,7 +225,7 @@ def loc_drive(distance_m, workdir, seed=5):
             o = r.read_odometry()[-1]
             pf.predict(o.pose)
             for s in r.read_scans():
-                pf.update(s.ranges, s.angles, **scan_kwargs(s))
+                pf.update_scan(s)
             if sim.time > 3.0:  # after the first few updates
                 est, true = pf.estimate(), sim.truth.robot_pose()
                 e = math.hypot(est[0] - true[0], est[1] - true[1])

@@ -77,7 +77,8 @@ def _targets():
     from navigation.costmap import ObstacleLayer
     from navigation.follower import BackUp, FinalPose, ProgressChecker, PurePursuit, Spin, Wait
     from navigation.lattice import LatticePlanner
-    from navigation.localization import LostDetector, ParticleFilter
+    from navigation.localization import ParticleFilter
+    from navigation.lost import LostDetector
     from navigation.planner2d import GridPlanner
     from perception.sync import FrameSync
     from sim._bullet import pb

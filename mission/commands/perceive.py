@@ -249,8 +249,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
                 if odoms:
                     pf.predict(odoms[-1].pose)
                 for s in robot.read_scans():
-                    pf.update(s.ranges, s.angles, range_max=s.range_max, range_min=s.range_min,
-                              mount_xy=s.mount_xy, force=True)
+                    pf.update_scan(s, force=True)
                 robot.read_images()  # frames taken before the filter settled are not used
                 if odoms:
                     sense.take_odometry(odoms[-1])

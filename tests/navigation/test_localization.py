@@ -145,14 +145,14 @@ def run_spin(world, guess, seed):
             sim.step(0.1)
             pf.predict(r.read_odometry()[-1].pose)
             for s in r.read_scans():
-                pf.update(s.ranges, s.angles, range_max=s.range_max, range_min=s.range_min, mount_xy=s.mount_xy)
+                pf.update_scan(s)
         r.cmd_vel(0.0, 0.0)
         sim.step(0.5)
         pf.predict(r.read_odometry()[-1].pose)
         for _ in range(3):  # settle at standstill
             sim.step(0.1)
             s = r.read_scans()[-1]
-            pf.update(s.ranges, s.angles, range_max=s.range_max, range_min=s.range_min, mount_xy=s.mount_xy, force=True)
+            pf.update_scan(s, force=True)
         est, true = pf.estimate(), sim.truth.robot_pose()
     return math.hypot(est[0] - true[0], est[1] - true[1]), abs(math.degrees(wrap_angle(est[2] - true[2])))
 
@@ -192,7 +192,7 @@ def test_tracks_within_ten_centimetres_while_driving(tmp_path):
             o = r.read_odometry()[-1]
             pf.predict(o.pose)
             for s in r.read_scans():
-                pf.update(s.ranges, s.angles, range_max=s.range_max, range_min=s.range_min, mount_xy=s.mount_xy)
+                pf.update_scan(s)
             if sim.time > 3.0:  # after the first few updates
                 est, true = pf.estimate(), sim.truth.robot_pose()
                 worst = max(worst, math.hypot(est[0] - true[0], est[1] - true[1]))

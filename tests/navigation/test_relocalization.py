@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from navigation.grid import OCCUPIED, OccupancyGrid
-from navigation.localization import LostDetector, LostParams, ParticleFilter, ScanMatch, scan_match
+from navigation.localization import ParticleFilter
+from navigation.lost import LostDetector, LostParams, ScanMatch, scan_match
 from robot_api.geometry import wrap_angle
 
 ANGLES = -math.pi + 2 * math.pi * np.arange(360) / 360
