@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import shutil
 import tempfile
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -19,68 +18,10 @@ from sim._bullet import connect as bullet_connect, pb
 
 from sim.config import SimConfig
 from sim.meshes import PAINT, quad_mesh, ring_collision_boxes, ring_picture, torus_mesh, upscale_grey
+from sim.scene import (COIN_MASS, COIN_RADIUS, COIN_THICKNESS, RING_STANDOFF, WELL_WALL, FaceBody, PosterBody,
+                       RingBody, Scene, WellBody)
 from sim.walls import build_walls
 from sim.world import FACE_SIZE, POSTER_SIZE, RING_MASS, RING_RADIUS, RING_TUBE, World, gallery_faces
-
-RING_STANDOFF = 0.08  # ring centre in front of the wall surface (on its peg), m
-WELL_WALL = 0.01  # thickness of a well's tube wall, m
-COIN_RADIUS = 0.012
-COIN_THICKNESS = 0.004
-COIN_MASS = 0.005
-
-
-@dataclass
-class RingBody:
-    index: int
-    colour: str
-    body: int
-    peg: int | None  # constraint holding it on the wall, None once taken
-    centre: tuple[float, float, float]
-    normal: tuple[float, float]
-    held_by_hook: bool = False
-    hook_constraint: int | None = None
-    orn: tuple = (0.0, 0.0, 0.0, 1.0)  # on its peg (a ring hung back goes to the peg it hangs on)
-
-
-@dataclass
-class WellBody:
-    index: int
-    colour: str
-    body: int
-    x: float
-    y: float
-    radius: float
-    height: float
-
-
-@dataclass
-class FaceBody:
-    name: str
-    body: int
-    centre: tuple[float, float, float]
-    normal: tuple[float, float]
-
-
-@dataclass
-class PosterBody:
-    image: str
-    body: int
-    centre: tuple[float, float, float]
-    normal: tuple[float, float]
-
-
-@dataclass
-class Scene:
-    floor: int = -1
-    walls: list[int] = field(default_factory=list)
-    faces: list[FaceBody] = field(default_factory=list)
-    posters: list[PosterBody] = field(default_factory=list)
-    rings: list[RingBody] = field(default_factory=list)
-    pegs: list = field(default_factory=list)  # (centre, orientation, wall normal) of every ring's peg
-    wells: list[WellBody] = field(default_factory=list)
-    coins: list[int] = field(default_factory=list)
-    boxes: list[int] = field(default_factory=list)  # the blocked_path fault's boxes, while they stand
-
 
 class Simulation:
     """A running simulation of one world.

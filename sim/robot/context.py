@@ -16,6 +16,7 @@ import numpy as np
 
 from sim.config import SimConfig
 from sim.faults import FaultInjector
+from sim.scene import Scene
 from sim.world import World
 
 
@@ -39,7 +40,7 @@ class RobotContext:
     client: int  # the pybullet physics client
     world: World
     config: SimConfig
-    scene: object  # ``sim.simulator.Scene``: walls, wells, rings and their pegs, coins, boxes
+    scene: Scene  # walls, wells, rings and their pegs, coins, boxes
     dt: float  # the physics step (s)
     clock: Callable[[], float]  # simulated time (s)
     streams: RobotStreams
