@@ -122,6 +122,8 @@ def _targets():
         t.append((SimArm, name, "sim: arm"))
     for name in ("say", "listen"):
         t.append((SimRobot, name, "sim: speech"))
+    for name in ("read_odometry", "read_scans", "read_images"):  # the robot's message queues
+        t.append((SimRobot, name, "sim: sensor queues"))
     from mission.flight import recorder as flight
 
     for name in ("start", "tick", "record", "log", "command", "scan", "close"):

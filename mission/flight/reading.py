@@ -47,9 +47,9 @@ class Recording:
         self.ticks = self.messages["/tree"]
         self.times = [m["time"] for m in self.ticks]
         self.writes: list[list[dict]] = [[] for _ in self.ticks]
-        for w in self.messages["/blackboard"]:
-            if 0 <= w["tick"] < len(self.writes):
-                self.writes[w["tick"]].append(w)
+        for m in self.messages["/blackboard"]:
+            if 0 <= m["tick"] < len(self.writes):
+                self.writes[m["tick"]] += m["writes"]
 
     # ------------------------------------------------------------------ lookups
     def tick_at(self, t: float) -> int:

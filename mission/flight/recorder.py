@@ -9,19 +9,22 @@ tick. What a tick leaves behind:
   as each node is ticked, so before a composite that ends invalidates its children (py_trees
   #132, #328: after a failure every node shows INVALID); which nodes changed since the last tick.
   ``/tree/structure`` once: every node with its id, name, type, parent and children.
-- ``/blackboard``: every write (py_trees' activity stream): key, writer, value (detections and
-  tracked objects in full, arrays over ``ARRAY_LIMIT`` elements as shape, dtype and checksum), and
-  ``same`` where the value is the one written last (its value then left out);
-- ``/events``, ``/transcript`` (``foxglove.Log``), ``/recoveries``, ``/cmd_vel``, ``/arm`` (its
+- ``/blackboard``: every write (py_trees' activity stream), one message a tick: key, writer,
+  value (detections and tracked objects in full, arrays over ``ARRAY_LIMIT`` elements as shape,
+  dtype and checksum), and ``same`` where the value is the one written last (its value then left
+  out);
+- ``/events``, ``/transcript`` (``foxglove.Log``), ``/recoveries``, ``/cmd_vel`` (each change of
+  command), ``/arm`` (its
   commands, and its joints whenever they move),
-  ``/pose`` (``foxglove.PoseInFrame``; the spread on ``/pose/spread``), ``/plan`` (each path an
+  ``/pose`` (``foxglove.PoseInFrame``, with the particles' spread beside it; each tick it changed),
+  ``/plan`` (each path an
   approach makes), ``/detections`` (per RGB-D pair), ``/objects`` (confirmed objects,
   ``foxglove.SceneUpdate``), ``/faults``; ``/tf`` (``foxglove.FrameTransform``: map to base_link
   from the estimate, so that the laser's scans sit where the robot believes it is);
-- the robot-side inputs: ``/odom`` (to the micrometre), ``/scan`` (``foxglove.LaserScan``, ranges
+- the robot-side inputs: ``/odom`` (each read's samples, to the micrometre), ``/scan`` (``foxglove.LaserScan``, ranges
   to the millimetre), ``/heard``;
 - ``/map`` (``foxglove.Grid``) once;
-- truth only on ``/truth/...`` (the true pose each tick, the true objects once), written from the
+- truth only on ``/truth/...`` (the true pose each tick it moved, the true objects once), written from the
   simulator side by the run loop and never read back by the robot-side commands.
 
 Every message is stamped with simulated time (log and publish time, ns).
@@ -30,13 +33,13 @@ Every message is stamped with simulated time (log and publish time, ns).
 from __future__ import annotations
 
 import base64
-import json
 import math
 import shutil
 import zlib
 from pathlib import Path
 
 import numpy as np
+import orjson
 import py_trees
 from mcap.writer import CompressionType, Writer
 
@@ -50,7 +53,7 @@ ARRAY_LIMIT = 1024  # arrays with more elements are recorded as shape, dtype and
 CHANNELS: dict[str, str] = {
     "/tree/structure": "gargamel.TreeStructure",
     "/tree": "gargamel.TreeTick",
-    "/blackboard": "gargamel.BlackboardWrite",
+    "/blackboard": "gargamel.BlackboardWrites",
     "/events": "foxglove.Log",
     "/transcript": "foxglove.Log",
     "/recoveries": "gargamel.Record",
@@ -58,7 +61,6 @@ CHANNELS: dict[str, str] = {
     "/arm": "gargamel.Record",
     "/pose": "foxglove.PoseInFrame",
     "/tf": "foxglove.FrameTransform",
-    "/pose/spread": "gargamel.Record",
     "/plan": "gargamel.Record",
     "/detections": "gargamel.Record",
     "/objects": "foxglove.SceneUpdate",
@@ -84,8 +86,8 @@ def jsonable(v, depth: int = 0):
     numpy scalars as numbers, big arrays summarized."""
     if v is None or isinstance(v, (bool, int, str)):
         return v
-    if isinstance(v, float):
-        return v if math.isfinite(v) else str(v)
+    if isinstance(v, float):  # (numpy's float64 is one too: a plain float for the encoder)
+        return float(v) if math.isfinite(v) else str(v)
     if isinstance(v, np.generic):
         return jsonable(v.item(), depth)
     if isinstance(v, np.ndarray):
@@ -201,9 +203,9 @@ class RecordingRobot:
 
     def read_odometry(self):
         out = self._robot.read_odometry()
-        for o in out:
-            self._rec.record("/odom", {"stamp": o.stamp, "x": round(o.x, 6), "y": round(o.y, 6), "yaw": round(o.yaw, 6),
-                                       "v": round(o.v, 6), "omega": round(o.omega, 6)})
+        if out:  # one message a read: [stamp, x, y, yaw, v, omega] per sample
+            self._rec.record("/odom", {"samples": [[o.stamp, round(o.x, 6), round(o.y, 6), round(o.yaw, 6), round(o.v, 6),
+                                                    round(o.omega, 6)] for o in out]})
         return out
 
     def read_scans(self):
@@ -273,7 +275,11 @@ class FlightRecorder:
         self._capture = TickCapture()
         self._ids: dict = {}
         self._last_status: dict[int, tuple] = {}
-        self._last_value: dict[str, str] = {}
+        self._last_value: dict[str, object] = {}
+        self._last_raw: dict[str, list | None] = {}
+        self._last_cmd: tuple | None = None
+        self._last_pose = None
+        self._last_truth: tuple | None = None
         self._plans: dict[int, int] = {}
         self._events_seen = 0
         self._recoveries_seen = 0
@@ -286,7 +292,7 @@ class FlightRecorder:
         t = self._clock() if t is None else t
         ns = max(0, int(round(t * 1e9)))
         self._w.add_message(channel_id=self._ch[topic], log_time=ns, publish_time=ns, sequence=self._seq,
-                            data=json.dumps(msg, separators=(",", ":"), allow_nan=False).encode())
+                            data=orjson.dumps(msg, option=orjson.OPT_SERIALIZE_NUMPY))
         self._seq += 1
         self.counts[topic] += 1
 
@@ -301,7 +307,11 @@ class FlightRecorder:
                             "line": 0}, t)
 
     def command(self, v: float, omega: float) -> None:
-        self.record("/cmd_vel", {"v": v, "omega": omega})
+        """A velocity command, written when it differs from the last one (a command holds until
+        the next)."""
+        if (v, omega) != self._last_cmd:
+            self._last_cmd = (v, omega)
+            self.record("/cmd_vel", {"v": v, "omega": omega})
 
     def scan(self, s) -> None:
         r = np.asarray(s.ranges, dtype=float)
@@ -373,21 +383,24 @@ class FlightRecorder:
         self._blackboard(t)
         store = py_trees.blackboard.Blackboard.storage
         pose = store.get(keys.POSE)
-        if pose is not None:
+        if pose is not None and pose != self._last_pose:  # (a pose that stays is not written again)
+            self._last_pose = pose
             p = pose_msg(*pose)
-            self._write("/pose", {"timestamp": stamp(t), "frame_id": "map", "pose": p}, t)
+            msg = {"timestamp": stamp(t), "frame_id": "map", "pose": p}
+            spread = store.get(keys.POSE_SPREAD)
+            if spread is not None:  # the particles' spread beside the pose (Foxglove reads the pose)
+                msg["spread"] = {"xy": jsonable(spread[0]), "yaw": jsonable(spread[1]), "mode": jsonable(spread[2])}
+            self._write("/pose", msg, t)
             self._write("/tf", {"timestamp": stamp(t), "parent_frame_id": "map", "child_frame_id": "base_link",
                                 "translation": p["position"], "rotation": p["orientation"]}, t)
-            spread = store.get(keys.POSE_SPREAD)
-            if spread is not None:
-                self.record("/pose/spread", {"xy": spread[0], "yaw": spread[1], "mode": spread[2]}, t)
         arm = self.robot.arm.state()
         positions = {k: round(float(v), 4) for k, v in arm.positions.items()}
         if positions != self._arm_last:  # the arm's joints, as the robot senses them, when they move
             self._arm_last = positions
             self.record("/arm", {"state": {"positions": positions, "hook_load": round(float(arm.hook_load), 3),
                                            "coins_left": int(arm.coins_left)}}, t)
-        if true_pose is not None:
+        if true_pose is not None and (self._last_truth is None or max(abs(a - b) for a, b in zip(true_pose, self._last_truth)) > 1e-3):
+            self._last_truth = tuple(true_pose)
             self._write("/truth/pose", {"timestamp": stamp(t), "frame_id": "map", "pose": pose_msg(*true_pose)}, t)
         for f in list(faults)[self._faults_seen:]:
             self.record("/faults", {"at": f[0], "fault": f[1], "detail": f[2]}, t)
@@ -400,19 +413,25 @@ class FlightRecorder:
             return
         writes = (py_trees.blackboard.ActivityType.WRITE.value, py_trees.blackboard.ActivityType.INITIALISED.value)
         objects_changed = False
+        out = []
         for item in stream.data:
             if item.activity_type not in writes:
                 continue
-            value = jsonable(item.current_value)
-            text = json.dumps(value, separators=(",", ":"), sort_keys=True)
-            msg = {"tick": self.tick_index, "key": item.key, "writer": item.client_name}
-            if self._last_value.get(item.key) == text:
-                msg["same"] = True
+            msg = {"key": item.key, "writer": item.client_name}
+            raw, last = item.current_value, self._last_raw.get(item.key)
+            if (isinstance(raw, list) and isinstance(last, list) and len(raw) == len(last)
+                    and all(a is b for a, b in zip(raw, last)) and raw):
+                msg["same"] = True  # the same objects again (the tracker's snapshots are cached per version)
             else:
-                msg["value"] = value
-                self._last_value[item.key] = text
-                objects_changed |= item.key in (keys.FACES, keys.RINGS, keys.CYLINDERS, keys.COINS)
-            self._write("/blackboard", msg, t)
+                value = jsonable(raw)
+                if item.key in self._last_value and self._last_value[item.key] == value:
+                    msg["same"] = True
+                else:
+                    msg["value"] = value
+                    self._last_value[item.key] = value
+                    objects_changed |= item.key in (keys.FACES, keys.RINGS, keys.CYLINDERS, keys.COINS)
+            self._last_raw[item.key] = list(raw) if isinstance(raw, list) else None
+            out.append(msg)
             if item.key == keys.EVENTS:
                 for et, text_ in list(item.current_value)[self._events_seen:]:
                     self.log("/events", "robot", text_, et)
@@ -422,6 +441,8 @@ class FlightRecorder:
                     self.record("/recoveries", {"kind": kind, "trigger": trigger}, rt)
                 self._recoveries_seen = len(item.current_value)
         stream.clear()
+        if out:
+            self._write("/blackboard", {"tick": self.tick_index, "writes": out}, t)
         if objects_changed:
             self._objects(t)
 

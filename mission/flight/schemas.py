@@ -87,9 +87,9 @@ OURS: dict[str, dict] = {
                                "ticked": {"type": "array", "items": {"type": "array"}},
                                "changed": {"type": "array", "items": INTEGER}},
                               title="gargamel.TreeTick", required=("tick", "time", "ticked", "changed")),
-    "gargamel.BlackboardWrite": _obj({"tick": INTEGER, "key": STRING, "writer": STRING, "value": _ANY,
-                                      "same": BOOLEAN}, title="gargamel.BlackboardWrite",
-                                     required=("tick", "key", "writer")),
+    "gargamel.BlackboardWrites": _obj({"tick": INTEGER, "writes": {"type": "array", "items": _obj(
+        {"key": STRING, "writer": STRING, "value": _ANY, "same": BOOLEAN}, required=("key", "writer"))}},
+        title="gargamel.BlackboardWrites", required=("tick", "writes")),
     "gargamel.Record": _obj({"tick": INTEGER, "time": NUMBER}, title="gargamel.Record", required=("tick", "time")),
 }
 SCHEMAS: dict[str, dict] = {**FOXGLOVE, **OURS}

@@ -72,7 +72,7 @@ def test_every_channel_is_written_with_its_schema_and_one_tree_record_per_tick(s
     assert abs(t_last * 1e-9 - last["time"]) < 1e-6 and abs(last["time"] - report["sim_time_s"]) < 0.11
     scan = msgs["/scan"][-1][1]
     assert len(scan["ranges"]) == 360 and math.isclose(scan["end_angle"] - scan["start_angle"], 2 * math.pi, rel_tol=0.02)
-    writers = {m["writer"] for _, m in msgs["/blackboard"]}
+    writers = {w["writer"] for _, m in msgs["/blackboard"] for w in m["writes"]}
     assert {"Pose from scans", "Journal", "Objects from RGB-D"} <= writers
     assert report["recording"]["messages"]["/tree"] == len(ticks)
 
