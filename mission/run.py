@@ -78,7 +78,9 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
         tree = py_trees.trees.BehaviourTree(root)
         tree.setup(timeout=15.0, robot=recorder.robot if recorder else robot, services=services)
         if recorder is not None:
-            recorder.start(tree, world.grid, faults=faults, truth_objects=[
+            recorder.watch_sync(services.sync)
+            recorder.start(tree, world.grid, faults=faults, meta={"seed": seed, "time_budget": world.time_budget,
+                                                                  "tick": p.tick}, truth_objects=[
                 {"kind": o["kind"], "position": o["position"]} for o in scoring.world_targets(sim)])
         bb = py_trees.blackboard.Client(name="run")
         for k in keys.ALL:

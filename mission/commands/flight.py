@@ -20,6 +20,9 @@ def add_parsers(sub) -> None:
     at.add_argument("--tick", type=int, metavar="N", help="tick number (0 is the first)")
     r.add_argument("--format", choices=("ascii", "json"), default="ascii", help="output format (default ascii)")
     r.add_argument("--follow", action="store_true", help="print each tick's status changes up to that moment")
+    r.add_argument("--rerun", action="store_true",
+                   help="run the tree and the robot-side services again from the recorded inputs (no simulator) and "
+                        "check tick by tick that they decide the same; exit 1 at the first difference, naming it")
     r.set_defaults(func=cmd_replay)
 
     d = sub.add_parser("diff", help="the first tick where two recordings differ",
@@ -40,11 +43,11 @@ def add_parsers(sub) -> None:
     w.set_defaults(func=cmd_why)
 
 
-def _load(path: str):
+def _load(path: str, *, inputs: bool = False):
     from mission.flight.reading import Recording, RecordingError
 
     try:
-        return Recording(path)
+        return Recording(path, inputs=inputs)
     except RecordingError as exc:
         raise InputError(str(exc)) from None
 
@@ -67,7 +70,25 @@ def _short(v, n: int = 100) -> str:
     return text if len(text) <= n else text[:n - 3] + "..."
 
 
+def cmd_rerun(args) -> int:
+    from mission.flight.rerun import rerun
+
+    if args.at is not None or args.tick is not None or args.follow or args.format != "ascii":
+        raise InputError("--rerun: alone (not with --at, --tick, --follow or --format)")
+    rec = _load(args.file, inputs=True)
+    res = rerun(rec)
+    d = res["divergence"]
+    if d is None:
+        print(f"rerun: the same decisions at every one of {res['ticks']} ticks (no simulator); "
+              f"outcome {res['outcome']}")
+        return EXIT_OK
+    print(f"rerun: first difference at tick {d['tick']} ({d['time']:.1f} s): {d['what']}")
+    return EXIT_FAILURE
+
+
 def cmd_replay(args) -> int:
+    if args.rerun:
+        return cmd_rerun(args)
     rec = _load(args.file)
     tick = _tick_of(rec, args)
     statuses = rec.statuses_at(tick)

@@ -11,6 +11,7 @@ from pathlib import Path
 from behaviours import keys
 
 READ_TOPICS = ("/tree/structure", "/tree", "/blackboard", "/events", "/recoveries", "/cmd_vel", "/arm", "/transcript")
+INPUT_TOPICS = ("/meta", "/odom", "/scan", "/heard", "/inputs")  # what a rerun reads besides
 
 
 class RecordingError(ValueError):
@@ -27,22 +28,26 @@ class Recording:
         messages: per robot-side topic, its messages in order.
     """
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, *, inputs: bool = False):
         from mcap.reader import make_reader
 
         self.path = Path(path)
         if not self.path.is_file():
             raise RecordingError(f"{self.path}: no such file")
-        self.messages: dict[str, list[dict]] = {t: [] for t in READ_TOPICS}
+        topics = READ_TOPICS + (INPUT_TOPICS if inputs else ())
+        self.messages: dict[str, list[dict]] = {t: [] for t in topics}
         try:
             with open(self.path, "rb") as f:
-                for _schema, channel, message in make_reader(f).iter_messages(topics=list(READ_TOPICS)):
+                for _schema, channel, message in make_reader(f).iter_messages(topics=list(topics)):
                     self.messages[channel.topic].append(json.loads(message.data))
         except Exception as exc:  # noqa: BLE001 - whatever a damaged or foreign file raises: one line
             raise RecordingError(f"{self.path}: not a flight recording (MCAP): {type(exc).__name__}: "
                                  f"{str(exc).splitlines()[0] if str(exc) else 'unreadable'}") from None
         if not self.messages["/tree/structure"] or not self.messages["/tree"]:
             raise RecordingError(f"{self.path}: not a flight recording: no /tree channel")
+        if inputs and not self.messages["/meta"]:
+            raise RecordingError(f"{self.path}: the recording has no robot-side inputs (/meta): it cannot be rerun")
+        self.meta = self.messages["/meta"][0] if self.messages.get("/meta") else None
         self.nodes = self.messages["/tree/structure"][0]["nodes"]
         self.ticks = self.messages["/tree"]
         self.times = [m["time"] for m in self.ticks]

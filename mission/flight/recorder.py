@@ -27,7 +27,8 @@ tick. What a tick leaves behind:
 - truth only on ``/truth/...`` (the true pose each tick it moved, the true objects once), written from the
   simulator side by the run loop and never read back by the robot-side commands.
 
-Every message is stamped with simulated time (log and publish time, ns).
+Every message is stamped with simulated time (log and publish time, ns); ``/tree`` and ``/inputs``
+carry it exactly too (the robot's clock as the tree read it: a rerun compares deadlines with it).
 """
 
 from __future__ import annotations
@@ -69,6 +70,8 @@ CHANNELS: dict[str, str] = {
     "/scan": "foxglove.LaserScan",
     "/heard": "gargamel.Record",
     "/map": "foxglove.Grid",
+    "/meta": "gargamel.Record",
+    "/inputs": "gargamel.Record",
     "/truth/pose": "foxglove.PoseInFrame",
     "/truth/objects": "foxglove.SceneUpdate",
 }
@@ -152,6 +155,7 @@ class RecordingDetector:
         out = self.detector.detect(rgb, depth, pose, stamp=stamp, seq=seq)
         self.recorder.record("/detections", {"detector": self.name, "stamp": stamp, "seq": seq,
                                              "pose": list(pose), "detections": jsonable(out)})
+        self.recorder.inputs["detections"].append([self.name, stamp, seq, [_exact(d) for d in out]])
         return out
 
     def __getattr__(self, name):  # the wrapped detector's own figures (stats, params)
@@ -169,16 +173,20 @@ class RecordingArm:
         self._arm.command(lift=lift, extend=extend)
 
     def state(self):
-        return self._arm.state()
+        st = self._arm.state()
+        self._rec.inputs["arm_states"].append(_exact(st))
+        return st
 
     def release_coin(self) -> bool:
         ok = self._arm.release_coin()
         self._rec.record("/arm", {"release_coin": bool(ok)})
+        self._rec.inputs["arm_results"].append(bool(ok))
         return ok
 
     def drop_ring(self) -> bool:
         ok = self._arm.drop_ring()
         self._rec.record("/arm", {"drop_ring": bool(ok)})
+        self._rec.inputs["arm_results"].append(bool(ok))
         return ok
 
     def limits(self):
@@ -203,9 +211,8 @@ class RecordingRobot:
 
     def read_odometry(self):
         out = self._robot.read_odometry()
-        if out:  # one message a read: [stamp, x, y, yaw, v, omega] per sample
-            self._rec.record("/odom", {"samples": [[o.stamp, round(o.x, 6), round(o.y, 6), round(o.yaw, 6), round(o.v, 6),
-                                                    round(o.omega, 6)] for o in out]})
+        if out:  # one message a read: [stamp, x, y, yaw, v, omega] per sample, exact (a rerun reads them)
+            self._rec.record("/odom", {"samples": [[o.stamp, o.x, o.y, o.yaw, o.v, o.omega] for o in out]})
         return out
 
     def read_scans(self):
@@ -285,6 +292,7 @@ class FlightRecorder:
         self._recoveries_seen = 0
         self._faults_seen = 0
         self._arm_last: dict | None = None
+        self.inputs = _no_inputs()
         self._closed = False
 
     # ------------------------------------------------------------------ writing
@@ -321,15 +329,35 @@ class FlightRecorder:
         mx, my = s.mount_xy
         self._write("/scan", {"timestamp": stamp(s.stamp), "frame_id": "base_link", "pose": pose_msg(mx, my, 0.0),
                               "start_angle": float(angles[0]), "end_angle": float(angles[-1]), "ranges": ranges,
-                              "intensities": []}, s.stamp)
+                              "intensities": [], "tick": self.tick_index, "exact": _exact(s)}, s.stamp)
 
     def detectors(self, detectors, names=("face", "ring", "cylinder", "coin")) -> list:
         return [RecordingDetector(d, self, n) for d, n in zip(detectors, names)]
 
     # ------------------------------------------------------------------ the start
-    def start(self, tree: py_trees.trees.BehaviourTree, grid, *, truth_objects=(), faults: str = "none") -> None:
-        """The tree's structure, the static map, the fault spec (the first ``/faults`` message),
-        the true objects; the tick visitor and the blackboard's activity stream switched on."""
+    def watch_sync(self, sync) -> None:
+        """The RGB-D pairs the pairing hands out each tick go into the tick's inputs (a rerun
+        replays them without the images)."""
+        pop = sync.pop_pairs
+
+        def pop_pairs():
+            pairs = pop()
+            self.inputs["pairs"] += [[p.stamp, p.rgb.seq, p.rgb.stamp, p.depth.seq, list(p.pose), list(p.depth_pose)]
+                                     for p in pairs]
+            return pairs
+
+        sync.pop_pairs = pop_pairs
+
+    def start(self, tree: py_trees.trees.BehaviourTree, grid, *, truth_objects=(), faults: str = "none",
+              meta: dict | None = None) -> None:
+        """The tree's structure, what the robot is told before it starts (``/meta``: the static map
+        exactly, the gallery, the camera, the initial guess, the arm's limits, with ``meta``), the
+        fault spec (the first ``/faults`` message), the true objects; the tick visitor and the
+        blackboard's activity stream switched on."""
+        r = self.robot._robot
+        self.record("/meta", {**(meta or {}), "grid": _exact(r.static_map()), "camera_info": _exact(r.camera_info()),
+                              "initial_guess": list(r.initial_pose_guess()), "arm_limits": r.arm.limits(),
+                              "gallery": [_exact(g) for g in r.gallery()]}, 0.0)
         nodes = []
 
         def visit(n, parent):
@@ -379,7 +407,10 @@ class FlightRecorder:
                 self._plans[i] = id(node.path)
                 self.record("/plan", {"node": i, "name": node.name, "goal": list(node.goal or ()),
                                       "poses": np.round(np.asarray(node.path.poses, dtype=float), 3).tolist()}, t)
-        self._write("/tree", {"tick": n, "time": round(t, 6), "ticked": ticked, "changed": changed}, t)
+        self._write("/tree", {"tick": n, "time": t, "ticked": ticked, "changed": changed}, t)
+        if any(self.inputs.values()):
+            self._write("/inputs", {"tick": n, "time": t, **self.inputs}, t)
+        self.inputs = _no_inputs()
         self._blackboard(t)
         store = py_trees.blackboard.Blackboard.storage
         pose = store.get(keys.POSE)
@@ -393,7 +424,7 @@ class FlightRecorder:
             self._write("/pose", msg, t)
             self._write("/tf", {"timestamp": stamp(t), "parent_frame_id": "map", "child_frame_id": "base_link",
                                 "translation": p["position"], "rotation": p["orientation"]}, t)
-        arm = self.robot.arm.state()
+        arm = self.robot._robot.arm.state()  # (the robot's own arm: not one of the tree's reads)
         positions = {k: round(float(v), 4) for k, v in arm.positions.items()}
         if positions != self._arm_last:  # the arm's joints, as the robot senses them, when they move
             self._arm_last = positions
@@ -492,3 +523,33 @@ def keep_recording(report: dict, record: Path | None, recordings: str | None, na
     dest.parent.mkdir(parents=True, exist_ok=True)
     shutil.move(str(record), dest)
     report["recording"] = {**report.get("recording", {}), "file": str(dest)}
+
+
+def _no_inputs() -> dict:
+    return {"arm_states": [], "arm_results": [], "pairs": [], "detections": []}
+
+
+def _exact(v):
+    """A message or detection as exact JSON (arrays as dtype, shape and base64 bytes; floats
+    round-trip exactly), for a rerun to rebuild it: see ``mission.flight.rerun.rebuild``. Pictures
+    (uint8 arrays over ``ARRAY_LIMIT`` elements: the face crops a detection carries, which the tree
+    only shows, never decides by) are kept as their shape: a rerun gets blank ones."""
+    if isinstance(v, np.ndarray):
+        a = np.ascontiguousarray(v)
+        if a.size > ARRAY_LIMIT and a.dtype == np.uint8:  # a picture (a face's crop): its size only
+            return {"__array__": None, "dtype": str(a.dtype), "shape": list(a.shape)}
+        return {"__array__": base64.b64encode(a.tobytes()).decode(), "dtype": str(a.dtype), "shape": list(a.shape)}
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, float):
+        return float(v) if math.isfinite(v) else {"__float__": repr(float(v))}
+    if isinstance(v, dict):
+        return {str(k): _exact(x) for k, x in v.items()}
+    if isinstance(v, tuple):
+        return {"__tuple__": [_exact(x) for x in v]}
+    if isinstance(v, list):
+        return [_exact(x) for x in v]
+    fields = getattr(v, "__dataclass_fields__", None)
+    if fields is not None:
+        return {"__type__": type(v).__name__, **{k: _exact(getattr(v, k)) for k in fields}}
+    return v
