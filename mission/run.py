@@ -80,7 +80,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
         if recorder is not None:
             recorder.watch_sync(services.sync)
             recorder.start(tree, world.grid, faults=faults, meta={"seed": seed, "time_budget": world.time_budget,
-                                                                  "tick": p.tick}, truth_objects=[
+                                                                  "tick_s": p.tick}, truth_objects=[
                 {"kind": o["kind"], "position": o["position"]} for o in scoring.world_targets(sim)])
         bb = py_trees.blackboard.Client(name="run")
         for k in keys.ALL:

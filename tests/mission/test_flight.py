@@ -163,3 +163,33 @@ def test_bad_recordings_are_one_line_exit_2(tmp_path, capsys, argv, expected):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and expected in err
+
+
+def test_rerun_reproduces_the_mission_without_the_simulator(short_runs, tmp_path):
+    """The tree and the robot-side services rerun from the recorded inputs make the same decisions
+    at every tick, and pybullet (the simulator) is never imported."""
+    code = ("import sys\nfrom mission.cli import main\n"
+            f"rc = main(['replay', {str(short_runs['a'])!r}, '--rerun'])\n"
+            "print('pybullet imported' if 'pybullet' in sys.modules or 'sim' in sys.modules else 'no simulator')\n"
+            "sys.exit(rc)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "the same decisions at every one of" in r.stdout and "no simulator" in r.stdout
+    assert f"{len(Recording(short_runs['a']).ticks)} ticks" in r.stdout
+
+
+def test_rerun_names_the_first_decision_that_differs(short_runs, capsys, monkeypatch):
+    """A changed tree (the time budget's message) diverges at once, and the rerun says where."""
+    from mission.tree import TimeBudget
+
+    update = TimeBudget.update
+
+    def changed(self):
+        status = update(self)
+        self.feedback_message = "changed: " + self.feedback_message
+        return status
+
+    monkeypatch.setattr(TimeBudget, "update", changed)
+    assert main(["replay", str(short_runs["a"]), "--rerun"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("rerun: first difference at tick 0 ") and "'Time budget'" in out and "changed: " in out
