@@ -118,7 +118,6 @@ def cmd_run(args) -> int:
 
     parse_faults_arg(args.faults)
     world = load_world_arg(args.world)
-    live = None
     progress = None
     if not args.quiet and not args.json:
         from rich.console import Console
@@ -126,7 +125,7 @@ def cmd_run(args) -> int:
         console = Console(stderr=True)
         state = {"last": -1.0}
 
-        def progress(s):
+        def status_line(s):
             if s["sim_time"] - state["last"] < 1.0 and s["outcome"] is None:
                 return
             state["last"] = s["sim_time"]
@@ -137,6 +136,7 @@ def cmd_run(args) -> int:
                 console.print(line, end="\r", highlight=False, soft_wrap=True)
             elif int(s["sim_time"]) % 30 == 0:
                 console.print(line, highlight=False)
+        progress = status_line
     report = run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
                          report_dir=Path(args.report) if args.report else None, progress=progress, record=record)
     if args.json:

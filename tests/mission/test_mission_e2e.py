@@ -7,7 +7,6 @@ import json
 import subprocess
 import sys
 
-import pytest
 
 from simworlds import box_rows, box_world_doc, write_world
 from sim.world_file import load_world

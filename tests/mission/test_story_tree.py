@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 
 import py_trees
-import pytest
 
 from behaviours import keys
 from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for
