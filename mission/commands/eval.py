@@ -34,9 +34,12 @@ def add_eval_parser(sub) -> None:
                         "moderate, severe, on every seed; per cell success rate with a Wilson 95%% interval, "
                         "failure reasons, hangs, crashes, extra sim time against nominal, recoveries")
     e.add_argument("--cells", metavar="A,B,...", help="with --matrix: only these cells (nominal always runs)")
-    e.add_argument("--recordings", metavar="DIR",
-                   help="keep the flight recordings of failed missions here as seed-N.mcap (the others are "
-                        "deleted); default: not recorded")
+    rec = e.add_mutually_exclusive_group()
+    rec.add_argument("--recordings", metavar="DIR",
+                     help="keep the flight recordings of failed missions here as seed-N.mcap (the others are "
+                          "deleted); default with -o FILE: FILE's name without its suffix plus -recordings; "
+                          "without -o: not recorded")
+    rec.add_argument("--no-recordings", action="store_true", help="no flight recordings")
     e.set_defaults(func=cmd_eval)
 
 
@@ -125,6 +128,8 @@ def cmd_eval(args) -> int:
         check_output_file("-o", args.output)
     if args.keep_worlds is not None:
         check_output_dir("--keep-worlds", args.keep_worlds)
+    if args.recordings is None and args.output is not None and not args.no_recordings:
+        args.recordings = str(Path(args.output).with_suffix("")) + "-recordings"
     if args.recordings is not None:
         check_output_dir("--recordings", args.recordings)
     from mission.fault_matrix import parse_cells, parse_faults_arg, run_matrix
