@@ -88,7 +88,9 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
     is not itself a yes or no, a plain yes ("Exactly.") agrees with the value checked and a plain
     no withdraws it. Replies that disagree ("dark", then "bright") or a withdrawn value make it
     ask the question again (a ``re_ask``, trigger ``"disagree: 'dark' then 'bright'"`` or
-    ``"denied: 'dark'"``); the first value heard twice wins.
+    ``"denied: 'dark'"``); the first value heard twice wins. When the re-asks are spent with one
+    value heard once and nothing ever against it (the other replies lost or unclear), that value
+    is taken: a person who went quiet is not a person who said something else.
 
     Args:
         name: the behaviour's name.
@@ -135,6 +137,8 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         self.tried: list[str] = []  # what each ask that went wrong got: "silence", "unclear '<reply>'", ...
         self.votes: dict = {}  # value -> understood replies that said it (with ``check``)
         self._checking = _NOTHING  # the value the last ask checked
+        self._contested = False  # two replies disagreed, or a check was denied
+        self._understood_text = ""
         self._asked = 0
         self._reasked = 0
         self._t_ask = 0.0
@@ -147,6 +151,8 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         self.tried = []
         self.votes = {}
         self._checking = _NOTHING
+        self._contested = False
+        self._understood_text = ""
         self._ask(self._text(None))
 
     def _text(self, why: str | None) -> str:
@@ -175,6 +181,13 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         self._checking = _NOTHING
         if self._reasked >= self.retries:
             n = self._asked
+            heard = [v for v, k in self.votes.items() if k > 0]
+            if self.check is not None and len(heard) == 1 and not self._contested:
+                # asked as often as it may: one clear answer, and nothing ever against it (only
+                # silence or unclear replies since): act on it rather than give the target up
+                self.on_answer(self.bb, heard[0], self._understood_text)
+                self.feedback_message = (f"understood {heard[0]!r} (heard once, unchecked: {', '.join(self.tried)})")
+                return Status.SUCCESS
             self.feedback_message = f"no answer after {n} ask{'s' if n != 1 else ''} ({', '.join(self.tried)})"
             return Status.FAILURE
         self._reasked += 1
@@ -193,6 +206,7 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
                 value = checked
             elif yes is False:
                 self.votes[checked] -= 1
+                self._contested = True
                 return _NOTHING, f"denied: {checked!r}"
         if value is None:
             return _NOTHING, f"unclear: {_short(text)!r}"
@@ -211,7 +225,9 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         self.votes[value] = self.votes.get(value, 0) + 1
         if self.check is not None and self.votes[value] < 2:
             others = [v for v, n in self.votes.items() if n > 0 and v != value]
+            self._understood_text = u.text
             if others:
+                self._contested = True
                 return self._retry_or_fail("disagree", f"disagree: {others[-1]!r} then {value!r}")
             self._checking = value
             self._ask(self.check(self.bb, value))

@@ -223,3 +223,22 @@ def test_a_silent_check_is_asked_again_and_the_first_reply_still_counts():
     st = drive(bb, b, robot, 300)
     assert st[-1] == S.SUCCESS and got["v"] == "black"
     assert kinds_and_triggers(bb) == [("re_ask", "silence")]
+
+
+def test_one_clear_answer_then_only_silence_is_taken_when_the_re_asks_are_spent():
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["Blue.", None, None, None, None])
+    b, got = ask(robot, check=check_colour, listen_budget=2.0, speech_rate=None, retries=3)
+    st = drive(bb, b, robot, 500)
+    assert st[-1] == S.SUCCESS and got == {"v": "blue", "t": "Blue."}
+    assert b.feedback_message.startswith("understood 'blue' (heard once, unchecked: silence")
+    assert counts(bb.get(keys.RECOVERIES)) == {"re_ask": 3}
+
+
+def test_a_contested_answer_is_never_taken_unchecked():
+    bb = fresh_blackboard()
+    robot = ScriptedRobot(["Blue.", "Red.", None, None, None])
+    b, got = ask(robot, check=check_colour, listen_budget=2.0, speech_rate=None, retries=3)
+    st = drive(bb, b, robot, 500)
+    assert st[-1] == S.FAILURE and not got
+    assert b.feedback_message.startswith("no answer after ")
