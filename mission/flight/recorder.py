@@ -77,7 +77,7 @@ CHANNELS: dict[str, str] = {
 }
 ROBOT_SIDE = ("/tree", "/blackboard", "/cmd_vel", "/arm", "/transcript")  # what `mission diff` compares
 
-_STATUS = {py_trees.common.Status.SUCCESS: "SUCCESS", py_trees.common.Status.FAILURE: "FAILURE",
+STATUS_NAMES = {py_trees.common.Status.SUCCESS: "SUCCESS", py_trees.common.Status.FAILURE: "FAILURE",
            py_trees.common.Status.RUNNING: "RUNNING", py_trees.common.Status.INVALID: "INVALID"}
 _OBJECT_RGB = {"face": (0.95, 0.8, 0.6), "ring": (0.9, 0.2, 0.2), "cylinder": (0.2, 0.5, 0.9), "coin": (1.0, 0.85, 0.1)}
 _COLOURS = {"red": (0.9, 0.1, 0.1), "green": (0.1, 0.7, 0.2), "blue": (0.1, 0.3, 0.9), "yellow": (0.95, 0.85, 0.1),
@@ -398,7 +398,7 @@ class FlightRecorder:
             i = self._ids.get(node.id)
             if i is None:
                 continue
-            rec = (_STATUS.get(status, str(status)), message or "")
+            rec = (STATUS_NAMES.get(status, str(status)), message or "")
             ticked.append([i, rec[0], rec[1]])
             if self._last_status.get(i) != rec:
                 changed.append(i)

@@ -225,7 +225,7 @@ def rerun(rec: Recording, *, progress=None) -> dict:
     (``{"tick", "time", "what"}``) or None in ``"divergence"``, with the ticks compared."""
     from behaviours import keys
     from behaviours.services import RobotServices
-    from mission.flight.recorder import _STATUS, TickCapture, jsonable
+    from mission.flight.recorder import STATUS_NAMES, TickCapture, jsonable
     from mission.tree import create_root, init_blackboard
     from perception.robustifier import Robustifier
 
@@ -268,7 +268,7 @@ def rerun(rec: Recording, *, progress=None) -> dict:
                 tree.tick()
             except Divergence as exc:
                 return {"divergence": {"tick": i, "time": m["time"], "what": str(exc)}, "ticks": i}
-            ticked = [[ids[n.id], _STATUS.get(s, str(s)), msg or ""] for n, s, msg in capture.ticked if n.id in ids]
+            ticked = [[ids[n.id], STATUS_NAMES.get(s, str(s)), msg or ""] for n, s, msg in capture.ticked if n.id in ids]
             if ticked != m["ticked"]:
                 for x, y in zip(ticked + [None] * len(m["ticked"]), m["ticked"] + [None] * len(ticked)):
                     if x != y:
