@@ -75,7 +75,6 @@ CHANNELS: dict[str, str] = {
     "/truth/pose": "foxglove.PoseInFrame",
     "/truth/objects": "foxglove.SceneUpdate",
 }
-ROBOT_SIDE = ("/tree", "/blackboard", "/cmd_vel", "/arm", "/transcript")  # what `mission diff` compares
 
 STATUS_NAMES = {py_trees.common.Status.SUCCESS: "SUCCESS", py_trees.common.Status.FAILURE: "FAILURE",
            py_trees.common.Status.RUNNING: "RUNNING", py_trees.common.Status.INVALID: "INVALID"}

@@ -54,7 +54,7 @@ def test_list_with_start_and_duration():
     k = plan.get("kidnap")  # start and duration are simulated seconds read from the spec, not timings
     assert (k.intensity, k.start, k.duration, k.end) == (1.0, 30.0, 2.5, 32.5)
     assert k.active(30.0) and k.active(32.4) and not k.active(29.9) and not k.active(32.5)
-    b = plan.get("scan_blackout")
+    b = plan.get("scan_blackout")  # (likewise: the spec's start, in simulated seconds)
     assert (b.start, b.duration, b.end) == (10.0, None, math.inf)
     assert plan.get("silence") is None
     assert [f.name for f in plan.faults] == ["camera_drop", "scan_blackout", "kidnap"]  # canonical order
