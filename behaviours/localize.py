@@ -10,6 +10,7 @@ import py_trees
 
 from behaviours import events, keys, recovery
 from behaviours.connect import Connected
+from behaviours.motion import drive
 from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
@@ -42,7 +43,7 @@ class Localize(Connected, py_trees.behaviour.Behaviour):
         params: turn rate, budget, attempts and convergence thresholds.
 
     Blackboard:
-        POSE [r], POSE_SPREAD [r], LOCALIZED [w]
+        POSE [r], POSE_SPREAD [r], RING [r] (turns gentle with a ring on the hook), LOCALIZED [w]
     """
 
     def __init__(self, name: str = "Localize", params: LocalizeParams | None = None):
@@ -51,6 +52,7 @@ class Localize(Connected, py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.POSE_SPREAD, access=Access.READ)
+        self.bb.register_key(key=keys.RING, access=Access.READ)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.WRITE)
         self.services = None
 
@@ -110,7 +112,7 @@ class Localize(Connected, py_trees.behaviour.Behaviour):
             self.feedback_message = f"{why}; tried {self._tried()}"
             return Status.FAILURE
         if self._turned < p.turn:
-            self.robot.cmd_vel(0.0, p.omega)
+            drive(self, 0.0, p.omega)
             self.feedback_message = f"turned {math.degrees(self._turned):.0f} deg"
             return Status.RUNNING
         self.robot.cmd_vel(0.0, 0.0)

@@ -15,15 +15,36 @@ import numpy as np
 import py_trees
 
 from behaviours import events, keys, recovery
+from behaviours.arm import TIP_REACH
 from behaviours.budget import SimBudget
 from behaviours.connect import Connected
 from navigation.errors import PlanningError, StartOccupied
 from navigation.follower import (BackUp, Command, PathExecutor, ProgressChecker, ProgressParams, PurePursuitParams,
-                                 Spin, Status as Ctrl, Wait)
+                                 Spin, Status as Ctrl, Wait, limit_outward_push)
 from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
+
+
+#: m/s^2: the most a ring on the hook is pushed outward along the tine while the base moves. It
+#: rests on the tine by friction alone, so turning hard (in place, or round to the left) slides it
+#: off the tip; unladen, this robot's turns push a point at the tip by 0.2 m/s^2 (RMS over the
+#: default mission's motion), up to 0.5.
+CARRY_PUSH = 0.05
+
+
+def drive(behaviour, v: float, omega: float) -> None:
+    """Send (v, omega) to the base; with a ring on the hook (``RING`` held), slowed along the
+    same curve so that the ring is pushed outward by at most ``CARRY_PUSH``
+    (``navigation.follower.limit_outward_push``). The behaviour's client reads ``RING``."""
+    try:
+        carrying = behaviour.bb.get(keys.RING) is not None
+    except KeyError:  # never written: nothing was ever picked
+        carrying = False
+    if carrying:
+        v, omega = limit_outward_push(v, omega, TIP_REACH, CARRY_PUSH)
+    behaviour.robot.cmd_vel(v, omega)
 
 
 @dataclass(frozen=True)
@@ -56,7 +77,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
         params: tolerances and progress checks.
 
     Blackboard:
-        POSE [r]
+        POSE [r], RING [r] (a ring on the hook: turns gentle, see ``drive``)
     """
 
     def __init__(self, name: str, goal: Callable[[object], tuple | list | None], *, mode: str = "coarse",
@@ -68,7 +89,8 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
         self.mode = mode
         self.params = params or ApproachParams()
         self.bb = self.attach_blackboard_client(name=name)
-        self.bb.register_key(key=keys.POSE, access=Access.READ)
+        for k in (keys.POSE, keys.RING):
+            self.bb.register_key(key=k, access=Access.READ)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
         self.services = None
@@ -205,7 +227,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
         if self._recovery is not None:
             cmd = self._recovery.step(pose, now)
             if cmd.status is Ctrl.RUNNING:
-                self.robot.cmd_vel(cmd.v, cmd.omega)
+                drive(self, cmd.v, cmd.omega)
                 return Status.RUNNING
             self._recovery = None
             self._progress.reset()
@@ -230,7 +252,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             return Status.SUCCESS
         if not self._progress.check(pose, now):
             return self._recover(now)
-        self.robot.cmd_vel(cmd.v, cmd.omega)
+        drive(self, cmd.v, cmd.omega)
         self.feedback_message = f"{self._ctrl.stage}: {math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]):.2f} m to go"
         return Status.RUNNING
 
@@ -281,7 +303,7 @@ class Look(Connected, py_trees.behaviour.Behaviour):
     it was at instead of turning through the ones it has seen already.
 
     Blackboard:
-        POSE [r]
+        POSE [r], RING [r] (a ring on the hook: turns gentle, see ``drive``)
     """
 
     def __init__(self, name: str, headings: Callable[[object], tuple], *, dwell: float = 1.2,
@@ -294,7 +316,8 @@ class Look(Connected, py_trees.behaviour.Behaviour):
         self._resume_key, self._resume_i = None, 0
         self.dwell, self.tolerance = dwell, tolerance
         self.bb = self.attach_blackboard_client(name=name)
-        self.bb.register_key(key=keys.POSE, access=Access.READ)
+        for k in (keys.POSE, keys.RING):
+            self.bb.register_key(key=k, access=Access.READ)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
 
@@ -320,7 +343,7 @@ class Look(Connected, py_trees.behaviour.Behaviour):
             w = float(np.clip(2.0 * err, -self.turn_rate, self.turn_rate))
             if abs(w) < 0.25:
                 w = math.copysign(0.25, err)
-            self.robot.cmd_vel(0.0, w)
+            drive(self, 0.0, w)
             return Status.RUNNING
         self.robot.cmd_vel(0.0, 0.0)
         if self._held is None:

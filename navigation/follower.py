@@ -6,6 +6,8 @@
 - :class:`FinalPose`: a precise final-pose controller (polar coordinates, Siegwart & Nourbakhsh,
   *Introduction to Autonomous Mobile Robots* 3.6) for lattice goals: ends within 2 cm and 2 degrees.
 - :class:`ProgressChecker`: no progress for ``time_allowance`` seconds means failure.
+- :func:`limit_outward_push`: a command slowed (its curvature kept) so that a load carried beside
+  the base is pushed outward at most so hard (a ring on the arm's tine slides off its tip).
 - :class:`PathExecutor`: a planned path driven to its goal: pure pursuit along it and, for a goal
   that needs the final pose precisely (arm work), the hand-over to :class:`FinalPose` near the
   goal. The mission's ``Approach`` and the benchmarks drive paths with it.
@@ -270,6 +272,23 @@ class PathExecutor:
             self._hand_over()
             return None
         return cmd
+
+
+def limit_outward_push(v: float, omega: float, radius: float, a_max: float) -> tuple[float, float]:
+    """(v, omega) scaled down together, so that the path's curvature is kept, until a point
+    ``radius`` m to the robot's right feels at most ``a_max`` m/s^2 of push outward (to the right).
+
+    Driving at (v, omega), that point moves at v + omega r and needs a centripetal acceleration of
+    omega (v + omega r) toward the left; a load resting on a rod that points right (the arm's
+    tine) is held to it by friction alone, so it is pushed outward, toward the rod's tip, by that
+    much: turning in place either way, and driving round to the left. Turning right while driving
+    pushes it inward (a negative push, not limited). Scaling both by k scales the push by k^2.
+    """
+    push = omega * (v + omega * radius)
+    if push <= a_max:
+        return v, omega
+    k = math.sqrt(a_max / push)
+    return v * k, omega * k
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,14 @@ from __future__ import annotations
 
 import math
 
+#: grasp_slip's hazard while the base moves, in units of i / 10 per second: SLIP_JOLT (bumps and
+#: jolts, whatever the motion) plus (push / SLIP_PUSH)^2, push being how hard the ring is pushed
+#: outward along the tine (m/s^2; turning in place, driving round to the left). SLIP_PUSH is the
+#: RMS push at the tip over the default mission's motion, so a robot that drives as it does
+#: unladen meets about i / 10 per second of motion.
+SLIP_JOLT = 0.05
+SLIP_PUSH = 0.2
+
 
 class ArmFaults:
     """The arm faults: a held ring slides off the hook, a coin bounces out of its well.
@@ -18,22 +26,30 @@ class ArmFaults:
 
         c, dt = self.sim.client, self.sim.dt
         st = self.s["grasp_slip"]
+        i = self._i("grasp_slip", t)
+        if i <= 0:
+            return
+        (lx, ly, _), (_, _, az) = pb.getBaseVelocity(robot._body, physicsClientId=c)
+        if math.hypot(lx, ly) < 0.02 and abs(az) < 0.1:
+            return
+        (bx, by, _), orn = pb.getBasePositionAndOrientation(robot._body, physicsClientId=c)
+        yaw = pb.getEulerFromQuaternion(orn)[2]
+        v = lx * math.cos(yaw) + ly * math.sin(yaw)  # forward speed
+        right = (math.sin(yaw), -math.cos(yaw))
         for ring in list(robot.arm._held):
             if ring.body not in self._grasp:
-                # the slip threshold, in seconds of motion, drawn when the ring is first seen on the hook
+                # the slip threshold, drawn when the ring is first seen on the hook
                 self._grasp[ring.body] = [0.0, float(st.rng.exponential(1.0))]
             acc = self._grasp[ring.body]
-            i = self._i("grasp_slip", t)
-            if i <= 0:
-                continue
-            (lx, ly, _), (_, _, az) = pb.getBaseVelocity(robot._body, physicsClientId=c)
-            if math.hypot(lx, ly) < 0.02 and abs(az) < 0.1:
-                continue
-            acc[0] += dt * i / 10.0
+            (rx, ry, _), _ = pb.getBasePositionAndOrientation(ring.body, physicsClientId=c)
+            r = (rx - bx) * right[0] + (ry - by) * right[1]  # m out along the tine
+            push = max(0.0, az * (v + az * r))  # m/s^2 outward along the tine (its centripetal need)
+            acc[0] += dt * i / 10.0 * (SLIP_JOLT + (push / SLIP_PUSH) ** 2)
             if acc[0] < acc[1]:
                 continue
             pos = robot._slip_ring_off(ring)
-            self.inject(t, "grasp_slip", f"ring {ring.colour} slid off the hook at ({pos[0]:.2f}, {pos[1]:.2f})")
+            self.inject(t, "grasp_slip", f"ring {ring.colour} slid off the hook at ({pos[0]:.2f}, {pos[1]:.2f}) "
+                                         f"(pushed out {push:.2f} m/s^2)")
 
     def _coin_bounce(self, robot, t: float) -> None:
         from sim._bullet import pb

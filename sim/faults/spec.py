@@ -56,8 +56,12 @@ world
                         a time; each goes away again after 30 to 150 s. They are obstacles for
                         contacts, the laser and the camera.
 arm
-    ``grasp_slip``      a ring on the hook slides off the tine's tip and falls to the floor, with a
-                        hazard of i / 10 per second of base motion while it is held.
+    ``grasp_slip``      a ring on the hook slides off the tine's tip and falls to the floor. While
+                        it is held and the base moves, the hazard is i / 10 per second times
+                        (0.05 + (push / 0.2 m/s^2)^2), push being how hard the turn pushes the
+                        ring outward along the tine (w (v + w r), r its distance out; turning in
+                        place, or round to the left): about i / 10 per second of motion for a
+                        robot that drives laden as this one does unladen.
     ``coin_bounce``     a coin that comes to rest in a well bounces out of it with probability i.
 people
     ``mishear``         each reply is garbled with probability i: each word dropped or replaced by

@@ -202,3 +202,24 @@ def test_a_goal_on_an_obstacle_found_since_is_recomputed_on_the_current_costmap(
     assert st[-1] == S.SUCCESS and len(calls) == 2
     assert counts(bb.get(keys.RECOVERIES)) == {"alternative_goal": 1}
     assert math.hypot(robot.pose[0] - 3.05, robot.pose[1] - 2.0) >= 0.28 + 0.13 - 0.1
+
+
+def test_with_a_ring_on_the_hook_the_approach_turns_gently_along_the_same_path():
+    from behaviours.arm import TIP_REACH
+    from behaviours.motion import CARRY_PUSH
+
+    def run(ring):
+        bb, robot, a = make((4.5, 3.0, math.pi / 2), pose=(1.0, 1.0, math.pi))  # a half turn first
+        bb.set(keys.RING, ring)
+        sent = []
+        st = drive(bb, a, robot, 1500, on_tick=lambda i: sent.append(robot.cmd))
+        return st, robot, sent
+
+    st0, robot0, free = run(None)
+    st1, robot1, laden = run("green")
+    assert st0[-1] == S.SUCCESS and st1[-1] == S.SUCCESS
+    push = lambda c: c[1] * (c[0] + c[1] * TIP_REACH)  # noqa: E731 - outward push at the tip, m/s^2
+    assert max(push(c) for c in laden) <= CARRY_PUSH + 1e-9
+    assert max(push(c) for c in free) > 4 * CARRY_PUSH  # unladen it turns hard
+    assert len(st1) > len(st0)  # slower, the same goal
+    assert math.hypot(robot1.pose[0] - 4.5, robot1.pose[1] - 3.0) <= 0.10

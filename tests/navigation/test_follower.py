@@ -212,3 +212,16 @@ def test_path_executor_hands_over_to_the_final_pose_controller(fine_switch):
     (x, y, th), status, handovers, stages = drive_executor(coarse, (0.0, 0.0, 0.0))
     assert status is Status.SUCCEEDED and set(stages) == {"follow"} and handovers == 0
     assert math.hypot(x - goal[0], y - goal[1]) <= 0.10 and abs(wrap_angle(th - goal[2])) <= math.radians(8)
+
+
+def test_limit_outward_push_keeps_the_curvature_and_bounds_the_push():
+    from navigation.follower import limit_outward_push
+
+    r, a = 0.14, 0.05
+    for v, w in ((0.0, 1.5), (0.0, -1.0), (0.5, 0.8), (0.3, 1.5), (-0.1, 1.2)):
+        lv, lw = limit_outward_push(v, w, r, a)
+        assert lw * (lv + lw * r) <= a + 1e-12
+        assert lv * w == pytest.approx(v * lw)  # the same curve, slower
+        assert abs(lw) < abs(w)
+    assert limit_outward_push(0.5, -0.8, r, a) == (0.5, -0.8)  # a right turn pushes it inward
+    assert limit_outward_push(0.5, 0.0, r, a) == (0.5, 0.0)  # straight on

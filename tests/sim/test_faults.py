@@ -438,12 +438,20 @@ def pick_ring(sim):
     assert sim.truth.held_ring_colour() == "green"
 
 
-def test_grasp_slip_drops_a_held_ring_during_transport(world):
-    seed = seed_with_early("grasp_slip", None, 0.1, draw=lambda rng: rng.exponential(1.0))
+def test_grasp_slip_drops_a_held_ring_when_a_turn_pushes_it_out(world):
+    # a seed whose slip threshold (exponential draw) lies in [0.05, 0.1): driving straight 2 s at
+    # i = 1 adds 2 * 0.1 * SLIP_JOLT = 0.01 (no slip); turning in place at 1.5 rad/s pushes the
+    # ring (about 0.1 m out) by about 0.2 m/s^2: about 0.1 a second, so 2 s of it slips it
+    seed = next(s for s in range(10_000) if 0.05 <= F.fault_rng(s, "grasp_slip").exponential(1.0) < 0.1)
     with Simulation(world, seed=seed, noise="none", faults="grasp_slip=1") as sim:
         pick_ring(sim)
         assert not sim.truth.faults  # standing still: no slip
-        sim.robot.cmd_vel(0.0, 0.8)
+        sim.robot.cmd_vel(0.15, 0.0)
+        sim.step(2.0)
+        sim.robot.cmd_vel(0.0, 0.0)
+        sim.step(1.0)
+        assert not sim.truth.faults and sim.truth.held_ring_colour() is not None  # straight: still held
+        sim.robot.cmd_vel(0.0, 1.5)
         sim.step(2.0)
         sim.robot.cmd_vel(0.0, 0.0)
         sim.step(1.5)
