@@ -15,7 +15,6 @@ import math
 import statistics
 import tempfile
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 
@@ -152,49 +151,66 @@ def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str, reco
     return out
 
 
-def run_matrix(args, seeds: list[int], console, *, runner=None) -> int:
-    """Run the matrix (``mission eval --matrix``); table on the terminal, JSON with ``-o``.
+def run_matrix(args, seeds: list[int], console, *, runner=None, jsonl=...) -> int:
+    """Run the matrix (``mission eval --matrix``); table on the terminal (``--json``: the cells as
+    JSON on stdout), JSON with ``-o``, JUnit XML with ``--junit``; every run streamed to the JSONL
+    file ``jsonl`` (default: from ``args``, see ``mission.results.results_path``) and resumable from it.
 
     ``runner(cell, spec, seed, noise, world_path) -> trimmed report`` runs one mission in a worker
     process (a module-level function; tests pass a fake)."""
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    import time
 
+    from rich.console import Console
+
+    from mission.results import job_key, plan_resume, read_results, results_path, run_streamed, write_atomic, write_junit
     from sim.generator import generate_world
 
+    if jsonl is ...:
+        jsonl = results_path(getattr(args, "jsonl", None), args.output)
+    resume = getattr(args, "resume", False)
     cells = parse_cells(args.cells)
+    jobs = [{"kind": "matrix", "world": "generated", "seed": s, "noise": args.noise, "faults": spec, "cell": c}
+            for s in seeds for c, spec in cells.items()]
+    finished, pending, good_end = plan_resume(jsonl, resume, jobs)
     tmp = tempfile.TemporaryDirectory(prefix="mission-matrix-") if not args.keep_worlds else None
     root = Path(args.keep_worlds or tmp.name)
-    runs: dict[str, list[dict]] = {c: [] for c in cells}
+    wall0 = time.perf_counter()
     try:
-        worlds = {s: str(generate_world(s, root / f"world-{s}")) for s in seeds}  # once, before the pool
-        tasks = [(c, spec, s) for s in seeds for c, spec in cells.items()]
-        with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-                      TimeElapsedColumn(), console=console) as bar:
-            task = bar.add_task("fault matrix", total=len(tasks))
-            with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-                extra = (args.recordings,) if getattr(args, "recordings", None) else ()
-                futures = {pool.submit(runner or _cell_run, c, spec, s, args.noise, worlds[s], *extra): (c, s)
-                           for c, spec, s in tasks}
-                for f in as_completed(futures):
-                    r = f.result()
-                    runs[r["cell"]].append(r)
-                    c, s = futures[f]
-                    bar.update(task, advance=1, description=f"{c} seed {s}: {'ok' if r['success'] else r['reason']}"[:60])
+        # each world once, before the jobs (only those still to run)
+        worlds = {s: str(generate_world(s, root / f"world-{s}")) for s in sorted({j["seed"] for j in pending})}
+        extra = (args.recordings,) if getattr(args, "recordings", None) else ()
+        planned = [(j, (j["cell"], j["faults"], j["seed"], args.noise, worlds[j["seed"]], *extra)) for j in pending]
+        new = run_streamed(runner or _cell_run, planned, path=jsonl, resume_at=good_end if resume else None,
+                           engine=getattr(args, "engine", "local"), workers=args.jobs,
+                           address=getattr(args, "address", None), console=console, title="fault matrix",
+                           label=lambda j, r: f"{j['cell']} seed {j['seed']}: {'ok' if r['success'] else r['reason']}")
     finally:
         if tmp is not None:
             tmp.cleanup()
-    for rs in runs.values():
-        rs.sort(key=lambda r: r["seed"])
+    wall = time.perf_counter() - wall0
+    records = read_results(jsonl)[0] if jsonl is not None else [{"job": j, "report": r} for j, r in new]
+    order = {job_key(j): i for i, j in enumerate(jobs)}
+    records.sort(key=lambda rec: order[job_key(rec["job"])])
+    runs: dict[str, list[dict]] = {c: [] for c in cells}
+    for rec in records:
+        runs[rec["job"]["cell"]].append(rec["report"])
     nominal = {r["seed"]: r for r in runs["nominal"]}
     summaries = [summarize_cell(c, spec, runs[c], nominal) for c, spec in cells.items()]
-    print_matrix(summaries, Console())
+    doc = {"seeds": seeds, "noise": args.noise, "cells": summaries, "run_now": len(new), "resumed": len(finished),
+           "wall_time_s": round(wall, 1),
+           "missions_per_hour": round(len(new) * 3600.0 / wall, 1) if wall > 0 and new else None}
+    if getattr(args, "json", False):
+        print(json.dumps(doc, indent=2))
+    else:
+        print_matrix(summaries, Console())
     if args.output:
-        doc = {"seeds": seeds, "noise": args.noise, "cells": summaries, "runs": runs}
-        out = Path(args.output)
-        part = out.with_name(out.name + ".tmp")
-        part.write_text(json.dumps(doc, indent=2))
-        part.replace(out)
+        write_atomic(Path(args.output), json.dumps({**doc, "runs": runs}, indent=2))
+    if getattr(args, "junit", None):
+        write_junit(Path(args.junit), "mission eval --matrix", [
+            {"classname": f"mission.matrix.{rec['job']['cell']}", "name": f"seed {rec['job']['seed']}",
+             "time": rec["report"].get("wall_time_s"),
+             "reason": None if rec["report"].get("success") else rec["report"].get("reason"),
+             "crash": bool(rec["report"].get("crash"))} for rec in records])
     return EXIT_FAILURE if any(s["crashes"] for s in summaries) else EXIT_OK
 
 

@@ -7,7 +7,6 @@ import statistics
 import tempfile
 import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from mission.fault_matrix import reason_head, wilson
@@ -18,13 +17,37 @@ MAX_SEEDS = 10_000  # one eval: more missions than this is a typo, not a plan
 
 def add_eval_parser(sub) -> None:
     e = sub.add_parser("eval", help="run missions on generated worlds in parallel and summarize",
-                       description="Generate a world for each seed, run the mission on each (in parallel processes), "
-                                   "and print the success rate, failure reasons, sim time, real-time factor and "
-                                   "perception figures.")
-    e.add_argument("--seeds", required=True, help="seed range A-B (inclusive) or a comma list")
-    e.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+                       description="Generate a world for each seed (or take the world files of --worlds), run the "
+                                   "mission on each (in parallel processes, or as Ray tasks), and print the success "
+                                   "rate, failure reasons, sim time, real-time factor and perception figures. Each "
+                                   "mission's result is written to a JSONL file as it ends (--jsonl, by default "
+                                   "beside -o); --resume continues a killed eval from it.")
+    e.add_argument("--seeds", help="seed range A-B (inclusive) or a comma list; required without --worlds (with "
+                                   "--worlds: the missions' seeds, default 0)")
+    e.add_argument("--worlds", metavar="FILE,...",
+                   help="run on these world files (or default) instead of generated worlds, each with every seed "
+                        "of --seeds")
+    e.add_argument("--jobs", type=int, default=2,
+                   help="parallel processes, or the CPUs of the local Ray instance with --engine ray (default 2)")
     e.add_argument("--noise", choices=("none", "default", "harsh"), default="default")
-    e.add_argument("-o", "--output", help="write all reports and the summary as JSON here")
+    e.add_argument("-o", "--output", help="write all reports and the summary as JSON here (computed from the JSONL)")
+    e.add_argument("--jsonl", metavar="FILE",
+                   help="stream each mission's result here as it ends, one JSON object per line ({job, report}), "
+                        "flushed and synced per line; default with -o FILE: FILE's name without its suffix plus "
+                        ".jsonl; without -o: none. An existing file is never overwritten (use --resume)")
+    e.add_argument("--resume", action="store_true",
+                   help="continue the eval whose JSONL is --jsonl (or beside -o): skip the jobs (world or seed, "
+                        "noise, faults) it has finished, run the others, and summarize all of them; a last line "
+                        "cut short by a kill is dropped and its job runs again")
+    e.add_argument("--engine", choices=("local", "ray"), default="local",
+                   help="local: a pool of processes (default); ray: the same jobs as Ray tasks, on a local Ray "
+                        "instance with --jobs CPUs, or on the cluster at --address (pip install \".[ray]\")")
+    e.add_argument("--address", metavar="ADDR",
+                   help="with --engine ray: an existing Ray cluster (host:port, ray://host:port or auto; the project "
+                        "must be installed on its nodes); --jobs is then not used")
+    e.add_argument("--junit", metavar="FILE", help="write a JUnit XML file: one testcase per mission, a failure "
+                                                   "element with the reason for each failed one")
+    e.add_argument("--json", action="store_true", help="print the summary as JSON on stdout instead of the table")
     e.add_argument("--keep-worlds", metavar="DIR", help="keep the generated worlds in DIR")
     e.add_argument("--faults", default="none", metavar="SPEC",
                    help="simulator faults for every mission: a preset (none, mild, moderate, severe) or "
@@ -63,14 +86,22 @@ def parse_seeds(text: str) -> list[int]:
     return list(seeds)
 
 
-def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None) -> dict:
+def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None,
+         world_file: str | None = None, label: str | None = None) -> dict:
+    """One mission: on the generated world of ``seed`` (in ``root``), or on ``world_file`` with
+    ``seed`` as the mission's seed. ``label`` names its folder in ``root`` and its recording."""
     from mission.run import run_mission
-    from sim.generator import generate_world
     from sim.world_file import load_world
 
-    path = generate_world(seed, Path(root) / f"world-{seed}")
+    label = label or f"seed-{seed}"
+    if world_file is None:
+        from sim.generator import generate_world
+
+        path = generate_world(seed, Path(root) / f"world-{seed}")
+    else:
+        path = Path(world_file)
     world = load_world(path)
-    record = Path(root) / f"world-{seed}" / "flight.mcap" if recordings else None
+    record = Path(root) / label / "flight.mcap" if recordings else None
     try:
         report = run_mission(world, seed=seed, noise=noise, faults=faults, record=record)
     except Exception as exc:  # a crash is a result too: it must show, not stop the evaluation
@@ -79,7 +110,7 @@ def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str
                   "sim_time_s": None, "real_time_factor": None, "perception": {}}
     from mission.flight.recorder import keep_recording
 
-    keep_recording(report, record, recordings, f"seed-{seed}.mcap")
+    keep_recording(report, record, recordings, f"{label}.mcap")
     return report
 
 
@@ -112,21 +143,76 @@ def summarize(reports: list[dict]) -> dict:
             "perception": perception}
 
 
+def parse_worlds(text: str) -> list[Path]:
+    """``--worlds a.yaml,default,...``: each a world file that loads (else its one-line error)."""
+    from mission.commands.common import InputError, resolve_world_path
+    from sim.world_file import load_world
+
+    names = [w.strip() for w in text.split(",")]
+    if not all(names):
+        raise InputError(f"--worlds {text}: expected a comma list of world files (or default) without empty items")
+    paths = []
+    for name in names:
+        path = resolve_world_path(name).resolve()
+        load_world(path)  # a bad world file: its own one-line error, exit 2
+        if path in paths:
+            raise InputError(f"--worlds {text}: {name} given twice")
+        paths.append(path)
+    return paths
+
+
+def world_labels(paths: list[Path]) -> dict[Path, str]:
+    """A short name for each world file (its folder's name when the file is world.yaml, else its
+    stem), made unique; names the missions in the table, the recordings and the JUnit file."""
+    out: dict[Path, str] = {}
+    for p in paths:
+        base = p.parent.name if p.stem == "world" and p.parent.name else p.stem
+        name, i = base, 2
+        while name in out.values():
+            name, i = f"{base}-{i}", i + 1
+        out[p] = name
+    return out
+
+
+def check_engine_args(args) -> None:
+    """--engine, --address and --jobs; Ray's presence is checked here, before anything runs."""
+    from mission.commands.common import InputError
+    from mission.engines import EngineUnavailable, check_engine
+
+    if args.jobs < 1:
+        raise InputError(f"--jobs {args.jobs}: expected an integer >= 1")
+    if args.address is not None and args.engine != "ray":
+        raise InputError(f"--address {args.address}: only with --engine ray")
+    try:
+        check_engine(args.engine, args.address)
+    except ValueError as exc:
+        raise InputError(f"--address {args.address!r}: {exc}") from None
+    except EngineUnavailable as exc:
+        raise InputError(f"--engine ray: {exc}") from None
+
+
 def cmd_eval(args) -> int:
     from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-    from rich.table import Table
 
     from mission.commands.common import InputError, check_output_dir, check_output_file
 
-    seeds = parse_seeds(args.seeds)
+    worlds = parse_worlds(args.worlds) if args.worlds is not None else None
+    if args.seeds is None and worlds is None:
+        raise InputError("--seeds: required (a range A-B or a comma list), unless --worlds is given")
+    seeds = parse_seeds(args.seeds if args.seeds is not None else "0")
     if not seeds:
         raise InputError(f"--seeds {args.seeds}: no seeds")
-    if args.jobs < 1:
-        raise InputError(f"--jobs {args.jobs}: expected an integer >= 1")
+    if worlds is not None and len(worlds) * len(seeds) > MAX_SEEDS:
+        raise InputError(f"--worlds {args.worlds}: expected at most {MAX_SEEDS} missions (worlds x seeds), "
+                         f"got {len(worlds) * len(seeds)}")
+    check_engine_args(args)
     if args.output is not None:
         check_output_file("-o", args.output)
+    if args.junit is not None:
+        check_output_file("--junit", args.junit)
     if args.keep_worlds is not None:
+        if worlds is not None:
+            raise InputError(f"--keep-worlds {args.keep_worlds}: only for generated worlds, not with --worlds")
         check_output_dir("--keep-worlds", args.keep_worlds)
     if args.recordings is None and args.output is not None and not args.no_recordings:
         args.recordings = str(Path(args.output).with_suffix("")) + "-recordings"
@@ -138,52 +224,124 @@ def cmd_eval(args) -> int:
     if args.matrix:
         if plan:
             raise InputError(f"--faults {args.faults}: not with --matrix (the matrix chooses each cell's faults)")
+        if worlds is not None:
+            raise InputError(f"--worlds {args.worlds}: not with --matrix (the matrix runs on generated worlds)")
         parse_cells(args.cells)
     elif args.cells is not None:
         raise InputError(f"--cells {args.cells}: only with --matrix")
+    from mission.results import results_path
+
+    jsonl = results_path(args.jsonl, args.output)
+    if jsonl is not None:
+        check_output_file("--jsonl", str(jsonl))
+        named = {"-o": args.output, "--junit": args.junit}
+        for opt, other in named.items():
+            if other is not None and Path(other).resolve() == jsonl.resolve():
+                raise InputError(f"--jsonl {jsonl}: the same file as {opt}: expected another name")
+    if args.output is not None and args.junit is not None and Path(args.output).resolve() == Path(args.junit).resolve():
+        raise InputError(f"--junit {args.junit}: the same file as -o: expected another name")
     console = Console(stderr=True)
     if args.matrix:
-        return run_matrix(args, seeds, console)
+        return run_matrix(args, seeds, console, jsonl=jsonl)
+    return run_eval(args, seeds, worlds, jsonl, console)
+
+
+def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: str, root: str,
+              recordings: str | None) -> list[tuple[dict, tuple]]:
+    """The eval's jobs: ``(job, arguments of _one)`` per mission, in table order."""
+    out = []
+    if worlds is None:
+        for s in seeds:
+            job = {"kind": "eval", "world": "generated", "seed": s, "noise": noise, "faults": faults}
+            out.append((job, (s, noise, root, faults, recordings, None, f"seed-{s}")))
+        return out
+    labels = world_labels(worlds)
+    for w in worlds:
+        for s in seeds:
+            job = {"kind": "eval", "world": str(w), "seed": s, "noise": noise, "faults": faults}
+            out.append((job, (s, noise, root, faults, recordings, str(w), f"{labels[w]}-seed-{s}")))
+    return out
+
+
+def run_eval(args, seeds: list[int], worlds: list[Path] | None, jsonl: Path | None, console) -> int:
+    from rich.console import Console
+
+    from mission.results import job_key, plan_resume, read_results, run_streamed, write_atomic, write_junit
+
     tmp = tempfile.TemporaryDirectory(prefix="mission-eval-") if not args.keep_worlds else None
     root = args.keep_worlds or tmp.name
-    reports = []
-    wall0 = time.perf_counter()
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-                  TimeElapsedColumn(), console=console) as bar:
-        task = bar.add_task("missions", total=len(seeds))
-        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {pool.submit(_one, s, args.noise, root, args.faults, args.recordings): s for s in seeds}
-            for f in as_completed(futures):
-                r = f.result()
-                reports.append(r)
-                bar.update(task, advance=1, description=f"seed {futures[f]}: {'ok' if r['success'] else r['reason']}"[:60])
-    if tmp is not None:
-        tmp.cleanup()
-    reports.sort(key=lambda r: r["seed"])
-    summary = summarize(reports)
-    summary["faults"] = args.faults
+    planned = eval_jobs(seeds, worlds, args.noise, args.faults, root, args.recordings)
+    try:
+        finished, pending, good_end = plan_resume(jsonl, args.resume, [j for j, _ in planned])
+        keys = {job_key(j) for j in pending}
+        wall0 = time.perf_counter()
+        new = run_streamed(_one, [(j, a) for j, a in planned if job_key(j) in keys], path=jsonl,
+                           resume_at=good_end if args.resume else None, engine=args.engine, workers=args.jobs,
+                           address=args.address, console=console, title="missions",
+                           label=lambda j, r: f"{_name(j, worlds)}: {'ok' if r['success'] else r['reason']}")
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
     wall = time.perf_counter() - wall0
-    sim_total = sum(r["sim_time_s"] for r in reports if r.get("sim_time_s") is not None)
-    # throughput of the whole evaluation (processes in parallel), beside the per-mission median
-    summary.update(jobs=args.jobs, wall_time_s=round(wall, 1),
-                   missions_per_hour=round(len(reports) * 3600.0 / wall, 1) if wall > 0 else None,
-                   sim_seconds_per_wall_second=round(sim_total / wall, 2) if wall > 0 else None)
-    out = Console()
-    t = Table("seed", "result", "sim time (s)", "RTF", "reason")
-    for r in reports:
-        t.add_row(str(r["seed"]), "ok" if r["success"] else "FAIL", str(r.get("sim_time_s")), str(r.get("real_time_factor")),
-                  r["reason"])
+    # the summary from the file: what was there before and what this run added
+    records = read_results(jsonl)[0] if jsonl is not None else [{"job": j, "report": r} for j, r in new]
+    order = {job_key(j): i for i, (j, _) in enumerate(planned)}
+    records.sort(key=lambda rec: order[job_key(rec["job"])])
+    reports = [rec["report"] for rec in records]
+    summary = summarize(reports)
+    summary.update(noise=args.noise, faults=args.faults)
+    new_reports = [r for _, r in new]
+    sim_total = sum(r["sim_time_s"] for r in new_reports if r.get("sim_time_s") is not None)
+    # throughput of this run (processes in parallel), beside the per-mission median; a resumed
+    # eval's earlier missions are counted in the figures above, not in the throughput
+    summary.update(engine=args.engine, jobs=args.jobs, ray_address=args.address, run_now=len(new_reports), resumed=len(finished),
+                   wall_time_s=round(wall, 1),
+                   missions_per_hour=round(len(new_reports) * 3600.0 / wall, 1) if wall > 0 and new_reports else None,
+                   sim_seconds_per_wall_second=round(sim_total / wall, 2) if wall > 0 and new_reports else None,
+                   jsonl=str(jsonl) if jsonl is not None else None)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print_summary(summary, records, worlds, Console())
+    if args.output:
+        write_atomic(Path(args.output), json.dumps({"summary": summary, "reports": reports}, indent=2))
+    if args.junit:
+        write_junit(Path(args.junit), "mission eval", [
+            {"classname": "mission.eval" + (f".faults={args.faults}" if args.faults != "none" else ""),
+             "name": _name(rec["job"], worlds), "time": rec["report"].get("wall_time_s"),
+             "reason": None if rec["report"].get("success") else rec["report"].get("reason"),
+             "crash": bool(rec["report"].get("crash"))} for rec in records])
+    return EXIT_OK if summary["succeeded"] == summary["missions"] else EXIT_FAILURE
+
+
+def _name(job: dict, worlds: list[Path] | None) -> str:
+    if job["world"] == "generated":
+        return f"seed {job['seed']}"
+    label = world_labels(worlds).get(Path(job["world"]), Path(job["world"]).stem) if worlds else job["world"]
+    return f"{label} seed {job['seed']}"
+
+
+def print_summary(summary: dict, records: list[dict], worlds: list[Path] | None, out) -> None:
+    from rich.table import Table
+
+    t = Table("mission", "result", "sim time (s)", "RTF", "reason")
+    for rec in records:
+        r = rec["report"]
+        t.add_row(_name(rec["job"], worlds), "ok" if r["success"] else "FAIL", str(r.get("sim_time_s")),
+                  str(r.get("real_time_factor")), r["reason"])
     out.print(t)
     lo, hi = summary["success_wilson95"]
     out.print(f"success {summary['succeeded']}/{summary['missions']} (Wilson 95% {lo:.2f}-{hi:.2f}); "
               f"crashes {summary['crashes']}, hangs {summary['hangs']}; median sim time {summary['median_sim_time_s']} s; "
               f"median real-time factor {summary['median_real_time_factor']}")
-    out.print(f"wall {summary['wall_time_s']} s with {args.jobs} processes: {summary['missions_per_hour']} missions "
+    resumed = f" ({summary['resumed']} more from the earlier run)" if summary["resumed"] else ""
+    where = {"local": f"with {summary['jobs']} processes", "ray": f"on Ray with {summary['jobs']} CPUs"}[summary["engine"]]
+    if summary.get("ray_address"):
+        where = f"on the Ray cluster at {summary['ray_address']}"
+    out.print(f"wall {summary['wall_time_s']} s for {summary['run_now']} missions{resumed} {where}: "
+              f"{summary['missions_per_hour']} missions "
               f"per hour, {summary['sim_seconds_per_wall_second']} simulated seconds per wall second")
     for reason, count in summary["failure_reasons"].items():
         out.print(f"  {count} x {reason}")
     for kind, p in summary["perception"].items():
         out.print(f"  {kind}: {p}")
-    if args.output:
-        Path(args.output).write_text(json.dumps({"summary": summary, "reports": reports}, indent=2))
-    return EXIT_OK if summary["succeeded"] == summary["missions"] else EXIT_FAILURE

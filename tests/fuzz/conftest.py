@@ -55,6 +55,7 @@ def guard():
     import mission.bench.perception
     import mission.bench.planners
     import mission.commands.eval
+    import mission.engines
     import mission.fault_matrix
     import mission.commands.perceive
     import mission.render
@@ -65,7 +66,7 @@ def guard():
     import sim.generator
     import sim.simulator
 
-    targets = [(mission.run, "run_mission"), (mission.commands.eval, "_one"), (mission.commands.eval, "ProcessPoolExecutor"),
+    targets = [(mission.run, "run_mission"), (mission.commands.eval, "_one"), (mission.engines, "run_jobs"),
                (mission.fault_matrix, "run_matrix"),
                (sim.drive, "drive"), (mission.commands.perceive, "perceive"), (sim.generator, "generate_world"),
                (mission.render, "render_world"), (sim.simulator.Simulation, "__init__"),
