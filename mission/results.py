@@ -192,7 +192,7 @@ def plan_resume(path: Path | None, resume: bool, jobs: list[dict], *, option: st
     foreign = [r for r in records if job_key(r["job"]) not in wanted]
     if foreign:
         raise InputError(f"--resume {path}: {len(foreign)} of its {len(records)} missions are not jobs of this eval "
-                         f"(first: {describe(foreign[0]['job'])}): expected the options of the eval that wrote it "
+                         f"(first: {describe(foreign[0]['job'])}; this eval's first: {describe(jobs[0]) if jobs else 'none'}): expected the options of the eval that wrote it "
                          f"(the same --noise, --faults, --matrix and --cells, and its seeds and worlds among these)")
     done = {job_key(r["job"]) for r in records}
     return records, [j for j in jobs if job_key(j) not in done], good_end

@@ -146,6 +146,7 @@ def summarize(reports: list[dict]) -> dict:
 def parse_worlds(text: str) -> list[Path]:
     """``--worlds a.yaml,default,...``: each a world file that loads (else its one-line error)."""
     from mission.commands.common import InputError, resolve_world_path
+    from sim.world import WorldError
     from sim.world_file import load_world
 
     names = [w.strip() for w in text.split(",")]
@@ -154,7 +155,10 @@ def parse_worlds(text: str) -> list[Path]:
     paths = []
     for name in names:
         path = resolve_world_path(name).resolve()
-        load_world(path)  # a bad world file: its own one-line error, exit 2
+        try:
+            load_world(path)
+        except WorldError as exc:
+            raise InputError(f"--worlds {name}: {exc}") from None
         if path in paths:
             raise InputError(f"--worlds {text}: {name} given twice")
         paths.append(path)
