@@ -59,7 +59,8 @@ def add_eval_parser(sub) -> None:
     e.add_argument("--cells", metavar="A,B,...", help="with --matrix: only these cells (nominal always runs)")
     rec = e.add_mutually_exclusive_group()
     rec.add_argument("--recordings", metavar="DIR",
-                     help="keep the flight recordings of failed missions here as seed-N.mcap (the others are "
+                     help="keep the flight recordings of failed missions here as seed-N.mcap (WORLD-seed-N.mcap with "
+                          "--worlds; the others are "
                           "deleted); default with -o FILE: FILE's name without its suffix plus -recordings; "
                           "without -o: not recorded")
     rec.add_argument("--no-recordings", action="store_true", help="no flight recordings")
