@@ -239,8 +239,10 @@ def cmd_eval(args) -> int:
     jsonl = results_path(args.jsonl, args.output)
     if jsonl is not None:
         check_output_file("--jsonl", str(jsonl))
-        named = {"-o": args.output, "--junit": args.junit}
-        for opt, other in named.items():
+        if args.jsonl is None and jsonl.resolve() == Path(args.output).resolve():
+            raise InputError(f"-o {args.output}: its results file would be itself: expected a name not ending in "
+                             f".jsonl, or --jsonl FILE")
+        for opt, other in {"-o": args.output, "--junit": args.junit}.items():
             if other is not None and Path(other).resolve() == jsonl.resolve():
                 raise InputError(f"--jsonl {jsonl}: the same file as {opt}: expected another name")
     if args.output is not None and args.junit is not None and Path(args.output).resolve() == Path(args.junit).resolve():

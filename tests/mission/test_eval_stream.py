@@ -184,6 +184,10 @@ def test_ray_not_installed_is_unavailable(monkeypatch):
     (["--resume", "--jsonl", "none.jsonl"], ["--resume", "does not exist"]),
     (["--worlds", "none.yaml"], ["--worlds none.yaml", "not found"]),
     (["--worlds", "a.yaml,,b.yaml"], ["--worlds", "without empty items"]),
+    (["-o", "e.jsonl"], ["-o e.jsonl", "its results file would be itself"]),
+    (["-o", "e.json", "--jsonl", "e.json"], ["--jsonl e.json", "the same file as -o"]),
+    (["--jsonl", "e.jsonl", "--junit", "e.jsonl"], ["--jsonl e.jsonl", "the same file as --junit"]),
+    (["--engine", "ray", "--address", " "], ["--address", "empty address"]),
 ])
 def test_bad_eval_arguments_one_line_exit_2_nothing_written(extra, words, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
