@@ -7,8 +7,6 @@ on the hook, what was said); ``write_map_png`` draws the map, both trajectories 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from robot_api.platform import ROBOT_RADIUS
 
@@ -44,8 +42,32 @@ def approach_ok(grid, dist_field, approach, obj_pos, normal, clearance: float) -
     return True
 
 
+def match_objects(claimed, true, radius: float) -> list[tuple[int, int, float]]:
+    """The best one-to-one matching of ``claimed`` positions to ``true`` positions (x, y; z is
+    ignored): the assignment with the least total floor-plane distance among those that match the
+    most pairs closer than ``radius`` (``scipy.optimize.linear_sum_assignment`` on the distance
+    matrix, each pair farther than ``radius`` costing more than any set of gated pairs can). Returns
+    ``(claimed index, true index, distance)`` triples, by claimed index; the result does not depend
+    on the order of either list (ties of exactly equal distances aside)."""
+    from scipy.optimize import linear_sum_assignment
+
+    if not len(claimed) or not len(true):
+        return []
+    a = np.asarray([(p[0], p[1]) for p in claimed], dtype=float)
+    b = np.asarray([(p[0], p[1]) for p in true], dtype=float)
+    d = np.hypot(a[:, None, 0] - b[None, :, 0], a[:, None, 1] - b[None, :, 1])
+    gated = d > radius
+    # a gated pair costs more than all the gated-in pairs together: the solver first maximises the
+    # number of matches within the radius, then minimises their total distance
+    big = radius * (min(d.shape) + 1) + 1.0
+    rows, cols = linear_sum_assignment(np.where(gated, big, d))
+    return [(int(i), int(j), float(d[i, j])) for i, j in zip(rows, cols) if not gated[i, j]]
+
+
 def score_perception(sim, confirmed: dict[str, list]) -> dict:
-    """Per type: true, confirmed, matched, false, missed, position error median and p90 (m, in the
+    """Per type, each confirmed object matched to at most one true object by ``match_objects``
+    (optimal, gated at ``MATCH_RADIUS``; unmatched confirmations are false, unmatched true objects
+    missed): true, confirmed, matched, false, missed, position error median and p90 (m, in the
     floor plane), approach validity, colour or identity accuracy."""
     from scipy import ndimage
 
@@ -57,27 +79,20 @@ def score_perception(sim, confirmed: dict[str, list]) -> dict:
     for kind in ("face", "ring", "cylinder"):
         tr = truth[kind]
         objs = list(confirmed.get(kind, []))
-        used = set()
+        pairs = match_objects([o.position for o in objs], [t["position"] for t in tr], MATCH_RADIUS[kind])
         errors, labels_ok, approach_valid = [], [], []
-        false = 0
-        for o in objs:
-            best, best_d = None, math.inf
-            for i, t in enumerate(tr):
-                d = math.hypot(o.position[0] - t["position"][0], o.position[1] - t["position"][1])
-                if d < best_d:
-                    best, best_d = i, d
-            if best is None or best_d > MATCH_RADIUS[kind] or best in used:
-                false += 1
-                continue
-            used.add(best)
-            errors.append(best_d)
-            labels_ok.append(_label(o, kind) == tr[best]["label"])
-            approach_valid.append(approach_ok(grid, dist, getattr(o, "approach", None), tr[best]["position"],
-                                              tr[best]["normal"], ROBOT_RADIUS + 0.05))
+        for i, j, d in pairs:
+            o = objs[i]
+            errors.append(d)
+            labels_ok.append(_label(o, kind) == tr[j]["label"])
+            approach_valid.append(approach_ok(grid, dist, getattr(o, "approach", None), tr[j]["position"],
+                                              tr[j]["normal"], ROBOT_RADIUS + 0.05))
+        matched = len(pairs)
+        false = len(objs) - matched
         e = np.array(errors)
         entry = {
-            "true": len(tr), "confirmed": len(objs), "matched": len(used), "false": false,
-            "missed": len(tr) - len(used),
+            "true": len(tr), "confirmed": len(objs), "matched": matched, "false": false,
+            "missed": len(tr) - matched,
             "position_error_median_m": round(float(np.median(e)), 4) if len(e) else None,
             "position_error_p90_m": round(float(np.percentile(e, 90)), 4) if len(e) else None,
             "approach_valid": round(float(np.mean(approach_valid)), 4) if approach_valid else None,
