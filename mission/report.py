@@ -1,8 +1,9 @@
 """Scoring against ground truth, the one place where belief meets truth (MISSION.md section 5).
 
 ``score_perception`` matches the robot's confirmed objects to the simulator's true objects;
-``score_story`` judges the story from the simulator's state (where the coin lies, which ring hangs
-on the hook, what was said); ``write_map_png`` draws the map, both trajectories and the objects.
+``score_story`` judges the story from the simulator's state alone (where the coin lies, what each
+person actually said, with the ring on the hook and the picture shown as they said it, the
+simulator's clock) and ``judge`` turns it into the mission's success; ``write_map_png`` draws the map, both trajectories and the objects.
 """
 
 from __future__ import annotations
@@ -103,36 +104,103 @@ def score_perception(sim, confirmed: dict[str, list]) -> dict:
     return out
 
 
-def score_story(sim, bb_story: dict) -> dict:
-    """Judge the story from ground truth: the coin in her well, her ring on the hook when she said
-    yes, she matches his taste, he approved her, she is willing."""
+def _says(spoken, topic: str):
+    """The value ``spoken`` (a ``sim.people.Spoken``) gives ``topic``, or None where it does not answer it."""
+    return next((v for k, v in (spoken.meaning or ()) if k == topic), None)
+
+
+def score_story(sim, belief: dict) -> dict:
+    """Judge the story from ground truth alone (MISSION.md section 5): what the people actually
+    said (``SimTruth.said``: speaker, meaning, the ring on the hook, the picture shown to the
+    speaker), where the coin lies, the world's people and the simulator's clock.
+
+    Success: a woman said yes to the proposal (her reply, she the speaker) with the ring of her
+    favourite colour on the hook as she said it, at most ``time_budget`` s of simulated time after
+    the start; she matches Gargamel's preference and is willing; Gargamel's last reply about her
+    before her yes approved her, and a picture had been shown to him (the robot standing in front
+    of him) within ``SHOWN_WINDOW`` s before he was asked; a coin lies inside the well of her
+    favourite colour. ``judged_reasons`` says what truth shows against each condition that fails.
+
+    ``belief`` is the robot's side (woman, favourite colour, approved, final answer): reported
+    next to the truth, never judged. The woman judged is the one who said yes; without one, the
+    robot's woman."""
     world = sim.world
-    woman = bb_story.get("woman")
-    person = next((p for p in world.women if p.name == woman), None)
     garg = world.gargamel
+    said = sim.truth.said
+    women = {p.name: p for p in world.women}
+    budget = float(world.time_budget)
+    yeses = [u for u in said if u.speaker in women and _says(u, "marry") is True]
+    yes = next((u for u in yeses if u.ring == women[u.speaker].favourite_colour), yeses[0] if yeses else None)
+    woman = yes.speaker if yes is not None else belief.get("woman")
+    person = women.get(woman)
     fav_true = person.favourite_colour if person else None
     coin_wells = sim.truth.coin_wells()
-    held = sim.truth.held_ring_colour()
     matches = bool(person and person.hair == garg.prefers)
-    approved_truth = bool(person and (person.name in garg.approves if garg.approves is not None else matches))
-    said_yes = bool(bb_story.get("said_yes"))
-    ok = bool(person and fav_true in coin_wells and held == fav_true and matches and approved_truth
-              and person.will_marry and said_yes)
+    willing = bool(person and person.will_marry)
+    until = yes.stamp if yes is not None else float("inf")
+    about_her = [u for u in said if u.speaker == garg.name and u.about == woman and _says(u, "approve") is not None
+                 and u.stamp <= until]
+    last = about_her[-1] if about_her else None
+    approved = bool(last is not None and _says(last, "approve") and last.shown_at is not None)
+
+    reasons = []
+    if person is None:
+        reasons.append("no woman said yes" + (f" ({woman!r} is no woman of this world)" if woman else ""))
+    elif yes is None:
+        answers = [_says(u, "marry") for u in said if u.speaker == woman and _says(u, "marry") is not None]
+        reasons.append(f"{woman} said no" if answers else f"{woman} never answered a proposal")
+    else:
+        if yes.ring != fav_true:
+            reasons.append(f"the ring on the hook was {yes.ring or 'none'} when {woman} said yes, not {fav_true}")
+        if yes.stamp > budget:
+            reasons.append(f"{woman} said yes at {yes.stamp:.1f} s of simulated time, past the {budget:g} s budget")
+    if person is not None:
+        if not matches:
+            reasons.append(f"{woman} does not match Gargamel's preference")
+        if not willing:
+            reasons.append(f"{woman} is not willing")
+        if last is None:
+            reasons.append(f"Gargamel never answered whether he likes {woman}")
+        elif not _says(last, "approve"):
+            reasons.append(f"Gargamel said no to {woman}")
+        elif last.shown_at is None:
+            reasons.append(f"Gargamel approved {woman} without a picture shown to him")
+        if fav_true not in coin_wells:
+            reasons.append(f"no coin lies in the {fav_true} well")
+    ok = not reasons
     return {
-        "gargamel_found": bb_story.get("gargamel_found", False),
+        "gargamel_found": belief.get("gargamel_found", False),
         "woman": woman,
-        "favourite_colour": bb_story.get("favourite_colour"),
+        "woman_believed": belief.get("woman"),
+        "favourite_colour": belief.get("favourite_colour"),
         "favourite_colour_true": fav_true,
-        "approved": bb_story.get("approved"),
+        "approved": belief.get("approved"),
         "coin_in_well": fav_true is not None and fav_true in coin_wells,
         "coins_in_wells": coin_wells,
-        "ring_held_colour": held,
-        "final_answer": bb_story.get("final_answer"),
+        "ring_held_colour": yes.ring if yes is not None else sim.truth.held_ring_colour(),
+        "final_answer": belief.get("final_answer"),
+        "said_yes_truth": yes is not None,
+        "said_yes_at_s": round(yes.stamp, 3) if yes is not None else None,
         "matches_preference": matches,
-        "approved_by_gargamel_truth": approved_truth,
-        "willing_truth": bool(person and person.will_marry),
+        "approved_by_gargamel_truth": approved,
+        "approval_at_s": round(last.stamp, 3) if approved else None,
+        "picture_shown_to_gargamel_at_s": round(last.shown_at, 3) if approved else None,
+        "willing_truth": willing,
+        "within_budget_truth": yes is not None and yes.stamp <= budget,
         "judged_success": ok,
+        "judged_reasons": reasons,
     }
+
+
+def judge(robot_outcome, story: dict) -> tuple[bool, str]:
+    """The mission's success and reason. Success needs the truth's judgement (``score_story``); the
+    robot's own outcome can fail a mission (it must also have stopped with success) but never pass
+    one. A robot that believed it succeeded where truth disagrees gets a reason saying what truth
+    shows."""
+    status, reason = robot_outcome
+    if status == "success" and not story["judged_success"]:
+        return False, "the robot believed it succeeded, but the ground truth shows: " + "; ".join(story["judged_reasons"])
+    return status == "success" and bool(story["judged_success"]), reason
 
 
 def write_map_png(path, sim, true_traj, est_traj, confirmed: dict[str, list]) -> None:

@@ -122,13 +122,9 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
             "favourite_colour": bb.get(keys.FAVOURITE).get(bb.get(keys.WOMAN) or _last_woman(bb)),
             "approved": bb.get(keys.APPROVED) is not None,
             "final_answer": bb.get(keys.ANSWER),
-            "said_yes": outcome[0] == "success",
         }
         story = scoring.score_story(sim, story_belief)
-        success = outcome[0] == "success" and story["judged_success"]
-        reason = outcome[1]
-        if outcome[0] == "success" and not story["judged_success"]:
-            reason = "the robot believed it succeeded, but the ground truth disagrees"
+        success, reason = scoring.judge(outcome, story)
         report = {
             "version": REPORT_VERSION,
             "world": world.name,

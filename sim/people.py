@@ -58,6 +58,40 @@ def _tokens(text: str) -> list[str]:
 
 
 @dataclass(frozen=True)
+class Spoken:
+    """What a person actually said, as the simulator recorded it (ground truth, ``SimTruth.said``).
+
+    Attributes:
+        stamp: simulated time (s) the reply was said (when the robot could first hear it).
+        speaker: the person's name.
+        text: the words said (a paraphrase fault's wording included; before any mishearing).
+        heard: what the robot heard (the transcript's text: a mishear fault may garble it).
+        meaning: what the reply answers, a tuple of ``(topic, value)`` pairs (``Dialogue.answer``),
+            or None (greetings, requests, "pardon?", a paraphrase fault's hedge).
+        about: for Gargamel's reply to "do you like <name>?": the woman asked about; else None.
+        question: the robot's sentence the reply answers, and ``asked_at`` when it was said.
+        shown_at: when a picture was last shown to the speaker (while the robot stood in front of
+            them) within ``SHOWN_WINDOW`` s before the question, or None.
+        ring: the colour of the ring on the robot's hook when the reply was said, or None.
+    """
+
+    stamp: float
+    speaker: str
+    text: str
+    heard: str
+    meaning: tuple | None
+    about: str | None
+    question: str
+    asked_at: float
+    shown_at: float | None
+    ring: str | None
+
+
+#: A picture shown within this many seconds before a question counts as shown for it (s).
+SHOWN_WINDOW = 60.0
+
+
+@dataclass(frozen=True)
 class Heard:
     speaker: str
     text: str
@@ -123,11 +157,10 @@ class Dialogue:
                 return (self._checked(toks, COLOUR_PHRASES, person.favourite_colour),
                         (("favourite_colour", person.favourite_colour),))
         else:
-            names = toks & self.women
-            if names and toks & {"like", "approve", "want", "her", "she"}:
+            name = self._asked_about(toks)
+            if name is not None:
                 if not shown_recently:
                     return self._pick(NO_PICTURE), None
-                name = sorted(names)[0]
                 if person.approves is not None:
                     ok = name in person.approves
                 else:
@@ -146,6 +179,17 @@ class Dialogue:
         if toks & {"hello", "hi", "greetings", "hey"}:
             return self._pick(GREETINGS), None
         return self._pick(NOT_UNDERSTOOD), None
+
+    def about(self, person: Person, text: str) -> str | None:
+        """The woman Gargamel is asked about in ``text`` ("This is anna. Do you like her?"), or None
+        when ``text`` is no such question or ``person`` is not Gargamel."""
+        return None if person.role == "woman" else self._asked_about(set(_tokens(text)))
+
+    def _asked_about(self, toks: set[str]) -> str | None:
+        names = toks & self.women
+        if names and toks & {"like", "approve", "want", "her", "she"}:
+            return sorted(names)[0]
+        return None
 
     def _checked(self, toks: set[str], phrases: dict[str, tuple[str, ...]], truth: str) -> str:
         """The answer ``truth`` in one of its ``phrases``; to a check of what was heard ("Did I hear

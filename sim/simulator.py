@@ -323,3 +323,14 @@ class SimTruth:
     @property
     def shown(self) -> list[tuple[float, np.ndarray]]:
         return list(self._sim.robot._shown)
+
+    @property
+    def showings(self) -> list[tuple[float, str | None]]:
+        """Each picture shown: (sim time, the person the robot stood in front of, or None)."""
+        return list(self._sim.robot._shown_to)
+
+    @property
+    def said(self) -> list:
+        """What the people actually said, in time order (``sim.people.Spoken``: speaker, words,
+        meaning, the woman asked about, the picture shown to the speaker, the ring on the hook)."""
+        return list(self._sim.robot._said)

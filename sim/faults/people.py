@@ -18,6 +18,14 @@ class PeopleFaults:
 
     def reply(self, t: float, who: str, text: str, meaning) -> str | None:
         """A person's reply (``meaning``: what it answers, or None): the text heard, or None."""
+        return self.reply_said(t, who, text, meaning)[0]
+
+    def reply_said(self, t: float, who: str, text: str, meaning) -> tuple[str | None, str, tuple | None]:
+        """A person's reply, as ``reply`` (the same draws), and what was said: ``(heard, said,
+        said_meaning)``. A paraphrase changes the words said (a hedge also drops the meaning:
+        nothing was answered); a mishear changes only what is heard; silence: nothing is heard
+        (``heard`` None) as nothing was said."""
+        said, said_meaning = text, meaning
         if "paraphrase" in self.s:
             from sim import paraphrases
 
@@ -26,7 +34,9 @@ class PeopleFaults:
             if meaning and u < self._i("paraphrase", t):
                 new = paraphrases.paraphrase(meaning, pick, float(rng.random()))
                 self.inject(t, "paraphrase", f"{who}: {text!r} said as {new!r}")
-                text = new
+                text = said = new
+                if new in paraphrases.UNSURE:
+                    said_meaning = None
         if "mishear" in self.s:
             rng = self.s["mishear"].rng
             # a fixed number of draws per reply, whatever its length (another fault may have changed it)
@@ -53,5 +63,5 @@ class PeopleFaults:
             u = float(self.s["silence"].rng.random())
             if u < self._i("silence", t):
                 self.inject(t, "silence", f"{who}: no answer (would have said {text!r})")
-                return None
-        return text
+                return None, said, said_meaning
+        return text, said, said_meaning

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from sim import people
@@ -141,3 +142,33 @@ def test_listen_never_blocks_and_reply_takes_time(world):
             sim.step(0.05)
             assert sim.time - t0 < 10
     assert u.stamp - t0 >= people.speaking_time("What is your favourite colour?") + 0.5
+
+
+def test_what_people_said_is_recorded_apart_from_what_the_robot_heard(world):
+    """``SimTruth.said``: a mishear changes what is heard, not what was said; a paraphrase's hedge
+    answers nothing; silence says nothing; a picture counts as shown to the person in front."""
+    with Simulation(world, seed=0, noise="none", faults="mishear=1.0") as sim:
+        face_front(sim, "anna", dist=0.6)
+        heard = ask(sim, "What is your favourite colour?")
+        u = sim.truth.said[-1]
+        assert u.speaker == "anna" and u.heard == heard and u.text in people.COLOUR_PHRASES["green"]
+        assert heard != u.text and u.meaning == (("favourite_colour", "green"),)
+        assert sim.truth.transcript[-1][1:] == ("anna", heard)
+    with Simulation(world, seed=0, noise="none", faults="silence=1.0") as sim:
+        face_front(sim, "anna", dist=0.6)
+        assert ask(sim, "What is your favourite colour?") is None and sim.truth.said == []
+    with Simulation(world, seed=0, noise="none", faults="paraphrase=1.0") as sim:
+        from sim.paraphrases import UNSURE
+
+        face_front(sim, "anna", dist=0.6)
+        for _ in range(30):
+            ask(sim, "What is your favourite colour?")
+        said = sim.truth.said
+        assert any(u.text in UNSURE and u.meaning is None for u in said)
+        assert all(u.meaning == (("favourite_colour", "green"),) for u in said if u.text not in UNSURE)
+    with Simulation(world, seed=0, noise="none") as sim:
+        face_front(sim, "anna", dist=0.6)
+        sim.robot.show(np.zeros((8, 8), dtype=np.uint8))
+        face_front(sim, "anna", dist=2.0)
+        sim.robot.show(np.zeros((8, 8), dtype=np.uint8))
+        assert [who for _, who in sim.truth.showings] == ["anna", None]
