@@ -290,10 +290,12 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
 
 
 def original_points(grid: OccupancyGrid, start: tuple[float, float], params: ExplorationParams | None = None,
-                    *, cluster: float = 0.9) -> Tour:
+                    *, cluster: float = 0.9, headings: int = 8) -> Tour:
     """The report's method: Harris corners of the wall image, Delaunay triangulation of the corners,
     triangle centres that lie in reachable space, clustered at ``cluster`` m and pushed off walls;
-    ordered by the same tour step so tour lengths compare fairly. Each point spins (4 headings)."""
+    ordered by the same tour step so tour lengths compare fairly. Each point spins: ``headings``
+    evenly spaced looks (8: every 45 degrees, so a 60 degree camera sees all around with 15
+    degrees of overlap; at least ``ceil(360 / fov)`` are needed)."""
     import cv2
     from scipy.spatial import Delaunay
 
@@ -338,7 +340,7 @@ def original_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
         covered[v] = True
     dist = path_lengths(grid, reach, [tuple(start)] + [tuple(q) for q in pts])
     order = order_tour(dist)
-    heads = tuple(wrap_angle(k * math.pi / 2) for k in range(4))
+    heads = tuple(wrap_angle(k * 2 * math.pi / headings) for k in range(headings))
     ordered = tuple(ExplorationPoint(float(pts[i - 1][0]), float(pts[i - 1][1]), heads, 0) for i in order[1:])
     return Tour(ordered, len(cells), int(covered.sum()), _path_len(order, dist), "original")
 

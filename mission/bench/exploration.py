@@ -1,5 +1,9 @@
 """``mission bench exploration``: our wall-coverage tour beside the original (Harris/Delaunay)
 method on generated worlds; coverage by the independent check ``tour_coverage`` (camera FOV).
+
+The original method spins at each of its points: ``ORIGINAL_HEADINGS`` looks, every 45 degrees,
+so that the 60 degree camera sees all around (with 15 degrees of overlap); ours looks only where
+its points' walls are.
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ from pathlib import Path
 from mission.commands.common import EXIT_OK, InputError
 
 EXP_TARGET = 0.98  # ours, on every world
+ORIGINAL_HEADINGS = 8  # looks per point of the original method: at least ceil(360 / 60) = 6
 
 
 def exploration_world(seed, workdir):
@@ -24,9 +29,9 @@ def exploration_world(seed, workdir):
     start = tuple(world.start[:2])
     row = {"seed": seed}
     params = ExplorationParams()
-    for name, fn in (("ours", coverage_points), ("original", original_points)):
+    for name, fn, kw in (("ours", coverage_points, {}), ("original", original_points, {"headings": ORIGINAL_HEADINGS})):
         t = time.perf_counter()
-        tour = fn(world.grid, start, params)
+        tour = fn(world.grid, start, params, **kw)
         dt = time.perf_counter() - t
         poses = np.array([(q.x, q.y, h) for q in tour.points for h in q.headings]).reshape(-1, 3)
         cov = tour_coverage(world.grid, poses, params, start=start) if len(poses) else 0.0
@@ -53,10 +58,11 @@ def cmd_bench_exploration(args) -> int:
         "original_min_coverage": min(r["original"]["coverage"] for r in rows),
     }
     if args.json:
-        print(json.dumps({"worlds": rows, "summary": summary, "target": EXP_TARGET}, indent=2))
+        print(json.dumps({"worlds": rows, "summary": summary, "target": EXP_TARGET,
+                          "original_headings": ORIGINAL_HEADINGS}, indent=2))
         return EXIT_OK
     print("exploration tours on generated worlds; coverage = tour_coverage (seeable wall cells seen from "
-          "<= 2.5 m within the camera FOV)")
+          f"<= 2.5 m within the camera FOV); the original spins, {ORIGINAL_HEADINGS} looks per point")
     print(f"  {'seed':>4} | {'ours: pts':>9} {'looks':>5} {'tour m':>7} {'cover':>7} | "
           f"{'original: pts':>13} {'looks':>5} {'tour m':>7} {'cover':>7} | seeable/all walls")
     for r in rows:

@@ -82,3 +82,22 @@ def test_generated_worlds_are_covered(tmp_path, seed):
     tour = coverage_points(w.grid, w.start[:2])
     poses = np.array([(p.x, p.y, h) for p in tour.points for h in p.headings])
     assert tour_coverage(w.grid, poses, start=w.start[:2]) >= 0.98
+
+
+def test_original_method_looks_all_around_with_the_camera():
+    """The original spun in place at each point: its looks must cover 360 degrees with the 60
+    degree camera (4 headings left 4 x 30 degrees unseen)."""
+    import math
+
+    def widest_gap(headings):
+        hs = sorted(h % (2 * math.pi) for h in headings)
+        return max([b - a for a, b in zip(hs, hs[1:])] + [hs[0] + 2 * math.pi - hs[-1]])
+
+    g = l_room()
+    p = ExplorationParams()
+    orig = original_points(g, (1.0, 1.0), p)
+    assert orig.points
+    for q in orig.points:
+        assert len(q.headings) >= math.ceil(2 * math.pi / p.fov) and widest_gap(q.headings) < p.fov
+    four = original_points(g, (1.0, 1.0), p, headings=4)
+    assert all(widest_gap(q.headings) > p.fov for q in four.points)
