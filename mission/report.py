@@ -199,7 +199,8 @@ def judge(robot_outcome, story: dict) -> tuple[bool, str]:
     shows."""
     status, reason = robot_outcome
     if status == "success" and not story["judged_success"]:
-        return False, "the robot believed it succeeded, but the ground truth shows: " + "; ".join(story["judged_reasons"])
+        # the details in brackets: reason_head groups these failures under one head across missions
+        return False, f"the robot believed it succeeded, but the ground truth disagrees ({'; '.join(story['judged_reasons'])})"
     return status == "success" and bool(story["judged_success"]), reason
 
 

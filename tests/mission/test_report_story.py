@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from mission import report as scoring
+from mission.fault_matrix import reason_head
 from sim.simulator import Simulation
 from simworlds import box_world, box_world_doc
 
@@ -124,7 +125,8 @@ def test_robot_believes_success_but_she_said_no(tmp_path):
     assert heard  # she answered, and the robot would have to have misunderstood her
     assert not story["judged_success"] and not story["said_yes_truth"]
     assert success is False
-    assert reason.startswith("the robot believed it succeeded, but the ground truth shows:")
+    assert reason == "the robot believed it succeeded, but the ground truth disagrees (anna said no; anna is not willing)"
+    assert reason_head(reason) == "the robot believed it succeeded, but the ground truth disagrees"
     assert "anna said no" in reason and "anna is not willing" in reason
 
 
