@@ -73,6 +73,22 @@ def cmd_world_check(args) -> int:
     return EXIT_OK if result.solvable else EXIT_FAILURE
 
 
+def cmd_world_schema(args) -> int:
+    from sim.world_spec import world_schema
+
+    text = json.dumps(world_schema(), indent=2) + "\n"
+    if args.output is None:
+        sys.stdout.write(text)
+        return EXIT_OK
+    out = check_output_file("-o", args.output)
+    try:
+        out.write_text(text)
+    except OSError as exc:
+        raise InputError(f"-o {args.output}: cannot write ({exc.strerror})") from None
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
 def parse_commands(text: str) -> list[tuple[float, float, float]]:
     """``"v,omega,seconds;..."`` to a list of (v, omega, seconds)."""
     out = []
@@ -128,8 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"mission {_version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
 
-    w = sub.add_parser("world", help="validate, render, generate and check world files",
-                       description="World files (format 1): validate, render, generate, check.")
+    w = sub.add_parser("world", help="validate, render, generate and check world files; their schema",
+                       description="World files (format 1): validate, render, generate, check; the JSON Schema.")
     wsub = w.add_subparsers(dest="world_command", metavar="SUBCOMMAND", parser_class=Parser)
     v = wsub.add_parser("validate", help="load and validate a world file",
                         description="Load a world file and check every rule of the format; exit 2 with one line naming the key on any problem.")
@@ -150,6 +166,14 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("file", help="world YAML file, or 'default'")
     c.add_argument("--json", action="store_true", help="print JSON")
     c.set_defaults(func=cmd_world_check)
+    sc = wsub.add_parser("schema", help="print the JSON Schema of world files (for editors)",
+                        description="Print the JSON Schema (draft-07) of world files, generated from the table the "
+                                    "validator checks with, for the YAML language server in editors: put "
+                                    "'# yaml-language-server: $schema=world.schema.json' at the top of a world file. "
+                                    "Rules that need the map or compare items (free space, walls, overlaps, unique "
+                                    "names) are checked by 'mission world validate' only.")
+    sc.add_argument("-o", "--output", help="write the schema to this file instead of printing it")
+    sc.set_defaults(func=cmd_world_schema)
 
     d = sub.add_parser("drive", help="drive the robot open loop and report poses and frames",
                        description="Drive the simulated robot open loop with velocity commands; optionally save RGB and depth frames.")

@@ -30,6 +30,7 @@ SPECS = {
     ("world", "render"): dict(pos=["world"], opts={"-o": "outfile_png"}, required=["-o"]),
     ("world", "generate"): dict(opts={"--seed": "seed", "-o": "outdir"}, required=["--seed", "-o"]),
     ("world", "check"): dict(pos=["world"], opts={"--json": None}),
+    ("world", "schema"): dict(opts={"-o": "outfile_json"}),
     ("drive",): dict(opts={"--world": "world", "--commands": "commands", "--frames": "outdir", "--seed": "seed",
                            "--noise": ("none", "default", "harsh"), "--gui": None, "--json": None},
                      required=["--commands"]),
