@@ -21,7 +21,7 @@ from behaviours import keys, recovery
 from behaviours.services import RobotServices
 from mission import report as scoring
 from mission.flight.why import STEP_KEYS, StepTracker, explain
-from mission.tree import create_root, init_blackboard
+from mission.tree import create_root, init_blackboard, tree_dot
 
 REPORT_VERSION = 1
 
@@ -200,7 +200,7 @@ def _write_outputs(out: Path, report: dict, sim, root, true_traj, est_traj, conf
         cv2.imwrite(str(out / "shown_to_gargamel.png"), big if big.ndim == 2 else cv2.cvtColor(big, cv2.COLOR_RGB2BGR))
         report["shown_picture"] = "shown_to_gargamel.png"
     scoring.write_map_png(out / "map.png", sim, true_traj, est_traj, confirmed)
-    (out / "tree.dot").write_text(py_trees.display.dot_tree(root).to_string())
+    (out / "tree.dot").write_text(tree_dot(root))
     tmp = out / "report.json.tmp"
     tmp.write_text(json.dumps(report, indent=2))
     tmp.replace(out / "report.json")

@@ -148,3 +148,15 @@ def init_blackboard() -> None:
     for k, v in keys.defaults().items():
         writer.register_key(key=k, access=Access.WRITE)
         writer.set(k, v)
+
+
+#: the graph's name in the dot text of the tree (py_trees' own is "pastafarianism")
+DOT_GRAPH_NAME = "gargamel_mission"
+
+
+def tree_dot(root: py_trees.behaviour.Behaviour, *, with_blackboard_variables: bool = False) -> str:
+    """The tree as graphviz dot text (``mission tree --format dot``, a report's tree.dot), in a
+    graph named DOT_GRAPH_NAME."""
+    graph = py_trees.display.dot_tree(root, with_blackboard_variables=with_blackboard_variables)
+    graph.set_name(DOT_GRAPH_NAME)
+    return graph.to_string()

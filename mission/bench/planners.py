@@ -1,7 +1,9 @@
 """``mission bench planners``: our lattice and grid planners beside baselines, same run.
 
-Tasks: the S-maze (always) and turtlebot3_world and willow_garage from ``../shared/maps`` when
-present (skipped, with a line saying so, when absent). For each: the median over ``--runs``
+Tasks: the S-maze (always) and turtlebot3_world and willow_garage from the shared maps directory
+(``--maps DIR``; without it the first of ``shared/maps`` and ``../shared/maps`` under the current
+directory, then ``../shared/maps`` beside a source checkout; skipped, with a line saying where it
+looked, when there is none). For each: the median over ``--runs``
 runs of our lattice A* (16 headings, obstacle heuristic included in its time) and our grid A*;
 then once each the BASELINES of ``navigation.baselines``: the textbook pure-Python heapq lattice
 A* (Euclidean heuristic) and ``networkx.astar_path`` on the explicit lattice graph (its build
@@ -18,8 +20,37 @@ from pathlib import Path
 
 from mission.commands.common import EXIT_OK, InputError
 
-#: ``shared/maps`` beside the repository (this file is <repository>/mission/bench/planners.py)
-SHARED_MAPS = Path(__file__).resolve().parents[3] / "shared" / "maps"
+#: where the shared maps are looked for without --maps, relative to the current directory
+MAPS_RELATIVE = (Path("shared") / "maps", Path("..") / "shared" / "maps")
+
+
+def default_maps_dirs() -> list[Path]:
+    """Where to look for the shared maps without --maps: ``shared/maps`` and ``../shared/maps``
+    under the current directory, then ``../shared/maps`` beside the source checkout this package
+    runs from (none after ``pip install .``: the package then lives in site-packages)."""
+    out = [Path.cwd() / p for p in MAPS_RELATIVE]
+    checkout = Path(__file__).resolve().parents[2]  # <checkout>/mission/bench/planners.py
+    if (checkout / "pyproject.toml").is_file():
+        out.append(checkout.parent / "shared" / "maps")
+    return out
+
+
+def find_maps_dir(arg: str | None) -> tuple[Path | None, str]:
+    """The shared maps directory and, when there is none, why (for the skip lines)."""
+    if arg is not None:
+        path = Path(arg)
+        try:
+            found = path.is_dir()
+        except (OSError, ValueError):  # a name too long, a NUL
+            found = False
+        if not found:
+            raise InputError(f"--maps {arg}: expected a directory of maps")
+        return path, ""
+    looked = default_maps_dirs()
+    for path in looked:
+        if path.is_dir():
+            return path, ""
+    return None, f"no shared maps directory (looked in {', '.join(str(p) for p in looked)}; give one with --maps DIR)"
 
 #: start and goal poses (map frame, metres, radians) on the shared maps; willow: across the building
 MAP_TASKS = {
@@ -136,17 +167,15 @@ def cmd_bench_planners(args) -> int:
         raise InputError(f"--baseline-budget {args.baseline_budget:g}: expected a number of seconds > 0")
     if args.nx_max_bins < 0:
         raise InputError(f"--nx-max-bins {args.nx_max_bins}: expected an integer >= 0")
-    maps_dir = SHARED_MAPS if args.maps is None else Path(args.maps)
-    if args.maps is not None and not maps_dir.is_dir():  # the default may be absent: its maps are skipped
-        raise InputError(f"--maps {args.maps}: expected a directory of maps")
+    maps_dir, why = find_maps_dir(args.maps)  # --maps must exist; the default may be absent: skipped
     tasks = [("s_maze", s_maze(), *s_maze_task())]
     skipped = []
     for name, (start, goal) in MAP_TASKS.items():
-        yaml_path = maps_dir / f"{name}.yaml"
-        if yaml_path.exists():
+        yaml_path = maps_dir / f"{name}.yaml" if maps_dir is not None else None
+        if yaml_path is not None and yaml_path.exists():
             tasks.append((name, OccupancyGrid.from_map_server(yaml_path), start, goal))
         else:
-            skipped.append(f"{name}: skipped ({yaml_path} not found)")
+            skipped.append(f"{name}: skipped ({why or f'{yaml_path} not found'})")
     results = []
     for name, grid, start, goal in tasks:
         r = bench_task(name, grid, start, goal, runs=args.runs, baseline_budget_s=args.baseline_budget,
@@ -172,8 +201,9 @@ def add_parser(bsub) -> None:
                                     "ratios of our lattice A* and grid A* beside a pure-Python textbook lattice A* and "
                                     "networkx.astar_path on the same lattice, measured in the same run.")
     p.add_argument("--runs", type=int, default=5, help="runs per planner for the median (>= 5, default 5)")
-    p.add_argument("--maps", default=None, help=f"directory of the shared maps (default {SHARED_MAPS}; "
-                                                "maps missing there are skipped)")
+    p.add_argument("--maps", default=None, help="directory of the shared maps (default: shared/maps or "
+                                                "../shared/maps under the current directory, or beside a source "
+                                                "checkout; maps missing there are skipped)")
     p.add_argument("--baseline-budget", type=float, default=120.0,
                    help="seconds the textbook baseline may run per task (default 120)")
     p.add_argument("--nx-max-bins", type=int, default=3_000_000,

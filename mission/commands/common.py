@@ -89,6 +89,15 @@ def resolve_world_path(arg: str) -> Path:
     return Path(arg)
 
 
+def resolve_map_path(arg: str) -> Path:
+    """``default`` is the bundled default world's map; anything else a path to a map_server YAML."""
+    if arg == "default":
+        from sim.assets import default_map_path
+
+        return default_map_path()
+    return Path(arg)
+
+
 def load_world_arg(arg: str):
     from sim.world_file import load_world
 

@@ -12,9 +12,10 @@ import re
 import sys
 from contextlib import contextmanager
 
-from mission.commands.common import EXIT_FAILURE, EXIT_OK, InputError
+from mission.commands.common import EXIT_FAILURE, EXIT_OK, InputError, resolve_map_path
 
 MAX_COORD = 1e6  # metres: farther is a typo (and has no grid cell index)
+DEFAULT_HEADINGS = 16  # the lattice planner's, when --headings is not given
 
 
 def parse_pose(text: str, option: str) -> tuple[float, float, float]:
@@ -85,13 +86,17 @@ def cmd_plan(args) -> int:
     from navigation.errors import PlanningError
     from navigation.grid import OccupancyGrid
 
+    if args.headings is not None and args.planner != "lattice":
+        raise InputError(f"--headings {args.headings}: expected only with --planner lattice "
+                         f"(the {args.planner} planner plans positions, not headings)")
+    headings = DEFAULT_HEADINGS if args.headings is None else args.headings
     start = parse_pose(args.start, "--start")
     goal = parse_pose(args.goal, "--goal")
-    grid = OccupancyGrid.from_map_server(args.map)
+    grid = OccupancyGrid.from_map_server(resolve_map_path(args.map))
     with compile_timer() as before:  # compilation (first run only) is not planning time
         costmap = inflate(grid)
-        warm_up(args.planner, args.headings)
-    planner = _make_planner(args.planner, costmap, args.headings)
+        warm_up(args.planner, headings)
+    planner = _make_planner(args.planner, costmap, headings)
     try:
         with compile_timer() as during:  # whatever the warm-up did not reach
             path = planner.plan(start, goal)
@@ -127,10 +132,11 @@ def add_plan_parser(sub) -> None:
                                    "Exit 1 when no path exists, with the reason.")
     # let "-2.2,-0.1,0" be a pose value rather than an unknown option (argparse only knows "-2.2")
     p._negative_number_matcher = re.compile(r"^-\d*\.?\d+([eE][-+]?\d+)?(,.*)?$")
-    p.add_argument("--map", required=True, help="map_server YAML file")
+    p.add_argument("--map", required=True, help="map_server YAML file, or 'default' for the bundled world's map")
     p.add_argument("--start", required=True, help="start pose x,y,yaw (metres, radians)")
     p.add_argument("--goal", required=True, help="goal pose x,y,yaw (metres, radians)")
     p.add_argument("--planner", choices=("grid", "lattice"), default="lattice", help="planner (default lattice)")
-    p.add_argument("--headings", type=int, choices=(8, 16), default=16, help="lattice headings (default 16)")
+    p.add_argument("--headings", type=int, choices=(8, 16), default=None,
+                   help=f"lattice headings (default {DEFAULT_HEADINGS}; with --planner lattice only)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_plan)

@@ -47,7 +47,7 @@ def cmd_tree(args) -> int:
     import py_trees
 
     from mission.commands.common import InputError, check_output_file
-    from mission.tree import create_root, init_blackboard
+    from mission.tree import create_root, init_blackboard, tree_dot
 
     out = check_output_file("-o", args.output) if args.output is not None else None
     if args.format in ("svg", "png"):
@@ -63,7 +63,7 @@ def cmd_tree(args) -> int:
         if args.blackboard:
             text = text.rstrip("\n") + "\n\n" + blackboard_table(root)
     else:
-        text = py_trees.display.dot_tree(root, with_blackboard_variables=args.blackboard).to_string()
+        text = tree_dot(root, with_blackboard_variables=args.blackboard)
     if args.format in ("svg", "png"):
         res = subprocess.run(["dot", f"-T{args.format}", "-o", str(out)], input=text.encode(), capture_output=True)
         if res.returncode != 0:

@@ -52,7 +52,7 @@ GOOD = {  # valid values of each kind (relative to the fuzz directory)
     "world": ["default", "_bases/small/world.yaml"], "seed": ["0", "7", "123"], "outdir": ["out-dir", "new/sub"],
     "seeds": ["1-3", "4", "1,2,5"], "jobs": ["1", "2"], "outfile_json": ["eval.json"],
     "outfile_tree": ["tree.dot", "tree.txt"], "outfile_png": ["top.png", "top.svg"],
-    "commands": ["0.2,0,1", "0.1,0.5,2;0,0,0.5"], "map": ["_bases/default/map.yaml"],
+    "commands": ["0.2,0,1", "0.1,0.5,2;0,0,0.5"], "map": ["_bases/default/map.yaml", "default"],
     "pose": ["0,0,0", "0.1,-0.6,1.5", "-1,0.5,0"], "indir": ["_bases"], "runs": ["5", "9"],
     "seconds": ["1", "30.5"], "count": ["0", "3", "1000"], "updates": ["50", "80"], "metres": ["1", "5.5"],
     "worlds": ["1", "4"], "trials": ["1", "3"], "frames": ["50", "60"],
@@ -257,6 +257,8 @@ def bad_argv(draw):
             groups.append([o, value])
             if k in ("outdir", "outfile_json", "outfile_tree", "outfile_png"):
                 fresh.append(value)
+    if ["--planner", "grid"] in groups:  # plan: --headings goes with the lattice planner only
+        groups = [g for g in groups if g[:1] != ["--headings"]]
     if bad_tokens:
         groups.insert(draw(st.integers(0, len(groups))), bad_tokens)
     groups = draw(st.permutations(groups))

@@ -26,8 +26,9 @@ def map_yaml(tmp_path):
 
 @pytest.mark.parametrize("planner", ["grid", "lattice"])
 def test_plan_json_exit_0(map_yaml, capsys, planner):
+    headings = ["--headings", "8"] if planner == "lattice" else []  # the grid planner has none
     rc = main(["plan", "--map", map_yaml, "--start", "-0.6,-0.6,0", "--goal", "-0.1,-0.2,1.57",
-               "--planner", planner, "--headings", "8", "--json"])
+               "--planner", planner, *headings, "--json"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["ok"] and out["planner"] == planner
     assert out["poses"][0][:2] == pytest.approx([-0.6, -0.6], abs=1e-3)
