@@ -18,6 +18,7 @@ A JSON Schema cannot say everything the validator checks. Left to the validator 
 - rules across items: unique names, *at most* one Gargamel (the schema says "at least one": draft-07
   has no ``maxContains``), ``approves`` naming women of ``people``;
 - finite numbers (JSON has no NaN or infinity, YAML has: ``.nan`` passes a ``minimum``);
+- a face index written as a float (``12.0`` is an integer to JSON Schema, not to the loader);
 - a trailing newline after a name: JSON Schema's ``$`` (ECMA 262) refuses it, but the Python
   ``jsonschema`` package's (``re.search``) lets it through.
 """
