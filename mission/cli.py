@@ -179,6 +179,9 @@ def build_parser() -> argparse.ArgumentParser:
     from mission.commands.flight import add_parsers as add_flight_parsers
 
     add_flight_parsers(sub)
+    from mission.commands.view import add_view_parser
+
+    add_view_parser(sub)
     return p
 
 

@@ -49,10 +49,13 @@ def build_perception(robot):
 
 def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = False, report_dir: Path | None = None,
                 params: RunParams | None = None, progress: Callable[[dict], None] | None = None,
-                perception: Callable | None = build_perception, faults="none", record: Path | None = None) -> dict:
+                perception: Callable | None = build_perception, faults="none", record: Path | None = None,
+                listener=None) -> dict:
     """Run one mission; returns the report dict.
 
     ``record``: write the flight recording there (``mission.flight.recorder``; None: no recording).
+    ``listener``: handed to the recorder, which shows it every message it writes (the live web
+    view of ``mission run --serve``; it needs ``record``).
 
     ``faults`` is a fault spec for the simulator (``sim/faults/spec.py``); the robot side never sees
     it. A malformed spec raises ``sim.faults.FaultSpecError`` before anything runs or is written.
@@ -69,7 +72,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
             from mission.flight.recorder import FlightRecorder
 
             Path(record).parent.mkdir(parents=True, exist_ok=True)
-            recorder = FlightRecorder(record, robot)
+            recorder = FlightRecorder(record, robot, listener=listener)
             detectors = recorder.detectors(detectors)
         services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
                                  detectors=detectors, tracker=tracker)

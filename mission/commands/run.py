@@ -28,6 +28,10 @@ def add_run_parser(sub) -> None:
     rec.add_argument("--record", metavar="FILE", help="write the flight recording (MCAP) to FILE (default: "
                                                       "flight.mcap in the --report directory)")
     rec.add_argument("--no-record", action="store_true", help="no flight recording")
+    r.add_argument("--serve", action="store_true",
+                   help="serve the web view (as `mission view` writes it) on 127.0.0.1 while the mission runs, "
+                        "updated live; the URL goes to stderr")
+    r.add_argument("--port", type=int, metavar="N", help="the --serve port (default 8765; 0: any free port)")
     r.add_argument("--quiet", action="store_true", help="no status line, no summary table")
     r.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     r.set_defaults(func=cmd_run)
@@ -101,7 +105,6 @@ def blackboard_table(root) -> str:
 
 def cmd_run(args) -> int:
     from mission.commands.common import InputError, has_display, check_output_dir, check_output_file, load_world_arg
-    from mission.run import run_mission
 
     if args.gui and not has_display():
         raise InputError("--gui: no display to open a window on (DISPLAY is not set); run without --gui")
@@ -117,7 +120,60 @@ def cmd_run(args) -> int:
     from mission.fault_matrix import parse_faults_arg
 
     parse_faults_arg(args.faults)
+    if args.port is not None and not args.serve:
+        raise InputError(f"--port {args.port}: only with --serve")
+    port = 8765 if args.port is None else args.port
+    if not 0 <= port <= 65535:
+        raise InputError(f"--port {port}: expected a port number from 1 to 65535 (0: any free port)")
     world = load_world_arg(args.world)
+    live, scratch = None, None
+    if args.serve:
+        from mission.web.live import HOST, LiveView
+
+        try:
+            live = LiveView(port)
+        except OSError as exc:
+            raise InputError(f"--port {port}: cannot listen on {HOST}:{port} ({exc.strerror or exc})") from None
+        if record is None:  # the live view is fed by the recorder: a recording that is not kept
+            import tempfile
+
+            scratch = Path(tempfile.mkdtemp(prefix="mission-serve-"))
+            record = scratch / "flight.mcap"
+        live.start()
+        print(f"mission: web view at {live.url} (live while the mission runs)", file=sys.stderr, flush=True)
+    try:
+        report = _run(args, world, record, live)
+    finally:
+        if live is not None:
+            live.stop()
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+    if scratch is not None:
+        report.pop("recording", None)
+    if args.report is not None and record is not None and record.exists():
+        _write_view(record, Path(args.report) / "view.html")
+    if args.json:
+        print(json.dumps(report, indent=2))
+    elif not args.quiet:
+        _summary(report)
+    return EXIT_OK if report["success"] else EXIT_FAILURE
+
+
+def _write_view(record: Path, out: Path) -> None:
+    """The report directory's view.html (``mission view``); a recording it cannot read is said in one
+    line on stderr, the mission's own outcome stands."""
+    from mission.flight.reading import RecordingError
+    from mission.web.page import write_view
+
+    try:
+        write_view(record, out)
+    except (RecordingError, OSError) as exc:
+        print(f"mission: warning: {out}: no web view written ({exc})", file=sys.stderr)
+
+
+def _run(args, world, record, live) -> dict:
+    from mission.run import run_mission
+
     progress = None
     if not args.quiet and not args.json:
         from rich.console import Console
@@ -137,13 +193,9 @@ def cmd_run(args) -> int:
             elif int(s["sim_time"]) % 30 == 0:
                 console.print(line, highlight=False)
         progress = status_line
-    report = run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
-                         report_dir=Path(args.report) if args.report else None, progress=progress, record=record)
-    if args.json:
-        print(json.dumps(report, indent=2))
-    elif not args.quiet:
-        _summary(report)
-    return EXIT_OK if report["success"] else EXIT_FAILURE
+    return run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
+                       report_dir=Path(args.report) if args.report else None, progress=progress, record=record,
+                       listener=live)
 
 
 def _summary(report: dict) -> None:

@@ -262,10 +262,15 @@ class FlightRecorder:
         path: the file to write.
         robot: the robot the tree would be set up with (``self.robot`` wraps it; its clock stamps
             the messages written between ticks).
+        listener: optional, something with ``message(topic, msg)`` (each message as it is
+            written; it must not change it), ``tick_done()`` (after each tick's messages) and
+            ``closed()``: the live web view (``mission.web.live.LiveView``). It sees the messages,
+            it decides nothing.
     """
 
-    def __init__(self, path: str | Path, robot):
+    def __init__(self, path: str | Path, robot, *, listener=None):
         self.path = Path(path)
+        self.listener = listener
         self._f = open(self.path, "wb")
         self._w = Writer(self._f, compression=CompressionType.ZSTD)
         self._w.start(profile="", library="gargamel-mission flight recorder")
@@ -302,6 +307,8 @@ class FlightRecorder:
                             data=orjson.dumps(msg, option=orjson.OPT_SERIALIZE_NUMPY))
         self._seq += 1
         self.counts[topic] += 1
+        if self.listener is not None:
+            self.listener.message(topic, msg)
 
     def record(self, topic: str, payload: dict, t: float | None = None) -> None:
         """A ``gargamel.Record`` message: the tick and time with ``payload``'s fields."""
@@ -436,6 +443,8 @@ class FlightRecorder:
             self.record("/faults", {"at": f[0], "fault": f[1], "detail": f[2]}, t)
         self._faults_seen = max(self._faults_seen, len(faults))
         self.tick_index += 1
+        if self.listener is not None:
+            self.listener.tick_done()
 
     def _blackboard(self, t: float) -> None:
         stream = py_trees.blackboard.Blackboard.activity_stream
@@ -494,6 +503,8 @@ class FlightRecorder:
         py_trees.blackboard.Blackboard.disable_activity_stream()
         self._w.finish()
         self._f.close()
+        if self.listener is not None:
+            self.listener.closed()
 
 
 def _entity(eid: str, kind: str, position, t: float, *, label: str, colour: str | None = None) -> dict:
