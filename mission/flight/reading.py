@@ -28,13 +28,15 @@ class Recording:
         messages: per robot-side topic, its messages in order.
     """
 
-    def __init__(self, path: str | Path, *, inputs: bool = False):
+    def __init__(self, path: str | Path, *, inputs: bool = False, extra: tuple[str, ...] = ()):
+        """``extra``: other topics to read into ``messages`` too (``/pose``, ``/map``, ...)."""
         from mcap.reader import make_reader
 
         self.path = Path(path)
         if not self.path.is_file():
             raise RecordingError(f"{self.path}: no such file")
         topics = READ_TOPICS + (INPUT_TOPICS if inputs else ())
+        topics += tuple(t for t in extra if t not in topics)
         self.messages: dict[str, list[dict]] = {t: [] for t in topics}
         try:
             with open(self.path, "rb") as f:
