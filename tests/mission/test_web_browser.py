@@ -250,3 +250,27 @@ def test_serve_updates_the_page_live_on_127_0_0_1_only(browser, short_default_wo
             proc.wait()
     with pytest.raises(OSError):  # the server went with the mission
         socket.create_connection(("127.0.0.1", port), timeout=3).close()
+
+
+def test_without_a_recorded_map_the_scans_draw_the_walls(browser, short_default_report, recording, tmp_path):
+    from mission.web.data import build
+    from mission.web.page import render
+
+    chunk, _ = build(short_default_report / "flight.mcap")
+    del chunk["map"]
+    page = tmp_path / "no-map.html"
+    page.write_text(render([chunk], title="no map"))
+    open_page(browser, page.as_uri())
+    tick = len(recording.ticks) - 1
+    set_slider(browser, tick)
+    shown = browser.execute_script(SHOWN)
+    x, y, _yaw = recording.blackboard_at(tick)["/robot/pose"]
+    assert shown["est"] == pytest.approx([x, y], abs=6e-4)
+    u, v = browser.execute_script("return window.view.worldToPx(arguments[0], arguments[1])", x, y)
+    assert pixel(browser, u, v)[:3] == pytest.approx(ROBOT_RGB, abs=4)
+    grey = browser.execute_script(
+        "const c = document.getElementById('map'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;"
+        "let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] < 200 && d[i] === d[i + 1] && d[i] === d[i + 2]) n++;"
+        "return n;")
+    assert grey > 500, "the walls, from the scans"
+    browser.save_screenshot(str(tmp_path / "no-map.png"))

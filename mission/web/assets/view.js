@@ -193,11 +193,45 @@
   function fallbackGeometry() {  // no /map recorded: the extent of what was (poses, objects), 1 m around
     let xs = [], ys = [];
     for (const p of D.pose) { xs.push(p[1]); ys.push(p[2]); }
+    for (let j = 0; D.scanInfo && j < D.scanTicks.length; j += 50) {  // (and how far the scans reached)
+      const pj = lastLE(D.pose, D.scanTicks[j]), ch = D.scanChunks[lastLE(D.scanChunks, j, (c) => c.j0)];
+      if (pj < 0) continue;
+      const [, ex, ey, eyaw] = D.pose[pj], { n, a0, da } = D.scanInfo;
+      for (let i = 0; i < n; i += 10) {
+        const r = ch.a[(j - ch.j0) * n + i] / 100;
+        if (r) { xs.push(ex + r * Math.cos(eyaw + a0 + i * da)); ys.push(ey + r * Math.sin(eyaw + a0 + i * da)); }
+      }
+    }
     for (const p of D.truth) { xs.push(p[1]); ys.push(p[2]); }
     for (const o of D.truthObjects) { xs.push(o[1]); ys.push(o[2]); }
     if (!xs.length) { xs = [0]; ys = [0]; }
     const x0 = Math.min(...xs) - 1, y0 = Math.min(...ys) - 1;
     setGeometry(x0, y0, Math.max(...xs) + 1 - x0, Math.max(...ys) + 1 - y0);
+  }
+  let scanMap = null, scanMapCount = -1;
+  function scanMapImage() {  // no /map: the walls as the scans saw them (every 10th scan, placed by the estimate)
+    const n = D.scanTicks.length;
+    if (!D.scanInfo || !n) return null;
+    if (scanMap && n - scanMapCount < 200) return scanMap;
+    scanMap = document.createElement("canvas");
+    scanMap.width = canvas.width; scanMap.height = canvas.height;
+    const c2 = scanMap.getContext("2d"), { n: rays, a0, da, mount } = D.scanInfo;
+    c2.fillStyle = "#fff"; c2.fillRect(0, 0, scanMap.width, scanMap.height); c2.fillStyle = "rgba(60,60,60,.35)";
+    for (let j = 0; j < n; j += 10) {
+      const pj = lastLE(D.pose, D.scanTicks[j]);
+      if (pj < 0) continue;
+      const [, ex, ey, eyaw] = D.pose[pj], ch = D.scanChunks[lastLE(D.scanChunks, j, (c) => c.j0)];
+      const off = (j - ch.j0) * rays, c = Math.cos(eyaw), s = Math.sin(eyaw);
+      const lx = ex + c * mount[0] - s * mount[1], ly = ey + s * mount[0] + c * mount[1];
+      for (let i = 0; i < rays; i += 2) {
+        const cm = ch.a[off + i];
+        if (!cm) continue;
+        const a = eyaw + a0 + i * da, [u, v] = px(lx + cm / 100 * Math.cos(a), ly + cm / 100 * Math.sin(a));
+        c2.fillRect(u - 1, v - 1, 2, 2);
+      }
+    }
+    scanMapCount = n;
+    return scanMap;
   }
   function px(x, y) { return [(x - geo.x0) * geo.scale, (geo.y0 + geo.hm - y) * geo.scale]; }
   V.worldToPx = (x, y) => px(x, y);
@@ -229,6 +263,7 @@
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     ctx.fillStyle = "#fafafa"; ctx.fillRect(0, 0, canvas.width, canvas.height);
     if (mapImage) { ctx.imageSmoothingEnabled = false; ctx.drawImage(mapImage, 0, 0, canvas.width, canvas.height); }
+    else { const img = scanMapImage(); if (img) ctx.drawImage(img, 0, 0); }
     const showTruth = $("show-truth").checked && (D.truth.length > 0 || D.truthObjects.length > 0);
     if (showTruth) for (const [kind, x, y, text] of D.truthObjects) {  // the simulator's objects: hollow squares
       const [u, v] = px(x, y);
