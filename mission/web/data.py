@@ -23,8 +23,9 @@ A chunk (every field optional; tick-keyed lists are sorted by tick):
 - ``pose``, ``truth``: ``[tick, x, y, yaw]`` (the estimate each tick it changed; the true pose,
   only where ``/truth/pose`` was recorded); ``cmd``: ``[tick, v, omega]``;
 - ``scan_info`` (once): ``n`` rays from ``a0`` by ``da`` rad, the laser's ``mount`` in the base
-  frame; ``scan``: the ``ticks`` of the chunk's scans and ``z`` their ranges (``pack``ed uint16 centimetres, 0 no return; ``n`` per scan, each ray stored as its
-  difference from the ray before, modulo 2**16: a third smaller once compressed);
+  frame; ``scan``: the ``ticks`` of the chunk's scans and ``z`` their ranges (``pack``ed uint16
+  centimetres, 0 no return; ``n`` per scan, each ray stored as its difference from the ray
+  before, modulo 2**16: a quarter smaller once compressed);
 - ``plans``: ``[tick, node, name, [goal x, y, yaw], [x0, y0, x1, y1, ...]]``;
 - ``objects``: ``[tick, [[kind, x, y, label, confirmed 0/1, id], ...]]`` each time the tracked
   objects (confirmed and unconfirmed) drawn differently;
