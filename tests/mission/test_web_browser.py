@@ -134,6 +134,16 @@ def test_keys_step_and_play_a_click_on_an_event_moves_the_slider(browser, short_
     stopped = tick()
     time.sleep(0.3)
     assert tick() == stopped
+    # with the slider or the play button focused: still one tick a key, one toggle a space
+    browser.find_element(By.ID, "slider").click()
+    set_slider(browser, 200)
+    ActionChains(browser).send_keys(Keys.ARROW_RIGHT).perform()
+    assert tick() == 201
+    browser.find_element(By.ID, "play").click()
+    assert browser.execute_script("return window.view.playing()")
+    ActionChains(browser).send_keys(Keys.SPACE).perform()
+    time.sleep(0.2)
+    assert not browser.execute_script("return window.view.playing()")
     # a click on an event: the slider goes to its time, and it is the last event shown
     t, text = rec.events_until(rec.times[-1])[2]
     item = browser.find_elements(By.CSS_SELECTOR, "#events li.ev")[2]

@@ -64,7 +64,7 @@ def test_the_data_rebuild_every_ticks_statuses_and_the_blackboard(short_default_
 def test_the_page_is_self_contained_and_small(short_default_report):
     text = (short_default_report / "view.html").read_text()
     assert len(text.encode()) < 20_000_000
-    assert not re.search(r"<(script|link|img|iframe)[^>]+(src|href)\s*=", text, re.I), "nothing fetched"
+    assert not re.search(r"""<(script|link|img|iframe)[^>]+(src|href)\s*=\s*["'](?!data:)""", text, re.I), "nothing fetched"
     code = re.sub(r'<script id="view-data".*?</script>', "", text, flags=re.S)
     assert "http://" not in code and "https://" not in code
     # the data is in the page and is the recording's

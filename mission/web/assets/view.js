@@ -483,7 +483,7 @@
     requestAnimationFrame(step);
   }
   V.playing = () => playing;
-  $("play").addEventListener("click", () => (playing ? pause() : play()));
+  $("play").addEventListener("click", (e) => { e.currentTarget.blur(); if (playing) pause(); else play(); });
   $("speed").addEventListener("change", () => { if (playing) { playFrom = performance.now(); playT0 = D.t[V.tick]; } });
   document.addEventListener("keydown", (e) => {
     if (e.target && (e.target.tagName === "SELECT" || (e.target.tagName === "INPUT" && e.target.type !== "range" && e.target.type !== "checkbox"))) return;
@@ -495,6 +495,9 @@
       if (playing) pause(); else play();
     } else if (e.key === "Home") { e.preventDefault(); setTick(0); }
     else if (e.key === "End") { e.preventDefault(); if (V.live) $("follow").checked = true; setTick(D.t.length - 1); }
+  });
+  document.addEventListener("keyup", (e) => {  // (space on a focused button or box would click it again on keyup)
+    if ((e.key === " " || e.code === "Space") && e.target && e.target.tagName !== "SELECT") e.preventDefault();
   });
   $("show-truth").addEventListener("change", render);
   $("show-scan").addEventListener("change", render);
