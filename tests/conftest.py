@@ -1,8 +1,12 @@
-"""Shared fixtures: a small valid world (inline grid) and a writer for world files."""
+"""Shared fixtures: a small valid world (inline grid), a writer for world files, and the web view's (a short default mission, a headless Chromium)."""
 
 from __future__ import annotations
 
 import copy
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -67,3 +71,71 @@ def write_world(tmp_path):
         return path
 
     return write
+
+
+# --- the web view's tests (tests/mission/test_web_*.py): a short real mission on the default world
+# (recorded once per test session), the default world with a short budget as a file, a headless Chromium
+
+REPO = Path(__file__).resolve().parents[1]
+SHORT_BUDGET = 45.0  # s: localized, the tour planned, a well and a ring confirmed, then the budget ends it
+
+
+@pytest.fixture(scope="session")
+def short_default_world(tmp_path_factory) -> Path:
+    """The bundled default world, its time budget cut to ``SHORT_BUDGET`` (the rest unchanged)."""
+    from sim.assets import default_world_path
+
+    src = default_world_path()
+    out = tmp_path_factory.mktemp("short-default")
+    for f in src.parent.iterdir():
+        if f.is_file():
+            shutil.copy(f, out / f.name)
+    doc = yaml.safe_load(src.read_text())
+    doc["time_budget"] = SHORT_BUDGET
+    (out / src.name).write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out / src.name
+
+
+@pytest.fixture(scope="session")
+def short_default_report(short_default_world, tmp_path_factory) -> Path:
+    """``mission run --report DIR`` on the short default world (a real run: 45 s simulated):
+    DIR with flight.mcap and view.html."""
+    out = tmp_path_factory.mktemp("short-default-report")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+    res = subprocess.run([sys.executable, "-m", "mission", "run", "--world", str(short_default_world),
+                          "--report", str(out), "--quiet"], capture_output=True, text=True, env=env, timeout=900)
+    assert res.returncode in (0, 1), res.stderr[-2000:]
+    assert (out / "flight.mcap").is_file() and (out / "view.html").is_file(), res.stderr[-2000:]
+    return out
+
+
+def _chromium() -> tuple[str, str] | None:
+    binary = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
+    driver = shutil.which("chromedriver")
+    return (binary, driver) if binary and driver else None
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Headless Chromium from the system's packages driven by Selenium; a clean skip without them."""
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.options import Options
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        pytest.skip("selenium is not installed (pip install -e '.[test]')")
+    found = _chromium()
+    if found is None:
+        pytest.skip("no chromium and chromedriver on PATH (apt-get install chromium chromium-driver)")
+    opts = Options()
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1600,1000",
+              "--hide-scrollbars"):
+        opts.add_argument(a)
+    opts.binary_location = found[0]
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    try:
+        driver = webdriver.Chrome(service=Service(found[1]), options=opts)
+    except Exception as exc:  # noqa: BLE001 - a browser that will not start here: say why, skip
+        pytest.skip(f"chromium would not start: {str(exc).splitlines()[0]}")
+    yield driver
+    driver.quit()
