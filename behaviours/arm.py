@@ -46,9 +46,11 @@ def right_offset(pose, point) -> tuple[float, float]:
 class _ArmSequence(Connected, py_trees.behaviour.Behaviour):
     """Runs a list of steps: joint targets to reach, or actions; subclasses build the list."""
 
+    params_path = "behaviours.arm"
+
     def __init__(self, name: str, params: ArmParams | None = None):
         super().__init__(name)
-        self.params = params or ArmParams()
+        self.use_params(params, ArmParams())
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
 
@@ -307,9 +309,11 @@ class HookWatch(Connected, py_trees.behaviour.Behaviour):
         RING [w], DROPPED [w], POSE [r], RELEASING [r]
     """
 
+    params_path = "behaviours.arm"
+
     def __init__(self, name: str = "Ring still on the hook?", params: ArmParams | None = None, ticks: int = 3):
         super().__init__(name)
-        self.params = params or ArmParams()
+        self.use_params(params, ArmParams())
         self.ticks = ticks
         self.bb = self.attach_blackboard_client(name=name)
         for k in (keys.RING, keys.DROPPED):

@@ -40,15 +40,20 @@ class Localize(Connected, py_trees.behaviour.Behaviour):
 
     Args:
         name: behaviour name.
-        params: turn rate, budget, attempts and convergence thresholds.
+        params: turn rate, budget, attempts and convergence thresholds (kept at setup).
+        default: the parameters without ``params`` until setup brings the robot's
+            (``behaviours.localize``); ``LocalizeParams()`` if None.
 
     Blackboard:
         POSE [r], POSE_SPREAD [r], RING [r] (turns gentle with a ring on the hook), LOCALIZED [w]
     """
 
-    def __init__(self, name: str = "Localize", params: LocalizeParams | None = None):
+    params_path = "behaviours.localize"
+
+    def __init__(self, name: str = "Localize", params: LocalizeParams | None = None, *,
+                 default: LocalizeParams | None = None):
         super().__init__(name)
-        self.params = params or LocalizeParams()
+        self.use_params(params, default or LocalizeParams())
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.POSE_SPREAD, access=Access.READ)

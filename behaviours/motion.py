@@ -19,8 +19,8 @@ from behaviours.arm import TIP_REACH
 from behaviours.budget import SimBudget
 from behaviours.connect import Connected
 from navigation.errors import PlanningError, StartOccupied
-from navigation.follower import (BackUp, Command, PathExecutor, ProgressChecker, ProgressParams, PurePursuitParams,
-                                 Spin, Status as Ctrl, Wait, limit_outward_push)
+from navigation.follower import (BackUp, Command, FinalPoseParams, PathExecutor, ProgressChecker, ProgressParams,
+                                 PurePursuitParams, Spin, Status as Ctrl, Wait, limit_outward_push)
 from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
@@ -74,11 +74,16 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             is taken; taking another than the first is an ``alternative_goal`` recovery), or
             None / an empty list (FAILURE: nothing to approach).
         mode: ``coarse`` or ``fine``.
-        params: tolerances and progress checks.
+        params: tolerances and progress checks (default: the robot's ``behaviours.approach``).
+
+    Its path follower's parameters are the robot's ``behaviours.follower`` (taken at setup), but
+    for the goal tolerances and the no-progress time, which are the approach's.
 
     Blackboard:
         POSE [r], RING [r] (a ring on the hook: turns gentle, see ``drive``)
     """
+
+    params_path = "behaviours.approach"
 
     def __init__(self, name: str, goal: Callable[[object], tuple | list | None], *, mode: str = "coarse",
                  params: ApproachParams | None = None, extra_keys: tuple[str, ...] = ()):
@@ -87,7 +92,8 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             raise ValueError(f"mode: expected coarse or fine, got {mode!r}")
         self.goal_fn = goal
         self.mode = mode
-        self.params = params or ApproachParams()
+        self.use_params(params, ApproachParams())
+        self.pursuit, self.final_pose, self.progress = PurePursuitParams(), FinalPoseParams(), ProgressParams()
         self.bb = self.attach_blackboard_client(name=name)
         for k in (keys.POSE, keys.RING):
             self.bb.register_key(key=k, access=Access.READ)
@@ -99,6 +105,11 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
         self.path = None
         self.replans = 0
 
+    def take_params(self, robot_params) -> None:
+        super().take_params(robot_params)
+        f = robot_params.behaviours.follower
+        self.pursuit, self.final_pose, self.progress = f.pure_pursuit, f.final_pose, f.progress
+
     def initialise(self) -> None:
         self._t0 = self.robot.now()
         self.candidates = _as_candidates(self.goal_fn(self.bb, self.services))
@@ -106,7 +117,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
         self._ctrl = None
         self._recovery = None
         self._ladder = 0
-        self._progress = ProgressChecker(ProgressParams(time_allowance=self.params.no_progress))
+        self._progress = ProgressChecker(replace(self.progress, time_allowance=self.params.no_progress))
         self._error = None
         self._cleared = False
         self._recomputed = False
@@ -190,11 +201,11 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             return
         self.replans += 1
         self._cm_version = self.services.costmap_version
-        params = PurePursuitParams(goal_xy_tolerance=self.params.coarse_xy_tolerance,
-                                   goal_yaw_tolerance=self.params.coarse_yaw_tolerance,
-                                   use_goal_heading=True)
+        params = replace(self.pursuit, goal_xy_tolerance=self.params.coarse_xy_tolerance,
+                         goal_yaw_tolerance=self.params.coarse_yaw_tolerance, use_goal_heading=True)
         self._ctrl = PathExecutor(self.path.poses, self.goal, params=params, clearance=self.services.clearance,
-                                  final=self.mode == "fine", fine_switch=self.params.fine_switch)
+                                  final=self.mode == "fine", fine_switch=self.params.fine_switch,
+                                  final_params=self.final_pose)
 
     def _plan_from(self, kind: str, start: tuple):
         try:

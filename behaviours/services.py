@@ -18,8 +18,8 @@ from navigation.grid import OCCUPIED, OccupancyGrid
 from navigation.lattice import LatticeParams, LatticePlanner
 from navigation.localization import ParticleFilter, ParticleFilterParams
 from navigation.lost import LostDetector, LostParams
-from navigation.planner2d import GridPlanner
-from perception.sync import FrameSync
+from navigation.planner2d import GridPlanner, GridPlannerParams
+from perception.sync import FrameSync, SyncParams
 from robot_api.platform import ROBOT_RADIUS
 
 
@@ -28,6 +28,7 @@ class ServiceParams:
     robot_radius: float = ROBOT_RADIUS
     inflation: InflationParams = field(default_factory=lambda: InflationParams(robot_radius=ROBOT_RADIUS, inflation_radius=0.55))
     lattice: LatticeParams = field(default_factory=LatticeParams)
+    grid: GridPlannerParams = field(default_factory=GridPlannerParams)  # the coarse planner (cost-aware A*)
     localization: ParticleFilterParams = field(default_factory=ParticleFilterParams)
     lost: LostParams = field(default_factory=LostParams)  # when the scans stop matching the map
     relocalize_sigma_xy: float = 1.0  # m: lost, half the particles around the last estimate ...
@@ -43,6 +44,8 @@ class ServiceParams:
     #: 0.12 m of mapped walls are the walls themselves, marks up to 3 m, clears up to 4 m
     obstacles: ObstacleLayerParams = field(default_factory=ObstacleLayerParams)
     costmap_refresh: float = 1.0  # s between costmap rebuilds when the obstacle layer changed
+    #: RGB-D pairing and the frame checks (perception.sync)
+    sync: SyncParams = field(default_factory=SyncParams)
 
 
 class RobotServices:
@@ -54,17 +57,22 @@ class RobotServices:
         params: parameters.
         detectors: ``robot_api.protocol.Detector`` objects: ``detect(rgb, depth, pose, stamp=, seq=) -> list[ObjectDetection]``.
         tracker: the robustifier: ``add(detection)``, ``confirmed(type) -> list``.
+        robot_params: the robot's whole parameter set (``behaviours.params.RobotParams``): its
+            ``services`` part is ``params`` when that is None, and each node of a tree set up with
+            these services takes its part (``Connected.params_path``). None: every node keeps
+            its own defaults.
     """
 
     def __init__(self, robot, *, rng: np.random.Generator, params: ServiceParams | None = None,
-                 detectors=(), tracker=None):
+                 detectors=(), tracker=None, robot_params=None):
         self.robot = robot
-        self.params = params or ServiceParams()
+        self.robot_params = robot_params
+        self.params = params or (robot_params.services if robot_params is not None else ServiceParams())
         self.grid: OccupancyGrid = robot.static_map()
         scan_max = 8.0
         self.pf = ParticleFilter(self.grid, rng, self.params.localization, range_max=scan_max)
         self.lost = LostDetector(self.pf.field, self.grid.occupied, self.params.lost)
-        self.sync = FrameSync()
+        self.sync = FrameSync(self.params.sync)
         self.detectors = list(detectors)
         self.tracker = tracker
         self.detections = 0
@@ -106,7 +114,7 @@ class RobotServices:
     def planner(self, kind: str, now: float | None = None):
         cm = self.costmap(now)
         if kind not in self._planners:
-            self._planners[kind] = (GridPlanner(cm) if kind == "grid"
+            self._planners[kind] = (GridPlanner(cm, params=self.params.grid) if kind == "grid"
                                     else LatticePlanner(cm, params=self.params.lattice))
         return self._planners[kind]
 

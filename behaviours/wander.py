@@ -26,16 +26,20 @@ SECOND_PASS = ExplorationParams(max_range=1.8, max_incidence=math.radians(50))
 
 class NextPoint(Connected, py_trees.behaviour.Behaviour):
     """SUCCESS while an exploration point is left (computing the tour from the static map at the
-    first call of each pass: ``params``, then ``SECOND_PASS``); once every point has been visited:
+    first call of each pass: ``params``, then ``SECOND_PASS``, or the robot's
+    ``behaviours.exploration`` and ``behaviours.second_pass`` taken at setup); once every point has been visited:
     RUNNING for the tick that sets EXPLORED, then FAILURE.
 
     Blackboard:
         POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORE_PASS [r], EXPLORED [w]
     """
 
+    params_path = "behaviours.exploration"
+
     def __init__(self, name: str = "Next point?", params: ExplorationParams | None = None):
         super().__init__(name)
-        self.params = params or ExplorationParams()
+        self.use_params(params, ExplorationParams())
+        self.second_pass = SECOND_PASS
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
@@ -43,12 +47,16 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
         for k in (keys.EXPLORE_TOUR, keys.EXPLORED):
             self.bb.register_key(key=k, access=Access.WRITE)
 
+    def take_params(self, robot_params) -> None:
+        super().take_params(robot_params)
+        self.second_pass = robot_params.behaviours.second_pass
+
     def update(self) -> Status:
         tour = self.bb.get(keys.EXPLORE_TOUR)
         if tour is None:
             pose = self.bb.get(keys.POSE)
             second = self.bb.get(keys.EXPLORE_PASS) >= 2
-            tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), SECOND_PASS if second else self.params)
+            tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), self.second_pass if second else self.params)
             self.bb.set(keys.EXPLORE_TOUR, tour)
             events.log(self.bb, self.robot.now(), f"{'second ' if second else ''}exploration tour: {len(tour.points)} points, "
                                                                f"{tour.length:.1f} m, {tour.coverage:.1%} of the walls")

@@ -168,7 +168,10 @@ def build_parser() -> argparse.ArgumentParser:
     from mission.commands.eval import add_eval_parser
     from mission.commands.run import add_run_parser
 
+    from mission.commands.params import add_params_parser
+
     add_run_parser(sub)
+    add_params_parser(sub)
     add_eval_parser(sub)
     add_plan_parser(sub)
     add_bench_parser(sub)

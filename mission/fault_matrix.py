@@ -131,15 +131,18 @@ def trim(report: dict) -> dict:
     return out
 
 
-def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str, recordings: str | None = None) -> dict:
+def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str, recordings: str | None = None,
+              params: dict | None = None) -> dict:
     from mission.flight.recorder import keep_recording
+    from mission.params import from_dict
     from mission.run import run_mission
     from sim.world_file import load_world
 
     record = Path(world_path).parent / f"flight-{cell}.mcap" if recordings else None
     try:
         world = load_world(world_path)
-        report = run_mission(world, seed=seed, noise=noise, faults=spec, record=record)
+        report = run_mission(world, seed=seed, noise=noise, faults=spec, record=record,
+                             params=from_dict(params) if params is not None else None)
     except Exception as exc:  # a crash is a result too: it must show, not stop the matrix
         report = {"seed": seed, "success": False, "crash": True, "reason": f"crash: {type(exc).__name__}: {exc}",
                   "sim_time_s": None}
@@ -169,7 +172,13 @@ def run_matrix(args, seeds: list[int], console, *, runner=None, jsonl=...) -> in
         jsonl = results_path(getattr(args, "jsonl", None), args.output)
     resume = getattr(args, "resume", False)
     cells = parse_cells(args.cells)
-    jobs = [{"kind": "matrix", "world": "generated", "seed": s, "noise": args.noise, "faults": spec, "cell": c}
+    params = getattr(args, "params_doc", None)  # the --params file's contents (mission eval checked them)
+    tag = {}
+    if params is not None:
+        from mission.params import digest
+
+        tag = {"params": digest(params)}
+    jobs = [{"kind": "matrix", "world": "generated", "seed": s, "noise": args.noise, "faults": spec, "cell": c, **tag}
             for s in seeds for c, spec in cells.items()]
     finished, pending, good_end = plan_resume(jsonl, resume, jobs)
     tmp = tempfile.TemporaryDirectory(prefix="mission-matrix-") if not args.keep_worlds else None
@@ -179,6 +188,8 @@ def run_matrix(args, seeds: list[int], console, *, runner=None, jsonl=...) -> in
         # each world once, before the jobs (only those still to run)
         worlds = {s: str(generate_world(s, root / f"world-{s}")) for s in sorted({j["seed"] for j in pending})}
         extra = (args.recordings,) if getattr(args, "recordings", None) else ()
+        if params is not None:
+            extra = (getattr(args, "recordings", None), params)
         planned = [(j, (j["cell"], j["faults"], j["seed"], args.noise, worlds[j["seed"]], *extra)) for j in pending]
         new = run_streamed(runner or _cell_run, planned, path=jsonl, resume_at=good_end if resume else None,
                            engine=getattr(args, "engine", "local"), workers=args.jobs,

@@ -139,8 +139,9 @@ def ring_candidates(ring_xyz, services, pose, *, approach=None, params: RingPara
     the wall (shifted ``along`` m along it, for a search after a miss), at the distances from
     the wall within the arm's reach (nominal first), on the current costmap with the detector's
     clearance margin, then with half of it. ``approach``: the tracked pick pose, whose heading
-    gives the wall's side."""
-    p = params or RingParams()
+    gives the wall's side. ``params``: default the ring detector's (the robot's
+    ``perception.rings`` where the services carry a parameter set)."""
+    p = params or _robot_param(services, "perception.rings", RingParams)
     x, y = float(ring_xyz[0]), float(ring_xyz[1])
     toward = pose[:2] if pose is not None else (x, y)
     n = None
@@ -177,12 +178,18 @@ def pick_reach(services) -> tuple[float, float]:
     """Distances (m) from the base centre to a ring's centre at which the tine, reaching out to
     the right, passes through the ring and ``ArmParams.ring_past`` beyond it (PickRing's rule):
     from the arm's own limits where the robot tells them."""
-    arm = ArmParams()
+    arm = _robot_param(services, "behaviours.arm", ArmParams)
     ext_lo, ext_hi = 0.0, 0.25
     robot = getattr(services, "robot", None)
     if robot is not None and hasattr(robot, "arm"):
         ext_lo, ext_hi = robot.arm.limits()["arm_extend"]
     return (TIP_REACH + ext_lo + 0.05, TIP_REACH + ext_hi - arm.ring_past / 2)
+
+
+def _robot_param(services, path: str, default):
+    """The part ``path`` of the robot's parameter set the services carry, else ``default()``."""
+    robot_params = getattr(services, "robot_params", None)
+    return default() if robot_params is None else robot_params.get(path)
 
 
 def _surface_distance(services, x, y, direction, max_distance: float = 0.5, step: float = 0.005):

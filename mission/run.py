@@ -18,6 +18,7 @@ import numpy as np
 import py_trees
 
 from behaviours import keys, recovery
+from behaviours.params import PerceptionParams, RobotParams
 from behaviours.services import RobotServices
 from mission import report as scoring
 from mission.flight.why import STEP_KEYS, StepTracker, explain
@@ -28,42 +29,56 @@ REPORT_VERSION = 1
 
 @dataclass(frozen=True)
 class RunParams:
-    tick: float = 0.1  # s of simulated time between ticks (10 Hz)
-    grace: float = 30.0  # s past the time budget before the loop itself stops a mission
+    tick: float = 0.1  # s of simulated time between ticks (10 Hz); in (0, 1]
+    grace: float = 30.0  # s past the time budget before the loop itself stops a mission; >= 0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.tick <= 1.0:
+            raise ValueError(f"tick: expected seconds in (0, 1], got {self.tick!r}")
+        if not self.grace >= 0.0:
+            raise ValueError(f"grace: expected seconds >= 0, got {self.grace!r}")
 
 
-def build_perception(robot):
-    """The robot's detectors and robustifier (faces, rings, cylinders), from its sensors' info,
-    static map and gallery only."""
+def build_perception(robot, params: PerceptionParams | None = None):
+    """The robot's detectors and robustifier (faces, rings, cylinders, coins), from its sensors'
+    info, static map and gallery only; ``params``: theirs (default: the mission's)."""
     from perception.coins import FloorCoinDetector
     from perception.cylinders import CylinderDetector
     from perception.faces import FaceDetector
     from perception.rings import RingDetector
     from perception.robustifier import Robustifier
 
+    p = params or PerceptionParams()
     info, grid, gallery = robot.camera_info(), robot.static_map(), robot.gallery()
-    detectors = [FaceDetector(info, grid, gallery), RingDetector(info, grid), CylinderDetector(info, grid),
-                 FloorCoinDetector(info)]
-    return detectors, Robustifier()
+    detectors = [FaceDetector(info, grid, gallery, params=p.faces), RingDetector(info, grid, params=p.rings),
+                 CylinderDetector(info, grid, params=p.cylinders), FloorCoinDetector(info, params=p.coins)]
+    return detectors, Robustifier(p.robustifier)
 
 
 def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = False, report_dir: Path | None = None,
-                params: RunParams | None = None, progress: Callable[[dict], None] | None = None,
+                params=None, progress: Callable[[dict], None] | None = None,
                 perception: Callable | None = build_perception, faults="none", record: Path | None = None) -> dict:
     """Run one mission; returns the report dict.
 
     ``record``: write the flight recording there (``mission.flight.recorder``; None: no recording).
+
+    ``params``: a ``mission.params.MissionParams`` (``--params FILE``: the run loop and the robot's
+    parameter set), or a ``RunParams`` (the run loop alone); None: the mission's defaults. A
+    ``perception`` builder is called as ``perception(robot, params)`` with the perception part.
 
     ``faults`` is a fault spec for the simulator (``sim/faults/spec.py``); the robot side never sees
     it. A malformed spec raises ``sim.faults.FaultSpecError`` before anything runs or is written.
     """
     from sim.simulator import Simulation
 
-    p = params or RunParams()
+    if params is None or isinstance(params, RunParams):
+        p, robot_params = params or RunParams(), RobotParams()
+    else:
+        p, robot_params = params.run, params.robot
     wall0 = time.perf_counter()
     with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults) as sim:
         robot = sim.robot
-        detectors, tracker = perception(robot) if perception is not None else ((), None)
+        detectors, tracker = perception(robot, robot_params.perception) if perception is not None else ((), None)
         recorder = None
         if record is not None:
             from mission.flight.recorder import FlightRecorder
@@ -72,7 +87,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
             recorder = FlightRecorder(record, robot)
             detectors = recorder.detectors(detectors)
         services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
-                                 detectors=detectors, tracker=tracker)
+                                 detectors=detectors, tracker=tracker, robot_params=robot_params)
         init_blackboard()
         root = create_root(time_budget=world.time_budget)
         tree = py_trees.trees.BehaviourTree(root)

@@ -38,6 +38,7 @@ from behaviours import keys
 from behaviours.connect import Connected
 from behaviours.arm import HookWatch
 from behaviours.localize import Localize, LocalizeParams
+from behaviours.params import BehaviourParams
 from behaviours.sense import Sense
 from behaviours.wander import wander_subtree
 from behaviours.nodes import Decide, Guard, pending, reconsider_all
@@ -77,16 +78,18 @@ class TimeBudget(Connected, py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-def localize_job(params: LocalizeParams = LocalizeParams(attempts=4, retry_delay=3.0)) -> py_trees.behaviour.Behaviour:
+def localize_job(params: LocalizeParams | None = None) -> py_trees.behaviour.Behaviour:
     """Localize first, and again whenever Sense finds that the scans no longer match the map: spin
     until the filter converges. An attempt that does not converge is retried a few seconds later,
     the robot standing still meanwhile (a lower job would drive on a wrong pose), the later
     attempts from particles over the whole free space; only when every attempt failed does the
-    mission fail, the reason naming what was tried."""
+    mission fail, the reason naming what was tried. ``params``: fixed parameters; without, the
+    mission's (``behaviours.params.BehaviourParams().localize``: up to 4 spins) until setup
+    brings the robot's."""
     def not_localized(bb):
         return not bb.get(keys.LOCALIZED)
 
-    localize = Localize("Localize", params)
+    localize = Localize("Localize", params, default=BehaviourParams().localize)
 
     def give_up(bb, robot):
         story.fail(bb, robot, f"could not localize ({localize.feedback_message})")

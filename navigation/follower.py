@@ -245,12 +245,13 @@ class PathExecutor:
 
     def __init__(self, poses, goal, *, params: PurePursuitParams | None = None,
                  clearance: Callable[[float, float], float] | None = None, final: bool = False,
-                 fine_switch: float = 0.25):
+                 fine_switch: float = 0.25, final_params: FinalPoseParams | None = None):
         poses = np.array(poses, dtype=float)
         poses[-1, 2] = goal[2]
         self.goal = tuple(float(v) for v in goal)
         self.poses = poses
         self.final, self.fine_switch = final, fine_switch
+        self.final_params = final_params
         self._ctrl = PurePursuit(poses, params, clearance=clearance)
         self.stage = "follow"
 
@@ -260,7 +261,7 @@ class PathExecutor:
         return self.poses[self._ctrl._idx:] if self.stage == "follow" else self.poses[-1:]
 
     def _hand_over(self) -> None:
-        self._ctrl = FinalPose(self.goal)
+        self._ctrl = FinalPose(self.goal, self.final_params)
         self.stage = "final"
 
     def step(self, pose, now: float) -> Command | None:

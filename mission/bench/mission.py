@@ -158,8 +158,8 @@ def timed_perception(timer: PartTimer):
     from mission.run import build_perception
 
     @timer.wrap_as("setup: perception")
-    def build(robot):
-        detectors, tracker = build_perception(robot)
+    def build(robot, params=None):
+        detectors, tracker = build_perception(robot, params)
         for det in detectors:
             det.detect = timer.wrap(f"perception: {type(det).__name__}", det.detect)
         for name in ("add", "update", "tracks", "confirmed", "get"):
@@ -199,9 +199,10 @@ def physics_floor(world, steps: int, *, seed: int, noise: str) -> float:
         return time.perf_counter() - t0
 
 
-def bench_mission(world, *, seed: int = 0, noise: str = "default", record: bool = True) -> dict:
+def bench_mission(world, *, seed: int = 0, noise: str = "default", record: bool = True, params=None) -> dict:
     """Run one mission instrumented (with its flight recording, as ``mission run --report``
-    makes it, unless ``record`` is False), then the physics floor; returns the figures (JSON-ready)."""
+    makes it, unless ``record`` is False), then the physics floor; returns the figures (JSON-ready).
+    ``params``: the mission's parameters (``mission.params.MissionParams``; None: the defaults)."""
     import tempfile
     from pathlib import Path
 
@@ -213,7 +214,7 @@ def bench_mission(world, *, seed: int = 0, noise: str = "default", record: bool 
         run = timer.wrap("unattributed (run loop)", run_mission)
         flight = Path(tmp) / "flight.mcap" if record else None
         t0 = time.perf_counter()
-        report = run(world, seed=seed, noise=noise, perception=timed_perception(timer), record=flight)
+        report = run(world, seed=seed, noise=noise, perception=timed_perception(timer), record=flight, params=params)
         wall = time.perf_counter() - t0
         recording_bytes = flight.stat().st_size if flight is not None else None
     sim_time = float(report["sim_time_s"])
@@ -272,6 +273,9 @@ def add_parser(bsub) -> None:
     p.add_argument("--no-record", action="store_true", help="without the flight recording (default: recorded, "
                                                             "as mission run --report records)")
     p.add_argument("--json", action="store_true", help="print JSON")
+    from mission.commands.params import add_params_option
+
+    add_params_option(p)
     p.set_defaults(func=cmd_bench_mission)
 
 
@@ -280,8 +284,11 @@ def cmd_bench_mission(args) -> int:
 
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")
+    from mission.commands.params import load_params_arg
+
+    params = load_params_arg(args)
     world = load_world(resolve_world_path(args.world))
-    res = bench_mission(world, seed=args.seed, noise=args.noise, record=not args.no_record)
+    res = bench_mission(world, seed=args.seed, noise=args.noise, record=not args.no_record, params=params)
     ok = res["named_share"] >= COVERAGE_TARGET
     if args.json:
         print(json.dumps(res, indent=2))

@@ -49,6 +49,9 @@ def add_eval_parser(sub) -> None:
                                                    "element with the reason for each failed one")
     e.add_argument("--json", action="store_true", help="print the summary as JSON on stdout instead of the table")
     e.add_argument("--keep-worlds", metavar="DIR", help="keep the generated worlds in DIR")
+    from mission.commands.params import add_params_option
+
+    add_params_option(e)
     e.add_argument("--faults", default="none", metavar="SPEC",
                    help="simulator faults for every mission: a preset (none, mild, moderate, severe) or "
                         "name=intensity[@start[+duration]],... (README: Faults; default none)")
@@ -88,9 +91,11 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None,
-         world_file: str | None = None, label: str | None = None) -> dict:
+         world_file: str | None = None, label: str | None = None, params: dict | None = None) -> dict:
     """One mission: on the generated world of ``seed`` (in ``root``), or on ``world_file`` with
-    ``seed`` as the mission's seed. ``label`` names its folder in ``root`` and its recording."""
+    ``seed`` as the mission's seed. ``label`` names its folder in ``root`` and its recording.
+    ``params``: the ``--params`` file's contents (checked before the jobs started)."""
+    from mission.params import from_dict
     from mission.run import run_mission
     from sim.world_file import load_world
 
@@ -104,7 +109,8 @@ def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str
     world = load_world(path)
     record = Path(root) / label / "flight.mcap" if recordings else None
     try:
-        report = run_mission(world, seed=seed, noise=noise, faults=faults, record=record)
+        report = run_mission(world, seed=seed, noise=noise, faults=faults, record=record,
+                             params=from_dict(params) if params is not None else None)
     except Exception as exc:  # a crash is a result too: it must show, not stop the evaluation
         report = {"world": world.name, "seed": seed, "success": False, "crash": True,
                   "reason": f"crash: {type(exc).__name__}: {exc}",
@@ -224,7 +230,9 @@ def cmd_eval(args) -> int:
     if args.recordings is not None:
         check_output_dir("--recordings", args.recordings)
     from mission.fault_matrix import parse_cells, parse_faults_arg, run_matrix
+    from mission.params import read_file
 
+    args.params_doc = read_file(args.params) if args.params is not None else None
     plan = parse_faults_arg(args.faults)
     if args.matrix:
         if plan:
@@ -254,19 +262,25 @@ def cmd_eval(args) -> int:
 
 
 def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: str, root: str,
-              recordings: str | None) -> list[tuple[dict, tuple]]:
-    """The eval's jobs: ``(job, arguments of _one)`` per mission, in table order."""
+              recordings: str | None, params: dict | None = None) -> list[tuple[dict, tuple]]:
+    """The eval's jobs: ``(job, arguments of _one)`` per mission, in table order. With
+    ``params`` (a parameter file's contents) each job carries them, and its key their digest
+    (a resumed eval with other parameters runs its missions again)."""
+    from mission.params import digest
+
     out = []
+    tag = {} if params is None else {"params": digest(params)}
+    extra = () if params is None else (params,)
     if worlds is None:
         for s in seeds:
-            job = {"kind": "eval", "world": "generated", "seed": s, "noise": noise, "faults": faults}
-            out.append((job, (s, noise, root, faults, recordings, None, f"seed-{s}")))
+            job = {"kind": "eval", "world": "generated", "seed": s, "noise": noise, "faults": faults, **tag}
+            out.append((job, (s, noise, root, faults, recordings, None, f"seed-{s}", *extra)))
         return out
     labels = world_labels(worlds)
     for w in worlds:
         for s in seeds:
-            job = {"kind": "eval", "world": str(w), "seed": s, "noise": noise, "faults": faults}
-            out.append((job, (s, noise, root, faults, recordings, str(w), f"{labels[w]}-seed-{s}")))
+            job = {"kind": "eval", "world": str(w), "seed": s, "noise": noise, "faults": faults, **tag}
+            out.append((job, (s, noise, root, faults, recordings, str(w), f"{labels[w]}-seed-{s}", *extra)))
     return out
 
 
@@ -277,7 +291,8 @@ def run_eval(args, seeds: list[int], worlds: list[Path] | None, jsonl: Path | No
 
     tmp = tempfile.TemporaryDirectory(prefix="mission-eval-") if not args.keep_worlds else None
     root = args.keep_worlds or tmp.name
-    planned = eval_jobs(seeds, worlds, args.noise, args.faults, root, args.recordings)
+    planned = eval_jobs(seeds, worlds, args.noise, args.faults, root, args.recordings,
+                        getattr(args, "params_doc", None))
     try:
         finished, pending, good_end = plan_resume(jsonl, args.resume, [j for j, _ in planned])
         keys = {job_key(j) for j in pending}

@@ -193,8 +193,10 @@ def _ms(values) -> dict:
 
 # ================================================================================ the run
 def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceiveParams | None = None,
-             progress: Callable[[int, int], None] | None = None, faults: str = "none") -> dict:
-    """Run the harness on a loaded world; returns the result dict (see the module docstring)."""
+             progress: Callable[[int, int], None] | None = None, faults: str = "none", mission_params=None) -> dict:
+    """Run the harness on a loaded world; returns the result dict (see the module docstring).
+    ``mission_params``: the robot's parameters (``mission.params.MissionParams``, from ``--params``;
+    None: the defaults); ``params`` are the harness's own."""
     import py_trees
 
     from behaviours import keys
@@ -211,10 +213,11 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
     rng = np.random.default_rng(np.random.SeedSequence([seed, 7]))
     with Simulation(world, seed=seed, noise=noise, faults=faults) as sim:
         robot = sim.robot
-        detectors, tracker = build_perception(robot)
+        robot_params = mission_params.robot if mission_params is not None else None
+        detectors, tracker = build_perception(robot, robot_params.perception if robot_params else None)
         timed = [TimedDetector(d, n) for d, n in zip(detectors, ("face", "ring", "cylinder"))]
         services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
-                                 detectors=timed, tracker=tracker)
+                                 detectors=timed, tracker=tracker, robot_params=robot_params)
         init_blackboard()
         bb = py_trees.blackboard.Client(name="perceive")
         for k in keys.ALL:
@@ -342,6 +345,9 @@ def add_perceive_parser(sub) -> None:
     r.add_argument("--faults", default="none", metavar="SPEC",
                    help="simulator faults (camera faults matter here): a preset or name=intensity,... (README: Faults)")
     r.add_argument("--json", action="store_true", help="print JSON")
+    from mission.commands.params import add_params_option
+
+    add_params_option(r)
     r.set_defaults(func=cmd_perceive)
 
 
@@ -354,7 +360,10 @@ def cmd_perceive(args) -> int:
     from mission.fault_matrix import parse_faults_arg
 
     parse_faults_arg(args.faults)
-    result = perceive(world, seed=args.seed, noise=args.noise, faults=args.faults)
+    from mission.commands.params import load_params_arg
+
+    mission_params = load_params_arg(args)
+    result = perceive(world, seed=args.seed, noise=args.noise, faults=args.faults, mission_params=mission_params)
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -30,6 +30,9 @@ def add_run_parser(sub) -> None:
     rec.add_argument("--no-record", action="store_true", help="no flight recording")
     r.add_argument("--quiet", action="store_true", help="no status line, no summary table")
     r.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+    from mission.commands.params import add_params_option
+
+    add_params_option(r)
     r.set_defaults(func=cmd_run)
 
     t = sub.add_parser("tree", help="render the mission tree (no simulator needed)",
@@ -117,6 +120,9 @@ def cmd_run(args) -> int:
     from mission.fault_matrix import parse_faults_arg
 
     parse_faults_arg(args.faults)
+    from mission.commands.params import load_params_arg
+
+    params = load_params_arg(args)
     world = load_world_arg(args.world)
     progress = None
     if not args.quiet and not args.json:
@@ -138,7 +144,8 @@ def cmd_run(args) -> int:
                 console.print(line, highlight=False)
         progress = status_line
     report = run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
-                         report_dir=Path(args.report) if args.report else None, progress=progress, record=record)
+                         report_dir=Path(args.report) if args.report else None, progress=progress, record=record,
+                         params=params)
     if args.json:
         print(json.dumps(report, indent=2))
     elif not args.quiet:
