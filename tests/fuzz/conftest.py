@@ -13,7 +13,7 @@ import yaml
 from sim.assets import default_world_path
 from sim.generator import generate_world as _real_generate_world  # before any guard replaces it
 
-from fuzz.harness import SMALL_DOC, HeavyWorkStarted, call
+from fuzz.harness import BAD_PARAMS, SMALL_DOC, HeavyWorkStarted, call
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -108,6 +108,12 @@ def bases(fuzz_dir):
     (png / "map.pgm").unlink()
     (png / "map.yaml").write_text((png / "map.yaml").read_text().replace("map.pgm", "map.png"))
     out["png"] = png
+    params = root / "params"  # parameter files (not worlds: not among the bases)
+    params.mkdir()
+    (params / "good.yaml").write_text("behaviours:\n  approach:\n    no_progress: 7\n")
+    (params / "empty.yaml").write_text("")
+    for i, text in enumerate(BAD_PARAMS):
+        (params / f"bad-{i}.yaml").write_bytes(text.encode("latin-1"))
     docs = {}
     for name, folder in out.items():
         doc = yaml.safe_load((folder / "world.yaml").read_text())

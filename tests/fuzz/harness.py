@@ -20,6 +20,14 @@ from conftest import SMALL_WORLD, room_rows
 SMALL_DOC = copy.deepcopy(SMALL_WORLD)
 SMALL_DOC["grid"] = {"resolution": 0.1, "origin": [-2.0, -1.5, 0.0], "rows": room_rows(40, 30, 1)}
 
+#: parameter files that ``--params`` must refuse (``_bases/params/bad-N.yaml``)
+BAD_PARAMS = ["run:\n  tick: fast\n", "sim:\n  noise: harsh\n", "nosuch: {}\n", "run: [1\n",
+              "services:\n  grid:\n    smooth: 1\n", "services:\n  lattice:\n    headings: 12\n",
+              "behaviours:\n  arm:\n    ring_pastt: 0.1\n", "run:\n  tick: 0.1\n  tick: 0.2\n", "- 1\n",
+              "run:\n  tick: .inf\n", "services:\n  inflation:\n    inflation_radius: 0.01\n",
+              "perception:\n  faces:\n    min_size: [1]\n", "run:\n  grace: -1\n", "\xff\n"]
+
+
 FUZZ = dict(deadline=None, derandomize=True, database=None, print_blob=False,
             suppress_health_check=list(HealthCheck))
 PREFIX = "mission: error: "

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from mission.cli import build_parser, main
 
-from fuzz.harness import FUZZ, PREFIX, HeavyWorkStarted, assert_clean_error, call, one_error
+from fuzz.harness import BAD_PARAMS, FUZZ, PREFIX, HeavyWorkStarted, assert_clean_error, call, one_error
 
 
 # ------------------------------------------------------------------------------------------ argument lists
@@ -21,9 +21,11 @@ from fuzz.harness import FUZZ, PREFIX, HeavyWorkStarted, assert_clean_error, cal
 # option -> kind of value (None: a flag); "required" lists the options a command needs
 SPECS = {
     ("run",): dict(opts={"--world": "world", "--seed": "seed", "--noise": ("none", "default", "harsh"),
-                         "--gui": None, "--report": "outdir", "--quiet": None, "--json": None}),
+                         "--gui": None, "--report": "outdir", "--quiet": None, "--json": None,
+                         "--params": "params"}),
     ("eval",): dict(opts={"--seeds": "seeds", "--jobs": "jobs", "--noise": ("none", "default", "harsh"),
-                          "-o": "outfile_json", "--keep-worlds": "outdir", "--matrix": None, "--cells": "cells"},
+                          "-o": "outfile_json", "--keep-worlds": "outdir", "--matrix": None, "--cells": "cells",
+                          "--params": "params"},
                     required=["--seeds"]),
     ("tree",): dict(opts={"--format": ("dot", "svg", "png", "ascii"), "-o": "outfile_tree"}),
     ("world", "validate"): dict(pos=["world"]),
@@ -35,7 +37,8 @@ SPECS = {
                      required=["--commands"]),
     ("plan",): dict(opts={"--map": "map", "--start": "pose", "--goal": "pose", "--planner": ("grid", "lattice"),
                           "--headings": ("8", "16"), "--json": None}, required=["--map", "--start", "--goal"]),
-    ("perceive",): dict(opts={"--world": "world", "--seed": "seed", "--noise": ("none", "default"), "--json": None}),
+    ("perceive",): dict(opts={"--world": "world", "--seed": "seed", "--noise": ("none", "default"), "--json": None,
+                              "--params": "params"}),
     ("bench", "planners"): dict(opts={"--runs": "runs", "--maps": "indir", "--baseline-budget": "seconds",
                                       "--nx-max-bins": "count", "--json": None}),
     ("bench", "localization"): dict(opts={"--updates": "updates", "--worlds": "count", "--distance": "metres",
@@ -55,6 +58,7 @@ GOOD = {  # valid values of each kind (relative to the fuzz directory)
     "pose": ["0,0,0", "0.1,-0.6,1.5", "-1,0.5,0"], "indir": ["_bases"], "runs": ["5", "9"],
     "seconds": ["1", "30.5"], "count": ["0", "3", "1000"], "updates": ["50", "80"], "metres": ["1", "5.5"],
     "worlds": ["1", "4"], "trials": ["1", "3"], "frames": ["50", "60"],
+    "params": ["_bases/params/good.yaml", "_bases/params/empty.yaml"],
 }
 INT_KINDS = {"seed", "jobs", "runs", "count", "updates", "worlds", "trials", "frames"}
 FLOAT_KINDS = {"seconds", "metres"}
@@ -80,6 +84,8 @@ BAD = {  # semantically bad values of each kind: each must be refused before any
                     ".png"],
     "indir": ["nope-dir", "_bases/small/world.yaml", "a\x00b"],
     "cells": ["", "nosuch", ",,", "a b", "nominal,", "NOMINAL"],  # bad alone, and without --matrix
+    "params": ["nope.yaml", "_bases", "/dev/null", "a\x00b.yaml", ""] + [  # and the bad files (conftest: bases)
+        f"_bases/params/bad-{i}.yaml" for i in range(len(BAD_PARAMS))],
 }
 CHOICE_BAD = ["", "loud", "NONE", "Default", "ascii ", "jpg", "4", "32", "lattice2", "\n", "-", "é"]
 
