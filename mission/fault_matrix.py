@@ -132,9 +132,9 @@ def trim(report: dict) -> dict:
 
 
 def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str, recordings: str | None = None,
-              params: dict | None = None) -> dict:
+              params: str | None = None) -> dict:
     from mission.flight.recorder import keep_recording
-    from mission.params import from_dict
+    from mission.params import from_job
     from mission.run import run_mission
     from sim.world_file import load_world
 
@@ -142,7 +142,7 @@ def _cell_run(cell: str, spec: str, seed: int, noise: str, world_path: str, reco
     try:
         world = load_world(world_path)
         report = run_mission(world, seed=seed, noise=noise, faults=spec, record=record,
-                             params=from_dict(params) if params is not None else None)
+                             params=from_job(params))
     except Exception as exc:  # a crash is a result too: it must show, not stop the matrix
         report = {"seed": seed, "success": False, "crash": True, "reason": f"crash: {type(exc).__name__}: {exc}",
                   "sim_time_s": None}
@@ -175,9 +175,10 @@ def run_matrix(args, seeds: list[int], console, *, runner=None, jsonl=...) -> in
     params = getattr(args, "params_doc", None)  # the --params file's contents (mission eval checked them)
     tag = {}
     if params is not None:
-        from mission.params import digest
+        from mission.params import canonical, digest
 
         tag = {"params": digest(params)}
+        params = canonical(params)
     jobs = [{"kind": "matrix", "world": "generated", "seed": s, "noise": args.noise, "faults": spec, "cell": c, **tag}
             for s in seeds for c, spec in cells.items()]
     finished, pending, good_end = plan_resume(jsonl, resume, jobs)

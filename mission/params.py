@@ -129,13 +129,27 @@ def read_file(path: str | os.PathLike, option: str = "--params") -> dict:
     return doc
 
 
+def canonical(doc) -> str:
+    """A parameter file's contents as canonical JSON (hashable: what a job's arguments carry)."""
+    import json
+
+    return json.dumps(doc, sort_keys=True, separators=(",", ":"))
+
+
 def digest(doc) -> str:
     """A short digest of a parameter file's contents (its values, not its layout or comments)."""
     import hashlib
+
+    return "sha256:" + hashlib.sha256(canonical(doc).encode()).hexdigest()[:16]
+
+
+def from_job(params) -> MissionParams | None:
+    """A job's parameters (``canonical()`` text, a mapping, or None: the defaults)."""
     import json
 
-    text = json.dumps(doc, sort_keys=True, separators=(",", ":"), default=str)
-    return "sha256:" + hashlib.sha256(text.encode()).hexdigest()[:16]
+    if params is None:
+        return None
+    return from_dict(json.loads(params) if isinstance(params, str) else params)
 
 
 def from_dict(doc, *, source: str = "parameters") -> MissionParams:
@@ -288,6 +302,25 @@ def _unique_loader():
 
 
 # ------------------------------------------------------------------------------------ dumping
+
+
+def to_dict(params: MissionParams) -> dict:
+    """Every parameter as plain data (tuples as lists), as ``from_dict`` reads it back."""
+    def walk(obj, path):
+        out = {}
+        for f in dataclasses.fields(obj):
+            key = _key(path, f.name)
+            if not f.init or key in NOT_PARAMETERS:
+                continue
+            v = getattr(obj, f.name)
+            out[f.name] = walk(v, key) if dataclasses.is_dataclass(v) else _plain(v)
+        return out
+
+    return walk(params, "")
+
+
+def _plain(v):
+    return [_plain(x) for x in v] if isinstance(v, (tuple, list)) else v
 
 
 def dump(params: MissionParams | None = None, *, comments: bool = True) -> str:

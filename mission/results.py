@@ -34,7 +34,9 @@ def describe(job: dict) -> str:
     """A job in words, for messages: ``seed 3, noise default, faults none``."""
     world = "" if job.get("world") == "generated" else f"world {job.get('world')}, "
     cell = f"cell {job['cell']}, " if "cell" in job else ""
-    return f"{job.get('kind')} {cell}{world}seed {job.get('seed')}, noise {job.get('noise')}, faults {job.get('faults')}"
+    params = f", params {job['params']}" if "params" in job else ""
+    return (f"{job.get('kind')} {cell}{world}seed {job.get('seed')}, noise {job.get('noise')}, "
+            f"faults {job.get('faults')}{params}")
 
 
 def read_results(path: Path) -> tuple[list[dict], int, bool]:
@@ -193,7 +195,7 @@ def plan_resume(path: Path | None, resume: bool, jobs: list[dict], *, option: st
     if foreign:
         raise InputError(f"--resume {path}: {len(foreign)} of its {len(records)} missions are not jobs of this eval "
                          f"(first: {describe(foreign[0]['job'])}; this eval's first: {describe(jobs[0]) if jobs else 'none'}): expected the options of the eval that wrote it "
-                         f"(the same --noise, --faults, --matrix and --cells, and its seeds and worlds among these)")
+                         f"(the same --noise, --faults, --params, --matrix and --cells, and its seeds and worlds among these)")
     done = {job_key(r["job"]) for r in records}
     return records, [j for j in jobs if job_key(j) not in done], good_end
 

@@ -71,10 +71,15 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
     """
     from sim.simulator import Simulation
 
+    recorded_params = None  # in the recording's /meta where they are not the defaults (for replay --rerun)
     if params is None or isinstance(params, RunParams):
         p, robot_params = params or RunParams(), RobotParams()
     else:
         p, robot_params = params.run, params.robot
+        if params != type(params)():
+            from mission.params import to_dict
+
+            recorded_params = to_dict(params)
     wall0 = time.perf_counter()
     with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults) as sim:
         robot = sim.robot
@@ -94,8 +99,10 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
         tree.setup(timeout=15.0, robot=recorder.robot if recorder else robot, services=services)
         if recorder is not None:
             recorder.watch_sync(services.sync)
-            recorder.start(tree, world.grid, faults=faults, meta={"seed": seed, "time_budget": world.time_budget,
-                                                                  "tick_s": p.tick}, truth_objects=[
+            meta = {"seed": seed, "time_budget": world.time_budget, "tick_s": p.tick}
+            if recorded_params is not None:
+                meta["params"] = recorded_params
+            recorder.start(tree, world.grid, faults=faults, meta=meta, truth_objects=[
                 {"kind": o["kind"], "position": o["position"]} for o in scoring.world_targets(sim)])
         bb = py_trees.blackboard.Client(name="run")
         for k in keys.ALL:

@@ -91,11 +91,12 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None,
-         world_file: str | None = None, label: str | None = None, params: dict | None = None) -> dict:
+         world_file: str | None = None, label: str | None = None, params: str | None = None) -> dict:
     """One mission: on the generated world of ``seed`` (in ``root``), or on ``world_file`` with
     ``seed`` as the mission's seed. ``label`` names its folder in ``root`` and its recording.
-    ``params``: the ``--params`` file's contents (checked before the jobs started)."""
-    from mission.params import from_dict
+    ``params``: the ``--params`` file's contents (``mission.params.canonical``; checked before the
+    jobs started)."""
+    from mission.params import from_job
     from mission.run import run_mission
     from sim.world_file import load_world
 
@@ -110,7 +111,7 @@ def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str
     record = Path(root) / label / "flight.mcap" if recordings else None
     try:
         report = run_mission(world, seed=seed, noise=noise, faults=faults, record=record,
-                             params=from_dict(params) if params is not None else None)
+                             params=from_job(params))
     except Exception as exc:  # a crash is a result too: it must show, not stop the evaluation
         report = {"world": world.name, "seed": seed, "success": False, "crash": True,
                   "reason": f"crash: {type(exc).__name__}: {exc}",
@@ -266,11 +267,11 @@ def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: s
     """The eval's jobs: ``(job, arguments of _one)`` per mission, in table order. With
     ``params`` (a parameter file's contents) each job carries them, and its key their digest
     (a resumed eval with other parameters runs its missions again)."""
-    from mission.params import digest
+    from mission.params import canonical, digest
 
     out = []
     tag = {} if params is None else {"params": digest(params)}
-    extra = () if params is None else (params,)
+    extra = () if params is None else (canonical(params),)
     if worlds is None:
         for s in seeds:
             job = {"kind": "eval", "world": "generated", "seed": s, "noise": noise, "faults": faults, **tag}

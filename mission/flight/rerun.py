@@ -232,8 +232,15 @@ def rerun(rec: Recording, *, progress=None) -> dict:
     meta = rec.meta
     robot = ReplayRobot(rec)
     names = ("face", "ring", "cylinder", "coin")
+    robot_params = None  # a mission run with --params recorded them
+    if meta.get("params") is not None:
+        from mission.params import from_dict
+
+        robot_params = from_dict(meta["params"], source="the recording's parameters").robot
     services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([int(meta["seed"]), 1])),
-                             detectors=[ReplayDetector(robot, n) for n in names], tracker=Robustifier())
+                             detectors=[ReplayDetector(robot, n) for n in names],
+                             tracker=Robustifier(robot_params.perception.robustifier if robot_params else None),
+                             robot_params=robot_params)
     services.sync = ReplaySync(robot)
     init_blackboard()
     root = create_root(time_budget=meta["time_budget"])

@@ -207,21 +207,95 @@ def test_mission_params_then_run_with_it_gives_the_same_report(tmp_path, capsys)
 
 
 def test_mission_eval_hands_the_file_to_each_job(tmp_path, monkeypatch):
+    import json
+
     import mission.run
     from mission.commands import eval as ev
     from simworlds import write_world
 
     doc = {"behaviours": {"approach": {"no_progress": 8}}}
     jobs = ev.eval_jobs([1, 2], None, "none", "none", str(tmp_path), None, doc)
-    assert [j["params"] for j, _ in jobs] == [digest(doc)] * 2 and all(a[-1] == doc for _, a in jobs)
+    assert [j["params"] for j, _ in jobs] == [digest(doc)] * 2 and all(json.loads(a[-1]) == doc for _, a in jobs)
+    assert len({a for _, a in jobs}) == 2  # hashable (the engines key results by their arguments)
     assert "params" not in ev.eval_jobs([1], None, "none", "none", str(tmp_path), None)[0][0]
     seen = []
     monkeypatch.setattr(mission.run, "run_mission", lambda world, **kw: seen.append(kw["params"]) or
                         {"world": world.name, "seed": 1, "success": True, "reason": "ok"})
     world = write_world(tmp_path / "w")
-    ev._one(1, "none", str(tmp_path), world_file=str(world), params=doc)
+    ev._one(1, "none", str(tmp_path), world_file=str(world), params=jobs[0][1][-1])
     ev._one(1, "none", str(tmp_path), world_file=str(world))
     assert seen[0].behaviours.approach.no_progress == 8.0 and seen[1] is None
+
+
+def test_a_real_eval_runs_each_mission_with_the_file(tmp_path, capsys):
+    """Two 3 s missions through ``mission eval`` (worker processes): the file's tick shows in the
+    simulated time, and in the jobs' keys."""
+    from mission.results import read_results
+    from simworlds import box_world_doc, write_world
+
+    world = write_world(tmp_path / "tiny", box_world_doc(time_budget=3.0))
+    (tmp_path / "tick.yaml").write_text("run:\n  tick: 0.25\n")
+    common = ["eval", "--worlds", str(world), "--seeds", "1", "--jobs", "1", "--no-recordings", "--json"]
+    main(common + ["--jsonl", str(tmp_path / "a.jsonl")])
+    main(common + ["--jsonl", str(tmp_path / "b.jsonl"), "--params", str(tmp_path / "tick.yaml")])
+    capsys.readouterr()
+    (a,), (b,) = (read_results(tmp_path / n)[0] for n in ("a.jsonl", "b.jsonl"))
+    assert "params" not in a["job"] and b["job"]["params"] == digest({"run": {"tick": 0.25}})
+    assert a["report"]["sim_time_s"] == pytest.approx(3.1) and b["report"]["sim_time_s"] == pytest.approx(3.25)
+    # resuming the file made with other parameters: its missions are not these
+    assert main(common + ["--jsonl", str(tmp_path / "a.jsonl"), "--resume", "--params", str(tmp_path / "tick.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "are not jobs of this eval" in err and f"params {digest({'run': {'tick': 0.25}})}" in err
+
+
+def test_a_recording_made_with_a_file_carries_it_and_reruns_the_same(tmp_path, capsys):
+    """``replay --rerun`` of a mission run with ``--params`` builds its services and tree with the
+    recorded parameters (a slower localization spin here): the same decisions at every tick."""
+    from mission.flight.reading import Recording
+    from simworlds import box_world_doc, write_world
+
+    world = write_world(tmp_path / "w", box_world_doc(time_budget=15.0))
+    (tmp_path / "p.yaml").write_text("behaviours:\n  localize:\n    omega: 0.6\n")
+    for name, extra in (("default", []), ("slow", ["--params", str(tmp_path / "p.yaml")])):
+        main(["run", "--world", str(world), "--seed", "1", "--quiet", "--record", str(tmp_path / f"{name}.mcap"),
+              *extra])
+    assert "params" not in Recording(tmp_path / "default.mcap", inputs=True).meta
+    meta = Recording(tmp_path / "slow.mcap", inputs=True).meta
+    assert meta["params"]["behaviours"]["localize"]["omega"] == 0.6
+    assert from_dict(meta["params"]) == load_file(tmp_path / "p.yaml")
+    capsys.readouterr()
+    assert main(["replay", str(tmp_path / "slow.mcap"), "--rerun"]) == 0
+    assert "the same decisions at every one of" in capsys.readouterr().out
+    from mission.flight.rerun import rerun
+
+    rec = Recording(tmp_path / "slow.mcap", inputs=True)
+    rec.meta.pop("params")  # without them the rerun spins at the default rate: it differs at once
+    assert "velocity commands" in rerun(rec)["divergence"]["what"]
+
+
+def _matrix_runner(cell, spec, seed, noise, world_path, recordings=None, params=None):
+    """Stands in for a matrix mission; says which parameters it got."""
+    return {"cell": cell, "seed": seed, "success": True, "reason": f"params {params}", "sim_time_s": 1.0,
+            "stopped_by_run_loop": False, "recoveries": {"counts": {}}, "faults": {"spec": spec, "counts": {}},
+            "world": world_path}
+
+
+def test_eval_matrix_hands_the_file_to_each_job(tmp_path):
+    import argparse
+    import json
+
+    from rich.console import Console
+
+    from mission.fault_matrix import run_matrix
+
+    doc = {"run": {"grace": 10}}
+    args = argparse.Namespace(cells="kidnap", keep_worlds=str(tmp_path / "worlds"), jobs=1, noise="none",
+                              output=str(tmp_path / "m.json"), params_doc=doc)
+    assert run_matrix(args, [1], Console(stderr=True), runner=_matrix_runner, jsonl=tmp_path / "m.jsonl") == 0
+    runs = json.loads((tmp_path / "m.json").read_text())["runs"]
+    assert [json.loads(r["reason"][len("params "):]) for c in runs.values() for r in c] == [doc] * 2
+    lines = [json.loads(line) for line in (tmp_path / "m.jsonl").read_text().splitlines()]
+    assert [rec["job"]["params"] for rec in lines if "job" in rec] == [digest(doc)] * 2
 
 
 # ------------------------------------------------------------------------------------ bad files
