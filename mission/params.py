@@ -5,7 +5,7 @@
 (``load_file()``). A file may give any part: the rest keeps its defaults. The namespaces are the
 fields of :class:`MissionParams`, nested as in the file::
 
-    run:                  the run loop (tree rate)                     mission.run.RunParams
+    run:                  the run loop (tree rate)                     mission.params.RunParams
     services:             localization, costmap, planners, RGB-D pairing behaviours.services.ServiceParams
     behaviours:           approach, follower, arm, localize, exploration behaviours.params.BehaviourParams
     perception:           detectors and robustifier                    behaviours.params.PerceptionParams
@@ -37,7 +37,20 @@ from pathlib import Path
 from behaviours.params import BehaviourParams, PerceptionParams, RobotParams
 from behaviours.services import ServiceParams
 from mission.commands.common import InputError
-from mission.run import RunParams
+
+
+@dataclass(frozen=True)
+class RunParams:
+    """The run loop (``mission.run.run_mission``)."""
+
+    tick: float = 0.1  # s of simulated time between ticks (10 Hz); in (0, 1]
+    grace: float = 30.0  # s past the time budget before the loop itself stops a mission; >= 0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.tick <= 1.0:
+            raise ValueError(f"tick: expected seconds in (0, 1], got {self.tick!r}")
+        if not self.grace >= 0.0:
+            raise ValueError(f"grace: expected seconds >= 0, got {self.grace!r}")
 
 
 @dataclass(frozen=True)
@@ -185,6 +198,9 @@ def _merge(base, doc, path: str, source: str):
             changes[k] = _merge(current, v, key, source)
         else:
             changes[k] = _convert(v, hints[k], key, source)
+            problem = _VALUE_CHECKS[key](changes[k]) if key in _VALUE_CHECKS else None
+            if problem:
+                raise InputError(f"{source}: {key}: {problem}")
     if not changes:
         return base
     try:
@@ -195,6 +211,27 @@ def _merge(base, doc, path: str, source: str):
         if sep and head in names:
             raise InputError(f"{source}: {_key(path, head)}: {_clip(rest)}") from None
         raise InputError(f"{source}: {path or 'top level'}: {_clip(msg)}") from None
+
+
+def _cascade_problem(name: str) -> str | None:
+    """Why the face detector could not load this Haar cascade (as it resolves the name), or None."""
+    import cv2
+
+    path = name if name.startswith("/") else cv2.data.haarcascades + name
+    if not os.path.isfile(path):
+        return f"expected a Haar cascade file (a name in OpenCV's haarcascades, or an absolute path), got {_show(name)}"
+    try:  # (not loaded here: OpenCV would print its own parse errors on stderr)
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError as exc:
+        return f"cannot read the Haar cascade file {_show(name)} ({exc.strerror})"
+    if b"<opencv_storage>" not in head:
+        return f"expected a Haar cascade file (OpenCV's XML, <opencv_storage>), got {_show(name)}"
+    return None
+
+
+#: checks of single values beyond their type: key path -> value -> the problem, or None
+_VALUE_CHECKS = {"perception.faces.cascade": _cascade_problem}
 
 
 def _convert(v, tp, key: str, source: str):

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -22,21 +21,10 @@ from behaviours.params import PerceptionParams, RobotParams
 from behaviours.services import RobotServices
 from mission import report as scoring
 from mission.flight.why import STEP_KEYS, StepTracker, explain
+from mission.params import MissionParams, RunParams, to_dict
 from mission.tree import create_root, init_blackboard
 
 REPORT_VERSION = 1
-
-
-@dataclass(frozen=True)
-class RunParams:
-    tick: float = 0.1  # s of simulated time between ticks (10 Hz); in (0, 1]
-    grace: float = 30.0  # s past the time budget before the loop itself stops a mission; >= 0
-
-    def __post_init__(self) -> None:
-        if not 0.0 < self.tick <= 1.0:
-            raise ValueError(f"tick: expected seconds in (0, 1], got {self.tick!r}")
-        if not self.grace >= 0.0:
-            raise ValueError(f"grace: expected seconds >= 0, got {self.grace!r}")
 
 
 def build_perception(robot, params: PerceptionParams | None = None):
@@ -76,9 +64,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
         p, robot_params = params or RunParams(), RobotParams()
     else:
         p, robot_params = params.run, params.robot
-        if params != type(params)():
-            from mission.params import to_dict
-
+        if params != MissionParams():
             recorded_params = to_dict(params)
     wall0 = time.perf_counter()
     with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults) as sim:

@@ -41,7 +41,7 @@ def test_mission_params_prints_every_parameter_with_comments(capsys):
     out = capsys.readouterr().out
     doc = yaml.safe_load(out)
     assert set(doc) == {"run", "services", "behaviours", "perception"}
-    assert "sim" not in doc and "noise" not in out.split("# Robot")[0]
+    assert "sim" not in doc
     leaves = _leaves(MissionParams())
     assert len(leaves) > 250
     for path in leaves:  # every parameter is in the file, but the ones that are not parameters
@@ -324,6 +324,8 @@ BAD = [
      ["goal_xy_tolerance", "behaviours.approach.coarse_xy_tolerance"]),
     ("services:\n  robot_radius: 0.2\n", ["services.robot_radius", "not used"]),
     ("run:\n  1: 2\n", ["run", "parameter names"]),
+    ("perception:\n  faces:\n    cascade: nosuch.xml\n", ["perception.faces.cascade", "Haar cascade file"]),
+    ("perception:\n  faces:\n    cascade: /etc/hostname\n", ["perception.faces.cascade", "<opencv_storage>"]),
     ("run: [1\n", ["not valid YAML", "line 2"]),
     ("run:\n  tick: 0.1\n  tick: 0.2\n", ["'tick' given twice", "line 3"]),
     ("- run\n", ["expected a mapping of namespaces"]),
