@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -18,37 +17,34 @@ import numpy as np
 import py_trees
 
 from behaviours import keys, recovery
+from behaviours.params import PerceptionParams, RobotParams
 from behaviours.services import RobotServices
 from mission import report as scoring
 from mission.flight.why import STEP_KEYS, StepTracker, explain
+from mission.params import MissionParams, RunParams, to_dict
 from mission.tree import create_root, init_blackboard, tree_dot
 
 REPORT_VERSION = 1
 
 
-@dataclass(frozen=True)
-class RunParams:
-    tick: float = 0.1  # s of simulated time between ticks (10 Hz)
-    grace: float = 30.0  # s past the time budget before the loop itself stops a mission
-
-
-def build_perception(robot):
-    """The robot's detectors and robustifier (faces, rings, cylinders), from its sensors' info,
-    static map and gallery only."""
+def build_perception(robot, params: PerceptionParams | None = None):
+    """The robot's detectors and robustifier (faces, rings, cylinders, coins), from its sensors'
+    info, static map and gallery only; ``params``: theirs (default: the mission's)."""
     from perception.coins import FloorCoinDetector
     from perception.cylinders import CylinderDetector
     from perception.faces import FaceDetector
     from perception.rings import RingDetector
     from perception.robustifier import Robustifier
 
+    p = params or PerceptionParams()
     info, grid, gallery = robot.camera_info(), robot.static_map(), robot.gallery()
-    detectors = [FaceDetector(info, grid, gallery), RingDetector(info, grid), CylinderDetector(info, grid),
-                 FloorCoinDetector(info)]
-    return detectors, Robustifier()
+    detectors = [FaceDetector(info, grid, gallery, params=p.faces), RingDetector(info, grid, params=p.rings),
+                 CylinderDetector(info, grid, params=p.cylinders), FloorCoinDetector(info, params=p.coins)]
+    return detectors, Robustifier(p.robustifier)
 
 
 def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = False, report_dir: Path | None = None,
-                params: RunParams | None = None, progress: Callable[[dict], None] | None = None,
+                params=None, progress: Callable[[dict], None] | None = None,
                 perception: Callable | None = build_perception, faults="none", record: Path | None = None,
                 listener=None) -> dict:
     """Run one mission; returns the report dict.
@@ -57,16 +53,26 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
     ``listener``: handed to the recorder, which shows it every message it writes (the live web
     view of ``mission run --serve``; it needs ``record``).
 
+    ``params``: a ``mission.params.MissionParams`` (``--params FILE``: the run loop and the robot's
+    parameter set), or a ``RunParams`` (the run loop alone); None: the mission's defaults. A
+    ``perception`` builder is called as ``perception(robot, params)`` with the perception part.
+
     ``faults`` is a fault spec for the simulator (``sim/faults/spec.py``); the robot side never sees
     it. A malformed spec raises ``sim.faults.FaultSpecError`` before anything runs or is written.
     """
     from sim.simulator import Simulation
 
-    p = params or RunParams()
+    recorded_params = None  # in the recording's /meta where they are not the defaults (for replay --rerun)
+    if params is None or isinstance(params, RunParams):
+        p, robot_params = params or RunParams(), RobotParams()
+    else:
+        p, robot_params = params.run, params.robot
+        if params != MissionParams():
+            recorded_params = to_dict(params)
     wall0 = time.perf_counter()
     with Simulation(world, seed=seed, noise=noise, gui=gui, faults=faults) as sim:
         robot = sim.robot
-        detectors, tracker = perception(robot) if perception is not None else ((), None)
+        detectors, tracker = perception(robot, robot_params.perception) if perception is not None else ((), None)
         recorder = None
         if record is not None:
             from mission.flight.recorder import FlightRecorder
@@ -75,15 +81,17 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
             recorder = FlightRecorder(record, robot, listener=listener)
             detectors = recorder.detectors(detectors)
         services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
-                                 detectors=detectors, tracker=tracker)
+                                 detectors=detectors, tracker=tracker, robot_params=robot_params)
         init_blackboard()
         root = create_root(time_budget=world.time_budget)
         tree = py_trees.trees.BehaviourTree(root)
         tree.setup(timeout=15.0, robot=recorder.robot if recorder else robot, services=services)
         if recorder is not None:
             recorder.watch_sync(services.sync)
-            recorder.start(tree, world.grid, faults=faults, meta={"seed": seed, "time_budget": world.time_budget,
-                                                                  "tick_s": p.tick}, truth_objects=[
+            meta = {"seed": seed, "time_budget": world.time_budget, "tick_s": p.tick}
+            if recorded_params is not None:
+                meta["params"] = recorded_params
+            recorder.start(tree, world.grid, faults=faults, meta=meta, truth_objects=[
                 {"kind": o["kind"], "position": o["position"]} for o in scoring.world_targets(sim)])
         bb = py_trees.blackboard.Client(name="run")
         for k in keys.ALL:

@@ -34,6 +34,9 @@ def add_run_parser(sub) -> None:
     r.add_argument("--port", type=int, metavar="N", help="the --serve port (default 8765; 0: any free port)")
     r.add_argument("--quiet", action="store_true", help="no status line, no summary table")
     r.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+    from mission.commands.params import add_params_option
+
+    add_params_option(r)
     r.set_defaults(func=cmd_run)
 
     t = sub.add_parser("tree", help="render the mission tree (no simulator needed)",
@@ -125,6 +128,9 @@ def cmd_run(args) -> int:
     port = 8765 if args.port is None else args.port
     if not 0 <= port <= 65535:
         raise InputError(f"--port {port}: expected a port number from 1 to 65535 (0: any free port)")
+    from mission.commands.params import load_params_arg
+
+    params = load_params_arg(args)
     world = load_world_arg(args.world)
     live, scratch = None, None
     if args.serve:
@@ -142,7 +148,7 @@ def cmd_run(args) -> int:
         live.start()
         print(f"mission: web view at {live.url} (live while the mission runs)", file=sys.stderr, flush=True)
     try:
-        report = _run(args, world, record, live)
+        report = _run(args, world, record, live, params)
     finally:
         if live is not None:
             live.stop()
@@ -171,7 +177,7 @@ def _write_view(record: Path, out: Path) -> None:
         print(f"mission: warning: {out}: no web view written ({exc})", file=sys.stderr)
 
 
-def _run(args, world, record, live) -> dict:
+def _run(args, world, record, live, params) -> dict:
     from mission.run import run_mission
 
     progress = None
@@ -195,7 +201,7 @@ def _run(args, world, record, live) -> dict:
         progress = status_line
     return run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
                        report_dir=Path(args.report) if args.report else None, progress=progress, record=record,
-                       listener=live)
+                       listener=live, params=params)
 
 
 def _summary(report: dict) -> None:
