@@ -6,9 +6,16 @@ entry goes through the journal, the one blackboard client that writes the logs (
 always with ``set()`` (never an in-place append), so py_trees' activity stream, and a recorder
 listening to it, sees each entry. Nodes that decide by the logs (the time budget's summary) declare
 read access like any other reader.
+
+Each entry also goes to the standard library logger ``behaviours.events`` (``LOGGER``) at INFO,
+with its simulated time (``record.sim_time``) and kind (``record.entry``: ``event`` or
+``recovery``), so a command can show the log live (``mission -v run``); the logger decides
+nothing and the blackboard's log stays the record.
 """
 
 from __future__ import annotations
+
+import logging
 
 import py_trees
 
@@ -16,6 +23,7 @@ from behaviours import keys
 
 JOURNAL = "Journal"  # the name of the logs' writer on the blackboard
 _journal: py_trees.blackboard.Client | None = None
+LOGGER = logging.getLogger(__name__)
 
 
 def journal() -> py_trees.blackboard.Client:
@@ -35,3 +43,10 @@ def log(bb, now: float, text: str) -> None:
     blackboard client, needs no access to the log)."""
     j = journal()
     j.set(keys.EVENTS, [*j.get(keys.EVENTS), (float(now), str(text))])
+    announce(now, text)
+
+
+def announce(now: float, text: str, *, entry: str = "event") -> None:
+    """One entry of the logs to ``LOGGER`` (INFO; nothing done when nobody listens)."""
+    if LOGGER.isEnabledFor(logging.INFO):
+        LOGGER.info("t=%7.2f s  %s", float(now), text, extra={"sim_time": float(now), "entry": entry})

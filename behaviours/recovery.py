@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections import Counter
 
 from behaviours import keys
-from behaviours.events import journal
+from behaviours.events import announce, journal
 
 KINDS = ("replan", "back_up", "spin", "wait", "clear_costmap", "alternative_goal", "other_object", "retry_later", "set_aside",
          "reconsider", "relocalize", "re_look", "re_pick", "ring_lost", "re_toss", "re_ask", "rehang")
@@ -33,6 +33,7 @@ def record(bb, now: float, kind: str, trigger: str) -> None:
         raise ValueError(f"recovery kind: expected one of {', '.join(KINDS)}, got {kind!r}")
     j = journal()
     j.set(keys.RECOVERIES, tuple(j.get(keys.RECOVERIES)) + ((float(now), kind, str(trigger)),))
+    announce(now, f"recovery {kind}: {trigger}", entry="recovery")
 
 
 def counts(recoveries) -> dict[str, int]:

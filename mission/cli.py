@@ -223,6 +223,9 @@ def main(argv: list[str] | None = None) -> int:
                 group = action.choices[args.command]
         group.print_help()
         return EXIT_BAD_INPUT
+    from mission import logs
+
+    logs.setup(args.verbose)
     try:
         return int(args.func(args) or 0)
     except (WorldError, MapError, InputError) as exc:

@@ -61,7 +61,10 @@ def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], *, engine: str = "lo
 def _local(fn, jobs, workers):
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)))
+    from mission.logs import worker_setup
+
+    # the workers are forked with this process's logging: theirs without the live events (-v)
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=worker_setup)
     try:
         futures = {pool.submit(fn, *job): job for job in jobs}
         for f in as_completed(futures):

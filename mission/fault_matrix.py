@@ -215,9 +215,9 @@ def run_matrix(args, seeds: list[int], console, *, runner=None, jsonl=...) -> in
 
 
 def print_matrix(summaries: list[dict], console) -> None:
-    from rich.table import Table
+    from mission.tables import fit_table
 
-    t = Table("cell", "success", "rate [Wilson 95 %]", "hangs", "crashes", "extra sim time (s)", "recoveries",
+    t = fit_table("cell", "success", "rate [Wilson 95 %]", "hangs", "crashes", "extra sim time (s)", "recoveries",
               "most common failure", title="fault matrix")
     for s in summaries:
         lo, hi = s["wilson_95"]

@@ -214,8 +214,11 @@ def run_streamed(fn, planned: list[tuple[dict, tuple]], *, path: Path | None, re
         raise ValueError("two jobs with the same arguments")
     done = []
     writer = ResultsWriter(path, resume_at=resume_at) if path is not None else nullcontext()
+    from mission.logs import progress_enabled
+
+    # the bar on a terminal only, not with -q (mission.logs)
     with writer, Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-                          TimeElapsedColumn(), console=console) as bar:
+                          TimeElapsedColumn(), console=console, disable=not progress_enabled()) as bar:
         task = bar.add_task(title, total=len(planned))
         if planned:
             for a, report in run_jobs(fn, list(by_args), engine=engine, workers=workers, address=address):

@@ -47,8 +47,13 @@ def cmd_bench_exploration(args) -> int:
 
     if args.worlds < 1:
         raise InputError(f"--worlds {args.worlds}: expected at least 1")
-    with tempfile.TemporaryDirectory(prefix="bench-exp-") as tmp:
-        rows = [exploration_world(seed, Path(tmp)) for seed in range(1, args.worlds + 1)]
+    from mission.logs import progress
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-exp-") as tmp, progress("worlds", args.worlds) as bar:
+        for seed in range(1, args.worlds + 1):
+            rows.append(exploration_world(seed, Path(tmp)))
+            bar.advance(note=f"seed {seed}")
     worst = min(r["ours"]["coverage"] for r in rows)
     summary = {
         "ours_min_coverage": worst,

@@ -166,12 +166,17 @@ def cmd_bench_lattice_goals(args) -> int:
     tasks, _pgrid, cm = lattice_goal_tasks(world, args.trials, np.random.default_rng(args.seed))
     if len(tasks) < args.trials:
         print(f"only {len(tasks)} of {args.trials} lattice goal tasks found")
+    from mission.logs import progress
+
     rows = []
-    for i, task in enumerate(tasks):
-        res = run_lattice_goal(world, cm, task, seed=args.seed * 1000 + i)
-        res.update(trial=i, start=list(task["start"]), goal=list(task["goal"]), wall_distance=task["wall_distance"])
-        res["ok"] = bool(res["err_cm"] <= LG_XY_CM and res["err_deg"] <= LG_YAW_DEG and res["contacts"] == 0)
-        rows.append(res)
+    with progress("trials", len(tasks)) as bar:
+        for i, task in enumerate(tasks):
+            res = run_lattice_goal(world, cm, task, seed=args.seed * 1000 + i)
+            res.update(trial=i, start=list(task["start"]), goal=list(task["goal"]), wall_distance=task["wall_distance"])
+            res["ok"] = bool(res["err_cm"] <= LG_XY_CM and res["err_deg"] <= LG_YAW_DEG and res["contacts"] == 0)
+            rows.append(res)
+            bar.advance(note=f"{sum(r['ok'] for r in rows)} ok of {len(rows)}")
+    for i, res in enumerate(rows):  # after the bar: results go to stdout, the bar to stderr
         if not args.json:
             print(f"  {i:>3}: {'ok  ' if res['ok'] else 'MISS'} true error {res['err_cm']:5.2f} cm {res['err_deg']:5.2f} deg"
                   f" | filter error {res['est_err_cm']:5.2f} cm {res['est_err_deg']:5.2f} deg"

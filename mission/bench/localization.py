@@ -108,7 +108,8 @@ class BaselineParticleUpdate:
         self.weights = np.full(n, 1.0 / n)
 
 
-def loc_timing(counts, repeats, seed):
+def loc_timing(counts, repeats, seed, *, step=None):
+    """Update times per particle count; ``step(what)`` (optional) after each count."""
     import numpy as np
 
     from navigation.localization import ParticleFilter, ParticleFilterParams, beam_weights
@@ -156,6 +157,8 @@ def loc_timing(counts, repeats, seed):
                      "speedup": statistics.median(btimes) / statistics.median(times),
                      "loglik_max_abs_diff": float(np.max(np.abs(ours - ref))), "updates": repeats})
         del beams
+        if step is not None:
+            step(f"timing: {n} particles")
     return rows
 
 
@@ -188,7 +191,8 @@ def _spin(world, guess, seed):
             abs(math.degrees(wrap_angle(est[2] - true[2]))))
 
 
-def loc_spins(seeds, workdir):
+def loc_spins(seeds, workdir, *, step=None):
+    """The spin on each seed's generated world; ``step(what)`` (optional) after each."""
     from sim.generator import generate_world
     from sim.world_file import load_world
 
@@ -200,6 +204,8 @@ def loc_spins(seeds, workdir):
         guess = (x + 0.5 * math.cos(ang), y + 0.5 * math.sin(ang), yaw + math.radians(20))
         cm, deg = _spin(world, guess, seed)
         out.append({"seed": seed, "err_cm": cm, "err_deg": deg})
+        if step is not None:
+            step(f"spin: seed {seed}")
     return out
 
 
@@ -253,10 +259,19 @@ def cmd_bench_localization(args) -> int:
         raise InputError(f"--worlds {args.worlds}: expected an integer >= 0")
     if not (math.isfinite(args.distance) and args.distance > 0):
         raise InputError(f"--distance {args.distance:g}: expected a number of metres > 0")
-    timing = loc_timing((500, 2000, 5000), args.updates, seed=0)
-    with tempfile.TemporaryDirectory(prefix="bench-loc-") as tmp:
-        spins = loc_spins(range(1, args.worlds + 1), Path(tmp)) if args.worlds > 0 else []
-        drive = loc_drive(args.distance, Path(tmp))
+    from mission.logs import progress
+
+    counts = (500, 2000, 5000)
+    with progress("localization", len(counts) + args.worlds + 1) as bar:
+        def step(what):
+            bar.advance(note=f"{what} done")
+
+        timing = loc_timing(counts, args.updates, seed=0, step=step)
+        with tempfile.TemporaryDirectory(prefix="bench-loc-") as tmp:
+            spins = loc_spins(range(1, args.worlds + 1), Path(tmp), step=step) if args.worlds > 0 else []
+            bar.update(note=f"driving {args.distance:g} m")
+            drive = loc_drive(args.distance, Path(tmp))
+            step("drive")
     figures = {"drive_worst_err_cm": drive["worst_err_cm"]}
     for row in timing:
         figures[f"update_ms_{row['particles']}"] = row["update_ms"]

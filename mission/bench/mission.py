@@ -199,9 +199,11 @@ def physics_floor(world, steps: int, *, seed: int, noise: str) -> float:
         return time.perf_counter() - t0
 
 
-def bench_mission(world, *, seed: int = 0, noise: str = "default", record: bool = True) -> dict:
+def bench_mission(world, *, seed: int = 0, noise: str = "default", record: bool = True, progress=None) -> dict:
     """Run one mission instrumented (with its flight recording, as ``mission run --report``
-    makes it, unless ``record`` is False), then the physics floor; returns the figures (JSON-ready)."""
+    makes it, unless ``record`` is False), then the physics floor; returns the figures (JSON-ready).
+    ``progress(sim_time, what)`` (optional): called on each tick of the mission, then once before
+    the floor."""
     import tempfile
     from pathlib import Path
 
@@ -213,12 +215,15 @@ def bench_mission(world, *, seed: int = 0, noise: str = "default", record: bool 
         run = timer.wrap("unattributed (run loop)", run_mission)
         flight = Path(tmp) / "flight.mcap" if record else None
         t0 = time.perf_counter()
-        report = run(world, seed=seed, noise=noise, perception=timed_perception(timer), record=flight)
+        status = (lambda s: progress(s["sim_time"], "mission")) if progress is not None else None
+        report = run(world, seed=seed, noise=noise, perception=timed_perception(timer), record=flight, progress=status)
         wall = time.perf_counter() - t0
         recording_bytes = flight.stat().st_size if flight is not None else None
     sim_time = float(report["sim_time_s"])
     hz = _physics_hz()
     steps = int(round(sim_time * hz))
+    if progress is not None:
+        progress(sim_time, f"physics floor: {steps} bare steps")
     floor = physics_floor(world, steps, seed=seed, noise=noise)
     load_after = _load()
     parts = sorted(({"part": k, "wall_s": v, "share": v / wall if wall > 0 else 0.0, "calls": timer.calls[k],
@@ -281,7 +286,12 @@ def cmd_bench_mission(args) -> int:
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")
     world = load_world(resolve_world_path(args.world))
-    res = bench_mission(world, seed=args.seed, noise=args.noise, record=not args.no_record)
+    from mission.logs import progress
+
+    with progress("mission", world.time_budget, unit="s of sim time") as bar:
+        res = bench_mission(world, seed=args.seed, noise=args.noise, record=not args.no_record,
+                            progress=(lambda t, what: bar.update(completed=t, description=what))
+                            if bar.shown else None)  # off the terminal: not even the callback (it is timed)
     ok = res["named_share"] >= COVERAGE_TARGET
     if args.json:
         print(json.dumps(res, indent=2))

@@ -177,8 +177,11 @@ def cmd_bench_perception(args) -> int:
         import pyransac3d  # noqa: F401
     except ImportError:
         raise InputError("the BASELINE needs pyransac3d: pip install -e '.[test]' (or pip install pyransac3d)") from None
+    from mission.logs import progress
+
     results = []
-    with tempfile.TemporaryDirectory(prefix="bench-perc-") as tmp:
+    # per resolution: the frames rendered (one step per world), then the timings (one step)
+    with tempfile.TemporaryDirectory(prefix="bench-perc-") as tmp, progress("perception", len(PERC_RESOLUTIONS)) as bar:
         worlds = [load_world(default_world_path())]
         seed = 1
         for (w, h) in PERC_RESOLUTIONS:
@@ -188,6 +191,7 @@ def cmd_bench_perception(args) -> int:
                 if k >= len(worlds):
                     worlds.append(load_world(generate_world(seed, Path(tmp) / f"world-{seed}")))
                     seed += 1
+                bar.update(note=f"{w}x{h}: rendering {worlds[k].name} ({len(frames)} of {args.min_frames} frames)")
                 fr, info_k, grid_k, gallery_k = perception_frames(worlds[k], w, h)
                 if info is None:
                     info, grid, gallery = info_k, grid_k, gallery_k
@@ -196,12 +200,15 @@ def cmd_bench_perception(args) -> int:
                 k += 1
                 if len(frames) >= args.min_frames:
                     break
+            bar.update(note=f"{w}x{h}: timing the detectors and the cylinder fits on {len(frames)} frames")
             r = bench_perception_resolution(frames, info, grid, gallery, baseline_frames=args.baseline_frames,
                                             iterations=args.iterations, seed=args.seed)
             r["worlds"] = [wd.name for wd in worlds[:k]]
             results.append(r)
-            if not args.json:
-                _print_perception(r, args.iterations)
+            bar.advance()
+    if not args.json:  # after the bar: results go to stdout, the bar to stderr
+        for r in results:
+            _print_perception(r, args.iterations)
     figures = {}
     for r in results:
         tag = f"{r['width']}x{r['height']}"

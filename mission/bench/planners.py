@@ -77,7 +77,9 @@ def _median_plan(planner, start, goal, runs):
     return statistics.median(times), path
 
 
-def bench_task(name, grid, start, goal, *, runs, baseline_budget_s, nx_max_bins):
+def bench_task(name, grid, start, goal, *, runs, baseline_budget_s, nx_max_bins, step=None):
+    """One task's figures; ``step(what)`` (optional) is called as each of its 3 stages ends."""
+    step = step or (lambda what: None)
     from navigation import baselines
     from navigation.costmap import inflate
     from navigation.errors import PlanningError
@@ -94,6 +96,7 @@ def bench_task(name, grid, start, goal, *, runs, baseline_budget_s, nx_max_bins)
     except PlanningError as exc:
         out["error"] = f"{type(exc).__name__}: {exc}"
         return out
+    step("lattice and grid A*")
     out.update(lattice_ms=t_lat * 1e3, lattice_heuristic_ms=p_lat.info["heuristic_time_s"] * 1e3,
                lattice_expansions=p_lat.expansions, lattice_cost=p_lat.cost,
                grid_ms=t_grid * 1e3, grid_expansions=p_grid.expansions, grid_cost=p_grid.cost)
@@ -104,6 +107,7 @@ def bench_task(name, grid, start, goal, *, runs, baseline_budget_s, nx_max_bins)
     if not tb["timed_out"]:
         out["speedup_vs_textbook"] = out["textbook_ms"] / out["lattice_ms"]
         out["cost_excess_pct"] = 100.0 * (p_lat.cost / tb["cost"] - 1.0)
+    step("textbook baseline")
     bins = int(costmap.traversable().sum()) * lat.params.headings
     if bins > nx_max_bins:
         out["networkx_skipped"] = f"{bins} lattice bins > --nx-max-bins {nx_max_bins} (networkx graph too large)"
@@ -115,6 +119,7 @@ def bench_task(name, grid, start, goal, *, runs, baseline_budget_s, nx_max_bins)
                networkx_nodes=info["nodes"], networkx_edges=info["edges"], networkx_cost=nxr["cost"])
     out["speedup_vs_networkx"] = out["networkx_ms"] / out["lattice_ms"]
     del G
+    step("networkx baseline")
     return out
 
 
@@ -176,12 +181,18 @@ def cmd_bench_planners(args) -> int:
             tasks.append((name, OccupancyGrid.from_map_server(yaml_path), start, goal))
         else:
             skipped.append(f"{name}: skipped ({why or f'{yaml_path} not found'})")
+    from mission.logs import progress
+
     results = []
-    for name, grid, start, goal in tasks:
-        r = bench_task(name, grid, start, goal, runs=args.runs, baseline_budget_s=args.baseline_budget,
-                       nx_max_bins=args.nx_max_bins)
-        results.append(r)
-        if not args.json:
+    with progress("planners", 3 * len(tasks)) as bar:
+        for i, (name, grid, start, goal) in enumerate(tasks):
+            bar.update(note=f"{name}: lattice and grid A*")
+            r = bench_task(name, grid, start, goal, runs=args.runs, baseline_budget_s=args.baseline_budget,
+                           nx_max_bins=args.nx_max_bins, step=lambda what: bar.advance(note=f"{name}: {what} done"))
+            bar.update(completed=3 * (i + 1))  # a task that failed or skipped networkx: its stages are over
+            results.append(r)
+    if not args.json:  # after the bar: results go to stdout, the bar to stderr
+        for r in results:
             _print(r)
     if args.json:
         clean = [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()} for r in results]

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+_LEVEL_PREFIX = "_output@"  # namespace attributes of -v/-q, one per parser level
 
 
 class InputError(Exception):
@@ -24,8 +25,39 @@ def one_line(text: str) -> str:
     return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
 
 
+class _Count(argparse.Action):
+    """``-v``: one more step of verbosity (``-vv``: two). Stored per parser level (``mission -v run
+    -v`` counts twice: argparse copies a subcommand's values over its parent's)."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, getattr(namespace, self.dest, 0) + 1)
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse, but every error is one line naming the subcommand, exit 2."""
+    """argparse, but every error is one line naming the subcommand, exit 2; every parser (command
+    and subcommand) takes ``-v``/``-q`` (``args.verbose``: -1 with -q, else the number of -v;
+    ``args.quiet``: -q given; see ``mission.logs``)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        level = f"{_LEVEL_PREFIX}{self.prog}"
+        g = self.add_argument_group("output")
+        g.add_argument("-v", "--verbose", action=_Count, dest=level + ":v",
+                       help="more on stderr: -v info lines and the robot's events live, -vv debug")
+        g.add_argument("-q", "--quiet", action="store_const", const=1, default=argparse.SUPPRESS, dest=level + ":q",
+                       help="errors only on stderr: no progress, no info lines (run: no summary table either)")
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, rest = super().parse_known_args(args, namespace)
+        # every level's -v/-q (a subcommand's are copied into its parent's namespace): summed here
+        levels = {k: v for k, v in vars(namespace).items() if k.startswith(_LEVEL_PREFIX)}
+        quiet = any(k.endswith(":q") for k in levels)
+        namespace.quiet = quiet
+        namespace.verbose = -1 if quiet else sum(v for k, v in levels.items() if k.endswith(":v"))
+        return namespace, rest
 
     def error(self, message: str):  # argparse's own errors: one line, exit 2, naming the subcommand
         sub = self.prog.partition(" ")[2]
@@ -99,9 +131,16 @@ def resolve_map_path(arg: str) -> Path:
 
 
 def load_world_arg(arg: str):
+    import logging
+    import time
+
     from sim.world_file import load_world
 
-    return load_world(resolve_world_path(arg))
+    t0 = time.perf_counter()
+    world = load_world(resolve_world_path(arg))
+    logging.getLogger("mission.world").debug("%s: loaded in %.2f s (%dx%d cells)", world.path,
+                                             time.perf_counter() - t0, world.grid.cols, world.grid.rows)
+    return world
 
 
 def has_display() -> bool:

@@ -329,9 +329,9 @@ def _name(job: dict, worlds: list[Path] | None) -> str:
 
 
 def print_summary(summary: dict, records: list[dict], worlds: list[Path] | None, out) -> None:
-    from rich.table import Table
+    from mission.tables import fit_table
 
-    t = Table("mission", "result", "sim time (s)", "RTF", "reason")
+    t = fit_table("mission", "result", "sim time (s)", "RTF", "reason")
     for rec in records:
         r = rec["report"]
         t.add_row(_name(rec["job"], worlds), "ok" if r["success"] else "FAIL", str(r.get("sim_time_s")),
@@ -350,5 +350,12 @@ def print_summary(summary: dict, records: list[dict], worlds: list[Path] | None,
               f"per hour, {summary['sim_seconds_per_wall_second']} simulated seconds per wall second")
     for reason, count in summary["failure_reasons"].items():
         out.print(f"  {count} x {reason}")
-    for kind, p in summary["perception"].items():
-        out.print(f"  {kind}: {p}")
+    if summary["perception"]:
+        p = fit_table("objects", "true", "confirmed", "matched", "false", "missed", "median of median err (m)",
+                      "label acc (mean)", title="perception, all missions")
+        for kind, e in summary["perception"].items():
+            acc = e.get("identity_accuracy", e.get("colour_accuracy"))
+            err = e["median_of_median_errors_m"]
+            p.add_row(kind, *(str(e[k]) for k in ("true", "confirmed", "matched", "false", "missed")),
+                      "-" if err is None else f"{err:.3f}", "-" if acc is None else f"{acc:.0%}")
+        out.print(p)

@@ -354,7 +354,11 @@ def cmd_perceive(args) -> int:
     from mission.fault_matrix import parse_faults_arg
 
     parse_faults_arg(args.faults)
-    result = perceive(world, seed=args.seed, noise=args.noise, faults=args.faults)
+    from mission.logs import progress
+
+    with progress("views", None) as bar:
+        result = perceive(world, seed=args.seed, noise=args.noise, faults=args.faults,
+                          progress=lambda done, total: bar.update(completed=done, total=total))
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -32,7 +32,7 @@ def add_run_parser(sub) -> None:
                    help="serve the web view (as `mission view` writes it) on 127.0.0.1 while the mission runs, "
                         "updated live; the URL goes to stderr")
     r.add_argument("--port", type=int, metavar="N", help="the --serve port (default 8765; 0: any free port)")
-    r.add_argument("--quiet", action="store_true", help="no status line, no summary table")
+    # -q/--quiet (every command's: errors only) also leaves out the live status and the summary table
     r.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     r.set_defaults(func=cmd_run)
 
@@ -168,45 +168,60 @@ def _write_view(record: Path, out: Path) -> None:
     try:
         write_view(record, out)
     except (RecordingError, OSError) as exc:
-        print(f"mission: warning: {out}: no web view written ({exc})", file=sys.stderr)
+        import logging
+
+        logging.getLogger("mission.run").warning("%s: no web view written (%s)", out, exc)
 
 
 def _run(args, world, record, live) -> dict:
+    import logging
+
+    from mission import logs
     from mission.run import run_mission
 
-    progress = None
-    if not args.quiet and not args.json:
-        from rich.console import Console
+    log = logging.getLogger("mission.run")
+    state = {"last": -1.0}
 
-        console = Console(stderr=True)
-        state = {"last": -1.0}
-
-        def status_line(s):
+    with logs.progress("starting", world.time_budget, columns=_status_columns()) as bar:
+        def status(s):
+            c = s["confirmed"]
+            if bar.shown:  # the live display on a terminal: sim time against the budget, the job, the counts
+                bar.update(completed=s["sim_time"], description=s["phase"],
+                           note=f"faces {c['faces']}  rings {c['rings']}  wells {c['cylinders']}")
+                return
+            # elsewhere (a pipe, a log file): a status line every 30 s of simulated time (INFO)
             if s["sim_time"] - state["last"] < 1.0 and s["outcome"] is None:
                 return
             state["last"] = s["sim_time"]
-            c = s["confirmed"]
-            line = (f"t={s['sim_time']:6.1f} s  {s['phase']:<22.22}  faces {c['faces']}  rings {c['rings']}  "
-                    f"wells {c['cylinders']}")
-            if console.is_terminal:
-                console.print(line, end="\r", highlight=False, soft_wrap=True)
-            elif int(s["sim_time"]) % 30 == 0:
-                console.print(line, highlight=False)
-        progress = status_line
-    return run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
-                       report_dir=Path(args.report) if args.report else None, progress=progress, record=record,
-                       listener=live)
+            if int(s["sim_time"]) % 30 == 0 or s["outcome"] is not None:
+                log.info("t=%6.1f s  %s  faces %d  rings %d  wells %d", s["sim_time"], s["phase"], c["faces"],
+                         c["rings"], c["cylinders"])
+
+        progress = status if not args.quiet else None
+        return run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
+                           report_dir=Path(args.report) if args.report else None, progress=progress, record=record,
+                           listener=live)
+
+
+def _status_columns():
+    """The live status of ``mission run``: the running job, sim time against the budget, counts."""
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+
+    return (TextColumn("{task.description:<22.22}"), BarColumn(bar_width=24),
+            TextColumn("t={task.completed:6.1f} of {task.total:.0f} s"), TextColumn("{task.fields[note]}"),
+            TimeElapsedColumn())
 
 
 def _summary(report: dict) -> None:
     from rich.console import Console
-    from rich.table import Table
+
+    from mission.tables import FitTable, fit_table
 
     console = Console()
     console.print()
     ok = report["success"]
     console.print(f"[bold {'green' if ok else 'red'}]{'SUCCESS' if ok else 'FAILURE'}[/]: {report['reason']}")
-    t = Table(show_header=False, box=None)
+    t = FitTable(show_header=False, box=None)
     st = report["story"]
     rows = [("world", report["world"]), ("sim time", f"{report['sim_time_s']:.1f} s of {report['time_budget_s']:.0f} s"),
             ("wall time", f"{report['wall_time_s']:.1f} s (real-time factor {report['real_time_factor']})"),
@@ -217,7 +232,7 @@ def _summary(report: dict) -> None:
     for k, v in rows:
         t.add_row(k, v)
     console.print(t)
-    p = Table("objects", "true", "confirmed", "matched", "false", "missed", "median err (m)", "label acc")
+    p = fit_table("objects", "true", "confirmed", "matched", "false", "missed", "median err (m)", "label acc")
     for kind, e in report["perception"].items():
         acc = e.get("identity_accuracy", e.get("colour_accuracy"))
         p.add_row(kind, str(e["true"]), str(e["confirmed"]), str(e["matched"]), str(e["false"]), str(e["missed"]),
