@@ -75,8 +75,11 @@ def cmd_rerun(args) -> int:
 
     if args.at is not None or args.tick is not None or args.follow or args.format != "ascii":
         raise InputError("--rerun: alone (not with --at, --tick, --follow or --format)")
+    from mission.logs import progress
+
     rec = _load(args.file, inputs=True)
-    res = rerun(rec)
+    with progress("rerun: ticks", len(rec.ticks)) as bar:
+        res = rerun(rec, progress=(lambda i, n: bar.update(completed=i + 1)) if bar.shown else None)
     d = res["divergence"]
     if d is None:
         print(f"rerun: the same decisions at every one of {res['ticks']} ticks (no simulator); "

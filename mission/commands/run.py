@@ -212,12 +212,12 @@ def _status_columns():
             TimeElapsedColumn())
 
 
-def _summary(report: dict) -> None:
+def _summary(report: dict, console=None) -> None:
     from rich.console import Console
 
     from mission.tables import FitTable, fit_table
 
-    console = Console()
+    console = console or Console()
     console.print()
     ok = report["success"]
     console.print(f"[bold {'green' if ok else 'red'}]{'SUCCESS' if ok else 'FAILURE'}[/]: {report['reason']}")
