@@ -361,9 +361,12 @@ def cmd_perceive(args) -> int:
 
     parse_faults_arg(args.faults)
     from mission.commands.params import load_params_arg
+    from mission.logs import progress
 
     mission_params = load_params_arg(args)
-    result = perceive(world, seed=args.seed, noise=args.noise, faults=args.faults, mission_params=mission_params)
+    with progress("views", None) as bar:
+        result = perceive(world, seed=args.seed, noise=args.noise, faults=args.faults, mission_params=mission_params,
+                          progress=lambda done, total: bar.update(completed=done, total=total))
     if args.json:
         print(json.dumps(result, indent=2))
     else:
