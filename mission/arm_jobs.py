@@ -250,13 +250,23 @@ def _home(bb):
     return None if home is None or home[0] != bb.get(keys.RING) else home
 
 
+def _spare_ring(bb) -> bool:
+    """A ring on the hook that the woman courted now is not known to want: she refused (or is out)
+    and no one is courted yet, or her favourite colour is another one. Carried about, it is only
+    exposed: a ring rests on the tine by friction, and every turn pushes it toward the tip."""
+    ring, w = bb.get(keys.RING), bb.get(keys.WOMAN)
+    return ring is not None and (w is None or favourite(bb) != ring)
+
+
 def hang_back_job() -> py_trees.behaviour.Behaviour:
-    """The wrong ring on the hook goes back on the peg it was taken from (the pick in reverse,
-    from a pick pose), so that a later woman who wants it can still have it: a ring dropped on the
-    floor is lost to the hook. After every try has failed, the hook is freed on the floor instead
-    (``drop_ring_job``)."""
+    """A ring on the hook that is not needed now (``_spare_ring``: right after her refusal, not
+    only once the next woman needs the hook) goes back on the peg it was taken from (the pick in
+    reverse, from a pick pose), so that a later woman who wants it can still have it and it is not
+    carried meanwhile: a ring that slides off onto the floor, or is dropped there, is lost to the
+    hook. After every try has failed, it stays on the hook until the hook is needed, and is then
+    freed on the floor instead (``drop_ring_job``)."""
     def ready(bb):
-        return _wrong_ring(bb) and _home(bb) is not None
+        return _spare_ring(bb) and _home(bb) is not None
 
     def peg(bb):
         home = _home(bb)

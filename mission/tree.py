@@ -11,9 +11,9 @@
         ├── Ring still on the hook? the hook's load went while carrying: the ring is lost
         ├── Localize                spin until the particle filter converges (first of all)
         ├── Propose                 ring in hand: ask her
-        ├── Hang the old ring back  the ring on the hook is not her colour (the last one said no):
-        │                           back on its peg, for a later woman who may want it
-        ├── Drop the old ring       the same, when it would not hang back: put it on the floor
+        ├── Hang the old ring back  the ring on the hook is not wanted now (she said no): back on
+        │                           its peg at once, for a later woman who may want it
+        ├── Drop the old ring       one that would not hang back, once the hook is needed: the floor
         ├── Get the ring            coin in her well: fine approach, pick her ring
         ├── Toss a coin             Gargamel approved her: fine approach, coin into her well
         ├── Gargamel approves?      her colour known: show him her picture, ask

@@ -353,16 +353,18 @@ def test_after_a_round_of_failures_at_one_object_the_other_is_tried_before_setti
 
 
 def test_a_refused_ring_hung_back_is_fetched_again_for_a_later_woman():
-    # anna (green) refuses; bella (blue) refuses; dora (green) is willing: anna's green ring,
-    # hung back on its peg when bella was courted, is picked again for dora (fresh seeds 205 and
-    # 211: the one ring of the willing woman's colour, dropped on the floor after a refusal)
+    # anna (green) refuses; bella (blue) would refuse; dora (green) is willing: anna's green ring,
+    # hung back on its peg as soon as anna said no, is picked again for dora (fresh seeds 205 and
+    # 211: the one ring of the willing woman's colour, dropped on the floor after a refusal).
+    # From the green peg dora is the nearest matching woman, so bella is never courted.
     ps = people({"favourite colour": "Green.", "marry": "No."}, {"favourite colour": "Blue.", "marry": "Never!"})
     ps.append(Person("dora", (5.9, 0.8), (-1, 0), {"favourite colour": "Green, like grass.", "marry": "Yes, gladly."}))
     bb, robot, services, _ = _story(world_objects() + [face(5, "dora", 5.9, 0.8, -1, 0)], ps=ps)
     bb_out, _ = _run_tree(bb, robot, services, max_ticks=16000)
     assert bb_out.get(keys.OUTCOME) == ("success", "dora said yes")
-    assert _kinds(bb_out)["rehang"] == 2  # green for bella, then blue for dora
-    assert robot.arm.dropped == 0 and len(robot.arm.released) == 3
+    assert _kinds(bb_out)["rehang"] == 1  # green, right after anna's no
+    assert sum("ring on the hook" in e for _, e in bb_out.get(keys.EVENTS)) == 2  # green, then green again
+    assert robot.arm.dropped == 0 and len(robot.arm.released) == 1  # one coin: dora's well is anna's
 
 
 def test_a_ring_that_will_not_hang_back_is_put_down_on_the_floor():
@@ -432,3 +434,21 @@ def test_with_no_coins_left_after_a_toss_judged_a_miss_the_story_goes_on_with_it
     assert len(robot.arm.released) == 1 and bb.get(keys.TOSSED) == ["green"]
     assert _kinds(bb)["re_toss"] == 1 and "anna" not in bb.get(keys.REJECTED)
     assert any("no coins left; a coin went over the green well before" in e for _, e in bb.get(keys.EVENTS))
+
+
+def test_a_refused_ring_goes_back_on_its_peg_before_the_next_woman_is_courted():
+    # not carried about while bella is asked and Gargamel shown her picture: a ring rests on the
+    # tine by friction, and every turn pushes it toward the tip (grasp_slip)
+    ps = people({"favourite colour": "Green.", "marry": "No."}, {"favourite colour": "Blue.", "marry": "Yes!"})
+    bb, robot, services, _ = _story(world_objects(), ps=ps)
+    asked = []  # sim times at which the robot spoke to bella
+
+    def watch():
+        if robot.said and "bella" in robot.said[-1].lower() and not asked:
+            asked.append(robot.t)
+
+    bb_out, _ = _run_tree(bb, robot, services, max_ticks=16000, on_tick=watch)
+    assert bb_out.get(keys.OUTCOME) == ("success", "bella said yes")
+    rehang = [t for t, kind, _ in bb_out.get(keys.RECOVERIES) if kind == "rehang"]
+    assert len(rehang) == 1 and asked and rehang[0] < asked[0]
+    assert robot.arm.dropped == 0 and robot.arm.hung == 1
