@@ -74,6 +74,10 @@ class RingParams:
             radius is their difference.
         size_tolerance: the hole's height in pixels may differ from the expected
             ``2 (ring_radius - tube_radius) f / z`` by this fraction.
+        edge_spread_margin: the ring's edge around the hole (its interquartile range of depth)
+            may span ``2 (ring_radius + tube_radius) sin(tilt)`` plus this (m), the tilt's
+            cosine being the hole's width / height; more is a nearer corner beside a farther
+            surface (a ring half hidden by a wall's end), not one tube.
         min_aspect, max_aspect: hole width / height (a ring seen at 60 degrees off its axis
             shows a hole about 0.26 as wide as high).
         min_fill: hole area / (pi/4 w h) at least this (an ellipse fills 1).
@@ -104,6 +108,7 @@ class RingParams:
     ring_radius: float = 0.07
     tube_radius: float = 0.015
     size_tolerance: float = 0.4
+    edge_spread_margin: float = 0.2  # m of edge depth spread (interquartile) beyond a tilted ring's own: a peg, the wall by it
     min_aspect: float = 0.2
     max_aspect: float = 1.3
     min_fill: float = 0.6
@@ -155,6 +160,7 @@ class Rejection(StrEnum):
     NOT_ROUND = "not_round"  # the hole fills less than min_fill of its box's ellipse
     NO_RING_EDGE = "no_ring_edge"  # fewer than 4 near-edge pixels around the hole
     EDGE_DEPTH = "edge_depth"  # the ring's edge depth outside min_depth..max_depth
+    EDGE_SPREAD = "edge_spread"  # the edge around the hole spans more depth than a ring at its tilt (an occluding corner)
     FLAT = "flat"  # the hole lies less than min_gap behind the ring (a flat picture)
     NO_RETURN = "no_return"  # no depth in the hole even beyond the cut (a dropout)
     FLAT_BEYOND_CUT = "flat_beyond_cut"  # beyond the cut the hole shows nothing farther than the ring
@@ -473,6 +479,15 @@ class RingDetector:
         z_edge = float(np.median(zb[eb]))
         if not (p.min_depth <= z_edge <= p.max_depth):
             return Rejection.EDGE_DEPTH
+        # a ring's edge around its hole is the tube, at one depth seen face on and spread over at
+        # most its outer diameter times the sine of its tilt (the hole's width / height is about
+        # the cosine); a "hole" between a nearer corner and whatever lies behind it (a ring half
+        # hidden by a wall's end) has an edge at two depths. Interquartile, with a margin for the
+        # peg and the wall beside it that border a real ring's hole (about 10 cm behind the tube)
+        lo, hi = np.percentile(zb[eb], (25, 75))
+        tilt_sin = math.sqrt(max(0.0, 1.0 - min(1.0, aspect) ** 2))
+        if hi - lo > 2.0 * (p.ring_radius + p.tube_radius) * tilt_sin + p.edge_spread_margin:
+            return Rejection.EDGE_SPREAD
         if cand.hole_depth - z_edge < p.min_gap:  # a flat picture: what the hole shows is no farther
             return Rejection.FLAT
         if not math.isfinite(cand.hole_depth) and uncut is not None:

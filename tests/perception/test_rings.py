@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from navigation.grid import OccupancyGrid
-from perception import camera
 from perception.rings import Rejection, RingDetector, RingParams, histogram_mask, pick_pose, right_side_heading
 from perception.walls import FreeSpace
 from robot_api.messages import CameraInfo
@@ -114,6 +113,29 @@ def test_wrong_sized_hole_is_rejected():
     finally:
         R = r0
     assert detector().detect(rgb, depth, (0.0, 0.0, 0.0)) == []
+
+
+def test_a_hole_between_a_nearer_corner_and_a_ring_behind_it_is_no_ring():
+    # a ring 1.8 m off, its right part hidden by the end of a nearer wall (1.1 m; fresh seed 609:
+    # a "white ring" of the occluding wall's colour, 9 picks that found nothing): the gap between
+    # the corner and the tube shows the far wall like a hole, but its edge lies at two depths
+    rgb, depth, want = draw_ring(1.8, (0.0, 0.4), rng=np.random.default_rng(2), sigma=0.006)
+    cols = np.arange(INFO.width)
+    cu = INFO.cx - want[1] * INFO.fx / (1.8 - 0.08)  # the ring centre's column
+    # the corner at, or a little right of, the ring's centre (m); without the edge's depth spread
+    # both give a white "ring" at the corner's depth (a ring hidden less, its corner 3.5 cm right
+    # of the centre, is found where it is without the check and now waits for a clearer view)
+    for cut in (0.0, 0.02):
+        d = depth.copy()
+        hidden = cols >= cu + cut * INFO.fx / 1.72
+        d[:, hidden] = 1.1
+        im = rgb.copy()
+        im[:, hidden] = (200, 200, 195)
+        det = detector()
+        assert det.detect(im, d, (0.0, 0.0, 0.0)) == [], cut
+        assert det.rejected[Rejection.EDGE_SPREAD] >= 1, (cut, det.stats())
+    # and the same ring in full view, seen 50 degrees off its axis (a foreshortened hole whose
+    # edge really spans depth) is still a ring: tests/perception/test_rings.py's rendered test
 
 
 def test_rejections_are_counted_by_reason():
@@ -276,3 +298,31 @@ def test_rendered_ring_is_localized_within_3cm_and_poster_rejected(box):
             _place(sim, poster[0] + dx, poster[1] - dist, math.atan2(dist, -dx))
             rgb, depth = _frame(sim)
             assert det.detect(rgb.data, depth.data, sim.truth.robot_pose()) == []
+
+
+def test_a_ring_half_hidden_by_a_wall_end_is_not_taken_for_a_ring_at_the_corner(tmp_path):
+    # fresh seed 609, as the mission saw it at 366 s: the blue ring at (1.15, 0.81), its right part
+    # behind the end of a wall 1.3 m off; the gap gave a white "ring" at (1.49, 0.08, 0.39), which
+    # the robot then tried to pick 9 times. The other rings from in front are still found.
+    from sim.generator import generate_world
+    from sim.simulator import Simulation
+    from sim.world_file import load_world
+
+    world = load_world(generate_world(609, tmp_path / "w"))
+    with Simulation(world, seed=609, noise="default") as sim:
+        det = RingDetector(sim.robot.camera_info(), world.grid)
+        _place(sim, 2.1205, -1.3652, 2.5356)
+        rgb, depth = _frame(sim)
+        dets = det.detect(rgb.data, depth.data, sim.truth.robot_pose())
+        truth = [np.array(r["position"]) for r in sim.truth.rings()]
+        assert all(min(np.linalg.norm(np.array(d.position) - t) for t in truth) < 0.05 for d in dets)
+        assert det.rejected[Rejection.EDGE_SPREAD] >= 1
+        # (its green ring, in the corner by that wall's end, is not found from in front with or
+        # without the check: left out)
+        for r in (r for r in sim.truth.rings() if r["colour"] != "green"):
+            t, n = np.array(r["position"]), np.array(r["normal"])
+            x, y = t[0] + 0.9 * n[0], t[1] + 0.9 * n[1]
+            _place(sim, x, y, math.atan2(t[1] - y, t[0] - x))
+            rgb, depth = _frame(sim)
+            found = det.detect(rgb.data, depth.data, sim.truth.robot_pose())
+            assert any(np.linalg.norm(np.array(d.position) - t) < 0.03 for d in found), r["colour"]
