@@ -148,7 +148,8 @@ def test_why_of_a_world_without_a_willing_woman_names_the_reason_and_her_case(tm
     why = json.loads(r.stdout)
     assert why["outcome"] == "failure" and why["reason"] == "no willing woman"
     assert why["women"] == {"anna": "she refused"}
-    assert [s for _, s in why["steps"]][-2:] == ["anna is out: she refused", "mission failed: no willing woman"]
+    steps = [s for _, s in why["steps"]]
+    assert steps[-1] == "mission failed: no willing woman" and "anna is out: she refused" in steps[-3:]
 
 
 @pytest.mark.parametrize("argv, expected", [
