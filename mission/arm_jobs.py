@@ -251,20 +251,22 @@ def _home(bb):
 
 
 def _spare_ring(bb) -> bool:
-    """A ring on the hook that the woman courted now is not known to want: she refused (or is out)
-    and no one is courted yet, or her favourite colour is another one. Carried about, it is only
-    exposed: a ring rests on the tine by friction, and every turn pushes it toward the tip."""
-    ring, w = bb.get(keys.RING), bb.get(keys.WOMAN)
-    return ring is not None and (w is None or favourite(bb) != ring)
+    """A ring on the hook that the woman courted now does not want: her favourite colour is known
+    and another one. Known as soon as she has said it (before Gargamel is asked about her, before
+    her well): from then on, carried about, it is only exposed (a ring rests on the tine by
+    friction, and every turn pushes it toward the tip). Until her colour is known it stays on the
+    hook: she may want the very same colour (the ring is then hers without another pick)."""
+    ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), favourite(bb)
+    return ring is not None and w is not None and c is not None and c != ring
 
 
 def hang_back_job() -> py_trees.behaviour.Behaviour:
-    """A ring on the hook that is not needed now (``_spare_ring``: right after her refusal, not
-    only once the next woman needs the hook) goes back on the peg it was taken from (the pick in
-    reverse, from a pick pose), so that a later woman who wants it can still have it and it is not
-    carried meanwhile: a ring that slides off onto the floor, or is dropped there, is lost to the
-    hook. After every try has failed, it stays on the hook until the hook is needed, and is then
-    freed on the floor instead (``drop_ring_job``)."""
+    """A ring on the hook that the next woman does not want (``_spare_ring``: as soon as her
+    colour is known, not only once she is approved and the hook is needed) goes back on the peg it
+    was taken from (the pick in reverse, from a pick pose), so that a later woman who wants it can
+    still have it and it is not carried meanwhile: a ring that slides off onto the floor, or is
+    dropped there, is lost to the hook. After every try has failed, it stays on the hook until the
+    hook is needed, and is then freed on the floor instead (``drop_ring_job``)."""
     def ready(bb):
         return _spare_ring(bb) and _home(bb) is not None
 

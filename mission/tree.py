@@ -11,8 +11,8 @@
         ├── Ring still on the hook? the hook's load went while carrying: the ring is lost
         ├── Localize                spin until the particle filter converges (first of all)
         ├── Propose                 ring in hand: ask her
-        ├── Hang the old ring back  the ring on the hook is not wanted now (she said no): back on
-        │                           its peg at once, for a later woman who may want it
+        ├── Hang the old ring back  the ring on the hook is not the next woman's colour: back on
+        │                           its peg once her colour is known, for a later woman
         ├── Drop the old ring       one that would not hang back, once the hook is needed: the floor
         ├── Get the ring            coin in her well: fine approach, pick her ring
         ├── Toss a coin             Gargamel approved her: fine approach, coin into her well

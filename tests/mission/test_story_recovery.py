@@ -353,18 +353,16 @@ def test_after_a_round_of_failures_at_one_object_the_other_is_tried_before_setti
 
 
 def test_a_refused_ring_hung_back_is_fetched_again_for_a_later_woman():
-    # anna (green) refuses; bella (blue) would refuse; dora (green) is willing: anna's green ring,
-    # hung back on its peg as soon as anna said no, is picked again for dora (fresh seeds 205 and
-    # 211: the one ring of the willing woman's colour, dropped on the floor after a refusal).
-    # From the green peg dora is the nearest matching woman, so bella is never courted.
+    # anna (green) refuses; bella (blue) refuses; dora (green) is willing: anna's green ring,
+    # hung back on its peg when bella was courted, is picked again for dora (fresh seeds 205 and
+    # 211: the one ring of the willing woman's colour, dropped on the floor after a refusal)
     ps = people({"favourite colour": "Green.", "marry": "No."}, {"favourite colour": "Blue.", "marry": "Never!"})
     ps.append(Person("dora", (5.9, 0.8), (-1, 0), {"favourite colour": "Green, like grass.", "marry": "Yes, gladly."}))
     bb, robot, services, _ = _story(world_objects() + [face(5, "dora", 5.9, 0.8, -1, 0)], ps=ps)
     bb_out, _ = _run_tree(bb, robot, services, max_ticks=16000)
     assert bb_out.get(keys.OUTCOME) == ("success", "dora said yes")
-    assert _kinds(bb_out)["rehang"] == 1  # green, right after anna's no
-    assert sum("ring on the hook" in e for _, e in bb_out.get(keys.EVENTS)) == 2  # green, then green again
-    assert robot.arm.dropped == 0 and len(robot.arm.released) == 1  # one coin: dora's well is anna's
+    assert _kinds(bb_out)["rehang"] == 2  # green for bella, then blue for dora
+    assert robot.arm.dropped == 0 and len(robot.arm.released) == 3
 
 
 def test_a_ring_that_will_not_hang_back_is_put_down_on_the_floor():
@@ -436,19 +434,32 @@ def test_with_no_coins_left_after_a_toss_judged_a_miss_the_story_goes_on_with_it
     assert any("no coins left; a coin went over the green well before" in e for _, e in bb.get(keys.EVENTS))
 
 
-def test_a_refused_ring_goes_back_on_its_peg_before_the_next_woman_is_courted():
-    # not carried about while bella is asked and Gargamel shown her picture: a ring rests on the
-    # tine by friction, and every turn pushes it toward the tip (grasp_slip)
+def test_a_refused_ring_goes_back_on_its_peg_once_the_next_woman_wants_another_colour():
+    # not carried about while Gargamel is shown bella's picture and her well gets its coin: a
+    # ring rests on the tine by friction, and every turn pushes it toward the tip (grasp_slip)
     ps = people({"favourite colour": "Green.", "marry": "No."}, {"favourite colour": "Blue.", "marry": "Yes!"})
     bb, robot, services, _ = _story(world_objects(), ps=ps)
-    asked = []  # sim times at which the robot spoke to bella
+    said = []  # (sim time, what the robot said)
 
     def watch():
-        if robot.said and "bella" in robot.said[-1].lower() and not asked:
-            asked.append(robot.t)
+        if robot.said and (not said or said[-1][1] is not robot.said[-1]):
+            said.append((robot.t, robot.said[-1]))
 
     bb_out, _ = _run_tree(bb, robot, services, max_ticks=16000, on_tick=watch)
     assert bb_out.get(keys.OUTCOME) == ("success", "bella said yes")
     rehang = [t for t, kind, _ in bb_out.get(keys.RECOVERIES) if kind == "rehang"]
-    assert len(rehang) == 1 and asked and rehang[0] < asked[0]
+    asked_colour = [t for t, text in said if "bella" in text.lower() and "colour" in text.lower()]
+    asked_gargamel = [t for t, text in said if "this is bella" in text.lower()]
+    assert len(rehang) == 1 and asked_colour and asked_gargamel
+    assert asked_colour[0] < rehang[0] < asked_gargamel[0]
     assert robot.arm.dropped == 0 and robot.arm.hung == 1
+
+
+def test_a_refused_ring_stays_on_the_hook_for_a_next_woman_of_the_same_colour():
+    # anna (green) refuses; bella wants green too: the ring on the hook is hers, no second pick
+    ps = people({"favourite colour": "Green.", "marry": "No."}, {"favourite colour": "Green.", "marry": "Yes!"})
+    bb, robot, services, _ = _story(world_objects(), ps=ps)
+    bb_out, _ = _run_tree(bb, robot, services, max_ticks=16000)
+    assert bb_out.get(keys.OUTCOME) == ("success", "bella said yes")
+    assert "rehang" not in _kinds(bb_out) and robot.arm.hung == 0 and robot.arm.dropped == 0
+    assert sum("ring on the hook" in e for _, e in bb_out.get(keys.EVENTS)) == 1

@@ -87,11 +87,10 @@ def test_refusal_moves_on_to_the_next_woman():
     assert bb.get(keys.RING) == "blue"
 
 
-def test_a_refused_ring_is_not_lost_while_the_next_woman_may_still_prove_infeasible():
+def test_a_held_ring_is_kept_while_the_next_woman_may_still_prove_infeasible():
     # anna (green) refuses with the green ring on the hook; bella wants blue, and there is a blue
-    # ring but no blue well; dora wants green. The green ring must still be to be had for dora:
-    # dropped on the floor it would be out of the hook's reach. It goes back on its peg at once
-    # (not carried about), and from there dora is the nearest matching woman: picked again for her
+    # ring but no blue well; dora wants green. The green ring must still be on the hook for dora:
+    # dropped for bella (approved, her ring known) it would lie on the floor, out of the hook's reach
     objs = [o for o in world_objects() if not (o.type == "cylinder" and o.colour == "blue")]
     objs.append(face(5, "dora", 5.9, 0.8, -1, 0))
     ps = people({"favourite colour": "Green.", "marry": "No, I don't know him well enough."},
@@ -99,8 +98,8 @@ def test_a_refused_ring_is_not_lost_while_the_next_woman_may_still_prove_infeasi
     ps.append(Person("dora", (5.9, 0.8), (-1, 0), {"favourite colour": "Green, like grass.", "marry": "Yes, gladly."}))
     bb, robot = run_story(objs, ps)
     assert bb.get(keys.OUTCOME) == ("success", "dora said yes")
-    assert bb.get(keys.REJECTED) == {"anna": "she refused"}
-    assert (robot.arm.hung, robot.arm.dropped) == (1, 0) and bb.get(keys.RING) == "green"
+    assert bb.get(keys.REJECTED) == {"anna": "she refused", "bella": "no well of colour blue in the arena"}
+    assert robot.arm.dropped == 0 and bb.get(keys.RING) == "green"
     assert len(robot.arm.released) == 1  # the coin in the green well counts for dora too
 
 
