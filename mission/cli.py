@@ -32,6 +32,14 @@ def _version() -> str:
 def cmd_world_validate(args) -> int:
     world = load_world_arg(args.file)
     n = len(world.people), len(world.rings), len(world.cylinders), len(world.posters)
+    if args.json:
+        import json
+
+        print(json.dumps({"file": str(world.path), "valid": True, "name": world.name,
+                          "grid": {"cols": world.grid.cols, "rows": world.grid.rows,
+                                   "resolution": world.grid.resolution},
+                          "people": n[0], "rings": n[1], "cylinders": n[2], "posters": n[3]}, indent=2))
+        return EXIT_OK
     print(f"{world.path}: valid ({world.grid.cols}x{world.grid.rows} cells at {world.grid.resolution:g} m; "
           f"{n[0]} people, {n[1]} rings, {n[2]} cylinders, {n[3]} posters)")
     return EXIT_OK
@@ -150,6 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
     v = wsub.add_parser("validate", help="load and validate a world file",
                         description="Load a world file and check every rule of the format; exit 2 with one line naming the key on any problem.")
     v.add_argument("file", help="world YAML file, or 'default' for the bundled world")
+    v.add_argument("--json", action="store_true", help="print the result as JSON")
     v.set_defaults(func=cmd_world_validate)
     r = wsub.add_parser("render", help="draw a top-down picture of a world",
                         description="Top-down picture: walls, faces with names, rings and cylinders in their colours, posters, robot start.")

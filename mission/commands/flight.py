@@ -32,6 +32,8 @@ def add_parsers(sub) -> None:
                                    "they are identical, 1 when they differ, 2 on bad input.")
     d.add_argument("a", help="first recording")
     d.add_argument("b", help="second recording")
+    d.add_argument("--json", action="store_true", help="print the result as JSON (identical, ticks, the first "
+                                                       "difference and the events around it)")
     d.set_defaults(func=cmd_diff)
 
     w = sub.add_parser("why", help="why a recorded mission ended as it did",
@@ -191,6 +193,15 @@ def _write(w) -> str:
 def cmd_diff(args) -> int:
     a, b = _load(args.a), _load(args.b)
     d = first_difference(a, b)
+    if getattr(args, "json", False):
+        import json
+
+        around = {} if d is None else {
+            label: [[t, e] for t, e in rec.events_until(d["time"] + 5.0) if t >= d["time"] - 10.0][-6:]
+            for label, rec in (("a", a), ("b", b))}
+        print(json.dumps({"identical": d is None, "ticks": [len(a.ticks), len(b.ticks)], "first_difference": d,
+                          "events_around": around}, indent=2, default=str))
+        return EXIT_OK if d is None else EXIT_FAILURE
     if d is None:
         print(f"identical on the robot-side channels: {len(a.ticks)} ticks")
         return EXIT_OK

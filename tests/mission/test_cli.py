@@ -130,3 +130,13 @@ def test_python_dash_m_mission_is_the_mission_command(tmp_path):
     r = subprocess.run([sys.executable, "-m", "mission", "run", "--seed", "x"], capture_output=True, text=True,
                        timeout=120, cwd=tmp_path)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--seed" in r.stderr
+
+
+def test_world_validate_json_gives_the_counts(capsys):
+    import json
+
+    from mission.cli import main
+
+    assert main(["world", "validate", "default", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["valid"] is True and d["name"] == "default" and d["rings"] == 5 and d["cylinders"] == 4

@@ -123,6 +123,11 @@ def test_diff_same_world_and_seed_is_identical_another_seed_is_not(short_runs, c
     assert main(["diff", str(short_runs["a"]), str(short_runs["b"])]) == 1
     out = capsys.readouterr().out
     assert out.startswith("first difference at tick ")
+    assert main(["diff", str(short_runs["a"]), str(short_runs["b"]), "--json"]) == 1
+    d = json.loads(capsys.readouterr().out)
+    assert not d["identical"] and out.startswith(f"first difference at tick {d['first_difference']['tick']} ")
+    assert main(["diff", str(short_runs["a"]), str(short_runs["a2"]), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["identical"] is True
 
 
 def test_replay_at_a_time_shows_each_node_as_last_ticked(short_runs, capsys):
