@@ -60,10 +60,16 @@ def pick_target(bb, services=None):
 
 
 def ring_goal(bb, services=None):
-    """Pick poses for her ring (mission.goals.ring_candidates), shifted with the search."""
+    """Pick poses for her ring (mission.goals.ring_candidates) for the point the tine goes
+    through: shifted with the search along the wall and deeper, so that the poses kept are the
+    ones from which the arm reaches that point (a pose at the edge of reach for the ring's centre
+    cannot reach 2 cm past it: fresh seed 809 failed 8 picks in a row so, never searching on)."""
     r = her_ring(bb)
     if r is None or services is None:
         return None
+    got = pick_target(bb, services)
+    if got is not None and got[1] is not None:
+        return goals.ring_candidates(got[0], services, bb.get(keys.POSE), approach=r.approach, along=0.0)
     along, _, _ = pick_offset(bb)
     return goals.ring_candidates(r.position, services, bb.get(keys.POSE), approach=r.approach, along=along)
 

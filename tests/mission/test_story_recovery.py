@@ -463,3 +463,33 @@ def test_a_refused_ring_stays_on_the_hook_for_a_next_woman_of_the_same_colour():
     assert bb_out.get(keys.OUTCOME) == ("success", "bella said yes")
     assert "rehang" not in _kinds(bb_out) and robot.arm.hung == 0 and robot.arm.dropped == 0
     assert sum("ring on the hook" in e for _, e in bb_out.get(keys.EVENTS)) == 1
+
+
+def test_after_a_miss_every_pick_pose_reaches_the_deeper_point_of_the_search():
+    # fresh seed 809: the first pick found no ring; the search's next point lies 2 cm deeper, and
+    # the pick poses kept were those that reach the ring's centre, some at the edge of reach: 8
+    # picks "out of reach: 0.38 m right" in a row, the search never went on
+    from behaviours.arm import TIP_REACH, ArmParams, right_offset
+    from mission.tree import init_blackboard
+
+    bb, robot, services, _ = _story(world_objects())
+    init_blackboard()
+    w = py_trees.blackboard.Client(name="test")
+    for k in keys.ALL:
+        w.register_key(key=k, access=py_trees.common.Access.WRITE)
+    ring = next(o for o in world_objects() if o.type == "ring" and o.colour == "green")
+    w.set(keys.RINGS, [ring])
+    w.set(keys.WOMAN, "anna")
+    w.set(keys.FAVOURITE, {"anna": "green"})
+    w.set(keys.POSE, (1.0, 1.2, 0.0))
+    lo, hi = robot.arm.limits()["arm_extend"]
+    past = ArmParams().ring_past
+    for misses in range(len(arm_jobs.PICK_SEARCH)):
+        w.set(keys.ATTEMPTS, {f"{beliefs.PICK_JOB}|green": {"misses": misses}})
+        target, _ = arm_jobs.pick_target(w, services)
+        poses = arm_jobs.ring_goal(w, services)
+        assert poses, misses
+        for pose in poses:
+            right, fwd = right_offset(pose, target)
+            ext = right + past - TIP_REACH  # PickRing's rule (behaviours/arm.py _through_ring)
+            assert lo <= ext <= hi + past / 2 and abs(fwd) <= 0.03, (misses, pose, right, fwd)
