@@ -51,3 +51,16 @@ def write_world(tmp_path: Path, doc: dict | None = None, name: str = "world.yaml
 
 def box_world(tmp_path: Path, **overrides):
     return load_world(write_world(tmp_path, box_world_doc(**overrides)))
+
+
+def ask(sim, text: str, wait: float = 8.0):
+    """Say ``text`` and step the simulation until a reply is heard, at most ``wait`` s of
+    simulated time; the reply's text, or None."""
+    sim.robot.say(text)
+    t_end = sim.time + wait
+    while sim.time < t_end:
+        sim.step(0.1)
+        u = sim.robot.listen()
+        if u is not None:
+            return u.text
+    return None

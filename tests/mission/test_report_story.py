@@ -14,6 +14,8 @@ import math
 import numpy as np
 import pytest
 
+import simworlds
+
 from mission import report as scoring
 from mission.fault_matrix import reason_head
 from sim.simulator import Simulation
@@ -33,14 +35,7 @@ def face_front(sim, name, dist=0.6):
 
 
 def ask(sim, text, wait=8.0):
-    sim.robot.say(text)
-    t_end = sim.time + wait
-    while sim.time < t_end:
-        sim.step(0.1)
-        u = sim.robot.listen()
-        if u is not None:
-            return u.text
-    return None
+    return simworlds.ask(sim, text, wait)
 
 
 def toss_coin(sim):

@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from robot_api.messages import DepthImage, RgbImage
+import simworlds
+from robot_api.messages import RgbImage
 from sim import faults as F
 from sim import people
 from sim._bullet import pb
@@ -489,14 +490,7 @@ def face_front(sim, name, dist=0.6):
 
 
 def ask(sim, text, wait=6.0):
-    sim.robot.say(text)
-    t_end = sim.time + wait
-    while sim.time < t_end:
-        sim.step(0.1)
-        u = sim.robot.listen()
-        if u is not None:
-            return u.text
-    return None
+    return simworlds.ask(sim, text, wait)
 
 
 QUESTION = "What is your favourite colour?"

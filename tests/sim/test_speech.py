@@ -8,6 +8,8 @@ import math
 import numpy as np
 import pytest
 
+import simworlds
+
 from sim import people
 from sim._bullet import pb
 from sim.simulator import Simulation
@@ -29,14 +31,7 @@ def face_front(sim, name, dist=0.6, lateral=0.0, turn=0.0):
 
 
 def ask(sim, text, wait=8.0):
-    sim.robot.say(text)
-    t_end = sim.time + wait
-    while sim.time < t_end:
-        sim.step(0.1)
-        u = sim.robot.listen()
-        if u is not None:
-            return u.text
-    return None
+    return simworlds.ask(sim, text, wait)
 
 
 @pytest.fixture(scope="module")
