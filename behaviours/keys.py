@@ -32,6 +32,7 @@ FAVOURITE = "/story/favourite"  #: dict name -> favourite colour. [w] AskColour
 APPROVED = "/story/approved"  #: str name Gargamel approved, or None. [w] AskApproval
 COIN = "/story/coin"  #: str colour of the well the coin went into, or None. [w] TossCoin
 TOSS = "/story/toss"  #: (sim time, colour, well (x, y), ids of the coins seen on the floor before) of the last toss, or None. [w] coin job
+COINED = "/story/coined"  #: list of the colours of the wells a coin is known to lie in (every toss judged in, not only the last). [w] coin job
 TOSSED = "/story/tossed"  #: list of the colours of the wells a coin was released over, in order (a toss judged a miss too). [w] coin job
 RING = "/story/ring"  #: str colour of the ring on the hook, or None. [w] PickRing
 ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propose
@@ -44,7 +45,7 @@ EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and de
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
 ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, COINS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_PASS, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
-       REJECTED, FAVOURITE, APPROVED, COIN, TOSS, TOSSED, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RING_HOME, RELEASING, EVENTS, RECOVERIES)
+       REJECTED, FAVOURITE, APPROVED, COIN, COINED, TOSS, TOSSED, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RING_HOME, RELEASING, EVENTS, RECOVERIES)
 
 
 #: The keys the story's generic nodes (behaviours/nodes.py) and jobs read and write.
@@ -52,12 +53,12 @@ STORY_KEYS = (POSE, FACES, RINGS, CYLINDERS, EXPLORED, PREFS, WOMAN,
               REJECTED, FAVOURITE, APPROVED, COIN, RING, ANSWER, OUTCOME,
               EVENTS, LOCALIZED, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, DROPPED, ATTEMPTS,
               EXPLORE_INDEX, RECOVERIES, GARGAMEL, COINS, TOSS, EXPLORE_PASS,
-              RING_HOME, EXPLORE_TOUR, TOSSED)
+              RING_HOME, EXPLORE_TOUR, TOSSED, COINED)
 
 
 def defaults() -> dict:
     """Initial values of every key (a fresh mission)."""
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
             CYLINDERS: [], COINS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_PASS: 1, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
-            FAVOURITE: {}, APPROVED: None, COIN: None, TOSS: None, TOSSED: [], RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RING_HOME: None, RELEASING: False,
+            FAVOURITE: {}, APPROVED: None, COIN: None, COINED: [], TOSS: None, TOSSED: [], RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RING_HOME: None, RELEASING: False,
             EVENTS: [], RECOVERIES: ()}

@@ -17,7 +17,7 @@ from behaviours.arm import TIP_REACH, DropRing, HangRing, PickRing, StowArm, Tos
 from behaviours.motion import approach, look
 from behaviours.nodes import Attempts, Decide, Guard, log
 from mission import goals
-from mission.beliefs import COIN_JOB, PICK_JOB, favourite, her_ring, her_well, objects_of
+from mission.beliefs import COIN_JOB, PICK_JOB, favourite, has_coin, her_ring, her_well, objects_of, ring_known, well_known
 from mission.story import REJECT_WRITES, reject
 
 
@@ -132,8 +132,9 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         c = favourite(bb)
         # the hook must be free (the coin leaves where a held ring hangs); a ring of her colour on
         # the hook means her well has a coin already (the ring is picked only after the coin)
-        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) != c
-                and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)))
+        # her ring known first: a coin tossed for a ring never found is a coin and a trip lost
+        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and not has_coin(bb, c)
+                and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)) and ring_known(bb, c))
 
     def well_centre(bb):
         well = her_well(bb)
@@ -159,6 +160,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
             bb.set(keys.TOSS, None)
             return
         bb.set(keys.COIN, c)
+        bb.set(keys.COINED, list(bb.get(keys.COINED)) + [c])
         log(bb, robot, f"coin tossed into the {c} well")
 
     well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS, keys.ATTEMPTS)
@@ -174,7 +176,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         Decide("Remember the toss", remember, writes=(keys.TOSS,)),
         TossCoin("Toss a coin", well_centre, extra_keys=well_keys),
         check,
-        Decide("Coin done", done, writes=(keys.TOSSED, keys.TOSS, keys.COIN)),
+        Decide("Coin done", done, writes=(keys.TOSSED, keys.TOSS, keys.COIN, keys.COINED)),
     ])
     def give_up(bb, robot, t, reason):
         if "no coins left" in reason and t in bb.get(keys.TOSSED):
@@ -195,7 +197,7 @@ def ring_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
         c = favourite(bb)
-        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.COIN) == c
+        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and has_coin(bb, c)
                 and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
 
     def ring_centre(bb):
@@ -246,8 +248,7 @@ def _wrong_ring(bb) -> bool:
     very ring just put away."""
     ring, w, c = bb.get(keys.RING), bb.get(keys.WOMAN), favourite(bb)
     return (ring is not None and w is not None and c is not None and ring != c and bb.get(keys.APPROVED) == w
-            and (bb.get(keys.COIN) == c or bool(objects_of(bb, keys.CYLINDERS, c)))
-            and bool(objects_of(bb, keys.RINGS, c)))
+            and well_known(bb, c) and bool(objects_of(bb, keys.RINGS, c)))
 
 
 def _home(bb):

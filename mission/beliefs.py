@@ -71,3 +71,24 @@ def her_well(bb):
 
 def her_ring(bb):
     return least_tried(bb, f"{PICK_JOB}|{favourite(bb)}", objects_of(bb, keys.RINGS, favourite(bb)), bb.get(keys.POSE))
+
+
+def has_coin(bb, colour) -> bool:
+    """A coin is known to lie in the well of ``colour``: any toss judged in, not only the last
+    one (a woman refused after her toss; a later woman who wants the same colour needs no coin)."""
+    return colour is not None and (bb.get(keys.COIN) == colour or colour in bb.get(keys.COINED))
+
+
+def ring_known(bb, colour) -> bool:
+    """A ring of ``colour`` is on a wall, seen, or already on the hook."""
+    return colour is not None and (bool(objects_of(bb, keys.RINGS, colour)) or bb.get(keys.RING) == colour)
+
+
+def well_known(bb, colour) -> bool:
+    """A well of ``colour`` is seen, or holds a coin already."""
+    return colour is not None and (bool(objects_of(bb, keys.CYLINDERS, colour)) or has_coin(bb, colour))
+
+
+def courtable(bb, colour) -> bool:
+    """Her ring and her well are both known: the story can be carried to its end for her."""
+    return ring_known(bb, colour) and well_known(bb, colour)

@@ -27,7 +27,7 @@ from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
 from behaviours.motion import approach
 from mission import goals
-from mission.beliefs import face_of, favourite, gargamel, objects_of, subject_face, woman
+from mission.beliefs import courtable, face_of, favourite, gargamel, objects_of, ring_known, subject_face, woman
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -206,12 +206,11 @@ def infeasible_job() -> py_trees.behaviour.Behaviour:
         w, c = bb.get(keys.WOMAN), favourite(bb)
         if w is None or c is None or not bb.get(keys.EXPLORED):
             return False
-        return (not objects_of(bb, keys.RINGS, c) and bb.get(keys.RING) != c) or \
-               (not objects_of(bb, keys.CYLINDERS, c) and bb.get(keys.COIN) != c)
+        return not courtable(bb, c)
 
     def act(bb, robot):
         c = favourite(bb)
-        what = "ring" if not objects_of(bb, keys.RINGS, c) and bb.get(keys.RING) != c else "well"
+        what = "ring" if not ring_known(bb, c) else "well"
         lost = any(kind == "ring_lost" and f"the {c} ring" in why for _, kind, why in bb.get(keys.RECOVERIES))
         if what == "ring" and lost:
             reject(bb, robot, bb.get(keys.WOMAN), f"her {c} ring fell off the hook and no other {c} ring is in the arena")
@@ -224,7 +223,10 @@ def infeasible_job() -> py_trees.behaviour.Behaviour:
 def approval_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
-        return (w is not None and favourite(bb) is not None and bb.get(keys.APPROVED) != w
+        # not before her ring and her well are known: a woman whose ring is never found cannot be
+        # courted, and Gargamel asked about her meanwhile is a trip for nothing (the exploration
+        # that searches for it runs first: the jobs below)
+        return (w is not None and courtable(bb, favourite(bb)) and bb.get(keys.APPROVED) != w
                 and face_of(bb, gargamel(bb)) is not None)
 
     def picture(bb):
@@ -310,7 +312,7 @@ def found_again_job() -> py_trees.behaviour.Behaviour:
     """A woman put out because her ring or well was never seen: once both are known (the second
     tour found what was missing), she is back in the story."""
     def back(bb):
-        return [n for n, r in bb.get(keys.REJECTED).items() if _missing(r) and _courtable(bb, bb.get(keys.FAVOURITE).get(n))]
+        return [n for n, r in bb.get(keys.REJECTED).items() if _missing(r) and courtable(bb, bb.get(keys.FAVOURITE).get(n))]
 
     def act(bb, robot):
         rejected = dict(bb.get(keys.REJECTED))
@@ -320,11 +322,6 @@ def found_again_job() -> py_trees.behaviour.Behaviour:
         bb.set(keys.REJECTED, rejected)
     return py_trees.composites.Sequence("She is back", memory=False, children=[
         Guard("Her missing ring or well found?", lambda bb: bool(back(bb))), Decide("Back in the story", act, writes=(keys.REJECTED,))])
-
-
-def _courtable(bb, c) -> bool:
-    return c is not None and (bool(objects_of(bb, keys.RINGS, c)) or bb.get(keys.RING) == c) and \
-        (bool(objects_of(bb, keys.CYLINDERS, c)) or bb.get(keys.COIN) == c)
 
 
 def give_up_reason(bb, robot) -> str:

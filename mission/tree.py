@@ -15,9 +15,10 @@
         │                           its peg once her colour is known, for a later woman
         ├── Drop the old ring       one that would not hang back, once the hook is needed: the floor
         ├── Get the ring            coin in her well: fine approach, pick her ring
-        ├── Toss a coin             Gargamel approved her: fine approach, coin into her well
-        ├── Gargamel approves?      her colour known: show him her picture, ask
-        ├── Cannot court her        explored, but no ring or no well of her colour
+        ├── Toss a coin             Gargamel approved her, her ring known: fine approach, coin into her well
+        ├── Gargamel approves?      her colour, ring and well known: show him her picture, ask
+        ├── Cannot court her        explored, but no ring or no well of her colour (until then the
+        │                           exploration below searches for them)
         ├── Learn her colour        she is chosen: approach, ask
         ├── Choose a woman          his taste known: the nearest matching woman not yet out
         ├── Learn his taste         Gargamel seen: approach, ask hair length and colour

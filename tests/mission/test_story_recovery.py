@@ -362,7 +362,9 @@ def test_a_refused_ring_hung_back_is_fetched_again_for_a_later_woman():
     bb_out, _ = _run_tree(bb, robot, services, max_ticks=16000)
     assert bb_out.get(keys.OUTCOME) == ("success", "dora said yes")
     assert _kinds(bb_out)["rehang"] == 2  # green for bella, then blue for dora
-    assert robot.arm.dropped == 0 and len(robot.arm.released) == 3
+    # two coins: green (anna's, still in the green well, is dora's too) and blue (bella's)
+    assert robot.arm.dropped == 0 and len(robot.arm.released) == 2
+    assert bb_out.get(keys.COINED) == ["green", "blue"]
 
 
 def test_a_ring_that_will_not_hang_back_is_put_down_on_the_floor():

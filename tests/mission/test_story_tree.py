@@ -120,6 +120,10 @@ def test_missing_ring_colour_is_said_and_the_story_goes_on():
     assert bb.get(keys.REJECTED) == {"anna": "no ring of colour red in the arena"}
     assert bb.get(keys.OUTCOME) == ("success", "bella said yes")
     assert any("no ring of colour red in the arena" in e for _, e in bb.get(keys.EVENTS))
+    # with no red ring known, Gargamel was not asked about anna and no coin went into a red well
+    # (the exploration searched for the ring first; the fakes know the whole arena at once)
+    assert not any("This is anna" in s for s in robot.said)
+    assert len(robot.arm.released) == 1 and bb.get(keys.COINED) == ["green"]
 
 
 def test_nobody_willing_ends_in_failure_with_the_reason():
