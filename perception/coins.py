@@ -11,9 +11,16 @@ Method, per registered RGB-D pair:
 2. Depth: those pixels back-projected into the map frame (the pose of the pair) must lie within
    ``max_height`` of the floor and nearer than ``max_range`` (a 2.4 cm coin is a few pixels at
    1.5 m).
-3. Blobs: 8-connected components of the surviving pixels with ``min_pixels`` to ``max_pixels``
-   pixels and a map-frame extent below ``max_extent`` (a ring lying on the floor, the foot of a
-   yellow well, are larger). Each blob is one detection at its pixels' mean map position.
+3. Blobs: 8-connected components of the golden pixels (at any height), gaps of up to
+   ``group_gap`` pixels closed. A coin is a component
+   that lies on the floor as a whole: at least ``min_floor_fraction`` of its pixels within
+   ``max_height`` of the floor (the bottom edge of a cardboard box, whose brown shares the hue, is
+   a strip of floor-height pixels joined to the box's face above it: one component, mostly
+   above the floor, not a coin; fresh seeds under ``blocked_path`` saw rows of "coins" along
+   every box and tossed their coins again for them). Of those, the ones with ``min_pixels`` to
+   ``max_pixels`` floor pixels and a map-frame extent below ``max_extent`` (a ring lying on the
+   floor, the foot of a yellow well, are larger). Each blob is one detection at its floor pixels'
+   mean map position.
 
 What the detector cannot tell (a coin next to a yellow well's foot) the caller decides from the
 map: ``mission.story`` counts only coins away from the well's rim.
@@ -42,6 +49,8 @@ class CoinParams:
     min_pixels: int = 3
     max_pixels: int = 300
     max_extent: float = 0.06  # m: a coin is 2.4 cm across
+    min_floor_fraction: float = 0.8  # of a golden component's pixels at floor height: a coin, not a taller thing's foot
+    group_gap: int = 2  # px: golden pixels this close belong to one component
 
 
 def golden_mask(rgb: np.ndarray, params: CoinParams | None = None) -> np.ndarray:
@@ -82,16 +91,22 @@ class FloorCoinDetector:
         low = np.abs(pts[:, 2]) <= p.max_height
         if not low.any():
             return []
-        floor = np.zeros(mask.shape, dtype=np.uint8)
-        floor[rows[low], cols[low]] = 1
-        n, labels = cv2.connectedComponents(floor, connectivity=8)
-        where = np.full(mask.shape, -1, dtype=np.int64)
-        where[rows[low], cols[low]] = np.nonzero(low)[0]
+        # grouped over a small gap (p.group_gap pixels): sensor noise leaves a box face at the edge of
+        # the golden hues speckled, its floor-height bottom row apart from the rest
+        k = 2 * p.group_gap + 1
+        grouped = cv2.dilate(mask.astype(np.uint8), np.ones((k, k), np.uint8)) if p.group_gap else mask.astype(np.uint8)
+        n, labels = cv2.connectedComponents(grouped, connectivity=8)
+        comp = labels[rows, cols]  # the component of each golden pixel
+        total = np.bincount(comp, minlength=n)
+        on_floor = np.bincount(comp[low], minlength=n)
+        order = np.argsort(comp[low], kind="stable")
+        low_idx = np.nonzero(low)[0][order]
+        starts = np.concatenate(([0], np.cumsum(on_floor)))
         out = []
         for k in range(1, n):
-            idx = where[labels == k]
-            if not p.min_pixels <= idx.size <= p.max_pixels:
+            if not p.min_pixels <= on_floor[k] <= p.max_pixels or on_floor[k] < p.min_floor_fraction * total[k]:
                 continue
+            idx = low_idx[starts[k]:starts[k + 1]]
             xy = pts[idx, :2]
             if np.ptp(xy[:, 0]) > p.max_extent or np.ptp(xy[:, 1]) > p.max_extent:
                 continue
