@@ -119,7 +119,8 @@ class RobotServices:
         return self._planners[kind]
 
     def path_blocked(self, poses, now: float | None = None) -> bool:
-        """True when any of the path poses lies on an inscribed or lethal cell of the current costmap."""
+        """True when any of the path poses lies on an inscribed, lethal or unknown cell of the current
+        costmap (or outside it)."""
         from navigation.costmap import INSCRIBED
 
         cm = self.costmap(now)
@@ -131,12 +132,9 @@ class RobotServices:
         return bool((~ok).any() or (cm.cost[r[ok], c[ok]] >= INSCRIBED).any())
 
     def clearance(self, x: float, y: float) -> float:
-        """Distance (m) from a point to the nearest obstacle of the current costmap."""
-        cm = self.costmap()
-        r, c = self.grid.world_to_cell(x, y)
-        if not self.grid.in_bounds(r, c):
-            return 0.0
-        return float(cm.distance[r, c])
+        """Distance (m) from a point to the nearest obstacle of the current costmap; 0 outside the
+        map and on its unknown cells (``Costmap.clearance_at``)."""
+        return self.costmap().clearance_at(x, y)
 
     def mark_disc(self, x: float, y: float, radius: float) -> None:
         """Put a disc obstacle (a detected well) into the costmap's well layer (scans never clear it)."""

@@ -3,7 +3,8 @@
 A :class:`Costmap` holds one uint8 cost per cell of an :class:`~navigation.grid.OccupancyGrid`,
 in the same ``(row, col)`` order (row 0 is the largest y):
 
-* ``LETHAL`` (254) on occupied cells (and on unknown cells when ``unknown_is_lethal``),
+* ``NO_INFORMATION`` (255) on unknown cells (-1) when ``track_unknown_space`` (the default),
+* ``LETHAL`` (254) on occupied cells,
 * ``INSCRIBED`` (253) where the distance to the nearest lethal cell is at most the inscribed
   radius (the robot's footprint would touch the obstacle),
 * ``int((253 - 1) * exp(-cost_scaling_factor * (d - inscribed_radius)))`` out to
@@ -11,7 +12,14 @@ in the same ``(row, col)`` order (row 0 is the largest y):
 * 0 beyond.
 
 Distances ``d`` are Euclidean, in metres, between cell centres (costmap_2d's cell distance),
-computed with ``scipy.ndimage.distance_transform_edt``.
+computed with ``scipy.ndimage.distance_transform_edt``, to the nearest occupied (lethal) cell:
+as costmap_2d's inflation layer, only lethal cells are inflated, never unknown ones. Unknown cells
+are still not traversable (their cost is above ``INSCRIBED``): planners neither cross them nor
+end on them (Nav2's ``allow_unknown: false``), and :meth:`Costmap.clearance_at` and
+:meth:`Costmap.nearest_clear` refuse them. Where walls close the known space off from the
+unknown (the bundled and generated worlds), every known cell is nearer a wall than any unknown
+cell, so its cost and distance are what inflating unknown cells as obstacles gave; they differ
+where unknown space is open to known space (a SLAM map's gaps, unexplored parts).
 
 :class:`ObstacleLayer` is costmap_2d's obstacle layer: laser hits away from mapped walls are
 marked, and every beam clears the cells it crossed (ray-trace clearing), so an obstacle that goes
@@ -30,6 +38,7 @@ from scipy import ndimage
 from navigation.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 from robot_api.platform import ROBOT_RADIUS
 
+NO_INFORMATION = 255
 LETHAL = 254
 INSCRIBED = 253
 FREE_SPACE = 0
@@ -45,14 +54,14 @@ class InflationParams:
             (costmap_2d's default 0.55 m).
         cost_scaling_factor: exponential decay rate of the cost outside the inscribed radius,
             per metre (costmap_2d's default 10.0).
-        unknown_is_lethal: treat unknown cells (-1) as obstacles (True, the safe default for
-            planning on a finished map) or as free space (False).
+        track_unknown_space: as costmap_2d's: unknown cells (-1) cost 255, never inflated, not
+            traversable (True), or are free (False).
     """
 
     robot_radius: float = ROBOT_RADIUS
     inflation_radius: float = 0.55
     cost_scaling_factor: float = 10.0
-    unknown_is_lethal: bool = True
+    track_unknown_space: bool = True
 
     def __post_init__(self) -> None:
         if not self.robot_radius >= 0:
@@ -69,9 +78,10 @@ class Costmap:
 
     Args:
         grid: the occupancy grid (owns the world/cell conversions).
-        cost: uint8 array (rows, cols), costmap_2d values (0 .. 254).
+        cost: uint8 array (rows, cols), costmap_2d values (0 .. 255).
         distance: float array (rows, cols), metres from each cell centre to the nearest lethal
-            cell centre (0 on lethal cells, ``inf`` when the map has no lethal cell).
+            cell centre (0 on lethal cells, ``inf`` when the map has no lethal cell); unknown
+            cells have their distance too: judge clearance with :meth:`clearance_at`.
         params: the inflation parameters used.
     """
 
@@ -89,21 +99,30 @@ class Costmap:
         return self.grid.resolution
 
     def traversable(self) -> np.ndarray:
-        """Boolean mask of cells the robot centre may occupy (cost below INSCRIBED)."""
+        """Boolean mask of cells the robot centre may occupy (cost below INSCRIBED: not unknown)."""
         return self.cost < INSCRIBED
+
+    def clearance_at(self, x: float, y: float) -> float:
+        """Distance (m) from a world point's cell to the nearest lethal cell; 0 outside the grid
+        and on unknown (``NO_INFORMATION``) cells, where the robot centre may not be."""
+        r, c = self.grid.world_to_cell(x, y)
+        if not self.grid.in_bounds(r, c) or self.cost[r, c] == NO_INFORMATION:
+            return 0.0
+        return float(self.distance[r, c])
 
     def nearest_clear(self, x: float, y: float, *, clearance: float, radius: float) -> tuple[float, float] | None:
         """The cell centre nearest ``(x, y)``, within ``radius`` m, at least ``clearance`` m from
-        the nearest lethal cell; ``(x, y)`` itself when its cell qualifies; None when none does."""
+        the nearest lethal cell and not unknown; ``(x, y)`` itself when its cell qualifies; None
+        when none does."""
         g = self.grid
         r0, c0 = g.world_to_cell(x, y)
-        if g.in_bounds(r0, c0) and self.distance[r0, c0] >= clearance:
+        if g.in_bounds(r0, c0) and self.distance[r0, c0] >= clearance and self.cost[r0, c0] != NO_INFORMATION:
             return (float(x), float(y))
         k = int(np.ceil(radius / g.resolution))
         rr, cc = np.mgrid[r0 - k:r0 + k + 1, c0 - k:c0 + k + 1]
         ok = g.in_bounds(rr, cc)
         rr, cc = rr[ok], cc[ok]
-        good = self.distance[rr, cc] >= clearance
+        good = (self.distance[rr, cc] >= clearance) & (self.cost[rr, cc] != NO_INFORMATION)
         if not good.any():
             return None
         wx, wy = g.cell_to_world(rr[good], cc[good])
@@ -119,12 +138,10 @@ class Costmap:
         return int(self.cost[r, c])
 
 
-def lethal_mask(grid: OccupancyGrid, *, unknown_is_lethal: bool = True) -> np.ndarray:
-    """Boolean mask of the cells that count as obstacles for inflation."""
-    mask = grid.data == OCCUPIED
-    if unknown_is_lethal:
-        mask = mask | (grid.data == UNKNOWN)
-    return mask
+def lethal_mask(grid: OccupancyGrid) -> np.ndarray:
+    """Boolean mask of the cells that count as obstacles for inflation: the occupied ones (never
+    the unknown ones)."""
+    return grid.data == OCCUPIED
 
 
 def inflation_costs(distance: np.ndarray, *, params: InflationParams) -> np.ndarray:
@@ -147,12 +164,14 @@ def inflation_costs(distance: np.ndarray, *, params: InflationParams) -> np.ndar
 
 def inflate(grid: OccupancyGrid, *, params: InflationParams = InflationParams()) -> Costmap:
     """Inflate the obstacles of ``grid`` into a :class:`Costmap` (see the module docstring)."""
-    lethal = lethal_mask(grid, unknown_is_lethal=params.unknown_is_lethal)
+    lethal = lethal_mask(grid)
     if lethal.any():
         distance = ndimage.distance_transform_edt(~lethal, sampling=grid.resolution)
     else:
         distance = np.full(grid.shape, np.inf)
     cost = inflation_costs(distance, params=params)
+    if params.track_unknown_space:
+        cost[grid.data == UNKNOWN] = NO_INFORMATION
     cost.setflags(write=False)
     distance.setflags(write=False)
     return Costmap(grid=grid, cost=cost, distance=distance, params=params)

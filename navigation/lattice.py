@@ -15,9 +15,10 @@ Primitives (``n`` in {8, 16}, step ``s`` pixels along the path):
 * optionally ``CCW`` / ``CW``: rotation in place by ``+-2 pi / n``.
 
 A primitive is allowed when every cell its chord touches and the cell of its arc midpoint are
-below ``INSCRIBED``. Its cost is ``length * factor * (1 + cost_penalty * c / 252)`` pixels, c
-the costmap cost at its end cell (the extra cost near walls); factor is ``turn_cost_factor`` for
-arcs, 1 for straight steps. Reported costs are in metres.
+below ``INSCRIBED`` (so never unknown: ``NO_INFORMATION``, 255). Its cost is ``length * factor *
+(1 + cost_penalty * c / 252)`` pixels, c the costmap cost at its end cell (the extra cost near
+walls); factor is ``turn_cost_factor`` for arcs, 1 for straight steps. Reported costs are in
+metres.
 
 The heuristic is the larger of (a) the Euclidean (x, y, heading) lower bound: the straight-line
 distance less the goal tolerance, or the arc length of the turns still needed, whichever is
@@ -44,7 +45,7 @@ import numba
 import numpy as np
 
 from navigation import _core
-from navigation.costmap import INSCRIBED, Costmap
+from navigation.costmap import INSCRIBED, NO_INFORMATION, Costmap
 from navigation.dijkstra16 import PAD, Dijkstra16, dijkstra16_settle, padded_weights
 from navigation.errors import GoalOccupied, NoPathFound, PlanningTimedOut, StartOccupied
 from navigation.planner2d import cell_weights
@@ -390,6 +391,8 @@ class LatticePlanner:
         r, c = pixel_cell(grid, u, v)
         if not grid.in_bounds(r, c):
             raise error(f"({pose[0]:.3f}, {pose[1]:.3f}) is outside the map")
+        if self.costmap.cost[r, c] == NO_INFORMATION:
+            raise error(f"({pose[0]:.3f}, {pose[1]:.3f}) is on an unknown cell of the map (cost {NO_INFORMATION})")
         if self.costmap.cost[r, c] >= INSCRIBED:
             raise error(f"({pose[0]:.3f}, {pose[1]:.3f}) is on an obstacle or within the robot radius of one "
                         f"(cost {int(self.costmap.cost[r, c])})")

@@ -1,11 +1,13 @@
 """Cost-aware 8-connected A* on a costmap, with line-of-sight smoothing (after NavFn / Smac 2D).
 
-The robot centre may occupy cells whose cost is below ``INSCRIBED`` (253). Moving from cell a to
-a neighbour b costs ``length * (w[a] + w[b]) / 2`` pixels, with ``w = 1 + cost_penalty * cost /
-252``; a diagonal move needs both side cells traversable (no corner cutting). The heuristic is
-the octile distance, admissible since ``w >= 1``. The path is then shortened by line of sight:
-a run of poses is replaced by a straight segment when every cell the segment touches is
-traversable and the segment costs no more than the run. Reported costs are in metres.
+The robot centre may occupy cells whose cost is below ``INSCRIBED`` (253): never an unknown
+cell (``NO_INFORMATION``, 255), which no path crosses and no start or goal lies on (Nav2's
+``allow_unknown: false``). Moving from cell a to a neighbour b costs ``length * (w[a] + w[b]) /
+2`` pixels, with ``w = 1 + cost_penalty * cost / 252``; a diagonal move needs both side cells
+traversable (no corner cutting). The heuristic is the octile distance, admissible since ``w >=
+1``. The path is then shortened by line of sight: a run of poses is replaced by a straight
+segment when every cell the segment touches is traversable and the segment costs no more than
+the run. Reported costs are in metres.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numba
 import numpy as np
 
 from navigation import _core
-from navigation.costmap import INSCRIBED, Costmap
+from navigation.costmap import INSCRIBED, NO_INFORMATION, Costmap
 from navigation.errors import GoalOccupied, NoPathFound, PlanningTimedOut, StartOccupied
 from navigation.planning import Path, Pose, pixel_cell, pixel_to_world, world_to_pixel
 from robot_api.geometry import wrap_angle
@@ -192,6 +194,8 @@ class GridPlanner:
         r, c = pixel_cell(grid, u, v)
         if not grid.in_bounds(r, c):
             raise error(f"({pose[0]:.3f}, {pose[1]:.3f}) is outside the map")
+        if self.costmap.cost[r, c] == NO_INFORMATION:
+            raise error(f"({pose[0]:.3f}, {pose[1]:.3f}) is on an unknown cell of the map (cost {NO_INFORMATION})")
         if self.costmap.cost[r, c] >= INSCRIBED:
             raise error(f"({pose[0]:.3f}, {pose[1]:.3f}) is on an obstacle or within the robot radius of one "
                         f"(cost {int(self.costmap.cost[r, c])})")

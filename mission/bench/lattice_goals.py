@@ -108,15 +108,9 @@ def run_lattice_goal(world, cm, task, seed, *, budget_s=90.0, fine_switch=0.25, 
     from sim.simulator import Simulation
 
     start, goal = task["start"], task["goal"]
-    g = cm.grid
-
-    def clearance(x, y):
-        r, c = g.world_to_cell(x, y)
-        return float(cm.distance[r, c]) if g.in_bounds(r, c) else 0.0
-
     ctrl = PathExecutor(task["path"].poses, goal, params=PurePursuitParams(
         goal_xy_tolerance=0.10, goal_yaw_tolerance=math.radians(8), use_goal_heading=True),
-        clearance=clearance, final=True, fine_switch=fine_switch)
+        clearance=cm.clearance_at, final=True, fine_switch=fine_switch)
     with Simulation(dataclasses.replace(world, start=start), seed=seed, noise="default") as sim:
         r = sim.robot
         pf = ParticleFilter(world.grid, np.random.default_rng(seed))

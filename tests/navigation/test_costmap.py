@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from navigation.costmap import INSCRIBED, LETHAL, InflationParams, inflate
+from navigation.costmap import INSCRIBED, LETHAL, NO_INFORMATION, InflationParams, inflate, inflation_costs
 from navigation.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 
 
@@ -53,14 +54,60 @@ def test_matches_brute_force_reference_on_random_grid():
             assert cm.cost[r, c] == expected_cost(d, params), (r, c, d)
 
 
-def test_unknown_cells_lethal_or_free_by_option():
+def test_unknown_cells_are_no_information_and_never_inflated_or_free_when_untracked():
     data = np.zeros((11, 11), dtype=np.int8)
     data[5, 5] = UNKNOWN
     grid = OccupancyGrid(data=data, resolution=0.05)
-    assert inflate(grid).cost[5, 5] == LETHAL
-    assert inflate(grid).cost[5, 7] == INSCRIBED
-    free = inflate(grid, params=InflationParams(unknown_is_lethal=False))
+    cm = inflate(grid)
+    assert cm.cost[5, 5] == NO_INFORMATION == 255
+    assert np.count_nonzero(cm.cost) == 1  # its neighbours are not inflated by it
+    assert not cm.traversable()[5, 5] and cm.traversable().sum() == 11 * 11 - 1
+    x, y = grid.cell_to_world(5, 5)
+    assert cm.clearance_at(x, y) == 0.0 and cm.clearance_at(*grid.cell_to_world(5, 6)) == math.inf
+    free = inflate(grid, params=InflationParams(track_unknown_space=False))
     assert free.cost.max() == 0
+
+
+UNKNOWN_INSIDE = """\
+################
+#..............#
+#..............#
+#..............#
+#..............#
+#..............#
+#......??......#
+#......??......#
+#..............#
+#..............#
+#...........????
+#...........????
+#...........????
+################"""
+
+
+def test_cells_beside_unknown_cells_cost_what_the_walls_alone_give():
+    grid = OccupancyGrid.from_rows(UNKNOWN_INSIDE, resolution=0.05)
+    params = InflationParams(robot_radius=0.05, inflation_radius=0.2, cost_scaling_factor=5.0)
+    cm = inflate(grid, params=params)
+    occ = np.argwhere(grid.data == OCCUPIED)
+    for r in range(grid.rows):
+        for c in range(grid.cols):
+            d = 0.05 * np.hypot(occ[:, 0] - r, occ[:, 1] - c).min()
+            want = NO_INFORMATION if grid.data[r, c] == UNKNOWN else expected_cost(d, params)
+            assert cm.cost[r, c] == want, (r, c)
+            assert cm.distance[r, c] == pytest.approx(d)
+    assert cm.cost[6, 6] == cm.cost[5, 7] == cm.cost[8, 8] == 0  # beside unknown cells, >= 0.25 m from the walls
+
+
+def test_nearest_clear_and_clearance_refuse_unknown_cells():
+    grid = OccupancyGrid.from_rows(["." * 9] * 4 + ["....?...."] + ["." * 9] * 4, resolution=0.1)
+    cm = inflate(grid)
+    x, y = grid.cell_to_world(4, 4)  # far from any wall: only its being unknown refuses it
+    assert cm.distance[4, 4] == math.inf and cm.clearance_at(x, y) == 0.0
+    got = cm.nearest_clear(x, y, clearance=0.1, radius=0.5)
+    assert got is not None and got != (x, y) and math.hypot(got[0] - x, got[1] - y) == pytest.approx(0.1)
+    assert cm.cost[grid.world_to_cell(*got)] == 0
+    assert cm.nearest_clear(x, y, clearance=0.1, radius=0.05) is None
 
 
 def test_no_obstacles_means_zero_cost_and_infinite_distance():
@@ -83,6 +130,7 @@ def test_parameters_are_validated_and_frozen():
     with pytest.raises(AttributeError):
         p.robot_radius = 0.3  # type: ignore[misc]
     assert (p.robot_radius, p.inflation_radius, p.cost_scaling_factor) == (0.18, 0.55, 10.0)
+    assert p.track_unknown_space
 
 
 def test_nearest_clear_point_against_a_brute_force_search():
@@ -109,3 +157,38 @@ def test_nearest_clear_point_against_a_brute_force_search():
         assert got is not None
         assert cm.distance[g.world_to_cell(*got)] >= 0.12
         assert math.hypot(got[0] - x, got[1] - y) == pytest.approx(d[ok].min())
+
+
+# ------------------------------------------------------- the arenas: unknown space behind walls
+
+
+def _worlds(tmp_path):
+    from sim.assets import default_world_path
+    from sim.generator import generate_world
+    from sim.world_file import load_world
+
+    paths = [default_world_path(), *sorted(Path(__file__).resolve().parents[2].glob("worlds/*/world.yaml"))]
+    paths += [generate_world(seed, tmp_path / f"seed{seed}") for seed in (0, 1, 2)]
+    return [(str(p), load_world(p).grid) for p in paths]
+
+
+def test_walled_arenas_cost_the_same_as_when_unknown_cells_were_inflated(tmp_path):
+    """The bundled world, the example worlds and generated ones: walls close the arena off from
+    the unknown space around it, so every known cell costs (and is as far from an obstacle as)
+    when unknown cells were inflated as lethal ones (the costmap before NO_INFORMATION); only the
+    unknown cells change, from LETHAL to NO_INFORMATION, and stay untraversable."""
+    from scipy import ndimage
+
+    worlds = _worlds(tmp_path)
+    assert len(worlds) >= 7
+    params = InflationParams()
+    for name, grid in worlds:
+        unknown = grid.data == UNKNOWN
+        assert unknown.any(), name  # the space outside the arena
+        old_distance = ndimage.distance_transform_edt(~(grid.occupied | unknown), sampling=grid.resolution)
+        old_cost = inflation_costs(old_distance, params=params)
+        cm = inflate(grid, params=params)
+        np.testing.assert_array_equal(cm.cost[~unknown], old_cost[~unknown], err_msg=name)
+        np.testing.assert_array_equal(cm.distance[~unknown], old_distance[~unknown], err_msg=name)
+        assert (old_cost[unknown] == LETHAL).all() and (cm.cost[unknown] == NO_INFORMATION).all()
+        np.testing.assert_array_equal(cm.traversable(), old_cost < INSCRIBED, err_msg=name)

@@ -11,7 +11,7 @@ from navigation import baselines
 from navigation.costmap import inflate
 from navigation.dijkstra16 import dijkstra16
 from navigation.errors import GoalOccupied, NoPathFound, PlanningTimedOut, StartOccupied
-from navigation.grid import OCCUPIED, OccupancyGrid
+from navigation.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 from navigation.lattice import LatticeParams, LatticePlanner
 from navigation.planning import Planner
 from path_checkers import assert_path_clear, primitive_of, wrap
@@ -100,6 +100,34 @@ def test_typed_failures():
     tight = LatticePlanner(cm, params=LatticeParams(max_expansions=3))
     with pytest.raises(PlanningTimedOut):
         tight.plan((0.5, 0.5, 0.0), (1.0, 1.0, math.pi))
+
+
+def unknown_gap_room(free_gap=True):
+    """60 x 60 cells split by a wall at row 30: an unknown gap near the left (cols 3-14, the short
+    way) and, with ``free_gap``, a free one near the right (cols 45-54)."""
+    data = np.zeros((60, 60), dtype=np.int8)
+    data[0, :] = data[-1, :] = data[:, 0] = data[:, -1] = data[30, :] = OCCUPIED
+    data[30, 3:15] = UNKNOWN
+    if free_gap:
+        data[30, 45:55] = 0
+    return OccupancyGrid(data=data, resolution=RES)
+
+
+def test_lattice_paths_never_cross_unknown_cells_nor_end_on_one():
+    cm = inflate(unknown_gap_room())
+    params = LatticeParams()
+    planner = LatticePlanner(cm, params=params)
+    start, goal = (0.5, 2.5, -math.pi / 2), (0.5, 0.5, -math.pi / 2)
+    path = planner.plan(start, goal)
+    check_lattice_path(cm, path, goal, params)  # every sampled point below INSCRIBED: not unknown
+    r, c = cm.grid.world_to_cell(path.poses[:, 0], path.poses[:, 1])
+    assert (cm.grid.data[r, c] != UNKNOWN).all()
+    crossing = c[np.diff(np.sign(r - 30), prepend=np.sign(r[0] - 30)) != 0]
+    assert len(crossing) and (crossing >= 45).all() and (crossing < 55).all()  # by the free gap
+    with pytest.raises(GoalOccupied, match="unknown cell"):
+        planner.plan(start, (0.45, 1.48, 0.0))  # in the unknown gap
+    with pytest.raises(NoPathFound):
+        LatticePlanner(inflate(unknown_gap_room(free_gap=False))).plan(start, goal)
 
 
 def test_close_to_the_textbook_baseline_and_networkx_agrees_with_it():

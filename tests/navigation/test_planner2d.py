@@ -96,3 +96,41 @@ def test_typed_failures():
     cm, p = planner(WALL_WITH_GAP, max_expansions=3)
     with pytest.raises(PlanningTimedOut):
         p.plan((1.5, 5.5, 0.0), (8.5, 1.5, 0.0))
+
+
+# the short way from the top room to the bottom one is an unknown gap (cols 1-2), the long way a
+# free one (col 9)
+UNKNOWN_GAP = """\
+###########
+#.........#
+#.........#
+#??######.#
+#.........#
+#.........#
+###########"""
+
+
+def _unknown_cells_on(cm, poses):
+    from path_checkers import cells_along
+
+    r, c = zip(*(cells_along(cm.grid, a, b) for a, b in zip(poses[:-1], poses[1:])))
+    r, c = np.concatenate(r), np.concatenate(c)
+    return int((cm.grid.data[r, c] == -1).sum())
+
+
+@pytest.mark.parametrize("smooth", [True, False])
+def test_paths_never_cross_unknown_cells_nor_end_on_one(smooth):
+    cm, p = planner(UNKNOWN_GAP, smooth=smooth)
+    assert cm.cost[3, 1] == cm.cost[3, 2] == 255 and cm.cost[2, 1] == cm.cost[4, 2] == 0  # not inflated
+    start, goal = (1.5, 5.5, 0.0), (1.5, 1.5, 0.0)
+    path = p.plan(start, goal)
+    assert_path_clear(cm, path.poses)
+    assert _unknown_cells_on(cm, path.poses) == 0
+    assert path.cost > 2 * 8  # round by the free gap at column 9, not 4 m through the unknown one
+    with pytest.raises(GoalOccupied, match="unknown cell"):
+        p.plan(start, (1.5, 3.5, 0.0))
+    with pytest.raises(StartOccupied, match="unknown cell"):
+        p.plan((2.5, 3.5, 0.0), goal)
+    cm, p = planner(UNKNOWN_GAP.replace("#.#", "###"), smooth=smooth)  # the free gap walled up
+    with pytest.raises(NoPathFound):
+        p.plan(start, goal)
