@@ -310,9 +310,10 @@ class ObstacleLayer:
         Args:
             origin_xy: the laser's position (x, y) in the map frame (m).
             angles: the beams' directions in the map frame (rad).
-            ranges: measured ranges (m); ``inf``, NaN or >= ``range_max`` are max-range readings.
-            range_max, range_min: the laser's limits (m); readings at or below ``range_min`` are
-                ignored.
+            ranges: measured ranges (m); ``+inf`` or >= ``range_max`` are max-range readings
+                (they clear up to ``clear_range``); NaN (no reading) and readings at or below
+                ``range_min`` (``-inf``: too close to measure, REP 117) mark and clear nothing.
+            range_max, range_min: the laser's limits (m).
 
         Returns:
             True when a cell was marked or unmarked.

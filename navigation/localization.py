@@ -4,8 +4,9 @@
   AMCL's ``diff`` model), with noise parameters ``alpha1..alpha4``.
 - Measurement: the likelihood-field laser model: each beam end point is scored by the distance to
   the nearest occupied cell, ``p = z_hit * exp(-d^2 / (2 sigma_hit^2)) + z_rand / range_max``;
-  max-range readings are skipped; a particle's weight is multiplied by ``sum(p^3)`` over the
-  beams, as AMCL does (a robust, tempered combination of the beams).
+  readings outside the laser's limits (max-range, ``-inf`` below range_min, NaN) are skipped; a
+  particle's weight is multiplied by ``sum(p^3)`` over the beams, as AMCL does (a robust, tempered
+  combination of the beams).
 - Resampling: low-variance (systematic) resampling, with an adaptive particle count from KLD
   sampling (Fox 2003) between ``min_particles`` and ``max_particles``.
 - Recovery: augmented MCL (``alpha_slow``, ``alpha_fast``): when the recent measurement

@@ -89,8 +89,10 @@ class DepthImage:
 class LaserScan:
     """A planar laser scan (sensor_msgs/LaserScan semantics), counter-clockwise from angle_min.
 
-    ``ranges`` in metres, ``inf`` where nothing was hit within range_max. The scanner sits at
-    ``mount_xy`` in the base frame, facing forward.
+    ``ranges`` in metres, as REP 117 has them: ``+inf`` where nothing was hit within range_max,
+    ``-inf`` where something was closer than range_min (too close to measure), NaN for an invalid
+    reading (a fault); a consumer keeps only the finite readings within the limits. The scanner
+    (frame ``frame_id``) sits at ``mount_xy`` in the base frame, facing forward.
     """
 
     stamp: float

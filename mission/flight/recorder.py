@@ -329,8 +329,12 @@ class FlightRecorder:
 
     def scan(self, s) -> None:
         r = np.asarray(s.ranges, dtype=float)
-        # to the millimetre (the laser's noise is about 1 cm); no return: beyond range_max, as Foxglove expects
-        ranges = np.round(np.where(np.isfinite(r), r, float(s.range_max) + 1.0), 3).tolist()
+        # to the millimetre (the laser's noise is about 1 cm). JSON has no infinities, so each is
+        # written as a finite range outside the laser's limits: no return (+inf) beyond range_max,
+        # as Foxglove expects, too close to measure (-inf, REP 117) as 0, below range_min; NaN as
+        # no return. The web view draws neither; ``exact`` keeps the ranges as read.
+        outside = np.where(np.isneginf(r), 0.0, float(s.range_max) + 1.0)
+        ranges = np.round(np.where(np.isfinite(r), r, outside), 3).tolist()
         angles = np.asarray(s.angles)
         mx, my = s.mount_xy
         self._write("/scan", {"timestamp": stamp(s.stamp), "frame_id": "base_link", "pose": pose_msg(mx, my, 0.0),

@@ -24,8 +24,8 @@ A chunk (every field optional; tick-keyed lists are sorted by tick):
   only where ``/truth/pose`` was recorded); ``cmd``: ``[tick, v, omega]``;
 - ``scan_info`` (once): ``n`` rays from ``a0`` by ``da`` rad, the laser's ``mount`` in the base
   frame; ``scan``: the ``ticks`` of the chunk's scans and ``z`` their ranges (``pack``ed uint16
-  centimetres, 0 no return; ``n`` per scan, each ray stored as its difference from the ray
-  before, modulo 2**16: a quarter smaller once compressed);
+  centimetres, 0 nothing to draw: no return, or closer than range_min; ``n`` per scan, each ray
+  stored as its difference from the ray before, modulo 2**16: a quarter smaller once compressed);
 - ``plans``: ``[tick, node, name, [goal x, y, yaw], [x0, y0, x1, y1, ...]]``;
 - ``objects``: ``[tick, [[kind, x, y, label, confirmed 0/1, id], ...]]`` each time the tracked
   objects (confirmed and unconfirmed) drawn differently;

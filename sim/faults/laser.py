@@ -16,7 +16,8 @@ class LaserFaults:
     """
 
     def scan(self, robot, t: float, ranges: np.ndarray) -> np.ndarray:
-        """Ranges of one scan (float64, inf = no return) after the nominal noise."""
+        """Ranges of one scan (float64, +inf = no return, -inf = below range_min) after the nominal
+        noise."""
         sc = robot._cfg.scan
         n = len(ranges)
         out = ranges
@@ -26,7 +27,8 @@ class LaserFaults:
             hit = u < 0.06 * self._i("scan_spurious", t)
             if hit.any():
                 out = out.copy()
-                top = np.minimum(np.where(np.isfinite(out), out, 2.0), 2.0)
+                # up to the true range (a reading below range_min: range_min), 2 m at most
+                top = np.minimum(np.where(np.isfinite(out), out, np.where(np.isneginf(out), sc.range_min, 2.0)), 2.0)
                 out[hit] = sc.range_min + v[hit] * np.maximum(top[hit] - sc.range_min, 0.0)
                 self.inject(t, "scan_spurious", f"{int(hit.sum())} false short returns")
         if "scan_drop" in self.s:

@@ -165,7 +165,9 @@ class SensorsMixin:
         ranges = r0 + frac * (sc.range_max - r0)
         if self._noise.scan_sigma > 0:
             ranges = ranges + self._noise.scan_sigma * self._ctx.streams.scan.standard_normal(len(ranges))
-        ranges = np.where(frac >= 1.0, np.inf, np.maximum(ranges, sc.range_min))
+        # REP 117: nothing hit within range_max is +inf, a reading below range_min (too close to
+        # measure) -inf
+        ranges = np.where(frac >= 1.0, np.inf, np.where(ranges < sc.range_min, -np.inf, ranges))
         if self._faults is not None:
             ranges = self._faults.scan(self, t, ranges)
         return LaserScan(t, float(-math.pi), float(2 * math.pi / sc.beams), ranges.astype(np.float32),

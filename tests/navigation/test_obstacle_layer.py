@@ -107,6 +107,26 @@ def test_a_max_range_reading_clears_up_to_the_clearing_range_only():
     assert layer.marked[row, 81]
 
 
+def test_a_reading_below_range_min_marks_and_clears_nothing():
+    """REP 117's -inf (something closer than range_min) is ignored, as the clamped reading at
+    range_min was, and never taken for a max-range reading (+inf), which would clear."""
+    g = OccupancyGrid(np.zeros((20, 200), dtype=np.int8), RES, (0.0, 0.0, 0.0))
+    row = 10
+    y = g.cell_to_world(row, 0)[1]
+    layers = []
+    for reading in (-np.inf, 0.12, 0.05):  # -inf, the old clamp to range_min, below range_min
+        layer = ObstacleLayer(g, ObstacleLayerParams(min_hits=1, max_hits=1))
+        layer.update((0.0, y), np.zeros(1), np.array([2.0]), range_max=8.0, range_min=0.12)
+        assert layer.marked[row, 40]
+        assert not layer.update((0.0, y), np.zeros(2), np.array([reading, reading]), range_max=8.0, range_min=0.12)
+        layers.append((layer.marked.copy(), layer.hits.copy()))
+    for marked, hits in layers:
+        assert np.array_equal(marked, layers[0][0]) and np.array_equal(hits, layers[0][1])
+        assert marked[row, 40] and marked.sum() == 1
+    assert layer.update((0.0, y), np.zeros(1), np.array([np.inf]), range_max=8.0, range_min=0.12)  # +inf clears it
+    assert not layer.marked.any()
+
+
 def test_a_cell_hit_in_a_scan_is_not_cleared_by_another_beam_of_that_scan():
     g = OccupancyGrid(np.zeros((40, 40), dtype=np.int8), RES, (0.0, 0.0, 0.0))
     layer = ObstacleLayer(g, ObstacleLayerParams(min_hits=1, max_hits=1))

@@ -47,6 +47,28 @@ def score(pf, grid, pose, ranges):
 TRUTH = (1.0, 0.8, 0.3)
 
 
+def test_readings_below_range_min_are_left_out_as_the_clamped_ones_were():
+    """A -inf reading (REP 117: closer than range_min) counts as no beam at all, for the lost
+    detector's scan match and the particle filter's update alike, exactly as the reading clamped
+    to range_min did."""
+    g = room()
+    ranges = cast(g, TRUTH, ANGLES) + np.random.default_rng(1).normal(0.0, 0.01, 360)
+    close = np.zeros(360, dtype=bool)
+    close[::7] = True
+    scans = {how: np.where(close, v, ranges) for how, v in (("-inf", -np.inf), ("clamped", 0.12))}
+    pf = ParticleFilter(g, np.random.default_rng(0))
+    matches = {how: score(pf, g, TRUTH, r) for how, r in scans.items()}
+    assert matches["-inf"] == matches["clamped"] and matches["-inf"].beams == 360 - close.sum()
+    states = {}
+    for how, r in scans.items():
+        f = ParticleFilter(g, np.random.default_rng(5))
+        f.initialise(TRUTH, sigma_xy=0.1, sigma_yaw=0.1)
+        assert f.update(r, ANGLES, range_max=8.0, range_min=0.12, force=True)
+        states[how] = (f.particles.copy(), f.weights.copy())
+    assert np.array_equal(states["-inf"][0], states["clamped"][0])
+    assert np.array_equal(states["-inf"][1], states["clamped"][1])
+
+
 def test_a_scan_from_the_true_pose_agrees_with_the_map():
     g = room()
     pf = ParticleFilter(g, np.random.default_rng(0))

@@ -314,6 +314,24 @@ def test_scan_spurious_adds_false_short_returns(world):
                for a, b in zip(clean, hit))
 
 
+def test_scan_spurious_on_a_beam_below_range_min_reads_range_min(world):
+    """A beam that reads -inf (closer than range_min) gets its false return at range_min, the
+    "min(true range, 2 m)" bound, as when such readings were clamped to range_min."""
+    from sim.config import RobotConfig, ScanConfig, SimConfig
+
+    cfg = SimConfig(robot=RobotConfig(scan=ScanConfig(range_min=0.5)))  # the west wall, 0.4 m ahead, within it
+    with Simulation(world, seed=0, noise="none", config=cfg, faults="scan_spurious=1") as sim:
+        place(sim, 0.5, 1.5, math.pi)
+        sim.robot.read_scans()
+        sim.step(2.0)
+        scans = np.array([s.ranges for s in sim.robot.read_scans()[1:]])
+    close = (scans == -np.inf).any(axis=0)
+    assert close.sum() >= 40  # the beams within 37 degrees of the wall's normal
+    r = scans[:, close]
+    assert set(np.unique(r)) == {-np.inf, np.float32(0.5)}  # false returns there: at range_min, none farther
+    assert 0.02 < (r == 0.5).mean() < 0.1
+
+
 def test_scan_blackout_is_a_blind_sector(world):
     hit = run(world, "scan_blackout=1", TURN)["scans"]
     for s in hit:

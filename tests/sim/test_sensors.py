@@ -154,11 +154,38 @@ def test_scan_matches_independent_ray_casts(world):
     # beams grazing the well are ambiguous (its tube is a 24-sided polygon): closest approach ~ r
     closest = np.abs(ox * dy - oy * dx)
     grazing = (np.abs(closest - r) < 0.01) & (b < 0)
-    assert len(scan.ranges) == 360
+    assert len(scan.ranges) == 360 and scan.frame_id == "laser"
     err = np.abs(scan.ranges - expect)[~grazing]
     assert (disc[~grazing] > 0).sum() >= 5  # beams really hit the well
     assert np.median(err) < 0.001
     assert np.max(err) < 0.005
+
+
+@pytest.mark.parametrize("model", ["plane", "bullet"])
+def test_a_beam_blocked_closer_than_range_min_reads_minus_inf(world, model):
+    """REP 117: a reading below range_min is -inf, nothing within range_max +inf. The beams start
+    1 cm outside the body (0.19 m out), so with the default range_min (0.12 m) none reads below
+    it: range_min 0.5 m here puts the west wall, 0.4 m ahead, inside it."""
+    from sim.config import RobotConfig, ScanConfig, SimConfig
+
+    cfg = SimConfig(robot=RobotConfig(scan=ScanConfig(range_min=0.5, model=model)))
+    with Simulation(world, seed=0, noise="none", config=cfg) as sim:
+        place(sim, 0.5, 1.5, math.pi)
+        sim.robot.read_scans()
+        sim.step(0.1)
+        scan = sim.robot.read_scans()[-1]
+        x, y, yaw = sim.truth.robot_pose()
+    ang = scan.angles + yaw
+    dx, dy = np.cos(ang), np.sin(ang)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(dx > 0, (WALL_X[1] - x) / dx, (WALL_X[0] - x) / dx)
+        ty = np.where(dy > 0, (WALL_Y[1] - y) / dy, (WALL_Y[0] - y) / dy)
+    walls = np.minimum(np.where(tx > 0, tx, np.inf), np.where(ty > 0, ty, np.inf))
+    clear = np.abs(walls - 0.5) > 0.01  # not within a centimetre of range_min
+    assert ((scan.ranges == -np.inf) == (walls < 0.5))[clear].all()
+    assert (walls < 0.5).sum() >= 40 and scan.range_min == 0.5
+    finite = np.isfinite(scan.ranges)
+    assert (scan.ranges[finite] >= 0.5).all() and not np.isposinf(scan.ranges).any()  # a closed room
 
 
 def test_scan_noise_and_rate(world):
