@@ -111,8 +111,9 @@ class LaserScan:
 
 @dataclass(frozen=True)
 class Odometry:
-    """Wheel odometry: the pose integrated in the odom frame (which starts at (0, 0, 0)) and the
-    measured body velocities, at ``stamp``."""
+    """Wheel odometry (nav_msgs/Odometry semantics): the pose of ``child_frame_id`` (the base
+    frame) integrated in ``frame_id`` (the odom frame, which starts at (0, 0, 0)) and the measured
+    body velocities in the base frame, at ``stamp``."""
 
     stamp: float
     x: float
@@ -120,6 +121,8 @@ class Odometry:
     yaw: float
     v: float
     omega: float
+    frame_id: str = "odom"
+    child_frame_id: str = "base_footprint"
 
     @property
     def pose(self) -> tuple[float, float, float]:

@@ -19,10 +19,11 @@ tick. What a tick leaves behind:
   ``/pose`` (``foxglove.PoseInFrame``, with the particles' spread beside it; each tick it changed),
   ``/plan`` (each path an
   approach makes), ``/detections`` (per RGB-D pair), ``/objects`` (confirmed objects,
-  ``foxglove.SceneUpdate``), ``/faults``; ``/tf`` (``foxglove.FrameTransform``: map to base_link
-  from the estimate, so that the laser's scans sit where the robot believes it is);
-- the robot-side inputs: ``/odom`` (each read's samples, to the micrometre), ``/scan`` (``foxglove.LaserScan``, ranges
-  to the millimetre), ``/heard``;
+  ``foxglove.SceneUpdate``), ``/faults``; ``/tf`` (``foxglove.FrameTransform``: map to
+  base_footprint from the estimate, so that the laser's scans sit where the robot believes it is);
+- the robot-side inputs: ``/odom`` (each read's samples, to the micrometre, with the odometry's
+  ``frame_id`` and ``child_frame_id``: odom and base_footprint), ``/scan`` (``foxglove.LaserScan``
+  in base_footprint, its ``pose`` the laser frame's mount, ranges to the millimetre), ``/heard``;
 - ``/map`` (``foxglove.Grid``) once;
 - truth only on ``/truth/...`` (the true pose each tick it moved, the true objects once), written from the
   simulator side by the run loop and never read back by the robot-side commands.
@@ -49,6 +50,9 @@ from behaviours.motion import Approach
 from mission.flight.schemas import schema_bytes
 
 ARRAY_LIMIT = 1024  # arrays with more elements are recorded as shape, dtype and checksum
+#: the robot's base frame: the odometry's child frame (``robot_api.messages.Odometry``), where the
+#: laser's and the camera's mounts are given
+BASE_FRAME = "base_footprint"
 
 #: topic -> schema name
 CHANNELS: dict[str, str] = {
@@ -210,8 +214,10 @@ class RecordingRobot:
 
     def read_odometry(self):
         out = self._robot.read_odometry()
-        if out:  # one message a read: [stamp, x, y, yaw, v, omega] per sample, exact (a rerun reads them)
-            self._rec.record("/odom", {"samples": [[o.stamp, o.x, o.y, o.yaw, o.v, o.omega] for o in out]})
+        if out:  # one message a read: [stamp, x, y, yaw, v, omega] per sample, exact (a rerun reads them),
+            # and the frames (one odometry: the same for every sample)
+            self._rec.record("/odom", {"frame_id": out[0].frame_id, "child_frame_id": out[0].child_frame_id,
+                                       "samples": [[o.stamp, o.x, o.y, o.yaw, o.v, o.omega] for o in out]})
         return out
 
     def read_scans(self):
@@ -336,8 +342,8 @@ class FlightRecorder:
         outside = np.where(np.isneginf(r), 0.0, float(s.range_max) + 1.0)
         ranges = np.round(np.where(np.isfinite(r), r, outside), 3).tolist()
         angles = np.asarray(s.angles)
-        mx, my = s.mount_xy
-        self._write("/scan", {"timestamp": stamp(s.stamp), "frame_id": "base_link", "pose": pose_msg(mx, my, 0.0),
+        mx, my = s.mount_xy  # the laser frame (s.frame_id) in the base frame
+        self._write("/scan", {"timestamp": stamp(s.stamp), "frame_id": BASE_FRAME, "pose": pose_msg(mx, my, 0.0),
                               "start_angle": float(angles[0]), "end_angle": float(angles[-1]), "ranges": ranges,
                               "intensities": [], "tick": self.tick_index, "exact": _exact(s)}, s.stamp)
 
@@ -432,7 +438,7 @@ class FlightRecorder:
             if spread is not None:  # the particles' spread beside the pose (Foxglove reads the pose)
                 msg["spread"] = {"xy": jsonable(spread[0]), "yaw": jsonable(spread[1]), "mode": jsonable(spread[2])}
             self._write("/pose", msg, t)
-            self._write("/tf", {"timestamp": stamp(t), "parent_frame_id": "map", "child_frame_id": "base_link",
+            self._write("/tf", {"timestamp": stamp(t), "parent_frame_id": "map", "child_frame_id": BASE_FRAME,
                                 "translation": p["position"], "rotation": p["orientation"]}, t)
         arm = self.robot._robot.arm.state()  # (the robot's own arm: not one of the tree's reads)
         positions = {k: round(float(v), 4) for k, v in arm.positions.items()}

@@ -161,7 +161,8 @@ class ReplayRobot:
         self.commands: list = []
         self._odom = defaultdict(list)
         for m in rec.messages["/odom"]:
-            self._odom[m["tick"]].append([messages.Odometry(*s) for s in m["samples"]])
+            frames = {k: m[k] for k in ("frame_id", "child_frame_id") if k in m}  # (older recordings: the defaults)
+            self._odom[m["tick"]].append([messages.Odometry(*s, **frames) for s in m["samples"]])
         self._scans = defaultdict(list)
         for m in rec.messages["/scan"]:
             self._scans[m["tick"]].append(rebuild(m["exact"]))

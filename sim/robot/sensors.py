@@ -129,7 +129,8 @@ class SensorsMixin:
         t = self.now()
         eps = 1e-9
         if t + eps >= self._next_odo:
-            self._odo_q.append(Odometry(t, self._odo[0], self._odo[1], self._odo[2], *self._odo_vel))
+            self._odo_q.append(Odometry(t, self._odo[0], self._odo[1], self._odo[2], *self._odo_vel,
+                                        frame_id="odom", child_frame_id="base_footprint"))
             self._next_odo += 1.0 / self._cfg.odom_rate
         if t + eps >= self._next_scan:
             self._scan_q.append(self._scan(t))

@@ -117,6 +117,49 @@ def test_the_tree_is_captured_before_composites_invalidate_their_children(tmp_pa
     assert st["Stow"][::2] == ("SUCCESS", 0) and st["Propose"] == ("SUCCESS", "", 1)
 
 
+def test_scans_and_odometry_are_written_with_their_frames_and_finite_ranges(tmp_path):
+    """JSON has no infinities: a scan's +inf (no return) is written beyond range_max, its -inf
+    (closer than range_min, REP 117) as 0, below range_min, and the web view draws neither; the
+    exact ranges come back for a rerun. Odometry carries its frames (odom, base_footprint), the
+    scan sits in base_footprint at the laser's mount."""
+    import base64
+    import zlib
+
+    import numpy as np
+
+    from mission.flight.rerun import ReplayRobot, rebuild
+    from mission.web.data import ViewBuilder
+    from robot_api.messages import LaserScan
+
+    robot = FakeRobot()
+    rec = FlightRecorder(tmp_path / "f.mcap", robot)
+    tree = py_trees.trees.BehaviourTree(py_trees.behaviours.Success("Done"))
+    rec.start(tree, robot.static_map())
+    robot.step(0.1)
+    assert rec.robot.read_odometry()
+    ranges = np.array([1.0, np.inf, -np.inf, np.nan], dtype=np.float32)
+    rec.scan(LaserScan(0.1, -math.pi, math.pi / 2, ranges, 0.12, 8.0, mount_xy=(0.05, 0.0)))
+    tree.tick()
+    rec.tick(robot.now())
+    rec.close()
+    msgs, _ = messages(tmp_path / "f.mcap")
+    scan = msgs["/scan"][0][1]
+    assert scan["ranges"] == [1.0, 9.0, 0.0, 9.0]
+    assert scan["frame_id"] == "base_footprint" and scan["pose"]["position"]["x"] == 0.05
+    back = rebuild(scan["exact"])
+    assert back.frame_id == "laser" and np.array_equal(back.ranges[:3], ranges[:3]) and np.isnan(back.ranges[3])
+    odom = msgs["/odom"][0][1]
+    assert (odom["frame_id"], odom["child_frame_id"]) == ("odom", "base_footprint")
+    replay = ReplayRobot(Recording(tmp_path / "f.mcap", inputs=True))
+    replay.at(0)
+    o = replay.read_odometry()[0]
+    assert (o.frame_id, o.child_frame_id) == ("odom", "base_footprint")
+    view = ViewBuilder()
+    view.add("/scan", scan)
+    z = np.frombuffer(zlib.decompress(base64.b64decode(view.chunk()["scan"]["z"])), "<u2")
+    assert np.cumsum(z, dtype=np.uint16).tolist() == [100, 0, 0, 0]  # centimetres, 0: nothing drawn
+
+
 def test_diff_same_world_and_seed_is_identical_another_seed_is_not(short_runs, capsys):
     assert main(["diff", str(short_runs["a"]), str(short_runs["a2"])]) == 0
     assert "identical on the robot-side channels" in capsys.readouterr().out

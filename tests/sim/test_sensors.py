@@ -244,6 +244,7 @@ def test_odometry_without_noise_matches_true_motion(world):
     assert odo.y == pytest.approx(rel[1], abs=0.002)
     assert odo.yaw == pytest.approx(yaw - yaw0, abs=0.002)
     assert math.hypot(*rel) > 0.8
+    assert (odo.frame_id, odo.child_frame_id) == ("odom", "base_footprint")  # nav_msgs/Odometry's frames
 
 
 def _drive_straight(world, seed, noise, seconds=4.0, v=0.5):
