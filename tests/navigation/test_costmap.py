@@ -192,3 +192,29 @@ def test_walled_arenas_cost_the_same_as_when_unknown_cells_were_inflated(tmp_pat
         np.testing.assert_array_equal(cm.distance[~unknown], old_distance[~unknown], err_msg=name)
         assert (old_cost[unknown] == LETHAL).all() and (cm.cost[unknown] == NO_INFORMATION).all()
         np.testing.assert_array_equal(cm.traversable(), old_cost < INSCRIBED, err_msg=name)
+
+
+MAPS = Path(__file__).resolve().parents[2].parent / "shared" / "maps"
+
+
+@pytest.mark.skipif(not (MAPS / "willow_garage.yaml").is_file(), reason="shared maps not present")
+@pytest.mark.parametrize("name", ["turtlebot3_world", "willow_garage"])
+def test_plans_on_real_maps_exist_and_keep_off_unknown_cells(name):
+    """The planner bench's tasks on the ROS maps, whose unknown space is open to the known (gaps,
+    unexplored rooms): both planners still find their paths, and no pose or segment of them
+    touches an unknown cell."""
+    from mission.bench.planners import MAP_TASKS
+    from navigation.lattice import LatticePlanner
+    from navigation.planner2d import GridPlanner
+    from path_checkers import assert_path_clear, cells_along
+
+    grid = OccupancyGrid.from_map_server(MAPS / f"{name}.yaml")
+    cm = inflate(grid)
+    assert (cm.cost[grid.data == UNKNOWN] == NO_INFORMATION).all()
+    start, goal = MAP_TASKS[name]
+    for planner in (GridPlanner(cm), LatticePlanner(cm)):
+        poses = planner.plan(start, goal).poses
+        assert_path_clear(cm, poses)
+        for a, b in zip(poses[:-1], poses[1:]):
+            r, c = cells_along(grid, a, b)
+            assert not (grid.data[r, c] == UNKNOWN).any(), (planner.name, a, b)
