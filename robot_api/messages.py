@@ -89,8 +89,10 @@ class DepthImage:
 class LaserScan:
     """A planar laser scan (sensor_msgs/LaserScan semantics), counter-clockwise from angle_min.
 
-    ``ranges`` in metres, ``inf`` where nothing was hit within range_max. The scanner sits at
-    ``mount_xy`` in the base frame, facing forward.
+    ``ranges`` in metres, as REP 117 has them: ``+inf`` where nothing was hit within range_max,
+    ``-inf`` where something was closer than range_min (too close to measure), NaN for an invalid
+    reading (a fault); a consumer keeps only the finite readings within the limits. The scanner
+    (frame ``frame_id``) sits at ``mount_xy`` in the base frame, facing forward.
     """
 
     stamp: float
@@ -109,8 +111,9 @@ class LaserScan:
 
 @dataclass(frozen=True)
 class Odometry:
-    """Wheel odometry: the pose integrated in the odom frame (which starts at (0, 0, 0)) and the
-    measured body velocities, at ``stamp``."""
+    """Wheel odometry (nav_msgs/Odometry semantics): the pose of ``child_frame_id`` (the base
+    frame) integrated in ``frame_id`` (the odom frame, which starts at (0, 0, 0)) and the measured
+    body velocities in the base frame, at ``stamp``."""
 
     stamp: float
     x: float
@@ -118,6 +121,8 @@ class Odometry:
     yaw: float
     v: float
     omega: float
+    frame_id: str = "odom"
+    child_frame_id: str = "base_footprint"
 
     @property
     def pose(self) -> tuple[float, float, float]:

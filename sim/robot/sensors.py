@@ -129,7 +129,8 @@ class SensorsMixin:
         t = self.now()
         eps = 1e-9
         if t + eps >= self._next_odo:
-            self._odo_q.append(Odometry(t, self._odo[0], self._odo[1], self._odo[2], *self._odo_vel))
+            self._odo_q.append(Odometry(t, self._odo[0], self._odo[1], self._odo[2], *self._odo_vel,
+                                        frame_id="odom", child_frame_id="base_footprint"))
             self._next_odo += 1.0 / self._cfg.odom_rate
         if t + eps >= self._next_scan:
             self._scan_q.append(self._scan(t))
@@ -165,7 +166,9 @@ class SensorsMixin:
         ranges = r0 + frac * (sc.range_max - r0)
         if self._noise.scan_sigma > 0:
             ranges = ranges + self._noise.scan_sigma * self._ctx.streams.scan.standard_normal(len(ranges))
-        ranges = np.where(frac >= 1.0, np.inf, np.maximum(ranges, sc.range_min))
+        # REP 117: nothing hit within range_max is +inf, a reading below range_min (too close to
+        # measure) -inf
+        ranges = np.where(frac >= 1.0, np.inf, np.where(ranges < sc.range_min, -np.inf, ranges))
         if self._faults is not None:
             ranges = self._faults.scan(self, t, ranges)
         return LaserScan(t, float(-math.pi), float(2 * math.pi / sc.beams), ranges.astype(np.float32),
