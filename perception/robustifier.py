@@ -73,7 +73,10 @@ class RobustifierParams:
     face: TypeParams = TypeParams(merge_distance=0.6, confirm_count=4)
     ring: TypeParams = TypeParams(merge_distance=0.4, confirm_count=3, outlier_distance=0.15)
     cylinder: TypeParams = TypeParams(merge_distance=0.5, confirm_count=5, outlier_distance=0.15)
-    coin: TypeParams = TypeParams(merge_distance=0.08, confirm_count=2, outlier_distance=0.05)  # on the floor
+    # coins on the floor: 2.4 cm across, found to 2 cm; two coins lie 2.4 cm apart or more (centres),
+    # and two that bounced out of one well the same way lay 7.5 cm apart (coin_bounce, seed 3): at
+    # 0.08 they were one track, the second miss was never noticed
+    coin: TypeParams = TypeParams(merge_distance=0.05, confirm_count=2, outlier_distance=0.04)
     identity_threshold: float = 0.75
 
     def for_type(self, kind: str) -> TypeParams:

@@ -75,6 +75,20 @@ def test_neighbours_at_the_generator_spacing_stay_apart():
         assert xs == pytest.approx([0.0, s], abs=0.03)
 
 
+def test_two_coins_that_bounced_out_alike_stay_two_and_one_coin_stays_one():
+    # coin_bounce, seed 3: the second coin out of the blue well lay 7.5 cm from the first, and the
+    # toss check took it for the first one (one track) and the toss for a hit
+    rng = np.random.default_rng(2)
+    rb = Robustifier()
+    for k in range(12):
+        rb.add(det("coin", np.array([-0.97, 1.63, 0.0]) + rng.normal(0.0, 0.01, 3) * (1, 1, 0), t=0.2 * k, seq=k))
+    assert len(rb.tracks("coin")) == 1  # one coin seen at 1 cm scatter (the detector's, plus the pose's)
+    for k in range(12, 24):
+        rb.add(det("coin", np.array([-1.04, 1.595, 0.0]) + rng.normal(0.0, 0.01, 3) * (1, 1, 0), t=0.2 * k, seq=k))
+    assert len(rb.tracks("coin")) == 2
+    assert sorted(t.position[0] for t in rb.tracks("coin")) == pytest.approx([-1.04, -0.97], abs=0.01)
+
+
 def test_confident_identities_keep_close_faces_apart():
     rb = Robustifier()
     for k in range(5):
