@@ -79,6 +79,14 @@ RING_LOOK_DWELL = 2.0  # s still there: 10 frames at the camera's 5 Hz
 
 
 TOSS_CHECK_DISTANCES = (1.1, 1.0, 1.25, 0.9)  # m from the well's centre: the floor around it is in view
+#: The views of the floor around a well after a toss, each this far round the well from where the
+#: robot stands before it (the first from the robot's side). A coin out of the well lies about
+#: 0.5 m from its centre, in any direction: from a view 1.1 m out the floor nearer than about 0.7 m
+#: is below the camera's field and a strip behind the well is hidden by it, so two views leave gaps
+#: (seed 3 under coin_bounce=0.5: a coin 0.54 m in front of the second view, unseen); from three,
+#: 120 degrees apart, every direction is in view.
+TOSS_VIEWS = (("Step back from the well", 0.0), ("Round the well", 2 * math.pi / 3),
+              ("Further round", 2 * math.pi / 3))
 STRAY_COIN = (0.03, 1.2)  # m beyond the well's rim, and at most from its centre: a coin that missed
 
 
@@ -164,12 +172,14 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         log(bb, robot, f"coin tossed into the {c} well")
 
     well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS, keys.ATTEMPTS)
-    check = py_trees.decorators.FailureIsSuccess(name="Check the toss (best effort)", child=py_trees.composites.Sequence(
-        "Check the toss", memory=True, children=[
-            approach("Step back from the well", toss_view_goal(0.0), extra_keys=well_keys),
-            look("Look at the floor by the well", toward_well, dwell=1.0, extra_keys=well_keys),
-            approach("Round the well", toss_view_goal(2 * math.pi / 3), extra_keys=well_keys),
-            look("Look at the floor there", toward_well, dwell=1.0, extra_keys=well_keys)]))
+
+    def view(name, offset):  # each view best effort on its own: one that cannot be reached skips only itself
+        return py_trees.decorators.FailureIsSuccess(name=f"{name} (best effort)", child=py_trees.composites.Sequence(
+            name, memory=True, children=[
+                approach(f"{name}: go", toss_view_goal(offset), extra_keys=well_keys),
+                look(f"{name}: look at the floor", toward_well, dwell=1.0, extra_keys=well_keys)]))
+    check = py_trees.composites.Sequence("Check the toss", memory=True,
+                                         children=[view(name, off) for name, off in TOSS_VIEWS])
     seq = py_trees.composites.Sequence("Wishing well", memory=True, children=[
         StowArm("Stow"),
         approach("Go to the well", well_goal, mode="fine", extra_keys=well_keys),

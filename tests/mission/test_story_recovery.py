@@ -273,6 +273,26 @@ def test_a_coin_seen_beside_the_well_after_the_toss_makes_it_toss_again():
     assert any("a coin lies beside the green well" in e for _, e in bb.get(keys.EVENTS))
 
 
+def test_after_a_toss_the_floor_is_looked_at_from_all_around_the_well():
+    # a coin out of a well lies about 0.5 m from it, in any direction; from one view the floor
+    # nearer than ~0.7 m and a strip behind the well are out of sight, so the views must surround
+    # it (with two, 120 degrees apart, a coin 0.54 m in front of the second went unseen)
+    bb, robot, services, _ = _story(world_objects())
+    seen_from = []
+
+    def watch():
+        toss = bb.get(keys.TOSS)
+        if toss is not None and robot.cmd == (0.0, 0.0):
+            (wx, wy), (x, y) = toss[2], robot.pose[:2]
+            if 0.85 <= math.hypot(x - wx, y - wy) <= 1.3:
+                seen_from.append(math.degrees(math.atan2(y - wy, x - wx)))
+
+    _run_tree(bb, robot, services, on_tick=watch)
+    assert bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    # every direction around the well is within 75 degrees of a place the robot looked from
+    assert all(min(abs((d - a + 180) % 360 - 180) for a in seen_from) <= 75 for d in range(0, 360, 10))
+
+
 def test_coins_at_the_wells_foot_or_far_away_are_not_strays():
     bb = fresh_blackboard()
     bb.set(keys.TOSS, (10.0, "green", (2.0, 2.0), frozenset({1})))
