@@ -131,19 +131,29 @@ def test_rgb_noise_is_rounded_gaussian(world):
         assert np.mean(resid == k) == pytest.approx(p, abs=0.004)
 
 
-def test_scan_matches_independent_ray_casts(world):
-    with Simulation(world, seed=0, noise="none") as sim:
-        place(sim, 1.3, 1.0, 0.4)
-        sim.robot.read_scans()
-        sim.step(0.1)
-        scan = sim.robot.read_scans()[-1]
-        x, y, yaw = sim.truth.robot_pose()
+def _scan_at(sim, x, y, yaw):
+    """One fresh scan with the robot placed at (x, y, yaw), and its true pose."""
+    place(sim, x, y, yaw)
+    sim.robot.read_scans()
+    sim.step(0.1)
+    return sim.robot.read_scans()[-1], sim.truth.robot_pose()
+
+
+def _wall_ranges(scan, pose):
+    """Each beam's distance to the room's walls (independent ray casts), and its direction."""
+    x, y, yaw = pose
     ang = scan.angles + yaw
     dx, dy = np.cos(ang), np.sin(ang)
     with np.errstate(divide="ignore", invalid="ignore"):
         tx = np.where(dx > 0, (WALL_X[1] - x) / dx, (WALL_X[0] - x) / dx)
         ty = np.where(dy > 0, (WALL_Y[1] - y) / dy, (WALL_Y[0] - y) / dy)
-    expect = np.minimum(np.where(tx > 0, tx, np.inf), np.where(ty > 0, ty, np.inf))
+    return np.minimum(np.where(tx > 0, tx, np.inf), np.where(ty > 0, ty, np.inf)), dx, dy
+
+
+def test_scan_matches_independent_ray_casts(world):
+    with Simulation(world, seed=0, noise="none") as sim:
+        scan, (x, y, yaw) = _scan_at(sim, 1.3, 1.0, 0.4)
+    expect, dx, dy = _wall_ranges(scan, (x, y, yaw))
     # the well (a circle at the scan height)
     cx, cy, r, _ = CYL
     ox, oy = x - cx, y - cy
@@ -170,17 +180,8 @@ def test_a_beam_blocked_closer_than_range_min_reads_minus_inf(world, model):
 
     cfg = SimConfig(robot=RobotConfig(scan=ScanConfig(range_min=0.5, model=model)))
     with Simulation(world, seed=0, noise="none", config=cfg) as sim:
-        place(sim, 0.5, 1.5, math.pi)
-        sim.robot.read_scans()
-        sim.step(0.1)
-        scan = sim.robot.read_scans()[-1]
-        x, y, yaw = sim.truth.robot_pose()
-    ang = scan.angles + yaw
-    dx, dy = np.cos(ang), np.sin(ang)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tx = np.where(dx > 0, (WALL_X[1] - x) / dx, (WALL_X[0] - x) / dx)
-        ty = np.where(dy > 0, (WALL_Y[1] - y) / dy, (WALL_Y[0] - y) / dy)
-    walls = np.minimum(np.where(tx > 0, tx, np.inf), np.where(ty > 0, ty, np.inf))
+        scan, pose = _scan_at(sim, 0.5, 1.5, math.pi)
+    walls, _, _ = _wall_ranges(scan, pose)
     clear = np.abs(walls - 0.5) > 0.01  # not within a centimetre of range_min
     assert ((scan.ranges == -np.inf) == (walls < 0.5))[clear].all()
     assert (walls < 0.5).sum() >= 40 and scan.range_min == 0.5
