@@ -359,6 +359,8 @@ class Look(Connected, py_trees.behaviour.Behaviour):
         self.robot.cmd_vel(0.0, 0.0)
         if self._held is None:
             self._held = now
+            if self.services is not None:  # the camera at its full standing rate for the dwell
+                self.services.frames_wanted_until = max(self.services.frames_wanted_until, now + self.dwell)
         if now - self._held >= self.dwell:
             self._i += 1
             self._held = None

@@ -98,7 +98,9 @@ class ObjectsFromRgbd(Connected, py_trees.behaviour.Behaviour):
     are dropped and counted: ``perception/frames.py``; a pair the camera moved between is dropped
     as ``moved``). Once localized the camera streams (faster while standing still), every pair
     goes through the detectors, their detections into the tracker, and the confirmed objects and
-    the unconfirmed sightings onto the blackboard. Always SUCCESS.
+    the unconfirmed sightings onto the blackboard. Once the base has stood still for a while the
+    camera slows to ``camera_rate_idle`` (talking, working the arm), unless a ``Look`` holds still
+    for it (``services.frames_wanted_until``). Always SUCCESS.
 
     Blackboard:
         LOCALIZED [r], FACES [w], RINGS [w], CYLINDERS [w], COINS [w], SIGHTINGS [w]; the logs through
@@ -113,6 +115,7 @@ class ObjectsFromRgbd(Connected, py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
         self.services = None
         self._camera_rate = 0.0
+        self._still_since = None  # when the base came to stand still (None: moving)
         self._announced: set = set()
 
     def update(self) -> Status:
@@ -123,8 +126,16 @@ class ObjectsFromRgbd(Connected, py_trees.behaviour.Behaviour):
             return Status.SUCCESS
         localized = bool(self.bb.get(keys.LOCALIZED))
         if localized:  # detectors run once localized: the camera streams, faster when standing still
-            still = abs(odom.v) < s.params.still_v and abs(odom.omega) < s.params.still_omega
-            rate = s.params.camera_rate if still else s.params.camera_rate_moving
+            p, now = s.params, r.now()
+            still = abs(odom.v) < p.still_v and abs(odom.omega) < p.still_omega
+            if not still:
+                self._still_since = None
+                rate = p.camera_rate_moving
+            else:
+                if self._still_since is None:
+                    self._still_since = now
+                idle = now - self._still_since >= p.camera_idle_after and now >= getattr(s, "frames_wanted_until", -math.inf)
+                rate = p.camera_rate_idle if idle else p.camera_rate
             if rate != self._camera_rate:
                 r.set_camera_rate(rate)
                 self._camera_rate = rate

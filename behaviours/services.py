@@ -36,6 +36,10 @@ class ServiceParams:
     relocalize_global: float = 0.5  # ... and this fraction uniform over the free space
     camera_rate: float = 5.0  # Hz while the base stands still (sharp, cheap: the scene does not move)
     camera_rate_moving: float = 0.0  # Hz while it drives or turns (its RGB and depth would not register)
+    #: Hz once the base has stood still camera_idle_after s (talking, working the arm: the scene in
+    #: view was seen at camera_rate already), unless a look is holding still for the camera
+    camera_rate_idle: float = 1.0
+    camera_idle_after: float = 1.0  # s
     max_pair_motion: float = 0.005  # m the camera may move between a pair's RGB and depth stamps
     max_pair_turn: float = 0.005  # rad it may turn between them
     still_v: float = 0.02  # m/s: slower counts as standing still
@@ -76,6 +80,9 @@ class RobotServices:
         self.detectors = list(detectors)
         self.tracker = tracker
         self.detections = 0
+        #: until this simulated time a behaviour holds still for the camera (``Look``): frames at
+        #: the full standing rate however long the base has stood
+        self.frames_wanted_until = -math.inf
         self.obstacles = ObstacleLayer(self.grid, self.params.obstacles)  # what scans see (cleared by them)
         self.wells = np.zeros(self.grid.shape, dtype=bool)  # detected wells: persistent, never cleared by scans
         self._dirty = False

@@ -136,6 +136,12 @@ def beam_weights(px, py, pth, ranges, angles, mount_x, mount_y, ox, oy, cos_o, s
     return out
 
 
+#: odometry changes smaller than these (m, rad) wait until they add up before particles move: a
+#: standing base's settling would otherwise move them (and re-do the estimate) every tick
+MIN_PREDICT_D = 1e-4
+MIN_PREDICT_A = 1e-4
+
+
 def _angle_diff(a, b):
     d = np.asarray(a) - np.asarray(b)
     return (d + np.pi) % (2 * np.pi) - np.pi
@@ -161,6 +167,8 @@ class ParticleFilter:
                                      max_dist=p.likelihood_max_dist, range_max=range_max)
         fr, fc = np.nonzero(grid.free)
         self._free_cells = (fr, fc)
+        self._version = 0  # bumped at every change of the particles or weights (the estimates' cache)
+        self._cache: dict = {}
         self.particles = np.zeros((0, 3))
         self.weights = np.zeros(0)
         self._odom_ref: np.ndarray | None = None  # odometry pose at the last measurement update
@@ -173,6 +181,32 @@ class ParticleFilter:
         #: localization; a converged robot among unmapped obstacles (wells) is better without it,
         #: since their beams lower the likelihood and random particles could take over.
         self.recovery = True
+
+    # ------------------------------------------------------------------ state
+    @property
+    def particles(self) -> np.ndarray:
+        """(n, 3) x, y, yaw. Assigning it (or ``weights``) is a change; so is every method that
+        moves them; an outside in-place edit must call ``changed()``."""
+        return self._particles
+
+    @particles.setter
+    def particles(self, value) -> None:
+        self._particles = value
+        self.changed()
+
+    @property
+    def weights(self) -> np.ndarray:
+        return self._weights
+
+    @weights.setter
+    def weights(self, value) -> None:
+        self._weights = value
+        self.changed()
+
+    def changed(self) -> None:
+        """The particles or weights changed: estimates are computed afresh."""
+        self._version += 1
+        self._cache.clear()
 
     # ------------------------------------------------------------------ initialisation
     def initialise(self, pose, *, sigma_xy: float | None = None, sigma_yaw: float | None = None,
@@ -215,6 +249,7 @@ class ParticleFilter:
         self.initialise(pose, sigma_xy=sigma_xy, sigma_yaw=sigma_yaw, n=n)
         if k > 0:
             self.particles[:k] = self._uniform(k)
+            self.changed()
         self._w_slow, self._w_fast = w_slow, w_fast
         self.recovery = True
 
@@ -237,16 +272,18 @@ class ParticleFilter:
     # ------------------------------------------------------------------ motion
     def predict(self, odom_pose) -> None:
         """Move the particles by the odometry change since the last call (odometry motion model)."""
-        odom = np.asarray(odom_pose, dtype=float)
+        odom = np.array(odom_pose, dtype=float)  # a copy: the caller may change its array in place
         if self._odom_last is None:
             self._odom_last = odom
             self._odom_ref = odom
             return
         x0, y0, t0 = self._odom_last
         x1, y1, t1 = odom
-        self._odom_last = odom
         dx, dy = x1 - x0, y1 - y0
         trans = math.hypot(dx, dy)
+        if trans < MIN_PREDICT_D and abs(float(_angle_diff(t1, t0))) < MIN_PREDICT_A:
+            return  # a standing robot's odometry creeps by micrometres: kept until it adds up
+        self._odom_last = odom
         if trans < 0.01:
             # a short step: its direction is noise, so no first rotation, and the translation is
             # the signed step along the heading (unsigned, creeping backwards at 8 mm per update
@@ -274,6 +311,7 @@ class ParticleFilter:
         self.particles[:, 0] += trh * np.cos(th + r1h)
         self.particles[:, 1] += trh * np.sin(th + r1h)
         self.particles[:, 2] = _angle_diff(th + r1h + r2h, 0.0)
+        self.changed()
 
     def moved_enough(self) -> bool:
         """True when the odometry moved beyond update_min_d / update_min_a since the last update."""
@@ -373,7 +411,15 @@ class ParticleFilter:
     # ------------------------------------------------------------------ estimates
     def _core(self, iterations: int = 3, gate_xy: float = 0.5, gate_yaw: float = math.radians(30)):
         """Weights restricted to the main mode: the weighted mean, re-taken over the particles
-        within the gates around it (stray and newly injected particles do not drag it)."""
+        within the gates around it (stray and newly injected particles do not drag it). Cached
+        until the particles change (the tree asks for the estimate and spread several times a
+        tick, and a standing robot's particles do not move)."""
+        key = ("core", iterations, gate_xy, gate_yaw)
+        if key not in self._cache:
+            self._cache[key] = self._core_of(iterations, gate_xy, gate_yaw)
+        return self._cache[key]
+
+    def _core_of(self, iterations: int, gate_xy: float, gate_yaw: float):
         w = self.weights.copy()
         pts = self.particles
         for _ in range(iterations):
@@ -392,6 +438,11 @@ class ParticleFilter:
 
     def estimate(self) -> tuple[float, float, float]:
         """Pose of the main mode: weighted mean (circular for yaw) of its particles."""
+        if "estimate" not in self._cache:
+            self._cache["estimate"] = self._estimate()
+        return self._cache["estimate"]
+
+    def _estimate(self) -> tuple[float, float, float]:
         w = self._core()
         x = float(np.sum(w * self.particles[:, 0]))
         y = float(np.sum(w * self.particles[:, 1]))
@@ -402,6 +453,11 @@ class ParticleFilter:
         """Spread of the main mode and how much of the belief it holds: (sqrt of the trace of
         its xy covariance in m, its yaw circular standard deviation in rad, its weight 0..1).
         Small spreads with a weight near 1 mean converged."""
+        if "spread" not in self._cache:
+            self._cache["spread"] = self._spread()
+        return self._cache["spread"]
+
+    def _spread(self) -> tuple[float, float, float]:
         core = self._core()
         pts = self.particles
         x = float(np.sum(core * pts[:, 0]))

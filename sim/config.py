@@ -107,6 +107,12 @@ class RobotConfig:
 @dataclass(frozen=True)
 class SimConfig:
     physics_hz: float = 240.0
+    # the longest physics step, in ticks of 1 / physics_hz, taken while nothing needs the fine rate
+    # (the base drives clear of every obstacle or stands, the arm is still, no coin or loose ring
+    # moves: ``SimRobot._quiet``); steps end on the ticks of scans and camera frames and odometry is
+    # interpolated inside them, so every message keeps its fine-rate stamp. 1: every step at
+    # physics_hz. 8: 30 Hz, three steps a scan.
+    max_stride: int = 8
     robot: RobotConfig = field(default_factory=RobotConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     light_direction: tuple[float, float, float] = (0.4, 0.3, 1.0)

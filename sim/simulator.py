@@ -53,7 +53,9 @@ class Simulation:
                      zip(("odometry", "scan", "depth", "rgb", "speech", "arm"), streams)}
         self.hz = float(self.config.physics_hz)
         self.dt = 1.0 / self.hz
-        self.steps = 0
+        self.steps = 0  # ticks of 1 / physics_hz: the clock
+        self.physics_steps = 0  # pybullet steps (one covers up to config.max_stride ticks)
+        self._stride = 1
         self.client = bullet_connect(pb.GUI if gui else pb.DIRECT)
         if self.client < 0:
             raise RuntimeError("pybullet: could not connect")
@@ -85,14 +87,46 @@ class Simulation:
         return self.steps / self.hz
 
     def step(self, duration: float) -> None:
-        """Advance by ``duration`` seconds (rounded to whole physics steps)."""
+        """Advance by ``duration`` seconds (rounded to whole ticks of 1 / physics_hz).
+
+        Multi-rate: while nothing needs the fine rate (``SimRobot._quiet``: the base clear of every
+        obstacle, the arm still and empty, no coin or loose ring moving) one physics step covers up
+        to ``config.max_stride`` ticks, and ends on the next tick a sensor message, a reply or a
+        delayed frame is due at, so every stamp is the one fine stepping gives. Otherwise, and for
+        ``max_stride`` ticks before the next look, steps are one tick each. ``self.steps`` counts
+        ticks (the clock), ``self.physics_steps`` pybullet steps.
+        """
         n = int(round(duration * self.hz))
-        self.robot._base_state = None  # the robot may have been moved since the last step
-        for _ in range(n):
-            self.robot._before_physics()
+        robot = self.robot
+        robot._moved_from_outside()  # a harness may have put the robot somewhere since the last step
+        stride = max(1, int(self.config.max_stride))
+        while n > 0:
+            if stride == 1 or not robot._quiet():
+                fine = min(n, stride)  # fine steps until the next look
+                self._set_stride(1)
+                for _ in range(fine):
+                    robot._before_physics()
+                    pb.stepSimulation(physicsClientId=self.client)
+                    self.steps += 1
+                    self.physics_steps += 1
+                    robot._after_physics()
+                n -= fine
+                continue
+            k = max(1, min(stride, n, robot._next_due(self.steps, self.hz) - self.steps))
+            self._set_stride(k)
+            robot._before_physics()
             pb.stepSimulation(physicsClientId=self.client)
-            self.steps += 1
-            self.robot._after_physics()
+            self.steps += k
+            self.physics_steps += 1
+            n -= k
+            robot._after_physics()
+
+    def _set_stride(self, k: int) -> None:
+        """pybullet's time step to ``k`` ticks (and the robot's hooks with it)."""
+        if k != self._stride:
+            self._stride = k
+            pb.setPhysicsEngineParameter(fixedTimeStep=k * self.dt, physicsClientId=self.client)
+            self.robot._step_dt = k * self.dt
 
     def place_robot(self, pose) -> None:
         """Put the robot at ``pose`` (x, y, yaw), at rest (harnesses such as ``mission perceive``;

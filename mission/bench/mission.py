@@ -239,6 +239,8 @@ def bench_mission(world, *, seed: int = 0, noise: str = "default", record: bool 
         "success": report["success"], "reason": report["reason"],
         "sim_time_s": sim_time, "wall_time_s": wall, "real_time_factor": sim_time / wall if wall > 0 else None,
         "physics_steps": steps, "physics_hz": hz,
+        # what the mission stepped: long steps while nothing needs the fine rate (sim/simulator.py)
+        "mission_physics_steps": timer.calls.get("physics: pybullet stepSimulation", 0),
         "physics_floor_s": floor, "physics_floor_rtf": sim_time / floor if floor > 0 else None,
         "mission_over_floor": wall / floor if floor > 0 else None,
         "parts": parts, "parts_sum_s": sum(p["wall_s"] for p in parts), "named_parts_s": named,
@@ -315,6 +317,8 @@ def cmd_bench_mission(args) -> int:
     print(f"  physics floor: bare stepSimulation of the same world, {res['physics_steps']} steps "
           f"({res['sim_time_s']:.1f} s simulated at {res['physics_hz']:g} Hz): {res['physics_floor_s']:.1f} s "
           f"(real-time factor {res['physics_floor_rtf']:.1f})")
+    print(f"  the mission's own physics: {res['mission_physics_steps']} pybullet steps for its {res['physics_steps']} "
+          f"ticks (multi-rate: long steps while nothing needs {res['physics_hz']:g} Hz)")
     print(f"  mission wall / physics floor: {res['mission_over_floor']:.2f}")
     print(f"  {'part':<52} {'wall s':>8} {'share':>7} {'calls':>9} {'ms/call':>9}")
     for p in res["parts"]:

@@ -261,8 +261,10 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
             true = sim.truth.robot_pose()
             loc_err.append(math.hypot(est[0] - true[0], est[1] - true[1]))
             loc_yaw.append(abs(wrap_angle(est[2] - true[2])))
-            # stand still with the camera on; Sense pairs, detects and tracks
+            # stand still with the camera on, as a look does (the full standing rate for the dwell);
+            # Sense pairs, detects and tracks
             bb.set(keys.LOCALIZED, True)
+            services.frames_wanted_until = sim.time + p.dwell
             for _ in range(ticks):
                 sim.step(p.tick)
                 sense.tick_once()

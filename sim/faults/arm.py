@@ -24,7 +24,7 @@ class ArmFaults:
     def _grasp_slip(self, robot, t: float) -> None:
         from sim._bullet import pb
 
-        c, dt = self.sim.client, self.sim.dt
+        c, dt = self.sim.client, robot._step_dt  # (a ring on the hook: fine steps)
         st = self.s["grasp_slip"]
         i = self._i("grasp_slip", t)
         if i <= 0:

@@ -19,6 +19,12 @@ from sim.robot.sensors import SensorsMixin
 from sim.robot.speech import SpeechMixin
 from sim.world import RING_RADIUS, gallery_faces
 
+#: m of free space round the base (beyond the laser's ray starts, 1 cm outside the body) below
+#: which physics steps at the fine rate: contacts begin there
+QUIET_CLEARANCE = 0.08
+#: s: a standing base's motors pull it back to the pose it stopped at with this time constant
+HOLD_TIME = 0.2
+
 
 def _yaw(orn) -> float:
     """The yaw of a quaternion ``(x, y, z, w)``: bit for bit ``pb.getEulerFromQuaternion(orn)[2]``
@@ -89,7 +95,7 @@ class SimRobot(SensorsMixin, SpeechMixin):
         self._ref = (0.0, 0.0)
         self._last_v_ref = 0.0
         self._last_w_ref = 0.0
-        self._prev_xy = (x0, y0)
+        self._prev_xy, self._prev_yaw = (x0, y0), yaw0  # the base at the last step (odometry, distance)
         self._contacts = 0
         self._contact_steps = 0
         self._in_contact = False
@@ -99,6 +105,9 @@ class SimRobot(SensorsMixin, SpeechMixin):
         # have moved the robot in between)
         self._base_state = None
         self._events: list[tuple[float, str]] = []
+        self._hold = None  # (x, y, yaw) a standing base holds (_before_physics)
+        self._step_dt = ctx.dt  # the current physics step (Simulation.step: one or more ticks)
+        self._clearance = 0.0  # m from the laser's ray starts to the nearest return of the last scan
 
         self._init_sensors(world)  # odometry, scan, camera (sim/robot/sensors.py)
         self._init_speech(world)  # sim/robot/speech.py
@@ -137,11 +146,60 @@ class SimRobot(SensorsMixin, SpeechMixin):
         yaw = pb.getEulerFromQuaternion(orn)[2]
         return (pos[0], pos[1], yaw)
 
+    def _quiet(self) -> bool:
+        """Nothing going on that needs the fine physics rate (``Simulation.step``): the base touches
+        nothing and, unless it stands, is ``QUIET_CLEARANCE`` clear of whatever the last scan saw;
+        the arm's joints are still at their targets (a ring on the hook rides on its fixed
+        constraint); every coin and loose ring lies still. What is left to step is a rigid base
+        gliding under its velocity loop on a flat floor, or standing."""
+        if self._in_contact:
+            return False
+        if self._clearance < QUIET_CLEARANCE and (self._ref != (0.0, 0.0) or self._cmd != (0.0, 0.0)):
+            return False  # driving near something (a standing base starts no contact)
+        c = self._client
+        for name, j in zip(("arm_lift", "arm_extend"), (self._j_lift, self._j_ext)):
+            q, qd, *_ = pb.getJointState(self._body, j, physicsClientId=c)
+            if abs(qd) > 1e-3 or abs(q + (self._z0 if name == "arm_lift" else 0.0) - self.arm._targets[name]) > 1e-3:
+                return False
+        scene = self._ctx.scene
+        loose = [r.body for r in scene.rings if r.peg is None and not r.held_by_hook]
+        for b in (*scene.coins, *loose):
+            lin, ang = pb.getBaseVelocity(b, physicsClientId=c)
+            if lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2] > 1e-4 or \
+                    ang[0] * ang[0] + ang[1] * ang[1] + ang[2] * ang[2] > 1e-2:
+                return False
+        return True
+
+    def _next_due(self, steps: int, hz: float) -> int:
+        """The tick (in 1 / hz) at which fine stepping would take the next scan or camera frame
+        (they need the world as it is then). Odometry is interpolated inside a step; replies and
+        the fault injector's delayed frames carry their own stamps and reach the robot at its next
+        tick either way: none of them cuts steps, so a fault changes no step of the nominal run."""
+        due = min(self._next_scan, self._next_rgb, self._next_depth)
+        if not math.isfinite(due):
+            return steps + 1_000_000
+        return max(steps + 1, math.ceil((due - 1e-9) * hz))
+
+    def _moved_from_outside(self) -> None:
+        """Between steps a harness may have reset the base's pose (pybullet directly): forget the
+        state read after the last step, and take the base as it is now for odometry (which does
+        not see the jump, as after a kidnap) and for the pose a standing base holds."""
+        self._base_state = None
+        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=self._client)
+        yaw = _yaw(orn)
+        if (pos[0], pos[1]) != self._prev_xy or yaw != self._prev_yaw:
+            self._prev_xy, self._prev_yaw = (pos[0], pos[1]), yaw
+            self._hold = None
+
     def _before_physics(self) -> None:
-        cfg, c, dt = self._cfg, self._client, self._ctx.dt
+        cfg, c, dt = self._cfg, self._client, self._step_dt
         cmd = self._cmd if self._faults is None else self._faults.motor_target(self.now(), self._cmd)
         v_ref = _approach(self._ref[0], cmd[0], cfg.a_max * dt)
         w_ref = _approach(self._ref[1], cmd[1], cfg.alpha_max * dt)
+        # the velocity loop's targets: the reference ramp's mean over this step, so that the base
+        # (integrated semi-implicitly: it moves at the step's end velocity) covers the ramp's own
+        # distance and turn at any step length
+        v_tgt, w_tgt = 0.5 * (self._ref[0] + v_ref), 0.5 * (self._ref[1] + w_ref)
         self._ref = (v_ref, w_ref)
         if self._base_state is not None:
             pos, _, yaw, (lx, ly, _), (_, _, az) = self._base_state
@@ -153,16 +211,31 @@ class SimRobot(SensorsMixin, SpeechMixin):
         cy, sy = math.cos(yaw), math.sin(yaw)
         vx = cy * lx + sy * ly
         vy = -sy * lx + cy * ly
-        tau = 4.0 * dt  # velocity loop time constant
+        vy_tgt = 0.0
+        if v_ref == 0.0 and w_ref == 0.0 and cmd[0] == 0.0 and cmd[1] == 0.0:
+            # standing: the motors hold the pose the base came to rest at (a braked base does not
+            # creep; without it the floor contact's residue turns it by ~1e-4 rad/s)
+            if self._hold is None:
+                self._hold = (pos[0], pos[1], yaw)
+            hx, hy, hyaw = self._hold
+            ex, ey = hx - pos[0], hy - pos[1]
+            v_tgt = (cy * ex + sy * ey) / HOLD_TIME
+            vy_tgt = (-sy * ex + cy * ey) / HOLD_TIME
+            w_tgt = wrap_angle(hyaw - yaw) / HOLD_TIME
+        else:
+            self._hold = None
+        tau = max(4.0 * self._ctx.dt, 2.0 * dt)  # velocity loop time constant (4 ticks; 2 steps when longer)
         fmax = cfg.traction * cfg.mass * cfg.a_max
-        fx = cfg.mass * ((v_ref - vx) / tau + (v_ref - self._last_v_ref) / dt)  # feedback + feedforward
-        fy = cfg.mass * (-vy / tau + vx * az)  # no side slip: feedback + centripetal feedforward
-        self._last_v_ref = v_ref
+        # feedback on the error against the last step's target (where the base should be now) and
+        # feedforward of the target's change (no lead builds up on a ramp)
+        fx = cfg.mass * ((self._last_v_ref - vx) / tau + (v_tgt - self._last_v_ref) / dt)
+        fy = cfg.mass * ((vy_tgt - vy) / tau + vx * az)  # no side slip: feedback + centripetal feedforward
+        self._last_v_ref = v_tgt
         norm = math.hypot(fx, fy)
         if norm > fmax:
             fx, fy = fx * fmax / norm, fy * fmax / norm
-        tz = self._izz * ((w_ref - az) / tau + (w_ref - self._last_w_ref) / dt)
-        self._last_w_ref = w_ref
+        tz = self._izz * ((self._last_w_ref - az) / tau + (w_tgt - self._last_w_ref) / dt)
+        self._last_w_ref = w_tgt
         tmax = cfg.traction * self._izz * cfg.alpha_max * 4.0
         tz = max(-tmax, min(tmax, tz))
         pb.applyExternalForce(self._body, -1, (cy * fx - sy * fy, sy * fx + cy * fy, 0.0), pos, pb.WORLD_FRAME,
@@ -181,8 +254,16 @@ class SimRobot(SensorsMixin, SpeechMixin):
                                                pb.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=c)
             lin, ang = pb.getBaseVelocity(self._body, physicsClientId=c)
             pb.resetBaseVelocity(self._body, lin, (0.0, 0.0, ang[2]), physicsClientId=c)
-        self._distance += math.hypot(pos[0] - self._prev_xy[0], pos[1] - self._prev_xy[1])
-        self._prev_xy = (pos[0], pos[1])
+        # the body's motion over this step: its displacement along the mean heading (and the
+        # sub-millimetre sideways residue of integrating a curve) and its turn; exact at any step
+        # length, unlike velocity times dt
+        dx, dy = pos[0] - self._prev_xy[0], pos[1] - self._prev_xy[1]
+        dyaw = wrap_angle(yaw - self._prev_yaw)
+        mid = self._prev_yaw + dyaw / 2
+        ds = dx * math.cos(mid) + dy * math.sin(mid)
+        dl = -dx * math.sin(mid) + dy * math.cos(mid)  # sideways: the integrator's residue in curves
+        self._distance += math.hypot(dx, dy)
+        self._prev_xy, self._prev_yaw = (pos[0], pos[1]), yaw
 
         # contacts with walls and wells
         touching = False
@@ -198,11 +279,15 @@ class SimRobot(SensorsMixin, SpeechMixin):
         self._in_contact = touching
 
         # odometry: integrate the measured body motion of this step
-        lin, ang = pb.getBaseVelocity(self._body, physicsClientId=c)
-        (lx, ly, _), (_, _, az) = lin, ang
         if not tipped:
+            lin, ang = pb.getBaseVelocity(self._body, physicsClientId=c)
+            if ang[0] != 0.0 or ang[1] != 0.0:
+                # a planar base: the contact solver's roll and pitch residue is taken out each step
+                # (left alone it rocks the standing base, more at longer steps, and the camera with it)
+                ang = (0.0, 0.0, ang[2])
+                pb.resetBaseVelocity(self._body, lin, ang, physicsClientId=c)
             self._base_state = (pos, orn, yaw, lin, ang)
-        self._integrate_odometry(yaw, lx, ly, az)
+        self._integrate_odometry(ds, dyaw, dl)
 
         self.arm._check_hook()
         self.arm._check_peg()
@@ -224,11 +309,12 @@ class SimRobot(SensorsMixin, SpeechMixin):
             carried.append((ring.body, pb.multiplyTransforms(inv_p, inv_o, rp, ro)))
         pb.resetBasePositionAndOrientation(self._body, new_pos, new_orn, physicsClientId=c)
         pb.resetBaseVelocity(self._body, (0, 0, 0), (0, 0, 0), physicsClientId=c)
+        self._hold = None
         for body, (rel_p, rel_o) in carried:
             wp, wo = pb.multiplyTransforms(new_pos, new_orn, rel_p, rel_o)
             pb.resetBasePositionAndOrientation(body, wp, wo, physicsClientId=c)
             pb.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=c)
-        self._prev_xy = (x, y)
+        self._prev_xy, self._prev_yaw = (x, y), wrap_angle(yaw)
 
     def _slip_ring_off(self, ring) -> tuple[float, float, float]:
         """A held ring slides off the tine's tip and falls (the grasp_slip fault)."""

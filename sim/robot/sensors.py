@@ -20,6 +20,11 @@ from robot_api.messages import CameraInfo, DepthImage, LaserScan, Odometry, RgbI
 
 from robot_api.geometry import wrap_angle
 
+#: m and rad: a frame is rendered again only when the camera or a moving body has moved this much
+#: since the last render (0.1 mm, 0.1 mrad: under 0.03 px at 320 x 240; a standing base rocks on
+#: its contacts by about a tenth of that)
+RENDER_TOLERANCE = 1e-4
+
 
 class SensorsMixin:
     """Odometry, laser and camera of ``SimRobot`` (see the module docstring)."""
@@ -37,6 +42,7 @@ class SensorsMixin:
                            1.0 + nz.angular_scale_sigma * float(rng.standard_normal()))
         self._odo = [0.0, 0.0, 0.0]
         self._odo_vel = (0.0, 0.0)
+        self._odo_start = (0.0, 0.0, 0.0)  # the odometry at the current step's start
         self._odo_q: deque[Odometry] = deque()
         self._next_odo = 0.0
 
@@ -103,12 +109,11 @@ class SensorsMixin:
         return out
 
     # =============================================================== after each physics step
-    def _integrate_odometry(self, yaw: float, lx: float, ly: float, az: float) -> None:
-        """Odometry: integrate the measured body motion of this step (world-frame linear velocity
-        ``lx, ly`` and yaw rate ``az`` of the base at heading ``yaw``)."""
-        dt = self._ctx.dt
-        v = math.cos(yaw) * lx + math.sin(yaw) * ly
-        ds, dth = v * dt, az * dt
+    def _integrate_odometry(self, ds: float, dth: float, dl: float = 0.0) -> None:
+        """Odometry: integrate this step's measured body motion (``ds`` m along the heading,
+        ``dth`` rad of turn, ``dl`` m sideways), with the noise model of ``NoiseConfig`` (on the
+        distance and the turn)."""
+        dt = self._step_dt
         nz, rng = self._noise, self._odo_rng
         ds_m = ds * self._odo_scale[0]
         dth_m = dth * self._odo_scale[1]
@@ -120,8 +125,10 @@ class SensorsMixin:
         if self._faults is not None:
             ds_m, dth_m = self._faults.odometry(self.now(), ds_m, dth_m)
         ox, oy, oth = self._odo
+        self._odo_start = (ox, oy, oth)  # where this step began (odometry inside a long step)
         mid = oth + dth_m / 2
-        self._odo = [ox + ds_m * math.cos(mid), oy + ds_m * math.sin(mid), wrap_angle(oth + dth_m)]
+        cm, sm = math.cos(mid), math.sin(mid)
+        self._odo = [ox + ds_m * cm - dl * sm, oy + ds_m * sm + dl * cm, wrap_angle(oth + dth_m)]
         self._odo_vel = (ds_m / dt, dth_m / dt)
 
     def _after_physics_sensors(self) -> None:
@@ -129,9 +136,20 @@ class SensorsMixin:
         t = self.now()
         eps = 1e-9
         if t + eps >= self._next_odo:
-            self._odo_q.append(Odometry(t, self._odo[0], self._odo[1], self._odo[2], *self._odo_vel,
-                                        frame_id="odom", child_frame_id="base_footprint"))
-            self._next_odo += 1.0 / self._cfg.odom_rate
+            # at the tick fine stepping would take it; inside a longer step the base moved at the
+            # step's one velocity (semi-implicit integration), so its odometry there is the
+            # straight interpolation between the step's ends
+            hz = 1.0 / self._ctx.dt
+            t0 = t - self._step_dt
+            (x0, y0, a0), (x1, y1, a1) = self._odo_start, self._odo
+            turn = wrap_angle(a1 - a0)
+            while t + eps >= self._next_odo:
+                stamp = math.ceil((self._next_odo - eps) * hz) / hz
+                f = 1.0 if stamp >= t else max(0.0, (stamp - t0) / (t - t0))
+                self._odo_q.append(Odometry(min(stamp, t), x0 + f * (x1 - x0), y0 + f * (y1 - y0),
+                                            wrap_angle(a0 + f * turn), *self._odo_vel,
+                                            frame_id="odom", child_frame_id="base_footprint"))
+                self._next_odo += 1.0 / self._cfg.odom_rate
         if t + eps >= self._next_scan:
             self._scan_q.append(self._scan(t))
             self._next_scan += 1.0 / self._cfg.scan.rate
@@ -163,6 +181,7 @@ class SensorsMixin:
                                     np.full(len(ang), sc.height)])
             hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), numThreads=0, physicsClientId=self._client)
             frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
+        self._clearance = float(np.min(frac)) * (sc.range_max - r0)
         ranges = r0 + frac * (sc.range_max - r0)
         if self._noise.scan_sigma > 0:
             ranges = ranges + self._noise.scan_sigma * self._ctx.streams.scan.standard_normal(len(ranges))
@@ -211,9 +230,10 @@ class SensorsMixin:
         key = (eye, yaw, self._dynamic_state())
         if self._render_cache is not None:
             k0, buffers = self._render_cache
-            same = (len(k0[2]) == len(key[2]) and max(abs(a - b) for a, b in zip(k0[0], key[0])) < 1e-5
-                    and abs(wrap_angle(k0[1] - key[1])) < 1e-5
-                    and all(abs(a - b) < 1e-5 for a, b in zip(k0[2], key[2])))
+            tol = RENDER_TOLERANCE
+            same = (len(k0[2]) == len(key[2]) and max(abs(a - b) for a, b in zip(k0[0], key[0])) < tol
+                    and abs(wrap_angle(k0[1] - key[1])) < tol
+                    and all(abs(a - b) < tol for a, b in zip(k0[2], key[2])))
             if same:
                 return buffers
         cc = self._cfg.camera

@@ -50,7 +50,8 @@ def test_a_short_mission_is_accounted_for(tmp_path):
     parts = {p["part"]: p for p in res["parts"]}
     assert res["parts_sum_s"] == pytest.approx(res["wall_time_s"], rel=0.01)
     assert res["named_share"] >= 0.95
-    assert parts["physics: pybullet stepSimulation"]["calls"] == res["physics_steps"]
+    # the mission's own pybullet steps (multi-rate) against the floor's, one a tick
+    assert parts["physics: pybullet stepSimulation"]["calls"] == res["mission_physics_steps"] <= res["physics_steps"]
     assert "laser: plane model" in parts and "tree: ticks (behaviours' own Python)" in parts
     assert "localization: particle filter" in parts
     assert res["physics_floor_s"] > 0 and res["mission_over_floor"] > 1.0

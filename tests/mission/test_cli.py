@@ -52,7 +52,8 @@ def test_drive_json_reports_poses_contacts_and_frames(tmp_path):
     assert out["depth_frames"] == len(list(frames.glob("depth_*.png")))
     again = json.loads(run("drive", "--world", str(world), "--commands", "0.4,0,1.5;0,1.0,1", "--json").stdout)
     assert again["sensor_sha256"] != out["sensor_sha256"]  # without --frames the camera is off
-    assert again["true_pose"] == out["true_pose"]  # but the physics is the same
+    # the same motion: the camera's frames only split the physics' long steps (sim/simulator.py)
+    assert all(again["true_pose"][k] == pytest.approx(out["true_pose"][k], abs=1e-3) for k in ("x", "y", "yaw"))
 
 
 @pytest.mark.parametrize("bad", ["", "1,2", "a,b,c", "0.1,0,-1", "0.1,0,2;x"])

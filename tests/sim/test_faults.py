@@ -136,16 +136,17 @@ def streams(world, spec, commands=SHORT, *, seed=7, noise="default", camera=5.0)
 
 
 def test_faults_none_gives_the_nominal_sensor_bytes(world, tmp_path):
-    # measured on the simulator before faults existed (pybullet 3.2.7, numpy 1.x/2.x on x86-64),
-    # with pybullet's rayTestBatch laser (scan model "bullet"); without noise that simulator is still
-    # reproduced bit for bit (physics, odometry, rendering) with the bullet scan model
-    before = {"none": "4b2c8bb80ebb04cdcbe98ac473e0da7c682ed7c30c7036692844a4c472db007c"}
-    # issue 9 changed the nominal bytes twice, on purpose: (1) the plane laser model (sim/laser.py,
-    # the default): 112 of this drive's 12,960 beams differ from rayTestBatch's, by at most 3.4 mm
-    # (pybullet's ray test stops short on oblique hits of the wells' thin boxes; the plane model is
-    # exact); (2) camera noise drawn in float32 (same distributions, other draws)
-    nominal = {"default": "ad1fa4ae3aa22012b03ec3176de4ab879d98a18c0bd9e3dd0d6c2287fce8b382",
-               "none": "26fc8240d48657a49d518c32c82bc9656f9f57f5f087578372d9c471fe117352"}
+    # regression digests (pybullet 3.2.7, numpy 1.x/2.x on x86-64). Changed on purpose by issue 9:
+    # (1) the plane laser model (sim/laser.py, the default): 112 of this drive's 12,960 beams differed
+    # from rayTestBatch's, by at most 3.4 mm (pybullet's ray test stops short on oblique hits of the
+    # wells' thin boxes; the plane model is exact); (2) camera noise drawn in float32 (same
+    # distributions, other draws); (3) multi-rate physics (long steps while nothing needs the fine
+    # rate: sim/simulator.py), the velocity loop tracking the ramp's mean over each step, a planar
+    # base and odometry from the body's displacement: every stamp is the same, the poses within
+    # millimetres (tests/sim/test_multirate.py); "bullet": the same drive with pybullet's rays
+    nominal = {"default": "6882e4bf213bb26a07963268f3e4396af6f5819a3162e95863389ada37be6d2d",
+               "none": "155544b24dfd9dc49dc85fc5fa1b3ddf94cbc992d1ee621882f58bb770f7046b",
+               "bullet": "f91e341e6f203bd639c80f950f18d03a7e08213a46c5676bd2b00e5ea2f92321"}
     a = drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "a")
     b = drive(world, COMMANDS, seed=7, noise="default", frames_dir=tmp_path / "b", faults="none")
     assert a["sensor_sha256"] == b["sensor_sha256"] and "faults" not in b
@@ -154,7 +155,7 @@ def test_faults_none_gives_the_nominal_sensor_bytes(world, tmp_path):
         assert a["sensor_sha256"] == nominal["default"]
         assert c["sensor_sha256"] == nominal["none"]
         rays = SimConfig().with_scan_model("bullet")
-        assert drive(world, COMMANDS, seed=7, noise="none", config=rays)["sensor_sha256"] == before["none"]
+        assert drive(world, COMMANDS, seed=7, noise="none", config=rays)["sensor_sha256"] == nominal["bullet"]
 
 
 def _pybullet_version() -> str:
@@ -403,7 +404,8 @@ def test_kidnap_moves_the_robot_and_odometry_does_not_know(world):
     assert math.hypot(after[0] - before[0], after[1] - before[1]) == pytest.approx(2.0, abs=0.01)
     assert abs(wrap_angle(after[2] - before[2])) == pytest.approx(math.pi / 2, abs=0.01)
     o = hit["odometry"][-1]
-    assert abs(o.x) < 1e-6 and abs(o.y) < 1e-6 and abs(o.yaw) < 1e-6
+    # (a standing base settles on its contacts by micrometres, which odometry measures)
+    assert abs(o.x) < 1e-5 and abs(o.y) < 1e-5 and abs(o.yaw) < 1e-5
     assert world.wall_clearance(after[0], after[1]) > 0.18 + 0.1  # a free place, not into a wall
     assert hit["distance"] < 0.01
 
