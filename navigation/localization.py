@@ -167,8 +167,7 @@ class ParticleFilter:
                                      max_dist=p.likelihood_max_dist, range_max=range_max)
         fr, fc = np.nonzero(grid.free)
         self._free_cells = (fr, fc)
-        self._version = 0  # bumped at every change of the particles or weights (the estimates' cache)
-        self._cache: dict = {}
+        self._cache: dict = {}  # the estimates, until the particles or weights change
         self.particles = np.zeros((0, 3))
         self.weights = np.zeros(0)
         self._odom_ref: np.ndarray | None = None  # odometry pose at the last measurement update
@@ -205,7 +204,6 @@ class ParticleFilter:
 
     def changed(self) -> None:
         """The particles or weights changed: estimates are computed afresh."""
-        self._version += 1
         self._cache.clear()
 
     # ------------------------------------------------------------------ initialisation

@@ -64,3 +64,23 @@ def ask(sim, text: str, wait: float = 8.0):
         if u is not None:
             return u.text
     return None
+
+
+def drive_collect(sim, commands, *, dt=0.1):
+    """Drive ``commands`` ((v, omega, seconds), ...) open loop; every message, with the true pose
+    (and the renders so far) after each control step of ``dt`` s."""
+    from robot_api.messages import RgbImage
+
+    r = sim.robot
+    out = {"odometry": [], "scans": [], "rgb": [], "depth": [], "truth": [], "renders": []}
+    for v, w, secs in commands:
+        r.cmd_vel(v, w)
+        for _ in range(int(round(secs / dt))):
+            sim.step(dt)
+            out["odometry"] += r.read_odometry()
+            out["scans"] += r.read_scans()
+            for im in r.read_images():
+                out["rgb" if isinstance(im, RgbImage) else "depth"].append(im)
+            out["truth"].append((sim.time, sim.truth.robot_pose()))
+            out["renders"].append(r.renders)
+    return out

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 import simworlds
-from robot_api.messages import RgbImage
 from sim import faults as F
 from sim import people
 from sim._bullet import pb
@@ -19,7 +18,7 @@ from sim.drive import drive
 from sim.paraphrases import TOPICS, UNSURE
 from sim.config import SimConfig
 from sim.simulator import Simulation
-from simworlds import box_world
+from simworlds import box_world, drive_collect
 from robot_api.geometry import wrap_angle
 
 COMMANDS = [(0.4, 0.3, 1.5), (0.0, -1.0, 1.0), (0.3, 0.0, 1.0)]
@@ -196,22 +195,6 @@ def seed_with_early(name: str, rate: float, before: float, *, draw=None) -> int:
         if x < before:
             return seed
     raise AssertionError("no seed found")
-
-
-def drive_collect(sim, commands, *, dt=0.1):
-    """Drive open loop; every message, with the true pose after each control step."""
-    r = sim.robot
-    out = {"odometry": [], "scans": [], "rgb": [], "depth": [], "truth": []}
-    for v, w, secs in commands:
-        r.cmd_vel(v, w)
-        for _ in range(int(round(secs / dt))):
-            sim.step(dt)
-            out["odometry"] += r.read_odometry()
-            out["scans"] += r.read_scans()
-            for im in r.read_images():
-                out["rgb" if isinstance(im, RgbImage) else "depth"].append(im)
-            out["truth"].append((sim.time, sim.truth.robot_pose()))
-    return out
 
 
 def place(sim, x, y, yaw):

@@ -12,7 +12,7 @@ import pytest
 from robot_api.geometry import wrap_angle
 from sim.config import SimConfig
 from sim.simulator import Simulation
-from simworlds import box_world
+from simworlds import box_world, drive_collect
 
 # a drive through the open middle of the box world: arcs, a turn in place, a stop
 COMMANDS = [(0.3, 0.0, 1.5), (0.0, 1.0, 1.5), (0.4, 0.4, 1.5), (0.0, 0.0, 1.0), (0.2, -0.8, 1.5), (0.0, 0.0, 1.0)]
@@ -25,21 +25,12 @@ def world(tmp_path_factory):
 
 def drive(world, stride: int, commands=COMMANDS, camera: float = 5.0):
     cfg = dataclasses.replace(SimConfig(), max_stride=stride)
-    poses, odom, scans, frames, renders = [], [], [], [], []
     with Simulation(world, seed=4, noise="none", config=cfg) as sim:
-        r = sim.robot
-        r.set_camera_rate(camera)
-        for v, w, secs in commands:
-            r.cmd_vel(v, w)
-            for _ in range(int(round(secs / 0.1))):
-                sim.step(0.1)
-                poses.append(sim.truth.robot_pose())
-                renders.append(r.renders)
-                odom += r.read_odometry()
-                scans += r.read_scans()
-                frames += r.read_images()
-        return {"poses": poses, "odom": odom, "scans": scans, "frames": frames, "physics_steps": sim.physics_steps,
-                "ticks": sim.steps, "contacts": sim.truth.contacts, "renders": renders}
+        sim.robot.set_camera_rate(camera)
+        out = drive_collect(sim, commands)
+        return {"poses": [p for _, p in out["truth"]], "odom": out["odometry"], "scans": out["scans"],
+                "rgb": out["rgb"], "depth": out["depth"], "renders": out["renders"],
+                "physics_steps": sim.physics_steps, "ticks": sim.steps, "contacts": sim.truth.contacts}
 
 
 def test_long_steps_keep_every_stamp_and_the_motion_within_millimetres(world):
@@ -47,7 +38,7 @@ def test_long_steps_keep_every_stamp_and_the_motion_within_millimetres(world):
     assert fine["ticks"] == multi["ticks"] == fine["physics_steps"]
     assert multi["physics_steps"] < 0.5 * fine["physics_steps"]  # the point of it
     assert fine["contacts"] == multi["contacts"] == 0
-    for k in ("odom", "scans", "frames"):
+    for k in ("odom", "scans", "rgb", "depth"):
         assert [m.stamp for m in fine[k]] == [m.stamp for m in multi[k]], k
     pos = max(math.hypot(a[0] - b[0], a[1] - b[1]) for a, b in zip(fine["poses"], multi["poses"]))
     yaw = max(abs(wrap_angle(a[2] - b[2])) for a, b in zip(fine["poses"], multi["poses"]))
@@ -79,7 +70,7 @@ def test_a_standing_base_holds_still_and_its_frames_come_from_one_render(world):
     still = run["poses"][25:]  # 1.5 s after the stop (the velocity ramp down, then the hold)
     assert max(math.hypot(a[0] - still[0][0], a[1] - still[0][1]) for a in still) < 5e-5  # (the render tolerance: 1e-4)
     assert max(abs(wrap_angle(a[2] - still[0][2])) for a in still) < 5e-5  # (the render tolerance: 1e-4)
-    standing = [f for f in run["frames"] if f.stamp > 2.5]  # RGB and depth at 5 Hz each
+    standing = [f for f in run["rgb"] + run["depth"] if f.stamp > 2.5]  # RGB and depth at 5 Hz each
     assert len(standing) >= 30
     assert run["renders"][-1] - run["renders"][24] <= 1  # all from one render (moving: one a frame)
     assert run["renders"][9] >= 8
