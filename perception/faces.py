@@ -97,6 +97,15 @@ class FaceParams:
         recentre_threshold: identity score from which the match location re-centres the face.
         scales: relative picture sizes searched around the expected one.
         approach_distance: how far (m) from the face the approach pose stands.
+        plane_agreement: the face's normal is the wall's from the static map (steady on a
+            straight wall) where the picture's own plane, fitted to its depth pixels, agrees with
+            it within this angle (rad); where they disagree (a round pillar, whose lines in the
+            map are chords at any angle; a post; a ragged SLAM wall) or the map has no wall there,
+            the picture's plane is the normal. Measured on renders of a face on a round pillar of
+            0.6 m (default noise, 0.8 to 2.4 m, up to 40 degrees off): the map's line was 21.8
+            degrees off, the depth plane at most 1.4.
+        plane_max_depth: the picture's plane overrules the map only from nearer than this (m):
+            farther, depth noise (which grows with the square of the distance) tilts the fit.
         wall: parameters of ``wall_normal``.
     """
 
@@ -126,6 +135,8 @@ class FaceParams:
     recentre_threshold: float = 0.6
     scales: tuple[float, ...] = (0.88, 0.94, 1.0, 1.06, 1.12)
     approach_distance: float = 0.5
+    plane_agreement: float = math.radians(12.0)
+    plane_max_depth: float = 2.5
     wall: WallParams = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
@@ -179,6 +190,25 @@ def surface_point(depth: np.ndarray, box: tuple[int, int, int, int], centre_uv: 
                     n = -n
                 return ray * t, n
     return ray * med, None
+
+
+def face_normal(wall, depth_normal, depth: float, params: FaceParams) -> tuple[float, float] | None:
+    """The unit normal (map frame, toward the robot) of a face picture: the static map's wall
+    normal ``wall`` (a ``perception.walls.WallEstimate`` or None) where the picture's own plane
+    ``depth_normal`` (map frame, from its depth pixels, or None) agrees within
+    ``params.plane_agreement``; the picture's plane where they disagree or there is no wall
+    (a flat picture on a round pillar or a post: the map's nearest line is a chord), when seen
+    from nearer than ``params.plane_max_depth`` m and the plane stands upright."""
+    plane = None
+    if depth_normal is not None and depth <= params.plane_max_depth:
+        hn = np.asarray(depth_normal[:2], dtype=float)
+        if np.hypot(*hn) > 0.8:  # an upright plane (a picture on a wall), not the floor
+            plane = hn / np.hypot(*hn)
+    if wall is None:
+        return None if plane is None else (float(plane[0]), float(plane[1]))
+    if plane is None or wall.method != "pillar" and float(np.dot(plane, wall.normal)) >= math.cos(params.plane_agreement):
+        return wall.normal
+    return (float(plane[0]), float(plane[1]))
 
 
 # ================================================================================ identity
@@ -465,12 +495,7 @@ class FaceDetector:
                     centre = best_uv
                     if wall is not None:
                         wall = wall_normal(self.grid, world[0], world[1], (cam_xy[0], cam_xy[1]), params=p.wall) or wall
-            normal = wall.normal if wall is not None else None
-            if wall is not None and wall.method == "pillar" and depth_normal is not None:
-                # a flat picture on a round post: its own plane (from depth) beats the radial guess
-                hn = np.asarray(depth_normal[:2], dtype=float)
-                if np.hypot(*hn) > 0.5:
-                    normal = tuple(float(v) for v in hn / np.hypot(*hn))
+            normal = face_normal(wall, depth_normal, float(pt[2]), p)
             approach = (approach_pose((world[0], world[1]), normal, distance=p.approach_distance)
                         if normal is not None else None)
             half = size_px / 2

@@ -96,6 +96,61 @@ def test_faces_from_a_turning_robot_through_the_frame_pairing(world):
         assert max(errors) < 0.05
 
 
+def _room_with_round_pillar(tmp_path, *, radius: float, face_angle: float):
+    """A 5 x 4 m room with a round pillar of ``radius`` m at (2.5, 2.0) and anna's face on it,
+    placed at ``face_angle`` (rad) around the pillar (the loader snaps the flat picture onto it)."""
+    from simworlds import RES, box_world_doc, write_world
+    from sim.world_file import load_world
+
+    w, h = int(round(5.0 / RES)), int(round(4.0 / RES))
+    rows = []
+    for r in range(h):
+        y = (h - r - 0.5) * RES
+        rows.append("".join("#" if (r < 2 or r >= h - 2 or c < 2 or c >= w - 2
+                                    or math.hypot((c + 0.5) * RES - 2.5, y - 2.0) < radius) else "."
+                            for c in range(w)))
+    doc = box_world_doc(grid={"resolution": RES, "origin": [0.0, 0.0, 0.0], "rows": "\n".join(rows) + "\n"},
+                        robot={"start": {"x": 0.6, "y": 0.6, "yaw": 0.0}},
+                        rings=[{"colour": "green", "at": {"x": 1.0, "y": 0.3}}],
+                        cylinders=[{"colour": "green", "at": {"x": 1.0, "y": 3.0}}], posters=[])
+    doc["people"][0]["at"] = {"x": 4.7, "y": 2.0}
+    d = radius + 0.15
+    doc["people"][1]["at"] = {"x": round(2.5 + d * math.cos(face_angle), 3), "y": round(2.0 + d * math.sin(face_angle), 3)}
+    return load_world(write_world(tmp_path, doc))
+
+
+def test_a_face_on_a_round_pillar_gets_its_own_normal_not_the_maps_chord(tmp_path):
+    """A flat picture on a round pillar of 0.6 m: the static map's nearest wall line is a chord
+    (here about 20 degrees off), so the picture's normal comes from its own plane in depth. From
+    0.8 to 1.8 m and up to 40 degrees off its normal, with default noise: within 5 degrees, and
+    the approach pose within 8 cm of 0.5 m out along the true normal."""
+    from perception.walls import wall_normal
+
+    world = _room_with_round_pillar(tmp_path, radius=0.3, face_angle=math.radians(30))
+    with Simulation(world, seed=0, noise="default") as sim:
+        r = sim.robot
+        det = FaceDetector(r.camera_info(), r.static_map(), r.gallery())
+        t = next(f for f in sim.truth.faces() if f["name"] == "anna")
+        tn, tp = np.array(t["normal"][:2]), np.array(t["position"][:2])
+        # the case this test is about: the map's line alone is well off
+        est = wall_normal(r.static_map(), tp[0], tp[1], tuple(tp + tn))
+        assert est is not None and angle_deg(est.normal, tn) > 10.0
+        seen = 0
+        for dist in (0.8, 1.2, 1.8):
+            for off in (-40, -20, 0, 20, 40):
+                a = math.atan2(tn[1], tn[0]) + math.radians(off)
+                x, y = tp[0] + dist * math.cos(a), tp[1] + dist * math.sin(a)
+                place(sim, x, y, math.atan2(tp[1] - y, tp[0] - x))
+                rgb, depth = frame(sim)
+                dets = [d for d in det.detect(rgb.data, depth.data, sim.truth.robot_pose(), stamp=rgb.stamp)
+                        if math.dist(d.position[:2], tp) < 0.3]
+                for d in dets:
+                    seen += 1
+                    assert angle_deg(d.extra["normal"], tn) < 5.0, (dist, off)
+                    assert math.dist(d.approach[:2], tp + 0.5 * tn) < 0.08, (dist, off)
+        assert seen >= 12
+
+
 def _tool():
     spec = importlib.util.spec_from_file_location("colour_samples", ROOT / "tools" / "colour_samples.py")
     mod = importlib.util.module_from_spec(spec)
