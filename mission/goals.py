@@ -13,6 +13,14 @@ the first candidate it can reach and says which one it took.
   clearance margin last;
 - viewing: ``view_candidates``: in front of an object, facing it, at viewing distances and angles.
 
+Each list ends with the poses from visibility (``visible_poses``): any free pose within the
+step's range (``Reach``: hearing for a face, the detectors' range for a look), with line of sight
+to the object on the static map, within the angle off its normal the step allows (any angle where
+the normal is unknown), in the robot's connected free space, ranked by how far off the nominal
+distance and how oblique they are: farther out and more oblique poses are the fallbacks. A list is
+empty only where no free pose sees the object at all (next-best-view planners score candidate
+views the same way).
+
 The wall normal of an object comes from its tracked approach pose where it has one, else from
 the static map (``perception.walls.wall_normal``, toward the robot).
 """
@@ -20,10 +28,13 @@ the static map (``perception.walls.wall_normal``, toward the robot).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from behaviours.arm import TIP_REACH, ArmParams
+from navigation.costmap import NO_INFORMATION
 from perception.rings import RingParams, right_side_heading
 from perception.walls import wall_normal
 from robot_api.geometry import wrap_angle
@@ -94,21 +105,135 @@ def in_front_candidates(obj, services, pose, offsets, margin: float) -> list[tup
     return out
 
 
+@dataclass(frozen=True)
+class Reach:
+    """What a step needs of the pose it is done from (``visible_poses``).
+
+    Attributes:
+        near, far: distances (m) from the object's centre to the base centre.
+        nominal: the distance preferred; the ranking's cost grows with the distance from it.
+        max_angle: the largest angle (rad) between the object's normal and the direction to the pose.
+        margin: clearance (m) beyond the robot radius on the current costmap.
+        oblique_weight: cost of the whole ``max_angle`` against one metre off ``nominal``.
+        limit: at most this many poses (the best, at least ``spacing`` m apart).
+        spacing: m between two poses kept (one pose per place; the planner tries them in order).
+    """
+
+    near: float
+    far: float
+    nominal: float
+    max_angle: float
+    margin: float
+    oblique_weight: float = 1.0
+    limit: int = 24
+    spacing: float = 0.1
+
+
+#: A face is talked to from within hearing: a person hears within 1 m and 50 degrees of her
+#: face's normal (MISSION.md: "within about 1 m, facing them"), with a margin for the normal's error.
+HEARING = Reach(near=0.35, far=0.85, nominal=0.5, max_angle=math.radians(40), margin=FACE_MARGIN)
+#: An object is looked at from where the detectors confirm it: 0.6 to 2.2 m, up to 55 degrees off.
+VIEWING = Reach(near=0.6, far=2.2, nominal=1.0, max_angle=math.radians(55), margin=VIEW_MARGIN)
+
+
+def line_of_sight(grid, x0, y0, x1, y1, *, skip_end: float = 0.15) -> np.ndarray:
+    """For each segment from ``(x0[i], y0[i])`` to ``(x1, y1)`` (map frame, m): True when no
+    occupied or unknown cell of ``grid`` lies on it, but for its last ``skip_end`` m (the wall or
+    pillar the object is on). Vectorised over the starts."""
+    x0, y0 = np.atleast_1d(np.asarray(x0, dtype=float)), np.atleast_1d(np.asarray(y0, dtype=float))
+    dx, dy = x1 - x0, y1 - y0
+    length = np.hypot(dx, dy)
+    step = grid.resolution / 2
+    n = int(np.ceil(max(float(length.max(initial=0.0)) / step, 1.0)))
+    t = np.arange(n + 1)[None, :] * step  # m along each segment
+    usable = t <= (length - skip_end)[:, None]
+    frac = np.divide(t, length[:, None], out=np.zeros_like(t * length[:, None]), where=length[:, None] > 0)
+    px, py = x0[:, None] + frac * dx[:, None], y0[:, None] + frac * dy[:, None]
+    r, c = grid.world_to_cell(px, py)
+    inb = grid.in_bounds(r, c)
+    blocked = ~inb
+    rr, cc = np.where(inb, r, 0), np.where(inb, c, 0)
+    blocked |= ~grid.free[rr, cc]
+    return ~np.any(blocked & usable, axis=1)
+
+
+def visible_poses(target_xy, normal, services, pose, reach: Reach) -> list[tuple[float, float, float]]:
+    """Poses from which a step can be done on an object at ``target_xy`` (map frame, m) whose
+    surface faces ``normal`` (unit, or None where unknown): base centre ``reach.near`` to
+    ``reach.far`` from it, within ``reach.max_angle`` of the normal (all around without one),
+    clear by ``ROBOT_RADIUS + reach.margin`` on the current costmap, in the free space connected
+    to the robot's ``pose`` (where given), with line of sight to the object on the static map;
+    each facing the object. Best first: cost ``|d - nominal| + oblique_weight * angle / max_angle``,
+    then at most ``reach.limit`` of them, ``reach.spacing`` apart."""
+    tx, ty = float(target_xy[0]), float(target_xy[1])
+    cm = services.costmap()
+    g = cm.grid
+    res = g.resolution
+    dists = np.arange(reach.near, reach.far + 1e-9, res)
+    if normal is not None:
+        base = math.atan2(normal[1], normal[0])
+        offs = np.arange(-reach.max_angle, reach.max_angle + 1e-9, math.radians(5.0))
+    else:
+        base = 0.0
+        offs = np.arange(-math.pi, math.pi, math.radians(10.0))
+    D, A = np.meshgrid(dists, offs, indexing="ij")
+    D, A = D.ravel(), A.ravel()
+    xs, ys = tx + D * np.cos(base + A), ty + D * np.sin(base + A)
+    r, c = g.world_to_cell(xs, ys)
+    ok = g.in_bounds(r, c)
+    rr, cc = np.where(ok, r, 0), np.where(ok, c, 0)
+    need = ROBOT_RADIUS + reach.margin
+    ok &= (cm.distance[rr, cc] >= need) & (cm.cost[rr, cc] != NO_INFORMATION)
+    if pose is not None and ok.any():
+        space = (cm.distance >= ROBOT_RADIUS) & (cm.cost != NO_INFORMATION)
+        pr, pc = g.world_to_cell(float(pose[0]), float(pose[1]))
+        if g.in_bounds(pr, pc) and space[pr, pc]:
+            labels, _ = ndimage.label(space)
+            ok &= labels[rr, cc] == labels[pr, pc]
+    if not ok.any():
+        return []
+    idx = np.nonzero(ok)[0]
+    idx = idx[line_of_sight(g, xs[idx], ys[idx], tx, ty)]
+    if len(idx) == 0:
+        return []
+    angle_cost = np.abs(A[idx]) / reach.max_angle if normal is not None else 0.0
+    cost = np.abs(D[idx] - reach.nominal) + reach.oblique_weight * angle_cost
+    out: list[tuple[float, float, float]] = []
+    for i in idx[np.argsort(cost, kind="stable")]:
+        x, y = float(xs[i]), float(ys[i])
+        if all(math.hypot(x - q[0], y - q[1]) >= reach.spacing for q in out):
+            out.append((x, y, math.atan2(ty - y, tx - x)))
+            if len(out) >= reach.limit:
+                break
+    return out
+
+
+def _visible(obj, services, pose, reach: Reach) -> list[tuple[float, float, float]]:
+    toward = pose[:2] if pose is not None else obj.position[:2]
+    n = object_normal(obj, services.grid, toward)
+    return visible_poses(obj.position[:2], n, services, pose, reach)
+
+
 def face_candidates(face, services, pose) -> list[tuple[float, float, float]]:
     """Where to stand to talk to a face: its tracked approach pose first (where clear), then in
-    front of it at other distances and angles within hearing."""
+    front of it at other distances and angles within hearing, then any pose within hearing that
+    sees it (``visible_poses`` with ``HEARING``)."""
     first = []
     ap = getattr(face, "approach", None)
     if ap is not None:  # first even where blocked: the planner says why, and the next one is taken
         first.append(tuple(float(v) for v in ap))
-    return _dedupe(first + in_front_candidates(face, services, pose, FACE_OFFSETS, FACE_MARGIN))
+    return _dedupe(first + in_front_candidates(face, services, pose, FACE_OFFSETS, FACE_MARGIN)
+                   + _visible(face, services, pose, HEARING))
 
 
 def view_candidates(obj, services, pose, distances=VIEW_DISTANCES) -> list[tuple[float, float, float]]:
     """Where to look at an object from: in front of it, facing it, at ``distances`` along its
-    normal, then at angles off it."""
+    normal, then at angles off it; then any pose in the detectors' range that sees it
+    (``visible_poses`` with ``VIEWING``, out to the farthest of ``distances`` at least)."""
     offsets = [(d, 0.0) for d in distances] + [(distances[0], a) for a in VIEW_ANGLES[1:]]
-    return _dedupe(in_front_candidates(obj, services, pose, offsets, VIEW_MARGIN))
+    reach = VIEWING if max(distances) <= VIEWING.far else Reach(
+        near=VIEWING.near, far=max(distances), nominal=VIEWING.nominal, max_angle=VIEWING.max_angle, margin=VIEWING.margin)
+    return _dedupe(in_front_candidates(obj, services, pose, offsets, VIEW_MARGIN) + _visible(obj, services, pose, reach))
 
 
 def well_candidates(well_xy, services, pose) -> list[tuple[float, float, float]]:
