@@ -97,6 +97,12 @@ class RingParams:
         wall: parameters of the wall search (``walls.wall_normal``).
         max_wall_gap: a ring hangs on a wall: a detection whose centre is farther than this (m)
             from the wall behind it is dropped (the opening of a well, a gap between objects).
+        annulus_sectors, annulus_missing, annulus_reach: a ring is verified as a ring: its
+            surface (depth-continuous from the hole's edge, and nearer by ``min_gap`` than what
+            the hole shows) holds pixels in all but ``annulus_missing`` of
+            ``annulus_sectors`` angular sectors round the hole, within ``annulus_reach`` times
+            the ring's outer radius (in the hole's elliptic coordinates). A slit in a ragged SLAM
+            wall or between furniture legs, enclosed by noise, has its near surface on two sides.
         classify: label the mean colour with the colour classifier.
     """
 
@@ -124,6 +130,9 @@ class RingParams:
     clearance_margin: float = 0.05
     wall: WallParams = WallParams(search_radius=0.35)
     max_wall_gap: float = 0.2  # m from the ring's centre to the wall behind it; farther is no ring
+    annulus_sectors: int = 12
+    annulus_missing: int = 2
+    annulus_reach: float = 1.5
     classify: bool = True
 
     def __post_init__(self) -> None:
@@ -167,9 +176,28 @@ class Rejection(StrEnum):
     HOLE_SIZE = "hole_size"  # the hole's height is off the physical hole's at the edge's depth
     NO_SURFACE = "no_surface"  # no ring surface grows from the hole's edge
     SMALL_MASK = "small_mask"  # fewer than min_mask_pixels in the histogram mask
+    NO_ANNULUS = "no_annulus"  # the ring's surface does not go round the hole (a slit between two surfaces)
     HEIGHT = "height"  # the centre's height outside min_height..max_height
     DUPLICATE = "duplicate"  # within a hole radius of a ring whose hole lies deeper
     OFF_WALL = "off_wall"  # no wall within max_wall_gap behind the centre
+
+
+def annulus_sectors(mask: np.ndarray, offset: tuple[int, int], centre: tuple[float, float],
+                    hole_size: tuple[float, float], *, sectors: int = 12, reach: float = 2.0) -> int:
+    """How many of ``sectors`` equal angular sectors around a hole hold ring pixels: ``mask``
+    (bool, a window whose top-left pixel is ``offset`` = (u0, v0)) in the hole's own elliptic
+    coordinates (centre ``(u, v)`` px, width and height ``hole_size`` px), out to ``reach`` times
+    the hole's radius. A ring's tube goes all the way round its hole, however obliquely it is
+    seen; a slit between two surfaces (a gap in a ragged SLAM wall, between furniture legs) has
+    its near surface on two sides only, the slit going on above and below the 'hole'."""
+    vv, uu = np.nonzero(mask)
+    if len(vv) == 0:
+        return 0
+    nu = (uu + offset[0] - centre[0]) / max(0.5 * hole_size[0], 0.5)
+    nv = (vv + offset[1] - centre[1]) / max(0.5 * hole_size[1], 0.5)
+    near = np.hypot(nu, nv) <= reach
+    k = np.floor((np.arctan2(nv[near], nu[near]) + math.pi) / (2.0 * math.pi) * sectors).astype(int) % sectors
+    return int(len(np.unique(k)))
 
 
 # ================================================================================ depth steps
@@ -547,6 +575,20 @@ class RingDetector:
         n = int(mask.sum())
         if n < p.min_mask_pixels:
             return Rejection.SMALL_MASK
+        # verified as a ring: its surface, clearly nearer than what the hole shows (beyond the
+        # cut: the uncut depth seen through it), goes round the hole
+        behind = cand.hole_depth
+        if not math.isfinite(behind) and uncut is not None:
+            seen = np.asarray(uncut)[y:y + bh, x:x + bw][cand.mask]
+            seen = seen[np.isfinite(seen)]
+            behind = float(np.median(seen)) if seen.size else math.inf
+        gap = max(p.min_gap, p.gap_sigmas * math.sqrt(2.0) * float(kinect_sigma(z_edge)))
+        with np.errstate(invalid="ignore"):
+            tube = surface & (zz < behind - gap)
+        covered = annulus_sectors(tube, (u0, v0), (cu, cv), (bw, bh), sectors=p.annulus_sectors,
+                                  reach=outer * p.annulus_reach)
+        if covered < p.annulus_sectors - p.annulus_missing:
+            return Rejection.NO_ANNULUS
         zm = zz[mask]
         distance = float(zm.mean())  # the report's mean masked distance
         # the ring's vertical diameter lies in its plane through the centre: the tube above and
@@ -575,5 +617,5 @@ class RingDetector:
         extra = {"centroid_uv": (float(cu), float(cv)), "box": (int(x), int(y), int(bw), int(bh)),
                  "depth": float(pt[2]), "distance": distance,
                  "hole_gap": float(cand.hole_depth - z_edge) if math.isfinite(cand.hole_depth) else math.inf,
-                 "mask_pixels": n, "depth_method": method}
+                 "mask_pixels": n, "depth_method": method, "annulus_sectors": covered}
         return world, extra, colour

@@ -326,3 +326,27 @@ def test_a_ring_half_hidden_by_a_wall_end_is_not_taken_for_a_ring_at_the_corner(
             rgb, depth = _frame(sim)
             found = det.detect(rgb.data, depth.data, sim.truth.robot_pose())
             assert any(np.linalg.norm(np.array(d.position) - t) < 0.03 for d in found), r["colour"]
+
+
+def test_slits_in_a_ragged_slam_wall_are_no_rings():
+    """Two depth frames rendered on willow_garage (a real SLAM map; default noise, the true pose)
+    where the detector used to confirm a 'white ring': a slit between wall columns, one to four
+    pixels wide, cut into enclosed fragments by noise (tests/perception/data/slam_wall_slits.npz).
+    A ring's tube goes round its hole; a slit's near surface is on two sides only."""
+    from pathlib import Path
+
+    data = np.load(Path(__file__).parent / "data" / "slam_wall_slits.npz")
+    for depth, pose in zip(data["depth"], data["pose"]):
+        without = detector(annulus_missing=12)  # the check off: the old detector's answer
+        assert len(without.detect(None, depth, tuple(pose))) >= 1
+        det = detector()
+        assert det.detect(None, depth, tuple(pose)) == []
+        assert det.rejected[Rejection.NO_ANNULUS] >= 1
+
+
+def test_a_drawn_ring_goes_all_round_its_hole():
+    rng = np.random.default_rng(4)
+    for wall_depth, centre in ((0.8, (0.0, 0.4)), (1.6, (0.25, 0.45)), (2.3, (-0.3, 0.35))):
+        rgb, depth, _ = draw_ring(wall_depth, centre, rng=rng, sigma=0.0012 + 0.0019 * (wall_depth - 0.4) ** 2)
+        dets = detector().detect(rgb, depth, (0.0, 0.0, 0.0))
+        assert len(dets) == 1 and dets[0].extra["annulus_sectors"] == 12
