@@ -14,7 +14,7 @@ from scipy import ndimage
 
 from navigation.grid import OccupancyGrid, grey_to_occupancy
 from robot_api.platform import ROBOT_RADIUS
-from sim.generator.params import GeneratorParams
+from sim.generator.params import GeneratorParams, HardParams
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,7 @@ class Layout:
     rotation: float
     walls: tuple[tuple[float, float, float, float], ...]
     kind: str = "custom"
+    posts: tuple[tuple[float, float, float, bool], ...] = ()  # (x, y, radius, square) free-standing posts
 
     def to_world(self, x, y):
         """Arena-frame point(s) to world (map frame) point(s)."""
@@ -136,6 +137,33 @@ def random_layout(rng: np.random.Generator, params: GeneratorParams = GeneratorP
     return Layout(W, H, t, rot, tuple(outer_walls(W, H, t) + walls), kind)
 
 
+def _rect_distance(x: float, y: float, rect) -> float:
+    x0, y0, x1, y1 = rect
+    return math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
+
+
+def add_posts(rng: np.random.Generator, layout: Layout, hard: HardParams = HardParams()) -> Layout:
+    """The layout with free-standing posts (round pillars and square posts, ``hard.posts`` of
+    them) in open floor, each ``hard.post_clearance`` clear of every wall and other post."""
+    posts = []
+    want = int(rng.integers(hard.posts[0], hard.posts[1] + 1))
+    for _ in range(60 * want):
+        if len(posts) == want:
+            break
+        r = float(rng.uniform(*hard.post_radius))
+        square = bool(rng.random() < hard.square_probability)
+        x = float(rng.uniform(0.6, layout.width - 0.6))
+        y = float(rng.uniform(0.6, layout.height - 0.6))
+        reach = r * (math.sqrt(2.0) if square else 1.0) + hard.post_clearance
+        if any(_rect_distance(x, y, w) < reach for w in layout.walls):
+            continue
+        if any(math.hypot(x - px, y - py) < reach + pr + hard.post_clearance for px, py, pr, _ in posts):
+            continue
+        posts.append((round(x, 3), round(y, 3), round(r, 3), square))
+    return Layout(layout.width, layout.height, layout.thickness, layout.rotation, layout.walls,
+                  layout.kind + "+posts", tuple(posts))
+
+
 def rasterise(layout: Layout, params: GeneratorParams = GeneratorParams()) -> OccupancyGrid:
     """Draw a layout into an occupancy grid (map_server image values: 0 wall, 254 free, 205 unknown).
 
@@ -160,6 +188,15 @@ def rasterise(layout: Layout, params: GeneratorParams = GeneratorParams()) -> Oc
 
     cv2.fillPoly(img, [poly(0.0, 0.0, W, H)], 254, lineType=cv2.LINE_8, shift=shift)
     cv2.fillPoly(img, [poly(*w) for w in layout.walls], 0, lineType=cv2.LINE_8, shift=shift)
+    for px, py, pr, square in layout.posts:
+        if square:  # a square post, edges along the layout's axes
+            cv2.fillPoly(img, [poly(px - pr, py - pr, px + pr, py + pr)], 0, lineType=cv2.LINE_8, shift=shift)
+        else:  # a round pillar
+            wx, wy = layout.to_world(px, py)
+            centre = (int(round(((float(wx) - origin[0]) / res - 0.5) * (1 << shift))),
+                      int(round((rows - (float(wy) - origin[1]) / res - 0.5) * (1 << shift))))
+            cv2.circle(img, centre, int(round(pr / res * (1 << shift))), 0, thickness=-1, lineType=cv2.LINE_8,
+                       shift=shift)
     data = grey_to_occupancy(img)
     return OccupancyGrid(data=data, resolution=res, origin=origin, source="<generated>")
 
@@ -167,17 +204,27 @@ def rasterise(layout: Layout, params: GeneratorParams = GeneratorParams()) -> Oc
 # ---------------------------------------------------------------------------------------- free space
 
 
-def robot_space(grid: OccupancyGrid, cylinders=(), *, clearance: float = ROBOT_RADIUS + 0.05) -> np.ndarray:
+def robot_space(grid: OccupancyGrid, cylinders=(), *, clearance: float = ROBOT_RADIUS + 0.05,
+                base: np.ndarray | None = None) -> np.ndarray:
     """Cells where the centre of a disc robot keeps ``clearance`` (m) from every non-free cell and
-    from every cylinder ``(x, y, radius)``: the free space eroded by the robot."""
+    from every cylinder ``(x, y, radius)``: the free space eroded by the robot. ``base``: that
+    space without the cylinders when the caller has it (a large map: one distance transform)."""
     res = grid.resolution
-    dist = ndimage.distance_transform_edt(grid.free)  # cells, centre to the nearest non-free centre
-    ok = (dist - 0.5) * res >= clearance
-    if len(cylinders):
-        rr, cc = np.mgrid[0:grid.rows, 0:grid.cols]
+    if base is None:
+        dist = ndimage.distance_transform_edt(grid.free)  # cells, centre to the nearest non-free centre
+        ok = (dist - 0.5) * res >= clearance
+    else:
+        ok = base.copy()
+    for x, y, r in cylinders:  # each cylinder only in the window it can reach
+        r0, c0 = grid.world_to_cell(x, y)
+        k = int(math.ceil((r + clearance) / res)) + 2
+        rlo, rhi = max(r0 - k, 0), min(r0 + k + 1, grid.rows)
+        clo, chi = max(c0 - k, 0), min(c0 + k + 1, grid.cols)
+        if rlo >= rhi or clo >= chi:
+            continue
+        rr, cc = np.mgrid[rlo:rhi, clo:chi]
         xs, ys = grid.cell_to_world(rr, cc)
-        for x, y, r in cylinders:
-            ok &= np.hypot(xs - x, ys - y) - r >= clearance
+        ok[rlo:rhi, clo:chi] &= np.hypot(xs - x, ys - y) - r >= clearance
     return ok
 
 

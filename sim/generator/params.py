@@ -39,3 +39,62 @@ class GeneratorParams:
     layout_tries: int = 40
     placement_tries: int = 8
     candidate_tries: int = 400
+
+
+@dataclass(frozen=True)
+class HardParams:
+    """Hard placements (``generate_world(..., hard=...)``, ``generate_map_world``): a share of the
+    wall objects and wells drawn, by the seed, at places our plain arenas never have.
+
+    Wall-object kinds (``WALL_KINDS``): ``pillar`` (on a pillar or free-standing post: a small
+    occupied blob), ``clutter`` (on a wall with a small blob within ``clutter_reach``), ``corner``
+    (another wall within ``corner_reach`` in front of the object's plane: a concave corner),
+    ``wall_end`` (the wall behind ends within 5 cm of the object's edge), ``door`` (a wall end with
+    another wall ``door_width`` across the gap). Well kind: ``narrow`` (``narrow_passage`` to the
+    nearest wall instead of the plain ``well_wall_passage``; the validity rule's 0.5 m kept).
+    Every hard object must still be feasible: a face or poster some reachable pose within
+    ``view_distances`` in front of it, within ``view_angles`` of its normal, with line of sight;
+    a ring a reachable pick pose ``pick_distances`` from the wall surface (the ring detector's
+    ``pick_range``).
+    """
+
+    fraction: float = 0.5  # share of objects drawn as hard
+    blob_max_extent: float = 0.7  # m: an occupied component at most this wide (bounding box) is a post
+    blob_min_cells: int = 2
+    clutter_reach: float = 0.6
+    corner_reach: float = 0.45
+    door_width: tuple[float, float] = (0.6, 1.6)
+    narrow_passage: tuple[float, float] = (0.52, 0.64)
+    view_distances: tuple[float, ...] = (0.5, 0.6, 0.7, 0.8, 0.9)
+    view_angles: tuple[float, ...] = (0.0, math.radians(20.0), -math.radians(20.0), math.radians(40.0),
+                                      -math.radians(40.0))
+    pick_distances: tuple[float, float] = (0.30, 0.46)
+    candidate_tries: int = 200  # per hard object, then a plain place
+    # the arena's posts (generate_world with hard only): round pillars and square posts
+    posts: tuple[int, int] = (2, 4)
+    post_radius: tuple[float, float] = (0.07, 0.14)
+    square_probability: float = 0.35
+    post_clearance: float = 0.8  # between a post's edge and any other wall
+
+
+MAP_FRACTION = 0.3  # generate_map_world's share of hard objects without --hard
+
+
+@dataclass(frozen=True)
+class BudgetRule:
+    """The time budget of a world from its reachable free area A (m^2):
+    ``max(floor, ceil(per_m2 * A / step) * step)`` seconds.
+
+    A mission has a fixed part (localize, the dialogues, the coin, the ring: the plain arenas of
+    25 to 45 m^2 have always had 900 s, the floor) and an exploring part that grows with the area
+    the robot must see. The slope, 11.6 s/m^2, is the issue's calibration: a building part of about
+    155 m^2 gets at most 1800 s (11.6 x 155 = 1798 -> 1800); below 77.6 m^2 the floor holds, so
+    every plain arena keeps 900 s.
+    """
+
+    floor: float = 900.0
+    per_m2: float = 11.6
+    step: float = 10.0
+
+    def budget(self, area_m2: float) -> int:
+        return int(max(self.floor, math.ceil(self.per_m2 * area_m2 / self.step - 1e-9) * self.step))
