@@ -38,74 +38,156 @@ from pathlib import Path
 import numpy as np
 
 from sim.generator.cast import WOMAN_NAMES, random_cast
-from sim.generator.layout import Layout, layout_ok, outer_walls, random_layout, rasterise, robot_space, segment
-from sim.generator.params import RESOLUTION, GeneratorParams
-from sim.generator.placement import assemble, reachable, try_place
+from sim.generator.layout import (Layout, add_posts, components, layout_ok, outer_walls, random_layout, rasterise,
+                                  robot_space, segment)
+from sim.generator.params import RESOLUTION, BudgetRule, GeneratorParams, HardParams
+from sim.generator.placement import WALL_KINDS, WELL_KINDS, assemble, map_features, placement_kinds, reachable, try_place
 from sim.generator.writing import world_yaml, write_world_files
 from sim.placement import WallField
 from sim.solvability import check_story
 from sim.world import World, WorldError
 from sim.world_file import load_world, validate_world
 
-__all__ = ["RESOLUTION", "WOMAN_NAMES", "GenerationError", "GeneratorParams", "Layout", "generate_world",
-           "layout_ok", "outer_walls", "random_cast", "random_layout", "rasterise", "reachable", "robot_space",
-           "segment", "world_yaml", "write_world_files"]
+__all__ = ["RESOLUTION", "WALL_KINDS", "WELL_KINDS", "WOMAN_NAMES", "BudgetRule", "GenerationError",
+           "GeneratorParams", "HardParams", "Layout", "generate_map_world", "generate_world", "hard_kinds",
+           "layout_ok", "outer_walls", "random_cast", "random_layout", "rasterise", "reachable",
+           "reachable_area", "robot_space", "segment", "world_yaml", "write_world_files"]
 
 
 class GenerationError(RuntimeError):
     """No valid world could be made within the try budget (a bug or impossible parameters)."""
 
 
-def generate_world(seed: int, out_dir: Path, params: GeneratorParams = GeneratorParams()) -> Path:
+def generate_world(seed: int, out_dir: Path, params: GeneratorParams = GeneratorParams(), *,
+                   hard: HardParams | None = None) -> Path:
     """Write a random valid, solvable world for ``seed`` into ``out_dir`` (created if missing).
 
     Writes ``world.yaml``, ``map.yaml`` and ``map.pgm``; returns the path of ``world.yaml``. The same
     seed gives byte-identical files. Raises GenerationError when no valid world was found within
     the try budget (``params.layout_tries`` layouts x ``params.placement_tries`` placements), and
     WorldError for a negative seed.
+
+    ``hard`` (``mission world generate --hard``): the arena gets free-standing posts (round pillars
+    and square posts, ``HardParams.posts``), a share ``hard.fraction`` of the objects goes to hard
+    places (faces and rings on posts, in corners, at wall ends and door frames, beside clutter;
+    wells in narrow passages; ``HardParams``), and the header names the reachable free area, the
+    budget it gives (``BudgetRule``) and every hard placement. Without it the worlds are the
+    plain arenas of before, byte for byte.
     """
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        # WorldError: the CLI prints it as one line and exits 2
-        raise WorldError(f"--seed {seed!r}: expected a non-negative integer")
+    _check_seed(seed)
     out_dir = Path(out_dir)
     rng = np.random.default_rng(int(seed))
     last_error = "no layout passed the free-space checks"
     for _ in range(params.layout_tries):
         layout = random_layout(rng, params)
+        if hard is not None:
+            layout = add_posts(rng, layout, hard)
         grid = rasterise(layout, params)
         if not layout_ok(grid, params):
             continue
         fld = WallField.from_grid(grid)
+        feats = space = None
+        budget, area = 900, None
+        if hard is not None:
+            space = robot_space(grid, clearance=params.robot_clearance)
+            feats = map_features(grid, fld, space, hard, params)
+            area = reachable_area(grid, space, params)
+            budget = BudgetRule().budget(area)
         for _ in range(params.placement_tries):
             cast = random_cast(rng)
-            scene = try_place(rng, grid, fld, cast, params, layout.rotation)
+            scene = try_place(rng, grid, fld, cast, params, layout.rotation, hard=hard, feats=feats, space=space)
             if scene is None:
                 last_error = "could not place every object"
                 continue
-            people, rings, cylinders, posters, guess = assemble(rng, scene, cast, fld)
-            world = World(path=str(out_dir / "world.yaml"), name=f"generated-{seed}", grid=grid, wall_height=0.5,
-                          time_budget=900.0, start=scene.start, initial_guess=guess, people=tuple(people),
-                          rings=tuple(rings), cylinders=tuple(cylinders), posters=tuple(posters))
-            try:
-                validate_world(world)
-            except WorldError as exc:
-                last_error = str(exc)
-                continue
-            if not check_story(world).solvable:  # cannot happen by construction; checked anyway
-                last_error = "story has no solution"
-                continue
-            text = world_yaml(name=f"generated-{seed}",
-                              comment=f"generated by sim.generator (seed {seed}, layout {layout.kind}); do not edit",
-                              time_budget=900, start=scene.start, guess=guess, people=people, rings=rings,
-                              cylinders=cylinders, posters=posters)
-            path = write_world_files(out_dir, grid, text)
-            try:
-                loaded = load_world(path)
-            except WorldError as exc:
-                last_error = str(exc)
-                continue
-            if not check_story(loaded).solvable or not np.array_equal(loaded.grid.data, grid.data):
-                last_error = "the written world differs from the generated one"
-                continue
-            return path
+            if hard is None:
+                comment = f"generated by sim.generator (seed {seed}, layout {layout.kind}); do not edit"
+            else:
+                comment = (f"generated by sim.generator --hard (seed {seed}, layout {layout.kind}, "
+                           f"{len(layout.posts)} posts); do not edit")
+            path, last_error = realise(rng, scene, cast, fld, out_dir, name=f"generated-{seed}", comment=comment,
+                                       time_budget=budget, area=area)
+            if path is not None:
+                return path
     raise GenerationError(f"seed {seed}: no valid world after {params.layout_tries} layouts ({last_error})")
+
+
+def _check_seed(seed) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        # WorldError: the CLI prints it as one line and exits 2
+        raise WorldError(f"--seed {seed!r}: expected a non-negative integer")
+
+
+def reachable_area(grid, comp: np.ndarray, params: GeneratorParams = GeneratorParams()) -> float:
+    """The reachable free area (m^2): free cells within the robot's clearance of the robot space
+    ``comp`` it can reach (the floor its body can cover). The time budget comes from it."""
+    from scipy import ndimage
+
+    if not comp.any():
+        return 0.0
+    d = ndimage.distance_transform_edt(~comp) * grid.resolution
+    cells = grid.free & (d <= params.robot_clearance + grid.resolution / 2)
+    return float(cells.sum()) * grid.resolution ** 2
+
+
+def hard_header(kinds: dict[str, str], area: float, budget: int) -> str:
+    """The header lines of a world with hard placements: the area and budget, then the hard
+    placements as ``key kind`` pairs (``hard_kinds`` reads them back)."""
+    hard = [f"{k} {v}" for k, v in kinds.items() if v != "plain"]
+    lines = [f"reachable free area {area:.1f} m^2 -> time_budget {budget} s "
+             f"(max(900, ceil(11.6 * area / 10) * 10), sim.generator.params.BudgetRule)",
+             f"hard placements ({len(hard)} of {len(kinds)} objects):"]
+    for i in range(0, len(hard), 6):
+        lines.append("  " + ", ".join(hard[i:i + 6]))
+    return "\n".join(lines)
+
+
+def hard_kinds(world_yaml_path) -> dict[str, str]:
+    """The hard placements named in a generated world's header: key -> kind (``people[2]``:
+    ``pillar``, ...); empty for a plain world."""
+    out = {}
+    inside = False
+    for line in Path(world_yaml_path).read_text().splitlines():
+        if not line.startswith("#"):
+            break
+        text = line[1:].strip()
+        if text.startswith("hard placements"):
+            inside = True
+            continue
+        if inside and text:
+            for part in text.split(","):
+                key, _, kind = part.strip().partition(" ")
+                out[key] = kind
+    return out
+
+
+def realise(rng, scene, cast, fld, out_dir: Path, *, name: str, comment: str, time_budget: int,
+            area: float | None = None):
+    """Assemble a placed scene into a world, check it (validity, story), write it, load it back
+    and check again: ``(path, None)``, or ``(None, why not)`` for the caller to try again. With
+    ``area`` the header names the area, the budget and the hard placements."""
+    grid = scene.grid
+    people, rings, cylinders, posters, guess = assemble(rng, scene, cast, fld)
+    world = World(path=str(out_dir / "world.yaml"), name=name, grid=grid, wall_height=0.5,
+                  time_budget=float(time_budget), start=scene.start, initial_guess=guess, people=tuple(people),
+                  rings=tuple(rings), cylinders=tuple(cylinders), posters=tuple(posters))
+    try:
+        validate_world(world)
+    except WorldError as exc:
+        return None, str(exc)
+    if not check_story(world).solvable:  # cannot happen by construction; checked anyway
+        return None, "story has no solution"
+    if area is not None:
+        comment += "\n" + hard_header(placement_kinds(scene, people, rings, cylinders, posters), area, time_budget)
+    text = world_yaml(name=name, comment=comment, time_budget=time_budget, start=scene.start, guess=guess,
+                      people=people, rings=rings, cylinders=cylinders, posters=posters)
+    path = write_world_files(out_dir, grid, text)
+    try:
+        loaded = load_world(path)
+    except WorldError as exc:
+        return None, str(exc)
+    if not check_story(loaded).solvable or not np.array_equal(loaded.grid.data, grid.data):
+        return None, "the written world differs from the generated one"
+    return path, None
+
+
+from sim.generator.maps import generate_map_world  # noqa: E402  (it uses realise, above)

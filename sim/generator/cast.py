@@ -31,13 +31,16 @@ def _other_hair(rng, prefers):
     return options[int(rng.integers(len(options)))]
 
 
-def random_cast(rng: np.random.Generator) -> Cast:
+def random_cast(rng: np.random.Generator, *, max_wells: int | None = None) -> Cast:
     """Gargamel's wish, the women (one full solution and decoys), the colours of rings and wells,
-    and the posters."""
+    and the posters. ``max_wells``: at most this many wells (at least 1; a small map has room for
+    few), drawn the same way otherwise."""
     prefers = (str(rng.choice(HAIR_LENGTHS)), str(rng.choice(HAIR_COLOURS)))
     n_women = int(rng.integers(4, 7))
     n_rings = int(rng.integers(4, 9))
     n_wells = int(rng.integers(3, 7))
+    if max_wells is not None:
+        n_wells = max(1, min(n_wells, int(max_wells)))
     n_posters = int(rng.integers(1, 4))
     sol = str(rng.choice(COLOURS))
     others = [c for c in COLOURS if c != sol]

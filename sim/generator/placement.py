@@ -52,6 +52,7 @@ class _Scene:
     well_styles: list = field(default_factory=list)  # plain or narrow, per well
     hard: HardParams | None = None
     feats: "MapFeatures | None" = None
+    exhausted: set = field(default_factory=set)  # (style, kind) that found no place (maps: the floor only fills up)
 
 
 def _r3(v: float) -> float:
@@ -69,6 +70,10 @@ def _wall_spot(rng, scene: _Scene, kind: str, band: np.ndarray, params: Generato
     near_face = kind in ("face", "poster_face")
     near_ring = kind in ("ring", "poster_ring")
     tries = params.candidate_tries if style == "plain" or scene.hard is None else scene.hard.candidate_tries
+    if scene.feats is not None:
+        band = _uncrowded(scene, kind, band, params)
+        if len(band) == 0:
+            return None
     for _ in range(tries):
         i = int(rng.integers(len(band)))
         r, c = band[i]
@@ -105,6 +110,8 @@ def _wall_spot(rng, scene: _Scene, kind: str, band: np.ndarray, params: Generato
                 break
         if bad:
             continue
+        if any(math.hypot(m.x - wx, m.y - wy) < params.well_object_distance for wx, wy, _ in scene.wells):
+            continue  # wells placed first (maps)
         got = "plain"
         if style == "plain":
             if not straight_wall(grid, m, params):
@@ -125,6 +132,30 @@ def _wall_spot(rng, scene: _Scene, kind: str, band: np.ndarray, params: Generato
             continue
         return Spot(kind, at, (m.x, m.y), (m.nx, m.ny), got)
     return None
+
+
+def _uncrowded(scene: _Scene, kind: str, band: np.ndarray, params: GeneratorParams, slack: float = 0.15) -> np.ndarray:
+    """The candidate cells still worth a wall mount (maps, where the floor is soon taken): those
+    whose nearest wall cell keeps the spacing, less ``slack`` (the mount may slide a little
+    along the wall), to every placed object and well. Vectorized over the band."""
+    if len(band) == 0 or not (scene.spots or scene.wells):
+        return band
+    fld = scene.field_
+    wx, wy = scene.grid.cell_to_world(fld.nearest[0][band[:, 0], band[:, 1]], fld.nearest[1][band[:, 0], band[:, 1]])
+    wx, wy = np.atleast_1d(wx), np.atleast_1d(wy)
+    ok = np.ones(len(band), dtype=bool)
+    near_face = kind in ("face", "poster_face")
+    near_ring = kind in ("ring", "poster_ring")
+    for o in scene.spots:
+        need = params.object_spacing
+        if near_face and o.kind in ("face", "poster_face"):
+            need = params.face_spacing
+        if near_ring and o.kind in ("ring", "poster_ring"):
+            need = params.ring_spacing
+        ok &= np.hypot(wx - o.mount[0], wy - o.mount[1]) >= need - slack
+    for x, y, _ in scene.wells:
+        ok &= np.hypot(wx - x, wy - y) >= params.well_object_distance - slack
+    return band[ok]
 
 
 # ------------------------------------------------------------------------- hard places on any map
@@ -176,7 +207,7 @@ def map_features(grid: OccupancyGrid, fld: WallField, comp: np.ndarray, hard: Ha
     strong = resp > 0.02 * float(resp.max()) if float(resp.max()) > 0 else np.zeros(occ.shape, dtype=bool)
     near_corner = (ndimage.distance_transform_edt(~strong) * res <= hard.corner_reach + 0.1) if strong.any() \
         else np.zeros(occ.shape, dtype=bool)
-    bands = {"plain": np.argwhere(generic & ~on_small),
+    bands = {"plain": np.argwhere(generic & ~on_small & ~near_corner & (small_dist > hard.clutter_reach)),
              "pillar": np.argwhere(generic & on_small),
              "clutter": np.argwhere(generic & ~on_small & (small_dist <= hard.clutter_reach))}
     corner = np.argwhere(generic & ~on_small & near_corner)
@@ -350,42 +381,50 @@ def _place_guess(rng, grid: OccupancyGrid, fld: WallField, start):
 def _place_wells(rng, scene: _Scene, n: int, params: GeneratorParams) -> bool:
     """Wells in open floor (``well_wall_passage`` from the walls); with hard placements a share of
     them ``narrow`` (``HardParams.narrow_passage`` from the walls: a narrow room or corridor)."""
-    grid, fld = scene.grid, scene.field_
-    rad = params.well_radius
     cells = np.argwhere(scene.labels == scene.start_label) if scene.feats is None else None
     for _ in range(n):
-        style = "plain"
-        if scene.hard is not None and scene.feats is not None and rng.random() < scene.hard.fraction \
-                and len(scene.feats.well_cells["narrow"]):
-            style = "narrow"
-        pool = cells if scene.feats is None else scene.feats.well_cells[style]
-        if len(pool) == 0:
-            return False
-        lo, hi = (params.well_wall_passage, math.inf) if style == "plain" else scene.hard.narrow_passage
+        styles = ["plain"]
+        if scene.feats is not None:  # a map (or a hard arena): narrow places when the seed says, or when no other
+            narrow_first = scene.hard is not None and rng.random() < scene.hard.fraction
+            styles = ["narrow", "plain"] if narrow_first else ["plain", "narrow"]
         placed = False
-        for _ in range(params.candidate_tries):
-            r, c = pool[int(rng.integers(len(pool)))]
-            x, y = grid.cell_to_world(r, c)
-            x = _r3(x + float(rng.uniform(-0.025, 0.025)))
-            y = _r3(y + float(rng.uniform(-0.025, 0.025)))
-            if not grid.is_free(x, y):
+        for style in styles:
+            if placed:
+                break
+            pool = cells if scene.feats is None else scene.feats.well_cells[style]
+            if len(pool) == 0:
                 continue
-            clear = fld.clearance(x, y) - rad
-            if clear < lo or clear > hi:
-                continue
-            if math.hypot(x - scene.start[0], y - scene.start[1]) - rad - ROBOT_RADIUS < 0.3:
-                continue
-            if any(math.hypot(x - wx, y - wy) - rad - wr < params.well_well_passage for wx, wy, wr in scene.wells):
-                continue
-            if any(math.hypot(x - s.mount[0], y - s.mount[1]) < params.well_object_distance for s in scene.spots):
-                continue
-            scene.wells.append((x, y, rad))
-            scene.well_styles.append(style)
-            placed = True
-            break
+            lo, hi = (params.well_wall_passage, math.inf) if style == "plain" else (scene.hard or HardParams()).narrow_passage
+            placed = _place_well(rng, scene, pool, style, lo, hi, params)
         if not placed:
             return False
     return True
+
+
+def _place_well(rng, scene: _Scene, pool: np.ndarray, style: str, lo: float, hi: float, params: GeneratorParams) -> bool:
+    """One well from the candidate cells ``pool``, ``lo`` to ``hi`` (m) of passage to the walls."""
+    grid, fld = scene.grid, scene.field_
+    rad = params.well_radius
+    for _ in range(params.candidate_tries):
+        r, c = pool[int(rng.integers(len(pool)))]
+        x, y = grid.cell_to_world(r, c)
+        x = _r3(x + float(rng.uniform(-0.025, 0.025)))
+        y = _r3(y + float(rng.uniform(-0.025, 0.025)))
+        if not grid.is_free(x, y):
+            continue
+        clear = fld.clearance(x, y) - rad
+        if clear < lo or clear > hi:
+            continue
+        if math.hypot(x - scene.start[0], y - scene.start[1]) - rad - ROBOT_RADIUS < 0.3:
+            continue
+        if any(math.hypot(x - wx, y - wy) - rad - wr < params.well_well_passage for wx, wy, wr in scene.wells):
+            continue
+        if any(math.hypot(x - s.mount[0], y - s.mount[1]) < params.well_object_distance for s in scene.spots):
+            continue
+        scene.wells.append((x, y, rad))
+        scene.well_styles.append(style)
+        return True
+    return False
 
 
 def reachable(grid: OccupancyGrid, start, spots, wells, params: GeneratorParams = GeneratorParams(),
@@ -453,23 +492,32 @@ def try_place(rng, grid: OccupancyGrid, fld: WallField, cast: Cast, params: Gene
         return None
     kinds = ["face"] * (1 + len(cast.women)) + ["ring"] * len(cast.ring_colours)
     kinds += ["poster_ring" if p.startswith("ring:") else "poster_face" for p in cast.poster_images]
+    if feats is not None and not _place_wells(rng, scene, len(cast.well_colours), params):
+        return None  # on a map the wells go first: open floor is scarcer than wall
     for kind in kinds:
         style = "plain"
         if hard is not None and feats is not None and rng.random() < hard.fraction:
             options = [k for k in WALL_KINDS if len(feats.bands[k])]
             if options:
                 style = options[int(rng.integers(len(options)))]
-        s = _wall_spot(rng, scene, kind, feats.bands[style], params, style) if style != "plain" else None
-        if s is None and len(band):
-            s = _wall_spot(rng, scene, kind, band, params)
-        if s is None and feats is not None:
-            pool = np.concatenate([feats.bands[k] for k in ("plain", "pillar", "clutter", "corner")])
+        s = None
+        for st in dict.fromkeys((style, "plain", "any") if feats is not None else (style, "plain")):
+            if (st, kind) in scene.exhausted:
+                continue
+            if st == "any":
+                pool = np.concatenate([feats.bands[k] for k in ("plain", "pillar", "clutter", "corner")])
+            else:
+                pool = band if st == "plain" else feats.bands[st]
             if len(pool):
-                s = _wall_spot(rng, scene, kind, pool, params, "any")
+                s = _wall_spot(rng, scene, kind, pool, params, st)
+            if s is not None:
+                break
+            if feats is not None:
+                scene.exhausted.add((st, kind))
         if s is None:
             return None
         scene.spots.append(s)
-    if not _place_wells(rng, scene, len(cast.well_colours), params):
+    if feats is None and not _place_wells(rng, scene, len(cast.well_colours), params):
         return None
     if not reachable(grid, start, scene.spots, scene.wells, params, hard, space=space if feats is not None else None):
         return None

@@ -15,10 +15,11 @@ def _fmt(v: float) -> str:
 
 def world_yaml(*, name: str, comment: str, time_budget: float, start, guess, people, rings, cylinders,
                posters, map_name: str = "map.yaml") -> str:
-    """World file text (format 1) with a stable layout and number formatting."""
+    """World file text (format 1) with a stable layout and number formatting; ``comment``: the
+    header, one ``#`` line per line of it."""
     pt = lambda p: f"{{x: {_fmt(p[0])}, y: {_fmt(p[1])}}}"  # noqa: E731
     pose = lambda p: f"{{x: {_fmt(p[0])}, y: {_fmt(p[1])}, yaw: {_fmt(p[2])}}}"  # noqa: E731
-    out = [f"# {comment}", "format: 1", f"name: {name}", f"map: {map_name}", "wall_height: 0.5",
+    out = [f"# {line}" if line else "#" for line in comment.split("\n")] + ["format: 1", f"name: {name}", f"map: {map_name}", "wall_height: 0.5",
            f"time_budget: {_fmt(time_budget)}", "", "robot:", f"  start: {pose(start)}",
            f"  initial_guess: {pose(guess)}", "", "people:"]
     for p in people:
