@@ -59,12 +59,23 @@ def cmd_world_render(args) -> int:
 
 
 def cmd_world_generate(args) -> int:
-    from sim.generator import generate_world
+    from sim.generator import HardParams, generate_map_world, generate_world
 
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected an integer >= 0")
-    out = check_output_dir("-o", args.output)
-    path = generate_world(args.seed, out)
+    if args.region is not None and args.map is None:
+        raise InputError(f"--region {args.region}: only with --map")
+    if args.map is None:
+        out = check_output_dir("-o", args.output)
+        path = generate_world(args.seed, out, hard=HardParams() if args.hard else None)
+    else:
+        # the map and the region are checked (WorldError, exit 2) before anything is written
+        from sim.generator.maps import crop_grid, load_map, parse_region
+
+        box = parse_region(args.region) if args.region is not None else None
+        crop_grid(load_map(args.map), box, text=args.region)
+        out = check_output_dir("-o", args.output)
+        path = generate_map_world(args.map, args.seed, out, region=args.region, hard=args.hard).path
     print(str(path))
     return EXIT_OK
 
@@ -166,9 +177,21 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", required=True, help="output picture (.png, .svg or .pdf)")
     r.set_defaults(func=cmd_world_render)
     g = wsub.add_parser("generate", help="write a random valid world from a seed",
-                        description="Write a random, valid, solvable RInS-like arena (map PGM + YAML + world YAML) into a directory.")
+                        description="Write a random, valid, solvable RInS-like arena (map PGM + YAML + world YAML) into "
+                                    "a directory; with --map, the story placed on any ROS map_server map (the map, "
+                                    "cropped to --region, is written beside the world). Same arguments, same bytes.")
     g.add_argument("--seed", type=int, required=True, help="random seed (integer)")
     g.add_argument("-o", "--output", required=True, help="output directory (created if missing)")
+    g.add_argument("--map", metavar="MAP.yaml",
+                   help="place the story on this map_server map (YAML + PGM/PNG) instead of a random arena; the time "
+                        "budget comes from the reachable free area: max(900, ceil(11.6 * m^2 / 10) * 10) s")
+    g.add_argument("--region", metavar="X0,Y0,X1,Y1",
+                   help="with --map: only this box of the map (metres, map frame; the written map is cropped to it "
+                        "and keeps the map frame)")
+    g.add_argument("--hard", action="store_true",
+                   help="hard placements: half of the objects on pillars and posts, in corners, at wall ends and door "
+                        "frames, beside clutter, wells in narrow passages (without --map: an arena with posts); "
+                        "with --map and without --hard 30%% of them")
     g.set_defaults(func=cmd_world_generate)
     c = wsub.add_parser("check", help="say whether the story of a world has a solution",
                         description="Say whether the story has a solution (a matching, approved, willing woman whose favourite colour has a ring and a well), and which. Exit 0 if it has, 1 if not.")

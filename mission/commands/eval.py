@@ -49,6 +49,12 @@ def add_eval_parser(sub) -> None:
                                                    "element with the reason for each failed one")
     e.add_argument("--json", action="store_true", help="print the summary as JSON on stdout instead of the table")
     e.add_argument("--keep-worlds", metavar="DIR", help="keep the generated worlds in DIR")
+    e.add_argument("--hard", action="store_true",
+                   help="generated worlds with hard placements (mission world generate --hard: arenas with posts, "
+                        "objects on posts, in corners, at wall ends, beside clutter, wells in narrow passages)")
+    e.add_argument("--map", metavar="MAP.yaml",
+                   help="generate each seed's world on this map_server map (mission world generate --map)")
+    e.add_argument("--region", metavar="X0,Y0,X1,Y1", help="with --map: only this box of the map (metres, map frame)")
     from mission.commands.params import add_params_option
 
     add_params_option(e)
@@ -91,20 +97,27 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None,
-         world_file: str | None = None, label: str | None = None, params: str | None = None) -> dict:
+         world_file: str | None = None, label: str | None = None, params: str | None = None,
+         generator: dict | None = None) -> dict:
     """One mission: on the generated world of ``seed`` (in ``root``), or on ``world_file`` with
     ``seed`` as the mission's seed. ``label`` names its folder in ``root`` and its recording.
     ``params``: the ``--params`` file's contents (``mission.params.canonical``; checked before the
-    jobs started)."""
+    jobs started). ``generator``: how to generate (``{"hard": bool, "map": path or None,
+    "region": text or None}``, from --hard, --map, --region); None: the plain arena."""
     from mission.params import from_job
     from mission.run import run_mission
     from sim.world_file import load_world
 
     label = label or f"seed-{seed}"
     if world_file is None:
-        from sim.generator import generate_world
+        from sim.generator import HardParams, generate_map_world, generate_world
 
-        path = generate_world(seed, Path(root) / f"world-{seed}")
+        gen = generator or {}
+        if gen.get("map"):
+            path = generate_map_world(gen["map"], seed, Path(root) / f"world-{seed}", region=gen.get("region"),
+                                      hard=bool(gen.get("hard"))).path
+        else:
+            path = generate_world(seed, Path(root) / f"world-{seed}", hard=HardParams() if gen.get("hard") else None)
     else:
         path = Path(world_file)
     world = load_world(path)
@@ -222,6 +235,7 @@ def cmd_eval(args) -> int:
         check_output_file("-o", args.output)
     if args.junit is not None:
         check_output_file("--junit", args.junit)
+    args.generator = _generator_arg(args, worlds)
     if args.keep_worlds is not None:
         if worlds is not None:
             raise InputError(f"--keep-worlds {args.keep_worlds}: only for generated worlds, not with --worlds")
@@ -262,16 +276,44 @@ def cmd_eval(args) -> int:
     return run_eval(args, seeds, worlds, jsonl, console)
 
 
+def _generator_arg(args, worlds) -> dict | None:
+    """--hard, --map, --region as _one's ``generator`` (None: the plain arena); the map and the
+    region are checked here, before anything runs (one line, exit 2)."""
+    from mission.commands.common import InputError
+
+    hard, map_arg, region = getattr(args, "hard", False), getattr(args, "map", None), getattr(args, "region", None)
+    if region is not None and map_arg is None:
+        raise InputError(f"--region {region}: only with --map")
+    if not hard and map_arg is None:
+        return None
+    what = "--map" if map_arg is not None else "--hard"
+    if worlds is not None:
+        raise InputError(f"{what}: only for generated worlds, not with --worlds")
+    if args.matrix:
+        raise InputError(f"{what}: not with --matrix (the matrix runs on plain generated worlds)")
+    if map_arg is not None:
+        from sim.generator.maps import crop_grid, load_map, parse_region
+
+        crop_grid(load_map(map_arg), parse_region(region) if region is not None else None, text=region)
+        map_arg = str(Path(map_arg).resolve())
+    return {"hard": bool(hard), "map": map_arg, "region": region}
+
+
 def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: str, root: str,
-              recordings: str | None, params: dict | None = None) -> list[tuple[dict, tuple]]:
+              recordings: str | None, params: dict | None = None,
+              generator: dict | None = None) -> list[tuple[dict, tuple]]:
     """The eval's jobs: ``(job, arguments of _one)`` per mission, in table order. With
     ``params`` (a parameter file's contents) each job carries them, and its key their digest
-    (a resumed eval with other parameters runs its missions again)."""
+    (a resumed eval with other parameters runs its missions again). With ``generator`` (--hard,
+    --map) each generated job names it too."""
     from mission.params import canonical, digest
 
     out = []
     tag = {} if params is None else {"params": digest(params)}
     extra = () if params is None else (canonical(params),)
+    if generator is not None:
+        tag["generator"] = dict(generator)
+        extra = (extra[0] if extra else None, generator)
     if worlds is None:
         for s in seeds:
             job = {"kind": "eval", "world": "generated", "seed": s, "noise": noise, "faults": faults, **tag}
@@ -293,7 +335,7 @@ def run_eval(args, seeds: list[int], worlds: list[Path] | None, jsonl: Path | No
     tmp = tempfile.TemporaryDirectory(prefix="mission-eval-") if not args.keep_worlds else None
     root = args.keep_worlds or tmp.name
     planned = eval_jobs(seeds, worlds, args.noise, args.faults, root, args.recordings,
-                        getattr(args, "params_doc", None))
+                        getattr(args, "params_doc", None), getattr(args, "generator", None))
     try:
         finished, pending, good_end = plan_resume(jsonl, args.resume, [j for j, _ in planned])
         keys = {job_key(j) for j in pending}

@@ -148,7 +148,7 @@ def generate_map_world(map_yaml, seed: int, out_dir, *, region: str | tuple | No
     labels, n = components(space0)
     if n == 0:
         raise WorldError(f"--map {map_yaml}: no free space the robot (radius {gp.robot_clearance - 0.05:g} m plus "
-                         f"5 cm) fits in" + (" in --region" if box is not None else ""))
+                         f"5 cm) fits in" + (" inside --region" if box is not None else ""))
     sizes = np.bincount(labels.ravel())[1:]
     comp = labels == int(np.argmax(sizes)) + 1
     space = comp  # only the start's piece: nothing is placed in rooms the robot cannot reach
@@ -163,7 +163,7 @@ def generate_map_world(map_yaml, seed: int, out_dir, *, region: str | tuple | No
     max_wells = well_capacity(grid, feats, gp)
     if max_wells == 0:
         raise WorldError(f"--map {map_yaml}: no room for a well (a floor spot {hp.narrow_passage[0]:g} m from every "
-                         f"wall) in the free region the robot can reach" + (" in --region" if box is not None else ""))
+                         f"wall) in the free region the robot can reach" + (" inside --region" if box is not None else ""))
     out_dir = Path(out_dir)
     rng = np.random.default_rng(int(seed))
     stem = Path(str(map_yaml)).stem
