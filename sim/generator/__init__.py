@@ -33,6 +33,7 @@ The package, one module per step:
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -78,6 +79,8 @@ def generate_world(seed: int, out_dir: Path, params: GeneratorParams = Generator
     out_dir = Path(out_dir)
     rng = np.random.default_rng(int(seed))
     last_error = "no layout passed the free-space checks"
+    if hard is not None:
+        params = replace(params, candidate_tries=hard.plain_tries)
     for _ in range(params.layout_tries):
         layout = random_layout(rng, params)
         if hard is not None:

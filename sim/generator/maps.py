@@ -42,8 +42,8 @@ from sim.world import WorldError
 class MapGenParams:
     """Parameters of worlds on maps (metres, m^2). Defaults are the documented ones."""
 
-    generator: GeneratorParams = GeneratorParams(candidate_tries=80)  # fewer tries: a map's floor is soon full
-    hard: HardParams = HardParams(candidate_tries=60)  # with --hard
+    generator: GeneratorParams = GeneratorParams()  # its candidate_tries replaced by hard.plain_tries
+    hard: HardParams = HardParams()  # with --hard
     plain_fraction: float = MAP_FRACTION  # share of hard placements without --hard
     budget: BudgetRule = BudgetRule()
     min_area: float = 6.0  # reachable free area the story needs at the least
@@ -143,7 +143,7 @@ def generate_map_world(map_yaml, seed: int, out_dir, *, region: str | tuple | No
     _check_seed(seed)
     box = parse_region(region) if isinstance(region, str) else region
     grid = crop_grid(load_map(map_yaml), box, text=region if isinstance(region, str) else None, params=params)
-    gp = params.generator
+    gp = replace(params.generator, candidate_tries=params.hard.plain_tries)
     space0 = robot_space(grid, clearance=gp.robot_clearance)
     labels, n = components(space0)
     if n == 0:

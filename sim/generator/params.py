@@ -69,12 +69,13 @@ class HardParams:
     view_angles: tuple[float, ...] = (0.0, math.radians(20.0), -math.radians(20.0), math.radians(40.0),
                                       -math.radians(40.0))
     pick_distances: tuple[float, float] = (0.30, 0.46)
-    candidate_tries: int = 200  # per hard object, then a plain place
+    candidate_tries: int = 60  # per hard object, then a plain place
+    plain_tries: int = 80  # GeneratorParams.candidate_tries for hard worlds and maps (the floor fills up soon)
     # the arena's posts (generate_world with hard only): round pillars and square posts
     posts: tuple[int, int] = (2, 4)
-    post_radius: tuple[float, float] = (0.07, 0.14)
+    post_radius: tuple[float, float] = (0.10, 0.18)
     square_probability: float = 0.35
-    post_clearance: float = 0.8  # between a post's edge and any other wall
+    post_clearance: float = 0.55  # between a post's edge and any other wall (the robot passes; clutter beside walls)
 
 
 MAP_FRACTION = 0.3  # generate_map_world's share of hard objects without --hard
