@@ -28,7 +28,17 @@ The package, one module per step:
     placement.py  where the start, the wall objects and the wells go; reachability
     cast.py       the story: who wants what, the colours of rings and wells, the posters
     writing.py    world.yaml, map.yaml and map.pgm
+    realise.py    a placed scene to a checked, written world; the reachable area; the header
+    maps.py       generate_map_world: the story on any map_server map (--map, --region)
     __init__.py   generate_world, which ties them together and checks the result; the public API
+
+Hard placements (``HardParams``; ``mission world generate --hard``, and 30 % of the objects on
+every map world): faces, rings and posters on pillars and free-standing posts, in corners, at wall
+ends and door frames, beside clutter, wells in narrow passages; each still usable by the robot
+(a face a reachable pose within 0.9 m and 40 degrees of its normal with line of sight, a ring a
+reachable pick pose). The time budget of hard arenas and map worlds comes from the reachable free
+area (``BudgetRule``: max(900, ceil(11.6 * m^2 / 10) * 10) s; 155 m^2 -> 1800 s, the arena's
+~35 m^2 -> 900 s); plain arenas keep 900 s.
 """
 
 from __future__ import annotations
@@ -42,21 +52,16 @@ from sim.generator.cast import WOMAN_NAMES, random_cast
 from sim.generator.layout import (Layout, add_posts, components, layout_ok, outer_walls, random_layout, rasterise,
                                   robot_space, segment)
 from sim.generator.params import RESOLUTION, BudgetRule, GeneratorParams, HardParams
-from sim.generator.placement import WALL_KINDS, WELL_KINDS, assemble, map_features, placement_kinds, reachable, try_place
+from sim.generator.placement import WALL_KINDS, WELL_KINDS, map_features, reachable, try_place
+from sim.generator.maps import generate_map_world
+from sim.generator.realise import GenerationError, check_seed, hard_kinds, reachable_area, realise
 from sim.generator.writing import world_yaml, write_world_files
 from sim.placement import WallField
-from sim.solvability import check_story
-from sim.world import World, WorldError
-from sim.world_file import load_world, validate_world
 
 __all__ = ["RESOLUTION", "WALL_KINDS", "WELL_KINDS", "WOMAN_NAMES", "BudgetRule", "GenerationError",
            "GeneratorParams", "HardParams", "Layout", "generate_map_world", "generate_world", "hard_kinds",
            "layout_ok", "outer_walls", "random_cast", "random_layout", "rasterise", "reachable",
            "reachable_area", "robot_space", "segment", "world_yaml", "write_world_files"]
-
-
-class GenerationError(RuntimeError):
-    """No valid world could be made within the try budget (a bug or impossible parameters)."""
 
 
 def generate_world(seed: int, out_dir: Path, params: GeneratorParams = GeneratorParams(), *,
@@ -75,7 +80,7 @@ def generate_world(seed: int, out_dir: Path, params: GeneratorParams = Generator
     budget it gives (``BudgetRule``) and every hard placement. Without it the worlds are the
     plain arenas of before, byte for byte.
     """
-    _check_seed(seed)
+    check_seed(seed)
     out_dir = Path(out_dir)
     rng = np.random.default_rng(int(seed))
     last_error = "no layout passed the free-space checks"
@@ -112,85 +117,3 @@ def generate_world(seed: int, out_dir: Path, params: GeneratorParams = Generator
             if path is not None:
                 return path
     raise GenerationError(f"seed {seed}: no valid world after {params.layout_tries} layouts ({last_error})")
-
-
-def _check_seed(seed) -> None:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        # WorldError: the CLI prints it as one line and exits 2
-        raise WorldError(f"--seed {seed!r}: expected a non-negative integer")
-
-
-def reachable_area(grid, comp: np.ndarray, params: GeneratorParams = GeneratorParams()) -> float:
-    """The reachable free area (m^2): free cells within the robot's clearance of the robot space
-    ``comp`` it can reach (the floor its body can cover). The time budget comes from it."""
-    from scipy import ndimage
-
-    if not comp.any():
-        return 0.0
-    d = ndimage.distance_transform_edt(~comp) * grid.resolution
-    cells = grid.free & (d <= params.robot_clearance + grid.resolution / 2)
-    return float(cells.sum()) * grid.resolution ** 2
-
-
-def hard_header(kinds: dict[str, str], area: float, budget: int) -> str:
-    """The header lines of a world with hard placements: the area and budget, then the hard
-    placements as ``key kind`` pairs (``hard_kinds`` reads them back)."""
-    hard = [f"{k} {v}" for k, v in kinds.items() if v != "plain"]
-    lines = [f"reachable free area {area:.1f} m^2 -> time_budget {budget} s "
-             f"(max(900, ceil(11.6 * area / 10) * 10), sim.generator.params.BudgetRule)",
-             f"hard placements ({len(hard)} of {len(kinds)} objects):"]
-    for i in range(0, len(hard), 6):
-        lines.append("  " + ", ".join(hard[i:i + 6]))
-    return "\n".join(lines)
-
-
-def hard_kinds(world_yaml_path) -> dict[str, str]:
-    """The hard placements named in a generated world's header: key -> kind (``people[2]``:
-    ``pillar``, ...); empty for a plain world."""
-    out = {}
-    inside = False
-    for line in Path(world_yaml_path).read_text().splitlines():
-        if not line.startswith("#"):
-            break
-        text = line[1:].strip()
-        if text.startswith("hard placements"):
-            inside = True
-            continue
-        if inside and text:
-            for part in text.split(","):
-                key, _, kind = part.strip().partition(" ")
-                out[key] = kind
-    return out
-
-
-def realise(rng, scene, cast, fld, out_dir: Path, *, name: str, comment: str, time_budget: int,
-            area: float | None = None):
-    """Assemble a placed scene into a world, check it (validity, story), write it, load it back
-    and check again: ``(path, None)``, or ``(None, why not)`` for the caller to try again. With
-    ``area`` the header names the area, the budget and the hard placements."""
-    grid = scene.grid
-    people, rings, cylinders, posters, guess = assemble(rng, scene, cast, fld)
-    world = World(path=str(out_dir / "world.yaml"), name=name, grid=grid, wall_height=0.5,
-                  time_budget=float(time_budget), start=scene.start, initial_guess=guess, people=tuple(people),
-                  rings=tuple(rings), cylinders=tuple(cylinders), posters=tuple(posters))
-    try:
-        validate_world(world)
-    except WorldError as exc:
-        return None, str(exc)
-    if not check_story(world).solvable:  # cannot happen by construction; checked anyway
-        return None, "story has no solution"
-    if area is not None:
-        comment += "\n" + hard_header(placement_kinds(scene, people, rings, cylinders, posters), area, time_budget)
-    text = world_yaml(name=name, comment=comment, time_budget=time_budget, start=scene.start, guess=guess,
-                      people=people, rings=rings, cylinders=cylinders, posters=posters)
-    path = write_world_files(out_dir, grid, text)
-    try:
-        loaded = load_world(path)
-    except WorldError as exc:
-        return None, str(exc)
-    if not check_story(loaded).solvable or not np.array_equal(loaded.grid.data, grid.data):
-        return None, "the written world differs from the generated one"
-    return path, None
-
-
-from sim.generator.maps import generate_map_world  # noqa: E402  (it uses realise, above)

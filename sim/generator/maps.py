@@ -34,6 +34,7 @@ from sim.generator.cast import random_cast
 from sim.generator.layout import components, robot_space
 from sim.generator.params import MAP_FRACTION, BudgetRule, GeneratorParams, HardParams
 from sim.generator.placement import map_features, try_place
+from sim.generator.realise import GenerationError, check_seed, hard_kinds, reachable_area, realise
 from sim.placement import WallField
 from sim.world import WorldError
 
@@ -138,9 +139,7 @@ def generate_map_world(map_yaml, seed: int, out_dir, *, region: str | tuple | No
     fits in) before anything is written, and GenerationError when no placement passed within
     ``params.placement_tries``.
     """
-    from sim.generator import GenerationError, _check_seed, realise, reachable_area
-
-    _check_seed(seed)
+    check_seed(seed)
     box = parse_region(region) if isinstance(region, str) else region
     grid = crop_grid(load_map(map_yaml), box, text=region if isinstance(region, str) else None, params=params)
     gp = replace(params.generator, candidate_tries=params.hard.plain_tries)
@@ -181,8 +180,6 @@ def generate_map_world(map_yaml, seed: int, out_dir, *, region: str | tuple | No
         path, last_error = realise(rng, scene, cast, fld, out_dir, name=name, comment=comment, time_budget=budget,
                                    area=area)
         if path is not None:
-            from sim.generator import hard_kinds
-
             return MapWorld(path, area, budget, hard_kinds(path))
     raise GenerationError(f"{map_yaml} seed {seed}: no valid world after {params.placement_tries} placements "
                           f"({last_error})")
