@@ -187,7 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "budget comes from the reachable free area: max(900, ceil(11.6 * m^2 / 10) * 10) s")
     g.add_argument("--region", metavar="X0,Y0,X1,Y1",
                    help="with --map: only this box of the map (metres, map frame; the written map is cropped to it "
-                        "and keeps the map frame)")
+                        "and keeps the map frame; where the cut runs through free floor it becomes a wall)")
     g.add_argument("--hard", action="store_true",
                    help="hard placements: half of the objects on pillars and posts, in corners, at wall ends and door "
                         "frames, beside clutter, wells in narrow passages (without --map: an arena with posts); "

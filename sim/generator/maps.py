@@ -4,7 +4,8 @@
 the arena generator (:func:`sim.generator.cast.random_cast`: Gargamel, the women, rings, wells,
 posters) on a map drawn by others: a SLAM map with noisy walls, clutter (table legs, shelves),
 openings to unknown space. It writes ``world.yaml`` and the map it used (``map.yaml`` +
-``map.pgm``: the trinary map, cropped to ``region`` when one is given, in the map frame) into
+``map.pgm``: the trinary map, cropped to ``region`` when one is given, in the map frame; free
+cells on its border, where the cut or the map's edge runs through floor, become wall) into
 ``out_dir``; the same map, region and seed give the same bytes.
 
 Where objects may go: only in the robot space (free cells ``GeneratorParams.robot_clearance`` =
@@ -29,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from navigation.grid import MapError, OccupancyGrid
+from navigation.grid import FREE, OCCUPIED, MapError, OccupancyGrid
 from sim.generator.cast import random_cast
 from sim.generator.layout import components, robot_space
 from sim.generator.params import MAP_FRACTION, BudgetRule, GeneratorParams, HardParams
@@ -88,15 +89,27 @@ def _short(v: float) -> float:
     return float(f"{v:.6g}") + 0.0
 
 
+def _closed(data: np.ndarray) -> np.ndarray:
+    """The grid with its free border cells made occupied: where the region's cut (or the map's
+    own edge) runs through free floor, the world gets a wall, so that the robot cannot drive off
+    the map (the simulator builds walls from occupied cells only)."""
+    out = np.array(data, dtype=np.int8, copy=True)
+    for sl in ((0, slice(None)), (-1, slice(None)), (slice(None), 0), (slice(None), -1)):
+        edge = out[sl]
+        edge[edge == FREE] = OCCUPIED
+    return out
+
+
 def crop_grid(grid: OccupancyGrid, region=None, *, text: str | None = None,
               params: MapGenParams = MapGenParams()) -> OccupancyGrid:
     """The grid cut to the cells that overlap ``region`` ``(x0, y0, x1, y1)`` (map frame), its
-    origin moved so that every cell keeps its world position; the whole grid for None. The
-    origin and resolution are rounded as the written map keeps them (so the written world loads
-    back to the same cells and points)."""
+    origin moved so that every cell keeps its world position; the whole grid for None. Free
+    cells on the border become walls (``_closed``: the cut is a wall). The origin and resolution
+    are rounded as the written map keeps them (so the written world loads back to the same cells
+    and points)."""
     res, origin = _short(grid.resolution), tuple(_short(v) for v in grid.origin)
     if region is None:
-        return OccupancyGrid(data=grid.data, resolution=res, origin=origin, source=grid.source)
+        return OccupancyGrid(data=_closed(grid.data), resolution=res, origin=origin, source=grid.source)
     x0, y0, x1, y1 = region
     where = f"--region {text if text is not None else ','.join(f'{v:g}' for v in region)}"
     if min(x1 - x0, y1 - y0) < params.min_region:
@@ -108,7 +121,7 @@ def crop_grid(grid: OccupancyGrid, region=None, *, text: str | None = None,
         xmin, xmax, ymin, ymax = grid.extent()
         raise WorldError(f"{where}: outside the map (it covers x {xmin:g} to {xmax:g}, y {ymin:g} to {ymax:g} m)")
     ox, oy = grid.grid_to_world_continuous(float(r1), float(c0))
-    return OccupancyGrid(data=grid.data[r0:r1, c0:c1], resolution=res,
+    return OccupancyGrid(data=_closed(grid.data[r0:r1, c0:c1]), resolution=res,
                          origin=(_short(float(ox)), _short(float(oy)), origin[2]), source=grid.source)
 
 

@@ -127,9 +127,12 @@ def test_region_crops_in_the_map_frame(tmp_path):
     assert 2.95 <= xmin <= 3.02 and 17 <= xmax <= 17.05 and 2.45 <= ymin <= 2.5 and 14.9 <= ymax <= 14.95
     assert g.cols * g.rows < full.cols * full.rows
     rng = np.random.default_rng(0)
-    for _ in range(300):  # every cell keeps its world position and value
-        x, y = rng.uniform(xmin + 0.01, xmax - 0.01), rng.uniform(ymin + 0.01, ymax - 0.01)
+    for _ in range(300):  # every cell keeps its world position and value (the border aside)
+        x, y = rng.uniform(xmin + 0.06, xmax - 0.06), rng.uniform(ymin + 0.06, ymax - 0.06)
         assert g.value_at(x, y) == full.value_at(x, y)
+    # the cut is a wall: no free cell on the border, so the robot cannot leave the world
+    border = np.concatenate([g.data[0], g.data[-1], g.data[:, 0], g.data[:, -1]])
+    assert not np.any(border == 0)
     for p in world.people:
         assert xmin <= p.at[0] <= xmax and ymin <= p.at[1] <= ymax
     assert crop_grid(full, None).data.shape == full.data.shape
