@@ -544,7 +544,8 @@ WORLD = Record((
     Field("grid", GRID, "inline grid", "the map as text rows; exactly one of map and grid"),
     Field("wall_height", Number(lo=0.0, lo_open=True, hi=10.0), "wall height", "metres", default=0.5),
     Field("time_budget", Number(lo=0.0, lo_open=True), "time budget",
-          "simulated seconds for the whole mission", default=900),
+          "simulated seconds for the whole mission; worlds generated on maps (and --hard arenas) get "
+          "max(900, ceil(11.6 * A / 10) * 10) for A m^2 of reachable free area (155 m^2: 1800 s)", default=900),
     Field("robot", ROBOT, "robot", required=True),
     Field("people", ListOf(PERSON, nullable=True, contains={
         "type": "object", "properties": {"role": {"const": "gargamel"}}, "required": ["role"]}),

@@ -55,8 +55,8 @@ class MapGenParams:
 
 @dataclass(frozen=True)
 class MapWorld:
-    """What ``generate_map_world`` wrote: the world file, its area (m^2), budget (s) and the kind
-    of place of every object (key -> plain or a hard kind)."""
+    """What ``generate_map_world`` wrote: the world file, its area (m^2), budget (s) and the hard
+    placements (key -> kind, as the header names them; plain objects are not listed)."""
 
     path: Path
     area_m2: float
