@@ -13,7 +13,7 @@ robot radius + 5 cm from every occupied or unknown cell) connected to the start,
 the largest connected piece of it; every approach spot must lie there too, with the wells as
 obstacles and without cutting any of it off (:func:`sim.generator.placement.reachable`, the
 arena's own check). A share of the objects, drawn by the seed, goes to hard places
-(``HardParams``: ``MAP_FRACTION`` of them, ``HardParams.fraction`` with ``hard``), each still
+(``MapGenParams.plain_fraction``, 30 %, of them; ``HardParams.fraction``, 50 %, with ``hard``), each still
 feasible for the robot.
 
 The time budget comes from the reachable free area A (m^2, :func:`sim.generator.reachable_area`)
@@ -33,7 +33,7 @@ import numpy as np
 from navigation.grid import FREE, OCCUPIED, MapError, OccupancyGrid
 from sim.generator.cast import random_cast
 from sim.generator.layout import components, robot_space
-from sim.generator.params import MAP_FRACTION, BudgetRule, GeneratorParams, HardParams
+from sim.generator.params import BudgetRule, GeneratorParams, HardParams
 from sim.generator.placement import map_features, try_place
 from sim.generator.realise import GenerationError, check_seed, hard_kinds, reachable_area, realise
 from sim.placement import WallField
@@ -46,7 +46,7 @@ class MapGenParams:
 
     generator: GeneratorParams = GeneratorParams()  # its candidate_tries replaced by hard.plain_tries
     hard: HardParams = HardParams()  # with --hard
-    plain_fraction: float = MAP_FRACTION  # share of hard placements without --hard
+    plain_fraction: float = 0.3  # share of hard placements without --hard (HardParams.fraction with it)
     budget: BudgetRule = BudgetRule()
     min_area: float = 6.0  # reachable free area the story needs at the least
     min_region: float = 1.0  # a region's shortest side

@@ -78,9 +78,6 @@ class HardParams:
     post_clearance: float = 0.55  # between a post's edge and any other wall (the robot passes; clutter beside walls)
 
 
-MAP_FRACTION = 0.3  # generate_map_world's share of hard objects without --hard
-
-
 @dataclass(frozen=True)
 class BudgetRule:
     """The time budget of a world from its reachable free area A (m^2):
