@@ -249,3 +249,18 @@ def test_a_large_part_of_willow_garage(tmp_path):
         assert _usable(world, comp, "face", p.at)
     for g in world.rings:
         assert _usable(world, comp, "ring", g.at)
+
+
+def test_eval_job_generates_the_world_it_names(tmp_path, monkeypatch):
+    """_one (an eval worker) generates the world its generator names; the mission itself is stubbed."""
+    import mission.run
+    from mission.commands.eval import _one
+
+    seen = []
+    monkeypatch.setattr(mission.run, "run_mission", lambda world, **kw: seen.append(world) or
+                        {"world": world.name, "seed": kw["seed"], "success": True, "reason": "stub"})
+    _one(2, "none", str(tmp_path), generator={"hard": True, "map": None, "region": None})
+    assert seen[0].name == "generated-2"
+    assert "--hard" in (tmp_path / "world-2" / "world.yaml").read_text().splitlines()[0]
+    _one(3, "none", str(tmp_path / "m"), generator={"hard": False, "map": str(MAPS / "depot.yaml"), "region": "1,1,12,14"})
+    assert seen[1].name == "depot-3" and seen[1].grid.cols < 604
