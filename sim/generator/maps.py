@@ -26,11 +26,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from navigation.grid import FREE, OCCUPIED, MapError, OccupancyGrid
+from navigation.grid import FREE, OCCUPIED, UNKNOWN, MapError, OccupancyGrid
 from sim.generator.cast import random_cast
 from sim.generator.layout import components, robot_space
 from sim.generator.params import BudgetRule, GeneratorParams, HardParams
@@ -89,6 +90,29 @@ def _short(v: float) -> float:
     return float(f"{v:.6g}") + 0.0
 
 
+class CachedGrid(OccupancyGrid):
+    """An OccupancyGrid whose masks are computed once (read-only): placement asks for
+    ``occupied`` and ``free`` thousands of times, and on a map of a million cells each would be
+    a full comparison."""
+
+    @cached_property
+    def occupied(self) -> np.ndarray:
+        return _read_only(self.data == OCCUPIED)
+
+    @cached_property
+    def free(self) -> np.ndarray:
+        return _read_only(self.data == FREE)
+
+    @cached_property
+    def unknown(self) -> np.ndarray:
+        return _read_only(self.data == UNKNOWN)
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
 def _closed(data: np.ndarray) -> np.ndarray:
     """The grid with its free border cells made occupied: where the region's cut (or the map's
     own edge) runs through free floor, the world gets a wall, so that the robot cannot drive off
@@ -109,7 +133,7 @@ def crop_grid(grid: OccupancyGrid, region=None, *, text: str | None = None,
     and points)."""
     res, origin = _short(grid.resolution), tuple(_short(v) for v in grid.origin)
     if region is None:
-        return OccupancyGrid(data=_closed(grid.data), resolution=res, origin=origin, source=grid.source)
+        return CachedGrid(data=_closed(grid.data), resolution=res, origin=origin, source=grid.source)
     x0, y0, x1, y1 = region
     where = f"--region {text if text is not None else ','.join(f'{v:g}' for v in region)}"
     if min(x1 - x0, y1 - y0) < params.min_region:
@@ -121,7 +145,7 @@ def crop_grid(grid: OccupancyGrid, region=None, *, text: str | None = None,
         xmin, xmax, ymin, ymax = grid.extent()
         raise WorldError(f"{where}: outside the map (it covers x {xmin:g} to {xmax:g}, y {ymin:g} to {ymax:g} m)")
     ox, oy = grid.grid_to_world_continuous(float(r1), float(c0))
-    return OccupancyGrid(data=_closed(grid.data[r0:r1, c0:c1]), resolution=res,
+    return CachedGrid(data=_closed(grid.data[r0:r1, c0:c1]), resolution=res,
                          origin=(_short(float(ox)), _short(float(oy)), origin[2]), source=grid.source)
 
 

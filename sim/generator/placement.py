@@ -121,6 +121,9 @@ def _wall_spot(rng, scene: _Scene, kind: str, band: np.ndarray, params: Generato
             ax, ay = m.x + m.nx * params.approach_distance, m.y + m.ny * params.approach_distance
             if label_at(grid, scene.labels, ax, ay) != scene.start_label:
                 continue
+            if scene.feats is not None and not spot_feasible(grid, scene.labels, scene.start_label, kind, (m.x, m.y),
+                                                             (m.nx, m.ny), scene.hard):
+                continue  # maps and hard arenas: the robot's own rule too (a ring's pick pose, a face's view)
         else:
             got = classify_mount(grid, m, scene.feats, scene.hard, params)
             if style != "any" and got != style:
@@ -177,6 +180,18 @@ class MapFeatures:
     well_cells: dict
 
 
+def distance_to(mask: np.ndarray, res: float) -> np.ndarray:
+    """Distance (m, cell centre to cell centre) from every cell to the nearest True cell of
+    ``mask``; inf everywhere when it has none. OpenCV's exact Euclidean transform (a few times
+    faster than scipy's on a map of a million cells)."""
+    import cv2
+
+    if not mask.any():
+        return np.full(mask.shape, np.inf)
+    d = cv2.distanceTransform(np.where(mask, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return d.astype(float) * res
+
+
 def map_features(grid: OccupancyGrid, fld: WallField, comp: np.ndarray, hard: HardParams,
                  params: GeneratorParams = GeneratorParams()) -> MapFeatures:
     """The hard places of ``grid`` near the start component ``comp`` (a boolean mask of the robot
@@ -196,17 +211,14 @@ def map_features(grid: OccupancyGrid, fld: WallField, comp: np.ndarray, hard: Ha
     sizes = np.bincount(blobs.ravel(), minlength=n + 1)
     small &= sizes >= hard.blob_min_cells
     small[0] = False
-    small_cells = small[blobs]
-    small_dist = (ndimage.distance_transform_edt(~small_cells) * res if small_cells.any()
-                  else np.full(occ.shape, np.inf))
-    comp_dist = ndimage.distance_transform_edt(~comp) * res if comp.any() else np.full(occ.shape, np.inf)
+    small_dist = distance_to(small[blobs], res)
+    comp_dist = distance_to(comp, res)
     dist_m = fld.dist * res
     generic = grid.free & (dist_m >= 0.1) & (dist_m <= 0.35) & (comp_dist <= max(hard.view_distances) + 0.1)
     on_small = small[blobs[fld.nearest[0], fld.nearest[1]]] if occ.any() else np.zeros(occ.shape, dtype=bool)
     resp = cv2.cornerHarris(occ.astype(np.float32), 5, 3, 0.04)
     strong = resp > 0.02 * float(resp.max()) if float(resp.max()) > 0 else np.zeros(occ.shape, dtype=bool)
-    near_corner = (ndimage.distance_transform_edt(~strong) * res <= hard.corner_reach + 0.1) if strong.any() \
-        else np.zeros(occ.shape, dtype=bool)
+    near_corner = distance_to(strong, res) <= hard.corner_reach + 0.1
     bands = {"plain": np.argwhere(generic & ~on_small & ~near_corner & (small_dist > hard.clutter_reach)),
              "pillar": np.argwhere(generic & on_small),
              "clutter": np.argwhere(generic & ~on_small & (small_dist <= hard.clutter_reach))}
@@ -431,8 +443,9 @@ def reachable(grid: OccupancyGrid, start, spots, wells, params: GeneratorParams 
               hard: HardParams | None = None, *, space: np.ndarray | None = None) -> bool:
     """With the wells as obstacles: the robot space connected to the start keeps every cell of
     the start's component without them (in a one-room arena: one connected space) and holds
-    every wall object's approach spot (plain: ``approach_distance`` along the normal; hard kinds:
-    ``spot_feasible``) and, for each well, at least one spot at ``well_approach`` around it.
+    every wall object's approach spot (plain: ``approach_distance`` along the normal; hard kinds,
+    and with ``hard`` every object: ``spot_feasible``) and, for each well, at least one spot at
+    ``well_approach`` around it.
     ``space``: the robot space without wells, when the caller has it (large maps)."""
     space0 = robot_space(grid, clearance=params.robot_clearance) if space is None else space
     labels0, _ = components(space0)
@@ -448,10 +461,11 @@ def reachable(grid: OccupancyGrid, start, spots, wells, params: GeneratorParams 
     if np.any(comp0 & space1 & (labels != lab)):
         return False
     for s in spots:
-        if s.style != "plain":
+        if s.style != "plain" or hard is not None:  # hard kinds, and every object of a map or hard arena
             if not spot_feasible(grid, labels, lab, s.kind, s.mount, s.normal, hard):
                 return False
-            continue
+            if s.style != "plain":
+                continue
         ax = s.mount[0] + s.normal[0] * params.approach_distance
         ay = s.mount[1] + s.normal[1] * params.approach_distance
         if label_at(grid, labels, ax, ay) != lab:

@@ -31,11 +31,11 @@ def check_seed(seed) -> None:
 def reachable_area(grid, comp: np.ndarray, params: GeneratorParams = GeneratorParams()) -> float:
     """The reachable free area (m^2): free cells within the robot's clearance of the robot space
     ``comp`` it can reach (the floor its body can cover). The time budget comes from it."""
-    from scipy import ndimage
+    from sim.generator.placement import distance_to
 
     if not comp.any():
         return 0.0
-    d = ndimage.distance_transform_edt(~comp) * grid.resolution
+    d = distance_to(comp, grid.resolution)
     cells = grid.free & (d <= params.robot_clearance + grid.resolution / 2)
     return float(cells.sum()) * grid.resolution ** 2
 
