@@ -98,12 +98,12 @@ def parse_seeds(text: str) -> list[int]:
 
 def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None,
          world_file: str | None = None, label: str | None = None, params: str | None = None,
-         generator: dict | None = None) -> dict:
+         generator: dict | tuple | None = None) -> dict:
     """One mission: on the generated world of ``seed`` (in ``root``), or on ``world_file`` with
     ``seed`` as the mission's seed. ``label`` names its folder in ``root`` and its recording.
     ``params``: the ``--params`` file's contents (``mission.params.canonical``; checked before the
     jobs started). ``generator``: how to generate (``{"hard": bool, "map": path or None,
-    "region": text or None}``, from --hard, --map, --region); None: the plain arena."""
+    "region": text or None}`` or its items, from --hard, --map, --region); None: the plain arena."""
     from mission.params import from_job
     from mission.run import run_mission
     from sim.world_file import load_world
@@ -112,7 +112,7 @@ def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str
     if world_file is None:
         from sim.generator import HardParams, generate_map_world, generate_world
 
-        gen = generator or {}
+        gen = dict(generator or {})  # a dict, or its items as eval_jobs passes them
         if gen.get("map"):
             path = generate_map_world(gen["map"], seed, Path(root) / f"world-{seed}", region=gen.get("region"),
                                       hard=bool(gen.get("hard"))).path
@@ -313,7 +313,7 @@ def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: s
     extra = () if params is None else (canonical(params),)
     if generator is not None:
         tag["generator"] = dict(generator)
-        extra = (extra[0] if extra else None, generator)
+        extra = (extra[0] if extra else None, tuple(sorted(generator.items())))  # hashable: run_streamed keys by args
     if worlds is None:
         for s in seeds:
             job = {"kind": "eval", "world": "generated", "seed": s, "noise": noise, "faults": faults, **tag}

@@ -229,7 +229,8 @@ def test_eval_passes_the_generator_through(tmp_path, capsys):
     assert "generator" not in plain[0][0] and len(plain[0][1]) == 7  # plain jobs as before (resume keys)
     gen = {"hard": True, "map": None, "region": None}
     job, args = eval_jobs([1], None, "default", "none", str(tmp_path), None, None, gen)[0]
-    assert job["generator"] == gen and args[-1] == gen
+    assert job["generator"] == gen and dict(args[-1]) == gen
+    assert hash(args)  # run_streamed keys the jobs by their arguments
     assert main(["eval", "--seeds", "1-2", "--map", str(tmp_path / "nope.yaml")]) == 2
     assert main(["eval", "--worlds", "default", "--hard"]) == 2
     err = capsys.readouterr().err
