@@ -28,84 +28,92 @@ The package, one module per step:
     placement.py  where the start, the wall objects and the wells go; reachability
     cast.py       the story: who wants what, the colours of rings and wells, the posters
     writing.py    world.yaml, map.yaml and map.pgm
+    realise.py    a placed scene to a checked, written world; the reachable area; the header
+    maps.py       generate_map_world: the story on any map_server map (--map, --region)
     __init__.py   generate_world, which ties them together and checks the result; the public API
+
+Hard placements (``HardParams``; ``mission world generate --hard``, and 30 % of the objects on
+every map world): faces, rings and posters on pillars and free-standing posts, in corners, at wall
+ends and door frames, beside clutter, wells in narrow passages; each still usable by the robot
+(a face a reachable pose within 0.9 m and 40 degrees of its normal with line of sight, a ring a
+reachable pick pose). The time budget of hard arenas and map worlds comes from the reachable free
+area (``BudgetRule``: max(900, ceil(11.6 * m^2 / 10) * 10) s; 155 m^2 -> 1800 s, the arena's
+~35 m^2 -> 900 s); plain arenas keep 900 s.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from sim.generator.cast import WOMAN_NAMES, random_cast
-from sim.generator.layout import Layout, layout_ok, outer_walls, random_layout, rasterise, robot_space, segment
-from sim.generator.params import RESOLUTION, GeneratorParams
-from sim.generator.placement import assemble, reachable, try_place
+from sim.generator.layout import (Layout, add_posts, components, layout_ok, outer_walls, random_layout, rasterise,
+                                  robot_space, segment)
+from sim.generator.params import RESOLUTION, BudgetRule, GeneratorParams, HardParams
+from sim.generator.placement import WALL_KINDS, WELL_KINDS, map_features, reachable, try_place
+from sim.generator.maps import generate_map_world
+from sim.generator.realise import GenerationError, check_seed, hard_kinds, reachable_area, realise
 from sim.generator.writing import world_yaml, write_world_files
 from sim.placement import WallField
-from sim.solvability import check_story
-from sim.world import World, WorldError
-from sim.world_file import load_world, validate_world
 
-__all__ = ["RESOLUTION", "WOMAN_NAMES", "GenerationError", "GeneratorParams", "Layout", "generate_world",
-           "layout_ok", "outer_walls", "random_cast", "random_layout", "rasterise", "reachable", "robot_space",
-           "segment", "world_yaml", "write_world_files"]
+__all__ = ["RESOLUTION", "WALL_KINDS", "WELL_KINDS", "WOMAN_NAMES", "BudgetRule", "GenerationError",
+           "GeneratorParams", "HardParams", "Layout", "generate_map_world", "generate_world", "hard_kinds",
+           "layout_ok", "outer_walls", "random_cast", "random_layout", "rasterise", "reachable",
+           "reachable_area", "robot_space", "segment", "world_yaml", "write_world_files"]
 
 
-class GenerationError(RuntimeError):
-    """No valid world could be made within the try budget (a bug or impossible parameters)."""
-
-
-def generate_world(seed: int, out_dir: Path, params: GeneratorParams = GeneratorParams()) -> Path:
+def generate_world(seed: int, out_dir: Path, params: GeneratorParams = GeneratorParams(), *,
+                   hard: HardParams | None = None) -> Path:
     """Write a random valid, solvable world for ``seed`` into ``out_dir`` (created if missing).
 
     Writes ``world.yaml``, ``map.yaml`` and ``map.pgm``; returns the path of ``world.yaml``. The same
     seed gives byte-identical files. Raises GenerationError when no valid world was found within
     the try budget (``params.layout_tries`` layouts x ``params.placement_tries`` placements), and
     WorldError for a negative seed.
+
+    ``hard`` (``mission world generate --hard``): the arena gets free-standing posts (round pillars
+    and square posts, ``HardParams.posts``), a share ``hard.fraction`` of the objects goes to hard
+    places (faces and rings on posts, in corners, at wall ends and door frames, beside clutter;
+    wells in narrow passages; ``HardParams``), and the header names the reachable free area, the
+    budget it gives (``BudgetRule``) and every hard placement. Without it the worlds are the
+    plain arenas of before, byte for byte.
     """
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        # WorldError: the CLI prints it as one line and exits 2
-        raise WorldError(f"--seed {seed!r}: expected a non-negative integer")
+    check_seed(seed)
     out_dir = Path(out_dir)
     rng = np.random.default_rng(int(seed))
     last_error = "no layout passed the free-space checks"
+    if hard is not None:
+        params = replace(params, candidate_tries=hard.plain_tries)
     for _ in range(params.layout_tries):
         layout = random_layout(rng, params)
+        if hard is not None:
+            layout = add_posts(rng, layout, hard)
         grid = rasterise(layout, params)
         if not layout_ok(grid, params):
             continue
         fld = WallField.from_grid(grid)
+        feats = space = None
+        budget, area = 900, None
+        if hard is not None:
+            space = robot_space(grid, clearance=params.robot_clearance)
+            feats = map_features(grid, fld, space, hard, params)
+            area = reachable_area(grid, space, params)
+            budget = BudgetRule().budget(area)
         for _ in range(params.placement_tries):
             cast = random_cast(rng)
-            scene = try_place(rng, grid, fld, cast, params, layout.rotation)
+            scene = try_place(rng, grid, fld, cast, params, layout.rotation, hard=hard, feats=feats, space=space)
             if scene is None:
                 last_error = "could not place every object"
                 continue
-            people, rings, cylinders, posters, guess = assemble(rng, scene, cast, fld)
-            world = World(path=str(out_dir / "world.yaml"), name=f"generated-{seed}", grid=grid, wall_height=0.5,
-                          time_budget=900.0, start=scene.start, initial_guess=guess, people=tuple(people),
-                          rings=tuple(rings), cylinders=tuple(cylinders), posters=tuple(posters))
-            try:
-                validate_world(world)
-            except WorldError as exc:
-                last_error = str(exc)
-                continue
-            if not check_story(world).solvable:  # cannot happen by construction; checked anyway
-                last_error = "story has no solution"
-                continue
-            text = world_yaml(name=f"generated-{seed}",
-                              comment=f"generated by sim.generator (seed {seed}, layout {layout.kind}); do not edit",
-                              time_budget=900, start=scene.start, guess=guess, people=people, rings=rings,
-                              cylinders=cylinders, posters=posters)
-            path = write_world_files(out_dir, grid, text)
-            try:
-                loaded = load_world(path)
-            except WorldError as exc:
-                last_error = str(exc)
-                continue
-            if not check_story(loaded).solvable or not np.array_equal(loaded.grid.data, grid.data):
-                last_error = "the written world differs from the generated one"
-                continue
-            return path
+            if hard is None:
+                comment = f"generated by sim.generator (seed {seed}, layout {layout.kind}); do not edit"
+            else:
+                comment = (f"generated by sim.generator --hard (seed {seed}, layout {layout.kind}, "
+                           f"{len(layout.posts)} posts); do not edit")
+            path, last_error = realise(rng, scene, cast, fld, out_dir, name=f"generated-{seed}", comment=comment,
+                                       time_budget=budget, area=area)
+            if path is not None:
+                return path
     raise GenerationError(f"seed {seed}: no valid world after {params.layout_tries} layouts ({last_error})")
