@@ -161,6 +161,11 @@ def wall_mount(grid: OccupancyGrid, at: tuple[float, float], field: WallField | 
         placed = _place_on_columns(surf, through, half, n_slide, flat_tol=max(3 * res, 0.1), u_contact=u_contact)
         if placed is not None:
             shift, u_out = placed
+            # the columns are res/2 apart: a cell corner between two of them (a post or a
+            # pillar seen corner-on) can stand out of the plane by up to a quarter cell, through
+            # the picture. The object stands in front of the outermost corner too.
+            u_out = min(u_out, _corner_depth(grid, np.array([x0, y0]) + tangent * (shift * res / 2), normal,
+                                             tangent, width / 2, u_out) + 0.0)
             dist = max(u_out - standoff, 0.0)
             centre = np.array([x0, y0]) + tangent * (shift * res / 2) - normal * dist
             return WallMount(float(centre[0]), float(centre[1]), float(normal[0]) + 0.0, float(normal[1]) + 0.0, dist)
@@ -291,6 +296,35 @@ def _minor_axis(centred: np.ndarray, weights) -> np.ndarray | None:
     if not evals[1] > 4.0 * max(evals[0], 1e-12):
         return None
     return evecs[:, 0]
+
+
+def _corner_depth(grid: OccupancyGrid, at: np.ndarray, normal: np.ndarray, tangent: np.ndarray, half: float,
+                  u_out: float) -> float:
+    """Depth behind ``at`` (along -normal) of the outermost corner of an occupied cell whose
+    corner lies within ``half`` m of ``at`` along ``tangent``, where it stands more than 1 mm out
+    of the plane at depth ``u_out`` (else ``u_out``: on a flat or staircased wall the columns'
+    surface is exact to a millimetre, and nothing moves)."""
+    res = grid.resolution
+    k = int(math.ceil((half + abs(u_out) + res) / res)) + 1
+    r0, c0 = grid.world_to_cell(float(at[0]), float(at[1]))
+    rlo, rhi = max(r0 - k, 0), min(r0 + k + 1, grid.rows)
+    clo, chi = max(c0 - k, 0), min(c0 + k + 1, grid.cols)
+    rr, cc = np.nonzero(grid.occupied[rlo:rhi, clo:chi])
+    if len(rr) == 0:
+        return u_out
+    rr, cc = rr + rlo, cc + clo
+    # the four corners of each cell, in grid coordinates (row, col) then in the world
+    cr = np.concatenate([rr, rr, rr + 1, rr + 1]).astype(float)
+    ccol = np.concatenate([cc, cc + 1, cc, cc + 1]).astype(float)
+    wx, wy = grid.grid_to_world_continuous(cr, ccol)
+    d = np.stack([np.asarray(wx) - at[0], np.asarray(wy) - at[1]], axis=1)
+    u = -(d @ normal)
+    s = d @ tangent
+    sel = (np.abs(s) < half - 1e-4) & (u > -1e-9) & (u < u_out + res)  # a wall the object slid up to touches its edge
+    if not sel.any():
+        return u_out
+    u_min = float(u[sel].min())
+    return u_min if u_min < u_out - 1e-3 else u_out
 
 
 def _column_surfaces(grid: OccupancyGrid, at: np.ndarray, normal: np.ndarray, tangent: np.ndarray,

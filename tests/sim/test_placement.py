@@ -333,3 +333,32 @@ def test_turtlebot3_faces_on_pillars_stay_on_their_pillar(turtlebot3):
             assert angle_deg((m.nx, m.ny), ray) < 90.0
             placed += 1
     assert placed >= 80
+
+
+@pytest.mark.parametrize("radius,angle", [(4.0, 30.0), (4.5, 45.0), (5.5, 60.0), (3.5, 15.0)])
+def test_a_picture_on_a_round_post_stands_in_front_of_every_corner_behind_it(radius, angle):
+    """A round post of ``radius`` cells (staircased, as a map draws it) and a face put on it at
+    ``angle`` degrees: the cell corners of the post's staircase lie between the placement's
+    surface columns (res/2 apart). The picture plane must be in front of every corner behind its
+    width, or the post's edge shows through the face (seen in a generated --hard arena: a grey
+    seam down Gargamel's face on a post, who was then never named)."""
+    d = np.full((60, 80), FREE, np.int8)
+    d[:3, :] = d[-3:, :] = d[:, :3] = d[:, -3:] = OCCUPIED
+    rr, cc = np.mgrid[0:60, 0:80]
+    post = np.hypot(rr + 0.5 - 30.0, cc + 0.5 - 40.0) < radius
+    d[post] = OCCUPIED
+    g = OccupancyGrid(d, 0.05, (0.0, 0.0, 0.0))
+    cx, cy = g.grid_to_world_continuous(30.0, 40.0)
+    a = math.radians(angle)
+    out = radius * 0.05 + 0.15
+    m = wall_mount(g, (float(cx) + out * math.cos(a), float(cy) + out * math.sin(a)))
+    n = np.array([m.nx, m.ny])
+    t = np.array([-n[1], n[0]])
+    pr, pc = np.nonzero(post)
+    corners = np.array([[float(v) for v in g.grid_to_world_continuous(r + dr, c + dc)]
+                        for dr in (0, 1) for dc in (0, 1) for r, c in zip(pr, pc)])
+    pts = corners - np.array([m.x, m.y])
+    behind = np.abs(pts @ t) < 0.15 - 1e-4  # within the picture's width
+    assert behind.any()
+    # every such corner lies behind the plane by the standoff at least (float error allowed)
+    assert float((pts[behind] @ n).max()) <= -STANDOFF + 1e-9
