@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Callable
 
 import py_trees
 
+from behaviours import keys
 from behaviours.connect import Connected
 from behaviours.language import parse_yes_no
 from behaviours.recovery import record
@@ -60,6 +62,24 @@ REASK_PREFIXES: dict[str, tuple[str, ...]] = {
 }
 
 
+@dataclass(frozen=True)
+class HeardAt:
+    """Where the robot stood when a person's reply was understood: its estimated pose (map
+    frame, from ``keys.POSE``, never the true one) and the simulated time. ``keys.HEARD_FROM``
+    holds, per person, these records oldest first (at most ``HEARD_KEPT``)."""
+
+    pose: tuple[float, float, float]
+    stamp: float
+
+
+HEARD_KEPT = 8  # records kept per person in keys.HEARD_FROM
+
+
+def heard_from(bb, who: str) -> tuple[HeardAt, ...]:
+    """The places (oldest first) from which ``who`` was heard (the client reads ``HEARD_FROM``)."""
+    return tuple((bb.get(keys.HEARD_FROM) or {}).get(who, ()))
+
+
 #: What ``Ask.votes`` holds for a value nobody is checking.
 _NOTHING = object()
 
@@ -104,15 +124,27 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         rephrasings: the question asked differently, for the re-asks.
         check: ``(bb, value) -> text``: the question that checks an understood value; None: the
             first understood reply is taken.
+        who: ``bb -> name`` of the person asked (its keys among ``extra_keys``); with it, the
+            robot's estimated pose at every understood reply (a value, or a yes or no to a check)
+            is remembered for that person in ``HEARD_FROM`` (a ``HeardAt``): where she can hear.
+
+    Silence while re-asks remain normally makes it ask again from where it stands. A
+    ``behaviours.converse.Converse`` around it sets ``on_silence`` (``() -> bool``, asked at each
+    silence while re-asks remain): True hands the conversation over (FAILURE, ``not_heard`` True,
+    the state kept) so that the robot can move to where she hears; ``resume()`` then makes the next
+    start go on with the same conversation, asking again (a ``re_ask``, trigger ``"silence"``: the
+    re-asks stay bounded by ``retries``).
 
     Blackboard:
-        ``write_keys`` [w] and ``extra_keys`` [r] for the callbacks.
+        ``write_keys`` [w] and ``extra_keys`` [r] for the callbacks; with ``who``: POSE [r],
+        HEARD_FROM [w].
     """
 
     def __init__(self, name: str, question, parse: Callable[[str], object], on_answer: Callable,
                  *, retries: int = 2, listen_budget: float = 8.0, rephrasings: Sequence = (),
                  speech_rate: float | None = 14.0, check: Callable | None = None,
-                 write_keys: tuple[str, ...] = (), extra_keys: tuple[str, ...] = ()):
+                 write_keys: tuple[str, ...] = (), extra_keys: tuple[str, ...] = (),
+                 who: Callable | None = None):
         super().__init__(name)
         if retries < 0:
             raise ValueError(f"retries: expected >= 0, got {retries}")
@@ -133,6 +165,13 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
             self.bb.register_key(key=k, access=Access.WRITE)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
+        self.who = who
+        if who is not None:
+            self.bb.register_key(key=keys.POSE, access=Access.READ)
+            self.bb.register_key(key=keys.HEARD_FROM, access=Access.WRITE)
+        self.on_silence: Callable[[], bool] | None = None
+        self.not_heard = False  # the last run handed over after silence (on_silence)
+        self._resume = False
         self.heard: list[str] = []
         self.tried: list[str] = []  # what each ask that went wrong got: "silence", "unclear '<reply>'", ...
         self.votes: dict = {}  # value -> understood replies that said it (with ``check``)
@@ -144,7 +183,22 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         self._t_ask = 0.0
         self._deadline = 0.0
 
+    def resume(self) -> None:
+        """The next start goes on with this conversation (after a hand-over on silence): it asks
+        again, rephrased, its votes and re-asks kept."""
+        self._resume = True
+
     def initialise(self) -> None:
+        if self._resume and self.not_heard:
+            self._resume = False
+            self.not_heard = False
+            self._reasked += 1
+            record(self.bb, self.robot.now(), "re_ask", "silence")
+            self._ask(self._text("silence"))
+            self.feedback_message = "asked again (silence)"
+            return
+        self._resume = False
+        self.not_heard = False
         self._asked = 0
         self._reasked = 0
         self.heard = []
@@ -190,6 +244,10 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
                 return Status.SUCCESS
             self.feedback_message = f"no answer after {n} ask{'s' if n != 1 else ''} ({', '.join(self.tried)})"
             return Status.FAILURE
+        if why == "silence" and self.on_silence is not None and self.on_silence():
+            self.not_heard = True  # not heard where it stands: the robot moves, then resume()
+            self.feedback_message = f"not heard (silence after {self._asked} ask{'s' if self._asked != 1 else ''})"
+            return Status.FAILURE
         self._reasked += 1
         record(self.bb, self.robot.now(), "re_ask", trigger)
         self._ask(self._text(why))
@@ -220,6 +278,8 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
             return Status.RUNNING
         self.heard.append(u.text)
         value, trigger = self._understood(u.text)
+        if value is not _NOTHING or trigger.startswith("denied"):
+            self._remember_place()
         if value is _NOTHING:
             return self._retry_or_fail("disagree" if trigger.startswith("denied") else "unclear", trigger)
         self.votes[value] = self.votes.get(value, 0) + 1
@@ -236,6 +296,19 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         self.on_answer(self.bb, value, u.text)
         self.feedback_message = f"understood {value!r}"
         return Status.SUCCESS
+
+
+    def _remember_place(self) -> None:
+        """An understood reply: she hears the robot where it stands (``HEARD_FROM``, with ``who``)."""
+        if self.who is None:
+            return
+        who, pose = self.who(self.bb), self.bb.get(keys.POSE)
+        if who is None or pose is None:
+            return
+        heard = dict(self.bb.get(keys.HEARD_FROM) or {})
+        at = HeardAt(tuple(float(v) for v in pose), float(self.robot.now()))
+        heard[who] = (tuple(heard.get(who, ())) + (at,))[-HEARD_KEPT:]
+        self.bb.set(keys.HEARD_FROM, heard)
 
 
 def _short(text: str, n: int = 40) -> str:

@@ -41,11 +41,12 @@ DROPPED = "/story/dropped"  #: list of (x, y) of rings the robot took off the wa
 ATTEMPTS = "/story/attempts"  #: dict "job|target" -> failures, reasons, next try, rounds, set aside (mission.story.Attempts). [w] Attempts, Give up
 RING_HOME = "/story/ring_home"  #: (colour, (x, y, z), approach pose or None) of the ring on the hook: where it hung before it was picked; None. [w] ring job, hang-back job
 RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpose (DropRing, HangRing). [w] DropRing, HangRing
+HEARD_FROM = "/story/heard_from"  #: dict name -> tuple of behaviours.greet.HeardAt (the robot's estimated pose and the sim time at each understood reply of that person, oldest first): where she can hear it. [w] Ask (with ``who``)
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
 ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, COINS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_PASS, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
-       REJECTED, FAVOURITE, APPROVED, COIN, COINED, TOSS, TOSSED, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RING_HOME, RELEASING, EVENTS, RECOVERIES)
+       REJECTED, FAVOURITE, APPROVED, COIN, COINED, TOSS, TOSSED, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RING_HOME, RELEASING, HEARD_FROM, EVENTS, RECOVERIES)
 
 
 #: The keys the story's generic nodes (behaviours/nodes.py) and jobs read and write.
@@ -61,4 +62,4 @@ def defaults() -> dict:
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
             CYLINDERS: [], COINS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_PASS: 1, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
             FAVOURITE: {}, APPROVED: None, COIN: None, COINED: [], TOSS: None, TOSSED: [], RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RING_HOME: None, RELEASING: False,
-            EVENTS: [], RECOVERIES: ()}
+            HEARD_FROM: {}, EVENTS: [], RECOVERIES: ()}

@@ -11,7 +11,9 @@ of the same kind for the same target: the other ring of her colour); ``retry_lat
 then tries again); ``set_aside`` / ``reconsider`` (a target put aside for a while, and taken up
 again when something new is known); ``relocalize`` (the scan stopped matching the map);
 ``re_look`` / ``re_pick`` (a pick that missed); ``ring_lost`` (the hook's load went); ``re_toss``
-(a coin outside the well); ``re_ask`` (an unclear or missing answer); ``rehang`` (a ring hung back
+(a coin outside the well); ``re_ask`` (an unclear or missing answer); ``reposition`` (silence: the person does not hear the
+robot where it stands, so it moves to where she last answered, or in front of her face and
+closer, before it asks again: ``behaviours.converse``); ``rehang`` (a ring hung back
 on its peg, for a later woman, instead of being dropped on the floor).
 """
 
@@ -23,7 +25,8 @@ from behaviours import keys
 from behaviours.events import announce, journal
 
 KINDS = ("replan", "back_up", "spin", "wait", "clear_costmap", "alternative_goal", "other_object", "retry_later", "set_aside",
-         "reconsider", "relocalize", "re_look", "re_pick", "ring_lost", "re_toss", "re_ask", "rehang")
+         "reconsider", "relocalize", "re_look", "re_pick", "ring_lost", "re_toss", "re_ask", "reposition",
+         "rehang")
 
 
 def record(bb, now: float, kind: str, trigger: str) -> None:

@@ -22,6 +22,7 @@ import py_trees
 
 from behaviours import keys, recovery
 from behaviours.connect import Connected
+from behaviours.converse import Converse, Place
 from behaviours.nodes import Attempts, Decide, Guard, log
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
@@ -112,6 +113,36 @@ def face_goal(name_fn: Callable):
     return goal
 
 
+#: (distance m, angle off the normal) of the places to talk from after a silence, before the
+#: other face candidates: squarely in front of the face and closer than the usual 0.5-0.6 m
+CLOSER = ((0.45, 0.0), (0.5, 0.0))
+
+
+def talk_places(name_fn: Callable):
+    """Where else to talk to ``name_fn(bb)`` from after a silence (``behaviours.converse``): in
+    front of her face along its normal and closer (``CLOSER``), then the other face candidates
+    (mission.goals.face_candidates), each checked for clearance on the current costmap."""
+    def places(bb, services=None):
+        who = name_fn(bb)
+        f = face_of(bb, who)
+        if f is None or services is None:
+            return []
+        pose = bb.get(keys.POSE)
+        out = []
+        for d, a in CLOSER:
+            out += [Place(p, f"in front of {who}'s face, {d:.2f} m") for p in
+                    goals.in_front_candidates(f, services, pose, ((d, a),), goals.FACE_MARGIN)]
+        out += [Place(p, f"another place in front of {who}") for p in goals.face_candidates(f, services, pose)]
+        return out
+    return places
+
+
+def converse(ask: Ask, name_fn: Callable, name_key: str) -> Converse:
+    """``ask`` (whose ``who`` is ``name_fn``) in a ``Converse``: on silence the robot moves to
+    where the person hears it (``talk_places``) and asks again (a ``reposition`` recovery)."""
+    return Converse(ask, places=talk_places(name_fn), extra_keys=(keys.FACES, name_key))
+
+
 # ------------------------------------------------------------------ the jobs
 
 
@@ -135,16 +166,19 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
     go = approach("Go to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL))
     ask_len = Ask("Ask hair length", "Hello Gargamel! I am your matchmaker. Do you like women with long or short hair?",
                   parse_hair_length, got_length, retries=CHECKED_RETRIES, write_keys=(keys.PREFS,),
-                  check=lambda bb, v: f"Did I hear you right: you like women with {v} hair?")
+                  check=lambda bb, v: f"Did I hear you right: you like women with {v} hair?",
+                  who=gargamel, extra_keys=(keys.GARGAMEL,))
     ask_col = Ask("Ask hair colour", "And do you like dark or bright hair?", parse_hair_colour, got_colour,
                   retries=CHECKED_RETRIES, write_keys=(keys.PREFS,),
-                  check=lambda bb, v: f"Did I hear you right: you like {v} hair?")
+                  check=lambda bb, v: f"Did I hear you right: you like {v} hair?",
+                  who=gargamel, extra_keys=(keys.GARGAMEL,))
 
     def give_up(bb, robot, target, reason):
         fail(bb, robot, f"could not learn what gargamel likes ({reason})")
 
     action = Attempts("Talk to Gargamel", writes=FAIL_WRITES, child=py_trees.composites.Sequence("Gargamel", memory=True,
-                                                                         children=[go, ask_len, ask_col]),
+                                                                         children=[go, converse(ask_len, gargamel, keys.GARGAMEL),
+                                                                                   converse(ask_col, gargamel, keys.GARGAMEL)]),
                       target=gargamel, give_up=give_up, subject=subject_face(gargamel))
     return py_trees.composites.Sequence("Learn his taste", memory=False,
                                         children=[Guard("Gargamel seen, taste unknown?", known), action])
@@ -191,9 +225,10 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
 
     seq = py_trees.composites.Sequence("Her colour", memory=True, children=[
         approach("Go to her", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
-        Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?", parse_colour,
-            got, retries=CHECKED_RETRIES, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,),
-            check=lambda bb, v: f"Did I hear you right: your favourite colour is {v}?"),
+        converse(Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?",
+                     parse_colour, got, retries=CHECKED_RETRIES, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,),
+                     check=lambda bb, v: f"Did I hear you right: your favourite colour is {v}?", who=woman),
+                 woman, keys.WOMAN),
     ])
     action = Attempts("Ask her favourite colour", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not ask her ({reason})"))
@@ -246,9 +281,11 @@ def approval_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Show Gargamel", memory=True, children=[
         approach("Back to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL)),
         Show("Show her picture", picture, extra_keys=(keys.FACES, keys.WOMAN)),
-        Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
-            retries=CHECKED_RETRIES, write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,),
-            check=lambda bb, v: f"Just to be sure: do you like {bb.get(keys.WOMAN)}?"),
+        converse(Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
+                     retries=CHECKED_RETRIES, write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN),
+                     extra_keys=(keys.WOMAN, keys.GARGAMEL),
+                     check=lambda bb, v: f"Just to be sure: do you like {bb.get(keys.WOMAN)}?", who=gargamel),
+                 gargamel, keys.GARGAMEL),
     ])
     action = Attempts("Gargamel's approval", seq, target=woman, subject=subject_face(gargamel), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
@@ -274,9 +311,10 @@ def propose_job() -> py_trees.behaviour.Behaviour:
 
     seq = py_trees.composites.Sequence("Proposal", memory=True, children=[
         approach("Go to her with the ring", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
-        Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got, retries=CHECKED_RETRIES,
-            write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED),
-            check=lambda bb, v: "Just to be sure: will you marry Gargamel?"),
+        converse(Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got, retries=CHECKED_RETRIES,
+                     write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED),
+                     check=lambda bb, v: "Just to be sure: will you marry Gargamel?", who=woman),
+                 woman, keys.WOMAN),
     ])
     action = Attempts("Propose", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
