@@ -18,13 +18,13 @@ silence ends in the caller's ``Attempts`` (retry later, set aside, given up) as 
     Converse "Propose, heard"
     ├── Ask "Propose"                     (who=woman): hands over on silence
     └── Within 40 s
-        └── Approach "Reposition for Propose"   to the first reachable place
+        └── Reposition "Reposition for Propose"   to the first reachable place (an Approach)
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Iterator, Sequence
 
 import py_trees
@@ -33,7 +33,7 @@ from behaviours import events, keys, recovery
 from behaviours.budget import SimBudget
 from behaviours.connect import Connected
 from behaviours.greet import Ask, HeardAt, heard_from
-from behaviours.motion import Approach
+from behaviours.motion import Approach, ApproachParams
 from robot_api.geometry import wrap_angle
 
 Access = py_trees.common.Access
@@ -42,6 +42,9 @@ Status = py_trees.common.Status
 REPOSITIONS = 2  # moves per conversation (one run of a Converse) before silence re-asks in place
 REPOSITION_BUDGET = 40.0  # s of simulated time for one move
 SAME_PLACE = (0.08, math.radians(10))  # m, rad: two poses closer than both are one place
+#: m, rad: a move ends nearer its place than an approach's usual 0.10 m and 8 degrees (a place she
+#: was heard from is worth more than a place near it)
+PLACE_TOLERANCE = (0.06, math.radians(6))
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,24 @@ def reposition_places(heard: Sequence[HeardAt], others: Sequence[Place], tried: 
             continue
         out.append(p)
     return out
+
+
+class Reposition(Approach):
+    """An ``Approach`` (coarse) that ends within ``PLACE_TOLERANCE`` of its goal: the robot's
+    ``behaviours.approach`` parameters otherwise."""
+
+    def use_params(self, params, default) -> None:
+        super().use_params(params, default)
+        self.params = _tight(self.params)
+
+    def take_params(self, robot_params) -> None:
+        super().take_params(robot_params)
+        self.params = _tight(self.params)
+
+
+def _tight(p: ApproachParams) -> ApproachParams:
+    return replace(p, coarse_xy_tolerance=min(p.coarse_xy_tolerance, PLACE_TOLERANCE[0]),
+                   coarse_yaw_tolerance=min(p.coarse_yaw_tolerance, PLACE_TOLERANCE[1]))
 
 
 class Converse(Connected, py_trees.composites.Composite):
@@ -111,7 +132,7 @@ class Converse(Connected, py_trees.composites.Composite):
         self.ask = ask
         self.places_fn = places
         self.repositions = int(repositions)
-        self.move = SimBudget(Approach(f"Reposition for {ask.name}", self._goal), budget)
+        self.move = SimBudget(Reposition(f"Reposition for {ask.name}", self._goal), budget)
         super().__init__(name or f"{ask.name}, heard", children=[ask, self.move])
         ask.on_silence = self._may_move
         self.bb = self.attach_blackboard_client(name=self.name)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 import py_trees
@@ -96,6 +97,8 @@ class Person:
     face_xy: tuple[float, float]
     normal: tuple[float, float]
     answers: dict = field(default_factory=dict)  # topic -> answer text
+    #: (x, y, yaw) of the robot -> whether she hears it there; None: within 1 m and 60 degrees of her normal
+    hears: Callable | None = None
 
 
 class FakeRobot:
@@ -172,7 +175,10 @@ class FakeRobot:
         for p in self.people:
             dx, dy = x - p.face_xy[0], y - p.face_xy[1]
             d = math.hypot(dx, dy)
-            if d <= 1.0 and (dx * p.normal[0] + dy * p.normal[1]) > 0.5 * d:
+            if p.hears is not None:
+                if p.hears(self.pose):
+                    return p
+            elif d <= 1.0 and (dx * p.normal[0] + dy * p.normal[1]) > 0.5 * d:
                 return p
         return None
 
