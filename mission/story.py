@@ -70,9 +70,8 @@ def progress_summary(bb) -> str:
     aside = [f"{k.replace('|', ' for ')} ({e['reasons'][-1]})" for k, e in bb.get(keys.ATTEMPTS).items() if e["aside"]]
     if aside:
         parts.append("set aside: " + "; ".join(aside))
-    out = {n: r for n, r in bb.get(keys.REJECTED).items()}
-    if out:
-        parts.append("out: " + "; ".join(f"{n}: {r}" for n, r in out.items()))
+    if bb.get(keys.REJECTED):
+        parts.append("out: " + women_cases(bb))
     rec = recovery.counts(bb.get(keys.RECOVERIES))
     if rec:
         parts.append("recoveries: " + ", ".join(f"{k} x{n}" for k, n in rec.items()))
@@ -362,21 +361,98 @@ def found_again_job() -> py_trees.behaviour.Behaviour:
         Guard("Her missing ring or well found?", lambda bb: bool(back(bb))), Decide("Back in the story", act, writes=(keys.REJECTED,))])
 
 
+def _case_kind(reason: str) -> str:
+    """What kind of case a woman's rejection is: refused, disliked, missing (her ring or well
+    never seen), or other (a step that failed every round)."""
+    if reason == "she refused":
+        return "refused"
+    if reason == "gargamel does not like her":
+        return "disliked"
+    return "missing" if _missing(reason) else "other"
+
+
+def _searching(bb) -> bool:
+    """The second tour is under way (``second_pass`` started it, not yet done)."""
+    return bb.get(keys.EXPLORE_PASS) >= 2 and not bb.get(keys.EXPLORED)
+
+
+def woman_case(bb, name: str, reason: str) -> str:
+    """One woman's case in a few words: 'ana refused', 'dora: no yellow ring after two tours'."""
+    kind = _case_kind(reason)
+    if kind == "refused":
+        return f"{name} refused"
+    if kind == "disliked":
+        return f"gargamel does not like {name}"
+    if kind == "missing":
+        what = "ring" if reason.startswith("no ring") else "well"
+        colour = bb.get(keys.FAVOURITE).get(name)
+        if _searching(bb):
+            return f"{name}: no {colour} {what} yet (searched for on the second tour)"
+        return f"{name}: no {colour} {what} after {'two tours' if bb.get(keys.EXPLORE_PASS) >= 2 else 'one tour'}"
+    return f"{name}: {reason}"
+
+
+def women_cases(bb, *, kinds: tuple[str, ...] | None = None) -> str:
+    """Each woman out of the story with her case, in the order they went out (``kinds``: only
+    those cases), joined by '; '."""
+    return "; ".join(woman_case(bb, n, r) for n, r in bb.get(keys.REJECTED).items()
+                     if kinds is None or _case_kind(r) in kinds)
+
+
+def second_search(bb) -> str | None:
+    """What the second tour searches for while it is under way and nobody is being courted:
+    "dora's yellow ring", "gargamel", "a matching woman"; None otherwise."""
+    if not _searching(bb) or bb.get(keys.WOMAN) is not None:
+        return None
+    missing = []
+    for n, r in bb.get(keys.REJECTED).items():
+        if _case_kind(r) == "missing":
+            missing.append(f"{n}'s {bb.get(keys.FAVOURITE).get(n)} {'ring' if r.startswith('no ring') else 'well'}")
+    if missing:
+        return " and ".join(missing)
+    if face_of(bb, gargamel(bb)) is None:
+        return gargamel(bb)
+    return "a matching woman"
+
+
+def budget_reason(bb) -> str:
+    """The reason when the time budget runs out: during the second search, what it searched for
+    and each other woman's case ("time budget exceeded (during the second search for dora's
+    yellow ring; ana refused)"); otherwise what the robot was at (``progress_summary``). The
+    details are in brackets, so that 'time budget exceeded' counts as one reason across missions
+    (``mission.fault_matrix.reason_head``)."""
+    search = second_search(bb)
+    if search is not None:
+        others = women_cases(bb, kinds=("refused", "disliked", "other"))
+        return f"time budget exceeded (during the second search for {search}" + (f"; {others})" if others else ")")
+    summary = progress_summary(bb)
+    return "time budget exceeded" + (f" ({summary})" if summary else "")
+
+
 def give_up_reason(bb, robot) -> str:
-    """Why the story cannot go on once everything is explored and nothing is left to try."""
+    """Why the story cannot go on once everything is explored and nothing is left to try. With
+    women out of the story: a headline for them all, then each woman's case in brackets ("no
+    willing woman (ana refused; dora: no yellow ring after two tours)"): never only the first
+    woman's kind of case when they are out for different ones. The headline: "no willing woman"
+    when one refused; "gargamel approves of no woman" when he liked none of them; "could not court
+    any woman" when a step failed for one every round; the missing thing itself when every woman
+    misses the same one ("no ring of colour red in the arena"); else "no woman can be courted"."""
     if face_of(bb, gargamel(bb)) is None:
         return "gargamel not found"
     if bb.get(keys.PREFS) is None or None in bb.get(keys.PREFS):
         return "could not learn what gargamel likes"
     rejected = bb.get(keys.REJECTED)
-    reasons = list(rejected.values())
-    if any(r == "she refused" for r in reasons):
-        return "no willing woman"
-    for r in reasons:
-        if r.startswith("no ring of colour") or r.startswith("no well of colour"):
-            return r
-    if any(r == "gargamel does not like her" for r in reasons):
-        return "gargamel approves of no woman"
-    if reasons:  # every candidate out for a technical reason: say each, with what was tried
-        return "could not court any woman: " + "; ".join(f"{n}: {r}" for n, r in rejected.items())
-    return "no matching woman found"
+    if not rejected:
+        return "no matching woman found"
+    kinds = {_case_kind(r) for r in rejected.values()}
+    if "refused" in kinds:
+        head = "no willing woman"
+    elif kinds == {"disliked"}:
+        head = "gargamel approves of no woman"
+    elif "other" in kinds:
+        head = "could not court any woman"
+    elif kinds == {"missing"} and len(set(rejected.values())) == 1:
+        head = next(iter(rejected.values()))
+    else:
+        head = "no woman can be courted"
+    return f"{head} ({women_cases(bb)})"

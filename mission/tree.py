@@ -7,7 +7,7 @@
     │                               Objects from RGB-D: pairs -> detectors -> tracked objects
     └── Priorities (Selector, reactive: re-decided every tick)
         ├── Mission over?           the story has an outcome
-        ├── Time budget             past the budget: failure "time budget exceeded"
+        ├── Time budget             past the budget: failure "time budget exceeded (what it was at)"
         ├── Ring still on the hook? the hook's load went while carrying: the ring is lost
         ├── Localize                spin until the particle filter converges (first of all)
         ├── Propose                 ring in hand: ask her
@@ -51,10 +51,13 @@ Status = py_trees.common.Status
 
 class TimeBudget(Connected, py_trees.behaviour.Behaviour):
     """SUCCESS (after recording the failure) once the mission's simulated time is past the
-    budget; FAILURE before that, so the selector goes on to the jobs.
+    budget; FAILURE before that, so the selector goes on to the jobs. The reason says what the
+    robot was at (``story.budget_reason``: during the second search, what it searched for and
+    each woman's case).
 
     Blackboard:
-        OUTCOME [w]
+        OUTCOME [w]; WOMAN, FAVOURITE, PREFS, FACES, GARGAMEL, ATTEMPTS, REJECTED, RECOVERIES,
+        EXPLORE_PASS, EXPLORED [r] (for the reason)
     """
 
     def __init__(self, name: str = "Time budget", budget: float = 900.0):
@@ -63,7 +66,7 @@ class TimeBudget(Connected, py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.OUTCOME, access=Access.WRITE)
         for k in (keys.WOMAN, keys.FAVOURITE, keys.PREFS, keys.FACES, keys.GARGAMEL, keys.ATTEMPTS, keys.REJECTED,
-                  keys.RECOVERIES):
+                  keys.RECOVERIES, keys.EXPLORE_PASS, keys.EXPLORED):
             self.bb.register_key(key=k, access=Access.READ)
         self._t0 = None
 
@@ -74,8 +77,7 @@ class TimeBudget(Connected, py_trees.behaviour.Behaviour):
         if now - self._t0 <= self.budget:
             self.feedback_message = f"{now - self._t0:.0f} of {self.budget:.0f} s"
             return Status.FAILURE
-        summary = story.progress_summary(self.bb)
-        story.fail(self.bb, self.robot, "time budget exceeded" + (f" ({summary})" if summary else ""))
+        story.fail(self.bb, self.robot, story.budget_reason(self.bb))
         return Status.SUCCESS
 
 
