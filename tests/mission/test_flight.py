@@ -194,10 +194,10 @@ def test_why_of_a_world_without_a_willing_woman_names_the_reason_and_her_case(tm
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     why = json.loads(r.stdout)
-    assert why["outcome"] == "failure" and why["reason"] == "no willing woman"
+    assert why["outcome"] == "failure" and why["reason"] == "no willing woman (anna refused)"
     assert why["women"] == {"anna": "she refused"}
     steps = [s for _, s in why["steps"]]
-    assert steps[-1] == "mission failed: no willing woman" and "anna is out: she refused" in steps[-3:]
+    assert steps[-1] == "mission failed: no willing woman (anna refused)" and "anna is out: she refused" in steps[-3:]
 
 
 @pytest.mark.parametrize("argv, expected", [

@@ -58,7 +58,7 @@ def test_unwilling_woman_ends_in_failure_with_the_reason(tmp_path):
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 1, r.stderr
     report = json.loads(r.stdout)
-    assert report["success"] is False and report["reason"] == "no willing woman"
+    assert report["success"] is False and report["reason"] == "no willing woman (anna refused)"
     assert report["sim_time_s"] < 600
 
 

@@ -109,7 +109,8 @@ def test_gargamels_no_removes_her():
     bb, robot = run_story(world_objects(), ps, max_ticks=4000)
     assert bb.get(keys.OUTCOME)[0] == "failure"
     assert bb.get(keys.REJECTED) == {"anna": "gargamel does not like her", "bella": "gargamel does not like her"}
-    assert bb.get(keys.OUTCOME)[1] == "gargamel approves of no woman"
+    assert bb.get(keys.OUTCOME)[1] == ("gargamel approves of no woman "
+                                       "(gargamel does not like anna; gargamel does not like bella)")
     assert not robot.arm.released  # no coin for a woman he does not want
 
 
@@ -129,7 +130,7 @@ def test_missing_ring_colour_is_said_and_the_story_goes_on():
 def test_nobody_willing_ends_in_failure_with_the_reason():
     ps = people({"favourite colour": "Green.", "marry": "Never!"}, {"favourite colour": "Blue.", "marry": "Certainly not."})
     bb, robot = run_story(world_objects(), ps)
-    assert bb.get(keys.OUTCOME) == ("failure", "no willing woman")
+    assert bb.get(keys.OUTCOME) == ("failure", "no willing woman (anna refused; bella refused)")
     assert set(bb.get(keys.REJECTED).values()) == {"she refused"}
 
 
