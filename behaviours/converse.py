@@ -4,8 +4,9 @@ A person hears the robot only where it stands in front of her face, near enough 
 Silence after a question (no reply within ``Ask``'s listen budget) means the robot is not where
 she can hear it, not that she has nothing to say: asking again from the same place is the failure
 seen on a round pillar (a woman who had answered from in front of her, asked twelve times from
-0.6 m and 40-90 degrees to the side, then set aside). So on silence the robot moves before it
-asks again (a ``reposition`` recovery): first back to where this person last answered (her
+0.6 m and 40-90 degrees to the side, then set aside). So on silence, unless it stands where
+she has answered from before (then the place is not why: a reply lost, a pause, and it asks again
+from there), the robot moves before it asks again (a ``reposition`` recovery): first back to where this person last answered (her
 ``HEARD_FROM`` records), else to the places the caller names (in front of her face, along its
 normal and closer; then the other places in front of her), never to a place where she was just
 not heard. Each move is bounded (a ``SimBudget``), the moves per conversation too; a move that
@@ -42,6 +43,9 @@ Status = py_trees.common.Status
 REPOSITIONS = 2  # moves per conversation (one run of a Converse) before silence re-asks in place
 REPOSITION_BUDGET = 40.0  # s of simulated time for one move
 SAME_PLACE = (0.08, math.radians(10))  # m, rad: two poses closer than both are one place
+#: m, rad: the robot stands where a person was heard from when within both of a HeardAt pose (an
+#: approach ends within 0.10 m and 8 degrees of its goal)
+HEARD_HERE = (0.10, math.radians(12))
 #: m, rad: a move ends nearer its place than an approach's usual 0.10 m and 8 degrees (a place she
 #: was heard from is worth more than a place near it)
 PLACE_TOLERANCE = (0.06, math.radians(6))
@@ -98,9 +102,9 @@ class Converse(Connected, py_trees.composites.Composite):
     """Ask (an ``Ask`` with ``who``) where the person hears: on silence, move to another place
     (``reposition_places``) and ask again there.
 
-    Ticks the ``Ask``; at a silence while its re-asks remain and moves are left, the ``Ask``
-    hands over and the robot approaches the first reachable place (a ``reposition`` recovery,
-    trigger ``"<who> silent at (x, y): to where <who> last answered (x, y)"``), under a
+    Ticks the ``Ask``; at a silence while its re-asks remain and moves are left, the robot not
+    within ``HEARD_HERE`` of a place she was heard from, the ``Ask`` hands over and the robot
+    approaches the first reachable place (a ``reposition`` recovery, trigger ``"<who> silent at (x, y): to where <who> last answered (x, y)"``), under a
     ``SimBudget`` of ``budget`` s; then the ``Ask`` resumes (a ``re_ask``, ``"silence"``), whether
     the move arrived or not. SUCCESS or FAILURE: the ``Ask``'s. Preempted, the move stops the base.
 
@@ -151,15 +155,20 @@ class Converse(Connected, py_trees.composites.Composite):
         return str(self.ask.who(self.ask.bb))
 
     def _may_move(self) -> bool:
-        """Asked by the ``Ask`` at a silence: whether to move (a move left and a place to go)."""
+        """Asked by the ``Ask`` at a silence: whether to move (a move left, the robot not where
+        she was heard from, and a place to go)."""
         if self.moves >= self.repositions:
             return False
         pose = self.bb.get(keys.POSE)
+        who = self._who()
+        heard = heard_from(self.bb, who)
+        if pose is not None and any(same_place(pose, h.pose, HEARD_HERE) for h in heard):
+            # she has answered from here: the place is not why she is silent (a reply lost, a
+            # pause): ask again from here rather than walk away from a place she hears
+            return False
         if pose is not None:
             self.tried.append(tuple(float(v) for v in pose))
-        who = self._who()
-        self._places = reposition_places(heard_from(self.bb, who), self.places_fn(self.bb, self.services) or (),
-                                         self.tried, who=who)
+        self._places = reposition_places(heard, self.places_fn(self.bb, self.services) or (), self.tried, who=who)
         return bool(self._places)
 
     def _goal(self, bb, services):

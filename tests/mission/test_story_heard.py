@@ -129,24 +129,62 @@ def test_a_person_who_answers_at_once_causes_no_reposition():
     assert all(isinstance(h, HeardAt) and len(h.pose) == 3 for hs in heard.values() for h in hs)
 
 
+def _drifting_anna(bb, tracker):
+    """on_tick: once anna's colour is known, her face's tracked approach pose drifts 60 degrees
+    to the side of her normal (0.6 m out), as on a round pillar."""
+    side = math.radians(60)
+    side_pose = (ANNA[0] + 0.6 * math.sin(side), ANNA[1] - 0.6 * math.cos(side))
+    drifted = Obj(2, "face", (ANNA[0], ANNA[1], 0.35),
+                  (*side_pose, math.atan2(ANNA[1] - side_pose[1], ANNA[0] - side_pose[0])), identity="anna",
+                  image=face(2, "anna", *ANNA, 0, -1).image)
+
+    def on_tick():
+        if "anna" in bb.get(keys.FAVOURITE) and drifted not in tracker.objects:
+            tracker.objects[:] = [drifted if getattr(o, "identity", None) == "anna" else o for o in tracker.objects]
+    return on_tick
+
+
 def test_repeated_silence_is_bounded_and_ends_in_the_set_aside_and_give_up_path():
-    # anna answers her colour, then hears nothing from anywhere: each proposal run moves at most
-    # REPOSITIONS times; the runs fail, are retried later, set aside, and she is given up; bella
-    # (blue) is courted instead
+    # anna answers her colour, then hears nothing from anywhere; her face's approach pose has
+    # drifted to the side: each proposal run moves once (back to where she answered), where the
+    # silence is re-asked in place (she was heard there: moving on would not help); the runs fail,
+    # are retried later, set aside, and she is given up; bella (blue) is courted instead
     ps = people({"favourite colour": "Green.", "marry": "Yes!"}, {"favourite colour": "Blue.", "marry": "Yes!"})
     anna = next(p for p in ps if p.name == "anna")
-    bb, robot, services, _ = _story(world_objects(), ps=ps)
+    bb, robot, services, tracker = _story(world_objects(), ps=ps)
     anna.hears = lambda pose: "anna" not in bb.get(keys.FAVOURITE)
-    _run_tree(bb, robot, services, max_ticks=30000)
+    _run_tree(bb, robot, services, max_ticks=30000, on_tick=_drifting_anna(bb, tracker))
     assert bb.get(keys.OUTCOME) == ("success", "bella said yes")
     assert bb.get(keys.REJECTED)["anna"].startswith("could not propose (")
     runs = [e for _, e in bb.get(keys.EVENTS) if e.startswith("Proposal failed for anna")]
     moves = [m for m in _repositions(bb) if m.startswith("anna")]
     k = counts(bb.get(keys.RECOVERIES))
-    assert runs and len(moves) <= REPOSITIONS * len(runs) and len(moves) >= len(runs)
+    assert len(runs) >= 3 and len(moves) == len(runs) <= REPOSITIONS * len(runs)
+    assert all("where anna last answered" in m for m in moves)
     assert k["set_aside"] >= 1 and k["retry_later"] >= 1
-    # each failed run ended asking in place once its moves were spent: 'no answer after 4 asks'
+    # each failed run asked 4 times (the re-asks bounded as before): 'no answer after 4 asks'
     assert all("no answer after 4 asks" in e for e in runs)
+
+
+def test_silence_where_she_was_heard_before_is_asked_again_in_place():
+    # anna's first reply to the proposal is lost (a pause); the robot stands where she answered
+    # her colour from: it asks again from there, no reposition
+    bb, robot, services, _ = _story(world_objects())
+    anna = next(p for p in robot.people if p.name == "anna")
+    lost = []
+
+    def hears(pose):
+        if "anna" in bb.get(keys.FAVOURITE) and bb.get(keys.RING) and not lost:
+            lost.append(pose)
+            return False
+        return True
+    anna.hears = hears
+    proposals: list = []
+    _run_tree(bb, robot, services, on_tick=_asks(robot, "marry", proposals))
+    assert lost and bb.get(keys.OUTCOME) == ("success", "anna said yes")
+    k = counts(bb.get(keys.RECOVERIES))
+    assert "reposition" not in k and k["re_ask"] == 1
+    assert math.hypot(proposals[0][0] - proposals[1][0], proposals[0][1] - proposals[1][1]) < 0.01
 
 
 def test_reposition_places_skip_where_she_was_not_heard():
