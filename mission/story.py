@@ -8,7 +8,10 @@ priority order every tick (later story stages first), so the robot always does t
 step it can, and falls back to exploring when what it needs is still unknown.
 
 No single failed step ends a target: every action is wrapped in ``behaviours.nodes.Attempts``
-(spaced retries, set aside, taken up again, given up with what was tried). What the jobs ask of
+(spaced retries, set aside, taken up again, given up with what was tried); every conversation in
+a ``behaviours.converse.Converse`` (silence: the robot moves to where the person hears it, then
+asks again). When no woman can be courted, the reason names each woman's case
+(``give_up_reason``, ``budget_reason``). What the jobs ask of
 the robot's beliefs is in ``mission.beliefs``; goal geometry in ``mission.goals``.
 """
 

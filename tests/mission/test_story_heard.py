@@ -57,20 +57,12 @@ def test_a_woman_who_answered_before_and_is_silent_now_is_asked_again_from_where
     ps = people({"favourite colour": "Green.", "marry": "Yes!"})
     anna = next(p for p in ps if p.name == "anna")
     anna.hears = _within(ANNA, (0, -1), dist=1.0, cone_deg=30)
-    objs = world_objects()
-    bb, robot, services, tracker = _story(objs)
-    robot.people = ps
-    side = math.radians(60)
-    side_pose = (ANNA[0] + 0.6 * math.sin(side), ANNA[1] - 0.6 * math.cos(side))
-    drifted = Obj(2, "face", (ANNA[0], ANNA[1], 0.35),
-                  (*side_pose, math.atan2(ANNA[1] - side_pose[1], ANNA[0] - side_pose[0])), identity="anna",
-                  image=face(2, "anna", *ANNA, 0, -1).image)
+    bb, robot, services, tracker = _story(world_objects(), ps=ps)
     proposals: list = []
-    watch = _asks(robot, "marry", proposals)
+    watch, drift = _asks(robot, "marry", proposals), _drifting_anna(bb, tracker)
 
     def on_tick():
-        if "anna" in bb.get(keys.FAVOURITE) and drifted not in tracker.objects:
-            tracker.objects[:] = [drifted if getattr(o, "identity", None) == "anna" else o for o in tracker.objects]
+        drift()
         watch()
 
     _run_tree(bb, robot, services, max_ticks=10000, on_tick=on_tick)
@@ -82,9 +74,11 @@ def test_a_woman_who_answered_before_and_is_silent_now_is_asked_again_from_where
     # asked first from the side (60 degrees off her normal), then from where she had answered
     first, second = proposals[0], proposals[1]
     assert abs(_off_normal(first, ANNA, (0, -1))[1] - 60) < 12
-    heard = [h.pose for h in bb.get(keys.HEARD_FROM)["anna"] if h.stamp < bb.get(keys.RECOVERIES)[-1][0]]
-    colour_places = [h for h in bb.get(keys.HEARD_FROM)["anna"]]
-    assert colour_places and isinstance(colour_places[0], HeardAt)
+    t_move = next(t for t, kind, _ in bb.get(keys.RECOVERIES) if kind == "reposition")
+    records = bb.get(keys.HEARD_FROM)["anna"]
+    assert all(isinstance(h, HeardAt) for h in records)
+    heard = [h.pose for h in records if h.stamp < t_move]  # her colour: answer and check
+    assert len(heard) == 2
     assert min(math.hypot(second[0] - p[0], second[1] - p[1]) for p in heard) < 0.15
     assert math.hypot(second[0] - first[0], second[1] - first[1]) > 0.3
     assert _off_normal(second, ANNA, (0, -1))[1] < 30
