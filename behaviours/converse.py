@@ -42,10 +42,11 @@ Status = py_trees.common.Status
 
 REPOSITIONS = 2  # moves per conversation (one run of a Converse) before silence re-asks in place
 REPOSITION_BUDGET = 40.0  # s of simulated time for one move
-SAME_PLACE = (0.08, math.radians(10))  # m, rad: two poses closer than both are one place
-#: m, rad: the robot stands where a person was heard from when within both of a HeardAt pose (an
-#: approach ends within 0.10 m and 8 degrees of its goal)
-HEARD_HERE = (0.10, math.radians(12))
+#: m, rad: two poses closer than both are one place (an approach ends within 0.10 m and 8 degrees
+#: of its goal: a move shorter than this is no move); the robot stands where a person was heard
+#: from when it is this near a ``HeardAt`` pose of hers
+SAME_PLACE = (0.15, math.radians(15))
+HEARD_HERE = SAME_PLACE
 #: m, rad: a move ends nearer its place than an approach's usual 0.10 m and 8 degrees (a place she
 #: was heard from is worth more than a place near it)
 PLACE_TOLERANCE = (0.06, math.radians(6))

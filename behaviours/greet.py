@@ -64,7 +64,7 @@ REASK_PREFIXES: dict[str, tuple[str, ...]] = {
 
 @dataclass(frozen=True)
 class HeardAt:
-    """Where the robot stood when a person's reply was understood: its estimated pose (map
+    """Where the robot stood when a person replied (she heard it there): its estimated pose (map
     frame, from ``keys.POSE``, never the true one) and the simulated time. ``keys.HEARD_FROM``
     holds, per person, these records oldest first (at most ``HEARD_KEPT``)."""
 
@@ -125,8 +125,9 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
         check: ``(bb, value) -> text``: the question that checks an understood value; None: the
             first understood reply is taken.
         who: ``bb -> name`` of the person asked (its keys among ``extra_keys``); with it, the
-            robot's estimated pose at every understood reply (a value, or a yes or no to a check)
-            is remembered for that person in ``HEARD_FROM`` (a ``HeardAt``): where she can hear.
+            robot's estimated pose at every reply (understood ones, and unclear ones too: she
+            replied, so she heard) is remembered for that person in ``HEARD_FROM`` (a
+            ``HeardAt``): where she can hear.
 
     Silence while re-asks remain normally makes it ask again from where it stands. A
     ``behaviours.converse.Converse`` around it sets ``on_silence`` (``() -> bool``, asked at each
@@ -278,8 +279,7 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
             return Status.RUNNING
         self.heard.append(u.text)
         value, trigger = self._understood(u.text)
-        if value is not _NOTHING or trigger.startswith("denied"):
-            self._remember_place()
+        self._remember_place()  # any reply, understood or not: she heard the robot from here
         if value is _NOTHING:
             return self._retry_or_fail("disagree" if trigger.startswith("denied") else "unclear", trigger)
         self.votes[value] = self.votes.get(value, 0) + 1
@@ -299,7 +299,7 @@ class Ask(Connected, py_trees.behaviour.Behaviour):
 
 
     def _remember_place(self) -> None:
-        """An understood reply: she hears the robot where it stands (``HEARD_FROM``, with ``who``)."""
+        """A reply: she hears the robot where it stands (``HEARD_FROM``, with ``who``)."""
         if self.who is None:
             return
         who, pose = self.who(self.bb), self.bb.get(keys.POSE)

@@ -41,7 +41,7 @@ DROPPED = "/story/dropped"  #: list of (x, y) of rings the robot took off the wa
 ATTEMPTS = "/story/attempts"  #: dict "job|target" -> failures, reasons, next try, rounds, set aside (mission.story.Attempts). [w] Attempts, Give up
 RING_HOME = "/story/ring_home"  #: (colour, (x, y, z), approach pose or None) of the ring on the hook: where it hung before it was picked; None. [w] ring job, hang-back job
 RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpose (DropRing, HangRing). [w] DropRing, HangRing
-HEARD_FROM = "/story/heard_from"  #: dict name -> tuple of behaviours.greet.HeardAt (the robot's estimated pose and the sim time at each understood reply of that person, oldest first): where she can hear it. [w] Ask (with ``who``)
+HEARD_FROM = "/story/heard_from"  #: dict name -> tuple of behaviours.greet.HeardAt (the robot's estimated pose and the sim time at each reply of that person, understood or not, oldest first): where she can hear it. [w] Ask (with ``who``)
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
