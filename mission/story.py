@@ -8,7 +8,10 @@ priority order every tick (later story stages first), so the robot always does t
 step it can, and falls back to exploring when what it needs is still unknown.
 
 No single failed step ends a target: every action is wrapped in ``behaviours.nodes.Attempts``
-(spaced retries, set aside, taken up again, given up with what was tried). What the jobs ask of
+(spaced retries, set aside, taken up again, given up with what was tried); every conversation in
+a ``behaviours.converse.Converse`` (silence: the robot moves to where the person hears it, then
+asks again). When no woman can be courted, the reason names each woman's case
+(``give_up_reason``, ``budget_reason``). What the jobs ask of
 the robot's beliefs is in ``mission.beliefs``; goal geometry in ``mission.goals``.
 """
 
@@ -22,6 +25,7 @@ import py_trees
 
 from behaviours import keys, recovery
 from behaviours.connect import Connected
+from behaviours.converse import Converse, Place
 from behaviours.nodes import Attempts, Decide, Guard, log
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
@@ -69,9 +73,8 @@ def progress_summary(bb) -> str:
     aside = [f"{k.replace('|', ' for ')} ({e['reasons'][-1]})" for k, e in bb.get(keys.ATTEMPTS).items() if e["aside"]]
     if aside:
         parts.append("set aside: " + "; ".join(aside))
-    out = {n: r for n, r in bb.get(keys.REJECTED).items()}
-    if out:
-        parts.append("out: " + "; ".join(f"{n}: {r}" for n, r in out.items()))
+    if bb.get(keys.REJECTED):
+        parts.append("out: " + women_cases(bb))
     rec = recovery.counts(bb.get(keys.RECOVERIES))
     if rec:
         parts.append("recoveries: " + ", ".join(f"{k} x{n}" for k, n in rec.items()))
@@ -112,6 +115,36 @@ def face_goal(name_fn: Callable):
     return goal
 
 
+#: (distance m, angle off the normal) of the places to talk from after a silence, before the
+#: other face candidates: squarely in front of the face and closer than the usual 0.5-0.6 m
+CLOSER = ((0.45, 0.0), (0.5, 0.0))
+
+
+def talk_places(name_fn: Callable):
+    """Where else to talk to ``name_fn(bb)`` from after a silence (``behaviours.converse``): in
+    front of her face along its normal and closer (``CLOSER``), then the other face candidates
+    (mission.goals.face_candidates), each checked for clearance on the current costmap."""
+    def places(bb, services=None):
+        who = name_fn(bb)
+        f = face_of(bb, who)
+        if f is None or services is None:
+            return []
+        pose = bb.get(keys.POSE)
+        out = []
+        for d, a in CLOSER:
+            out += [Place(p, f"in front of {who}'s face, {d:.2f} m") for p in
+                    goals.in_front_candidates(f, services, pose, ((d, a),), goals.FACE_MARGIN)]
+        out += [Place(p, f"another place in front of {who}") for p in goals.face_candidates(f, services, pose)]
+        return out
+    return places
+
+
+def converse(ask: Ask, name_fn: Callable, name_key: str) -> Converse:
+    """``ask`` (whose ``who`` is ``name_fn``) in a ``Converse``: on silence the robot moves to
+    where the person hears it (``talk_places``) and asks again (a ``reposition`` recovery)."""
+    return Converse(ask, places=talk_places(name_fn), extra_keys=(keys.FACES, name_key))
+
+
 # ------------------------------------------------------------------ the jobs
 
 
@@ -135,16 +168,19 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
     go = approach("Go to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL))
     ask_len = Ask("Ask hair length", "Hello Gargamel! I am your matchmaker. Do you like women with long or short hair?",
                   parse_hair_length, got_length, retries=CHECKED_RETRIES, write_keys=(keys.PREFS,),
-                  check=lambda bb, v: f"Did I hear you right: you like women with {v} hair?")
+                  check=lambda bb, v: f"Did I hear you right: you like women with {v} hair?",
+                  who=gargamel, extra_keys=(keys.GARGAMEL,))
     ask_col = Ask("Ask hair colour", "And do you like dark or bright hair?", parse_hair_colour, got_colour,
                   retries=CHECKED_RETRIES, write_keys=(keys.PREFS,),
-                  check=lambda bb, v: f"Did I hear you right: you like {v} hair?")
+                  check=lambda bb, v: f"Did I hear you right: you like {v} hair?",
+                  who=gargamel, extra_keys=(keys.GARGAMEL,))
 
     def give_up(bb, robot, target, reason):
         fail(bb, robot, f"could not learn what gargamel likes ({reason})")
 
     action = Attempts("Talk to Gargamel", writes=FAIL_WRITES, child=py_trees.composites.Sequence("Gargamel", memory=True,
-                                                                         children=[go, ask_len, ask_col]),
+                                                                         children=[go, converse(ask_len, gargamel, keys.GARGAMEL),
+                                                                                   converse(ask_col, gargamel, keys.GARGAMEL)]),
                       target=gargamel, give_up=give_up, subject=subject_face(gargamel))
     return py_trees.composites.Sequence("Learn his taste", memory=False,
                                         children=[Guard("Gargamel seen, taste unknown?", known), action])
@@ -191,9 +227,10 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
 
     seq = py_trees.composites.Sequence("Her colour", memory=True, children=[
         approach("Go to her", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
-        Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?", parse_colour,
-            got, retries=CHECKED_RETRIES, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,),
-            check=lambda bb, v: f"Did I hear you right: your favourite colour is {v}?"),
+        converse(Ask("Ask her colour", lambda bb: f"Hello {bb.get(keys.WOMAN)}! What is your favourite colour?",
+                     parse_colour, got, retries=CHECKED_RETRIES, write_keys=(keys.FAVOURITE,), extra_keys=(keys.WOMAN,),
+                     check=lambda bb, v: f"Did I hear you right: your favourite colour is {v}?", who=woman),
+                 woman, keys.WOMAN),
     ])
     action = Attempts("Ask her favourite colour", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not ask her ({reason})"))
@@ -246,9 +283,11 @@ def approval_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Show Gargamel", memory=True, children=[
         approach("Back to Gargamel", face_goal(gargamel), extra_keys=(keys.FACES, keys.GARGAMEL)),
         Show("Show her picture", picture, extra_keys=(keys.FACES, keys.WOMAN)),
-        Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
-            retries=CHECKED_RETRIES, write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN), extra_keys=(keys.WOMAN,),
-            check=lambda bb, v: f"Just to be sure: do you like {bb.get(keys.WOMAN)}?"),
+        converse(Ask("Ask approval", lambda bb: f"This is {bb.get(keys.WOMAN)}. Do you like her?", parse_yes_no, got,
+                     retries=CHECKED_RETRIES, write_keys=(keys.APPROVED, keys.REJECTED, keys.WOMAN),
+                     extra_keys=(keys.WOMAN, keys.GARGAMEL),
+                     check=lambda bb, v: f"Just to be sure: do you like {bb.get(keys.WOMAN)}?", who=gargamel),
+                 gargamel, keys.GARGAMEL),
     ])
     action = Attempts("Gargamel's approval", seq, target=woman, subject=subject_face(gargamel), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
@@ -274,9 +313,10 @@ def propose_job() -> py_trees.behaviour.Behaviour:
 
     seq = py_trees.composites.Sequence("Proposal", memory=True, children=[
         approach("Go to her with the ring", face_goal(woman), extra_keys=(keys.FACES, keys.WOMAN)),
-        Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got, retries=CHECKED_RETRIES,
-            write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED),
-            check=lambda bb, v: "Just to be sure: will you marry Gargamel?"),
+        converse(Ask("Propose", "Will you marry Gargamel?", parse_yes_no, got, retries=CHECKED_RETRIES,
+                     write_keys=(keys.ANSWER, keys.OUTCOME, keys.REJECTED, keys.WOMAN, keys.APPROVED),
+                     check=lambda bb, v: "Just to be sure: will you marry Gargamel?", who=woman),
+                 woman, keys.WOMAN),
     ])
     action = Attempts("Propose", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
                       give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
@@ -324,21 +364,98 @@ def found_again_job() -> py_trees.behaviour.Behaviour:
         Guard("Her missing ring or well found?", lambda bb: bool(back(bb))), Decide("Back in the story", act, writes=(keys.REJECTED,))])
 
 
+def _case_kind(reason: str) -> str:
+    """What kind of case a woman's rejection is: refused, disliked, missing (her ring or well
+    never seen), or other (a step that failed every round)."""
+    if reason == "she refused":
+        return "refused"
+    if reason == "gargamel does not like her":
+        return "disliked"
+    return "missing" if _missing(reason) else "other"
+
+
+def _searching(bb) -> bool:
+    """The second tour is under way (``second_pass`` started it, not yet done)."""
+    return bb.get(keys.EXPLORE_PASS) >= 2 and not bb.get(keys.EXPLORED)
+
+
+def woman_case(bb, name: str, reason: str) -> str:
+    """One woman's case in a few words: 'ana refused', 'dora: no yellow ring after two tours'."""
+    kind = _case_kind(reason)
+    if kind == "refused":
+        return f"{name} refused"
+    if kind == "disliked":
+        return f"gargamel does not like {name}"
+    if kind == "missing":
+        what = "ring" if reason.startswith("no ring") else "well"
+        colour = bb.get(keys.FAVOURITE).get(name)
+        if _searching(bb):
+            return f"{name}: no {colour} {what} yet (searched for on the second tour)"
+        return f"{name}: no {colour} {what} after {'two tours' if bb.get(keys.EXPLORE_PASS) >= 2 else 'one tour'}"
+    return f"{name}: {reason}"
+
+
+def women_cases(bb, *, kinds: tuple[str, ...] | None = None) -> str:
+    """Each woman out of the story with her case, in the order they went out (``kinds``: only
+    those cases), joined by '; '."""
+    return "; ".join(woman_case(bb, n, r) for n, r in bb.get(keys.REJECTED).items()
+                     if kinds is None or _case_kind(r) in kinds)
+
+
+def second_search(bb) -> str | None:
+    """What the second tour searches for while it is under way and nobody is being courted:
+    "dora's yellow ring", "gargamel", "a matching woman"; None otherwise."""
+    if not _searching(bb) or bb.get(keys.WOMAN) is not None:
+        return None
+    missing = []
+    for n, r in bb.get(keys.REJECTED).items():
+        if _case_kind(r) == "missing":
+            missing.append(f"{n}'s {bb.get(keys.FAVOURITE).get(n)} {'ring' if r.startswith('no ring') else 'well'}")
+    if missing:
+        return " and ".join(missing)
+    if face_of(bb, gargamel(bb)) is None:
+        return gargamel(bb)
+    return "a matching woman"
+
+
+def budget_reason(bb) -> str:
+    """The reason when the time budget runs out: during the second search, what it searched for
+    and each other woman's case ("time budget exceeded (during the second search for dora's
+    yellow ring; ana refused)"); otherwise what the robot was at (``progress_summary``). The
+    details are in brackets, so that 'time budget exceeded' counts as one reason across missions
+    (``mission.fault_matrix.reason_head``)."""
+    search = second_search(bb)
+    if search is not None:
+        others = women_cases(bb, kinds=("refused", "disliked", "other"))
+        return f"time budget exceeded (during the second search for {search}" + (f"; {others})" if others else ")")
+    summary = progress_summary(bb)
+    return "time budget exceeded" + (f" ({summary})" if summary else "")
+
+
 def give_up_reason(bb, robot) -> str:
-    """Why the story cannot go on once everything is explored and nothing is left to try."""
+    """Why the story cannot go on once everything is explored and nothing is left to try. With
+    women out of the story: a headline for them all, then each woman's case in brackets ("no
+    willing woman (ana refused; dora: no yellow ring after two tours)"): never only the first
+    woman's kind of case when they are out for different ones. The headline: "no willing woman"
+    when one refused; "gargamel approves of no woman" when he liked none of them; "could not court
+    any woman" when a step failed for one every round; the missing thing itself when every woman
+    misses the same one ("no ring of colour red in the arena"); else "no woman can be courted"."""
     if face_of(bb, gargamel(bb)) is None:
         return "gargamel not found"
     if bb.get(keys.PREFS) is None or None in bb.get(keys.PREFS):
         return "could not learn what gargamel likes"
     rejected = bb.get(keys.REJECTED)
-    reasons = list(rejected.values())
-    if any(r == "she refused" for r in reasons):
-        return "no willing woman"
-    for r in reasons:
-        if r.startswith("no ring of colour") or r.startswith("no well of colour"):
-            return r
-    if any(r == "gargamel does not like her" for r in reasons):
-        return "gargamel approves of no woman"
-    if reasons:  # every candidate out for a technical reason: say each, with what was tried
-        return "could not court any woman: " + "; ".join(f"{n}: {r}" for n, r in rejected.items())
-    return "no matching woman found"
+    if not rejected:
+        return "no matching woman found"
+    kinds = {_case_kind(r) for r in rejected.values()}
+    if "refused" in kinds:
+        head = "no willing woman"
+    elif kinds == {"disliked"}:
+        head = "gargamel approves of no woman"
+    elif "other" in kinds:
+        head = "could not court any woman"
+    elif kinds == {"missing"} and len(set(rejected.values())) == 1:
+        head = next(iter(rejected.values()))
+    else:
+        head = "no woman can be courted"
+    return f"{head} ({women_cases(bb)})"
