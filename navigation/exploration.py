@@ -17,7 +17,7 @@ All positions in the map frame (m); headings in radians.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import ndimage
@@ -28,17 +28,93 @@ from robot_api.platform import ROBOT_RADIUS
 
 
 @dataclass(frozen=True)
+class ViewModel:
+    """Where one detector finds its objects, for planning views (m, rad).
+
+    Attributes:
+        min_range, max_range: camera-to-target distance (m).
+        max_incidence: largest angle between the view ray and the wall normal (walls only).
+    """
+
+    min_range: float
+    max_range: float
+    max_incidence: float = math.pi / 2
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.min_range < self.max_range:
+            raise ValueError(f"ViewModel range {self.min_range}-{self.max_range}: expected 0 <= min < max")
+
+
+#: Measured by rendering every face, ring and well of the default world from 0.6-3.4 m and 0-75
+#: degrees off the wall normal and running each detector on one frame (README, Benchmarks):
+#: faces 0.6-2.6 m up to 55 degrees (none at 65), rings 0.6-2.2 m up to 65 degrees (none at 2.6 m:
+#: the ring detector cuts depth at 2.5 m; none at 75 degrees), wells 0.6-2.6 m from any side. The
+#: planning models keep a margin inside those figures.
+FACE_VIEW = ViewModel(0.6, 2.5, math.radians(50))
+RING_VIEW = ViewModel(0.6, 2.2, math.radians(60))
+WELL_VIEW = ViewModel(0.6, 2.4)
+
+
+@dataclass(frozen=True)
 class ExplorationParams:
+    """Parameters of the coverage tour (m, rad, s).
+
+    Attributes:
+        robot_radius, clearance: a viewpoint needs ``robot_radius + clearance`` of free space.
+        spacing: candidate lattice step.
+        faces, rings: the wall surfaces must be seen within each model once (faces on walls, rings
+            hanging by them); wells: the open floor (a lattice of ``floor_spacing``) must be seen
+            within it (None: not planned for).
+        max_range, min_range, max_incidence: caps on every model (the second pass: nearer, more
+            head-on); ``min_range`` is also the near limit of ``tour_coverage``.
+        fov: usable horizontal field of view of one look (the camera's is about 75 degrees).
+        ray_step: degrees between visibility rays.
+        target_coverage: share of the seeable targets the tour must see.
+        merge_headings: margin kept inside the field of view.
+        redundant_stops: drop stops whose targets the other stops' looks (and the credited frames
+            while driving) already see.
+        drive_credit: credit the frames the camera takes while driving between stops (only where
+            the robot's camera streams while moving); frame_spacing (m between such frames) and
+            drive_fov (their usable field of view).
+        speed, stop_time, look_time, turn_rate: the time model of a tour: path length / speed,
+            plus stop_time per stop, plus look_time per heading and the turns at turn_rate.
+        budget_s: wall-clock budget of the stop dropping (the rest is bounded by the map).
+    """
+
     robot_radius: float = ROBOT_RADIUS
     clearance: float = 0.12  # extra free space around a viewpoint beyond the robot radius (m)
     spacing: float = 0.30  # candidate lattice step (m)
-    max_range: float = 2.5  # walls count as seen from at most this far (m)
-    min_range: float = 0.4  # ... and at least this far (the camera's near limit for faces)
-    max_incidence: float = math.radians(65)  # angle between the view ray and the wall normal
+    faces: ViewModel | None = FACE_VIEW
+    rings: ViewModel | None = RING_VIEW
+    wells: ViewModel | None = WELL_VIEW
+    floor_spacing: float = 0.5  # m between open-floor targets (a well's place)
+    max_range: float = 3.0  # cap on every model's range (m)
+    min_range: float = 0.4  # floor on every model's near limit (m)
+    max_incidence: float = math.radians(90)  # cap on the models' incidence
     fov: float = math.radians(60)  # usable horizontal field of view for look headings
     ray_step: float = 1.0  # degrees between visibility rays
     target_coverage: float = 0.995
     merge_headings: float = math.radians(6)  # margin kept inside the field of view
+    redundant_stops: bool = True
+    drive_credit: bool = False
+    frame_spacing: float = 0.15  # m between credited frames while driving
+    drive_fov: float = math.radians(50)
+    speed: float = 0.3  # m/s average along the tour's path
+    stop_time: float = 3.0  # s per stop (slowing down, the final turn)
+    look_time: float = 0.8  # s still at each heading
+    turn_rate: float = 1.2  # rad/s turning between headings
+    budget_s: float = 10.0
+
+    def models(self) -> list[tuple[str, str, "ViewModel"]]:
+        """(name, surface, model) of each planned detector, the caps applied."""
+        out = []
+        for name, surface, m in (("faces", "wall", self.faces), ("rings", "wall", self.rings),
+                                 ("wells", "floor", self.wells)):
+            if m is not None:
+                out.append((name, surface, ViewModel(max(m.min_range, self.min_range),
+                                                     max(min(m.max_range, self.max_range), max(m.min_range, self.min_range) + 1e-3),
+                                                     min(m.max_incidence, self.max_incidence))))
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +122,8 @@ class ExplorationPoint:
     x: float
     y: float
     headings: tuple[float, ...]  # where to look from here (rad), in order
-    covers: int  # wall cells first seen from here
+    covers: int  # targets (wall cells per detector, floor places) first seen from here
+    targets: np.ndarray | None = None  # their indices in the tour's ``Targets`` (None: not known)
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,15 +184,26 @@ def wall_surface(grid: OccupancyGrid, reachable: np.ndarray) -> tuple[np.ndarray
     return cells, np.column_stack([nx / norm, ny / norm])
 
 
+def wall_model(params: ExplorationParams) -> ViewModel:
+    """The wall model ``tour_coverage`` and the original method are judged by: the faces' (the
+    strictest on incidence), caps applied; without faces, the caps alone."""
+    for name, surface, m in params.models():
+        if name == "faces":
+            return m
+    return ViewModel(params.min_range, params.max_range, params.max_incidence)
+
+
 def visibility(grid: OccupancyGrid, viewpoints: np.ndarray, cells: np.ndarray, normals: np.ndarray,
-               params: ExplorationParams) -> list[np.ndarray]:
-    """For each viewpoint (x, y), the indices of wall-surface cells it sees within range and
-    incidence. Rays are cast on the grid at ``ray_step`` degrees, quarter-cell steps."""
+               params: ExplorationParams, model: ViewModel | None = None) -> list[np.ndarray]:
+    """For each viewpoint (x, y), the indices of wall-surface cells it sees within the range and
+    incidence of ``model`` (default ``wall_model(params)``). Rays are cast on the grid at
+    ``ray_step`` degrees, quarter-cell steps."""
+    m = model or wall_model(params)
     res = grid.resolution
     index = -np.ones(grid.shape, dtype=np.int64)
     index[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
     angles = np.radians(np.arange(0.0, 360.0, params.ray_step))
-    steps = np.arange(res / 4, params.max_range + res, res / 4)
+    steps = np.arange(res / 4, m.max_range + res, res / 4)
     ca, sa = np.cos(angles), np.sin(angles)
     cx, cy = grid.cell_to_world(cells[:, 0], cells[:, 1])
     blocking = ~grid.free
@@ -137,7 +225,7 @@ def visibility(grid: OccupancyGrid, viewpoints: np.ndarray, cells: np.ndarray, n
             dx, dy = cx[idx] - vx, cy[idx] - vy
             d = np.hypot(dx, dy)
             cosi = -(dx * normals[idx, 0] + dy * normals[idx, 1]) / np.maximum(d, 1e-9)
-            keep = (d <= params.max_range) & (d >= params.min_range) & (cosi >= math.cos(params.max_incidence))
+            keep = (d <= m.max_range) & (d >= m.min_range) & (cosi >= math.cos(m.max_incidence))
             idx = idx[keep]
         out.append(idx)
     return out
@@ -247,46 +335,434 @@ def _two_opt(order: list[int], dist: np.ndarray, max_rounds: int = 50) -> list[i
     return order
 
 
+@dataclass(frozen=True, eq=False)
+class Targets:
+    """What a tour must see: wall-surface cells once per wall model (faces, rings) and open-floor
+    places (wells). Index ``i`` is target ``i`` in every array.
+
+    Attributes:
+        xy: (N, 2) positions (m, map frame); normals: (N, 2) outward wall normals (0 for floor).
+        kind: (N,) index into ``names``; cell: (N,) the wall cell's index in ``cells`` (walls)
+            or the floor place's index (floor).
+        rmin, rmax, cos_inc: (N,) each target's model.
+        cells: (M, 2) wall-surface cells (row, col); floor: (K, 2) floor place cells (row, col).
+        seeable: (N,) bool, seen from some candidate viewpoint of the planner.
+    """
+
+    names: tuple[str, ...]
+    surfaces: tuple[str, ...]
+    xy: np.ndarray
+    normals: np.ndarray
+    kind: np.ndarray
+    cell: np.ndarray
+    rmin: np.ndarray
+    rmax: np.ndarray
+    cos_inc: np.ndarray
+    cells: np.ndarray
+    floor: np.ndarray
+    seeable: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.xy)
+
+
+def floor_places(grid: OccupancyGrid, reachable: np.ndarray, *, spacing: float, reach_out: float = 0.6,
+                 min_wall: float = 0.2) -> np.ndarray:
+    """Open-floor places where a well could stand: free cells on a ``spacing`` lattice at least
+    ``min_wall`` from any non-free cell, within ``reach_out`` of where the robot can stand.
+    Returns (K, 2) cells (row, col)."""
+    dist = ndimage.distance_transform_edt(grid.free) * grid.resolution
+    near = ndimage.distance_transform_edt(~reachable) * grid.resolution <= reach_out
+    k = max(1, int(round(spacing / grid.resolution)))
+    rr, cc = np.nonzero((dist >= min_wall) & near)
+    sel = (rr % k == k // 2) & (cc % k == k // 2)
+    return np.column_stack([rr[sel], cc[sel]])
+
+
+def plan_targets(grid: OccupancyGrid, reachable: np.ndarray, params: ExplorationParams) -> Targets:
+    """The targets of a tour on ``grid`` for the robot's reachable cells (see ``Targets``)."""
+    cells, normals = wall_surface(grid, reachable)
+    floor = floor_places(grid, reachable, spacing=params.floor_spacing) if params.wells is not None \
+        else np.zeros((0, 2), dtype=int)
+    wx, wy = grid.cell_to_world(cells[:, 0], cells[:, 1]) if len(cells) else (np.zeros(0), np.zeros(0))
+    fx, fy = grid.cell_to_world(floor[:, 0], floor[:, 1]) if len(floor) else (np.zeros(0), np.zeros(0))
+    names, surfaces, parts = [], [], []
+    for k, (name, surface, m) in enumerate(params.models()):
+        names.append(name)
+        surfaces.append(surface)
+        if surface == "wall":
+            n = len(cells)
+            parts.append((np.column_stack([wx, wy]), normals, np.full(n, k), np.arange(n), m))
+        else:
+            n = len(floor)
+            parts.append((np.column_stack([fx, fy]), np.zeros((n, 2)), np.full(n, k), np.arange(n), m))
+    if not parts:
+        z = np.zeros(0)
+        return Targets((), (), np.zeros((0, 2)), np.zeros((0, 2)), z.astype(int), z.astype(int), z, z, z, cells, floor)
+    xy = np.concatenate([q[0] for q in parts]).reshape(-1, 2)
+    nm = np.concatenate([q[1] for q in parts]).reshape(-1, 2)
+    kind = np.concatenate([q[2] for q in parts]).astype(int)
+    cell = np.concatenate([q[3] for q in parts]).astype(int)
+    rmin = np.concatenate([np.full(len(q[0]), q[4].min_range) for q in parts])
+    rmax = np.concatenate([np.full(len(q[0]), q[4].max_range) for q in parts])
+    cosi = np.concatenate([np.full(len(q[0]), math.cos(q[4].max_incidence)) for q in parts])
+    return Targets(tuple(names), tuple(surfaces), xy, nm, kind, cell, rmin, rmax, cosi, cells, floor)
+
+
+class _Caster:
+    """Ray casting of the targets from poses on one grid: what a camera at (x, y) sees of the
+    targets (walls: the first blocking cell of a ray; floor places: cells a ray crosses before it),
+    within each target's model."""
+
+    def __init__(self, grid: OccupancyGrid, targets: Targets, params: ExplorationParams):
+        self.grid, self.t, self.p = grid, targets, params
+        self.blocking = ~grid.free
+        self.reach = float(targets.rmax.max()) if len(targets) else 0.0
+        self.step = grid.resolution / 2
+        self.steps = np.arange(self.step, self.reach + grid.resolution, self.step)
+        self.wall_index = -np.ones(grid.shape, dtype=np.int64)
+        self.floor_index = -np.ones(grid.shape, dtype=np.int64)
+        c = targets.cells
+        if len(c):
+            self.wall_index[c[:, 0], c[:, 1]] = np.arange(len(c))
+        f = targets.floor
+        for dr in (-1, 0, 1):  # a floor place is crossed where a ray crosses its 3x3 cells
+            for dc in (-1, 0, 1):
+                if len(f):
+                    r = np.clip(f[:, 0] + dr, 0, grid.rows - 1)
+                    cc = np.clip(f[:, 1] + dc, 0, grid.cols - 1)
+                    self.floor_index[r, cc] = np.arange(len(f))
+        # target ids by (kind, cell index)
+        self.by_kind = {}
+        for k in range(len(targets.names)):
+            sel = np.nonzero(targets.kind == k)[0]
+            self.by_kind[k] = sel  # ids in cell order (built in that order)
+
+    def see(self, x: float, y: float, heading: float | None = None, fov: float = 2 * math.pi,
+            ray_step_deg: float | None = None) -> np.ndarray:
+        """Target ids seen from (x, y); with a heading, within ``fov`` about it."""
+        g, t = self.grid, self.t
+        if len(t) == 0:
+            return np.zeros(0, dtype=np.int64)
+        st = math.radians(ray_step_deg or self.p.ray_step)
+        if heading is None or fov >= 2 * math.pi:
+            angles = np.arange(0.0, 2 * math.pi, st)
+        else:
+            n = max(2, int(math.ceil(fov / st)) + 1)
+            angles = heading + np.linspace(-fov / 2, fov / 2, n)
+        ca, sa = np.cos(angles), np.sin(angles)
+        px = x + ca[:, None] * self.steps[None, :]
+        py = y + sa[:, None] * self.steps[None, :]
+        r, c = g.world_to_cell(px, py)
+        inside = (r >= 0) & (r < g.rows) & (c >= 0) & (c < g.cols)
+        r = np.where(inside, r, 0)
+        c = np.where(inside, c, 0)
+        hit = self.blocking[r, c] | ~inside
+        anyhit = hit.any(axis=1)
+        first = np.where(anyhit, hit.argmax(axis=1), len(self.steps))
+        out = []
+        okw = anyhit
+        wall = self.wall_index[r[okw, first[okw]], c[okw, first[okw]]]
+        wall = np.unique(wall[wall >= 0])
+        before = np.arange(len(self.steps))[None, :] < first[:, None]
+        fl = self.floor_index[r[before], c[before]]
+        fl = np.unique(fl[fl >= 0])
+        for k, surface in enumerate(t.surfaces):
+            ids = self.by_kind[k][wall] if surface == "wall" else self.by_kind[k][fl]
+            if len(ids):
+                out.append(ids)
+        if not out:
+            return np.zeros(0, dtype=np.int64)
+        ids = np.concatenate(out)
+        dx, dy = t.xy[ids, 0] - x, t.xy[ids, 1] - y
+        d = np.hypot(dx, dy)
+        cosi = -(dx * t.normals[ids, 0] + dy * t.normals[ids, 1]) / np.maximum(d, 1e-9)
+        wall_t = np.any(t.normals[ids] != 0, axis=1)
+        keep = (d >= t.rmin[ids]) & (d <= t.rmax[ids]) & (~wall_t | (cosi >= t.cos_inc[ids]))
+        if heading is not None and fov < 2 * math.pi:
+            b = np.arctan2(dy, dx)
+            keep &= np.abs(np.remainder(b - heading + np.pi, 2 * np.pi) - np.pi) <= fov / 2
+        return ids[keep]
+
+
+class _Graph:
+    """The reachable cells as an 8-connected graph (no corner cutting): geodesic distances and
+    paths (scipy.sparse.csgraph)."""
+
+    def __init__(self, grid: OccupancyGrid, reachable: np.ndarray):
+        from scipy.sparse import csr_matrix
+
+        self.grid = grid
+        rows, cols = grid.shape
+        self.ids = -np.ones(grid.shape, dtype=np.int64)
+        rr, cc = np.nonzero(reachable)
+        self.rr, self.cc = rr, cc
+        self.ids[rr, cc] = np.arange(len(rr))
+        src, dst, w = [], [], []
+        for dr, dc, cost in ((0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2))):
+            r2, c2 = rr + dr, cc + dc
+            ok = (r2 >= 0) & (r2 < rows) & (c2 >= 0) & (c2 < cols)
+            ok[ok] &= reachable[r2[ok], c2[ok]]
+            if dr and dc:
+                ok[ok] &= reachable[rr[ok] + dr, cc[ok]] & reachable[rr[ok], cc[ok] + dc]
+            src.append(self.ids[rr[ok], cc[ok]])
+            dst.append(self.ids[r2[ok], c2[ok]])
+            w.append(np.full(ok.sum(), cost * grid.resolution))
+        n = len(rr)
+        self.m = csr_matrix((np.concatenate(w), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
+
+    def node(self, x: float, y: float) -> int:
+        r, c = self.grid.world_to_cell(x, y)
+        if self.grid.in_bounds(r, c) and self.ids[r, c] >= 0:
+            return int(self.ids[r, c])
+        k = int(np.argmin((self.rr - r) ** 2 + (self.cc - c) ** 2))
+        return k
+
+    def distances(self, nodes: list[int]) -> np.ndarray:
+        from scipy.sparse.csgraph import dijkstra
+
+        return dijkstra(self.m, directed=False, indices=nodes)[:, nodes]
+
+    def path(self, a: int, b: int, length: float) -> np.ndarray:
+        """Cells' world points (K, 2) of a shortest path from node a to node b (``length`` m apart)."""
+        from scipy.sparse.csgraph import dijkstra
+
+        if a == b:
+            return np.array(self.grid.cell_to_world(self.rr[[a]], self.cc[[a]])).T.reshape(-1, 2)
+        lim = length + 2 * self.grid.resolution if math.isfinite(length) else np.inf
+        _, pred = dijkstra(self.m, directed=False, indices=a, return_predecessors=True, limit=lim)
+        seq = [b]
+        while seq[-1] != a and pred[seq[-1]] >= 0:
+            seq.append(int(pred[seq[-1]]))
+        seq = seq[::-1]
+        x, y = self.grid.cell_to_world(self.rr[seq], self.cc[seq])
+        return np.column_stack([x, y])
+
+
+def path_frames(points: np.ndarray, spacing: float) -> np.ndarray:
+    """Camera poses (x, y, heading) every ``spacing`` m along a polyline, looking along it."""
+    if len(points) < 2:
+        return np.zeros((0, 3))
+    seg = np.hypot(*np.diff(points, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] < spacing:
+        return np.zeros((0, 3))
+    at = np.arange(spacing / 2, s[-1], spacing)
+    x = np.interp(at, s, points[:, 0])
+    y = np.interp(at, s, points[:, 1])
+    # heading from a point 0.3 m behind to one 0.3 m ahead (the follower smooths corners)
+    xa, ya = np.interp(at + 0.3, s, points[:, 0]), np.interp(at + 0.3, s, points[:, 1])
+    xb, yb = np.interp(at - 0.3, s, points[:, 0]), np.interp(at - 0.3, s, points[:, 1])
+    return np.column_stack([x, y, np.arctan2(ya - yb, xa - xb)])
+
+
+def look_turn(headings) -> float:
+    """Radians turned through the headings in the order ``fill_headings`` visits them."""
+    if len(headings) < 2:
+        return 0.0
+    start = headings[0]
+    rel = sorted(wrap_angle(h - start) % (2 * math.pi) for h in headings)
+    return float(rel[-1])
+
+
+def tour_time(points, length: float, params: ExplorationParams) -> float:
+    """Expected seconds of a tour: path length / speed + stop_time per stop + look_time per heading
+    and the turns between headings at turn_rate."""
+    p = params
+    looks = sum(len(q.headings) for q in points)
+    turns = sum(look_turn(q.headings) for q in points)
+    return length / p.speed + len(points) * p.stop_time + looks * p.look_time + turns / p.turn_rate
+
+
 def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: ExplorationParams | None = None) -> Tour:
-    """Our exploration: greedy viewpoint set cover of the wall surfaces, then a short tour."""
+    """Our exploration: what each detector must see (walls within the face and the ring models,
+    the open floor within the well model), a greedy viewpoint set cover of it (a stop sees all
+    around: its look headings bring what it must see into the camera's field of view), a short
+    tour; then stops are dropped, fewest own targets first, while the other stops' looks (and,
+    with ``drive_credit``, the frames while driving the tour's paths) keep the coverage at
+    ``target_coverage`` of what the candidates can see. Deterministic.
+
+    Returns a ``Tour`` whose ``extra`` holds ``targets`` (``Targets``), ``seeable``, ``candidates``,
+    ``expected_time_s``, ``frames`` (credited poses while driving) and ``dropped`` (stops)."""
+    import time as _time
+
     p = params or ExplorationParams()
+    t0 = _time.perf_counter()
     reach = reachable_free(grid, start, radius=p.robot_radius + p.clearance)
-    cells, normals = wall_surface(grid, reach)
-    # candidates on a lattice over the reachable cells
+    targets = plan_targets(grid, reach, p)
     k = max(1, int(round(p.spacing / grid.resolution)))
     rr, cc = np.nonzero(reach)
     sel = (rr % k == 0) & (cc % k == 0)
     cx, cy = grid.cell_to_world(rr[sel], cc[sel])
     cands = np.column_stack([cx, cy])
-    if len(cands) == 0 or len(cells) == 0:
-        return Tour((), len(cells), 0, 0.0)
-    vis = visibility(grid, cands, cells, normals, p)
-    seeable = np.zeros(len(cells), dtype=bool)
+    if len(cands) == 0 or len(targets) == 0:
+        return Tour((), len(targets.cells), 0, 0.0, extra={"targets": targets, "expected_time_s": 0.0})
+    caster = _Caster(grid, targets, p)
+    vis = [caster.see(x, y) for x, y in cands]
+    n = len(targets)
+    seeable = np.zeros(n, dtype=bool)
     for v in vis:
         seeable[v] = True
-    target = int(seeable.sum())
-    covered = np.zeros(len(cells), dtype=bool)
+    targets = Targets(**{**targets.__dict__, "seeable": seeable})
+    caster.t = targets
+    need = p.target_coverage * int(seeable.sum())
+    # lazy greedy set cover (gains only fall as more is covered)
+    import heapq
+
+    covered = np.zeros(n, dtype=bool)
+    heap = [(-len(v), i) for i, v in enumerate(vis)]
+    heapq.heapify(heap)
     chosen: list[tuple[int, np.ndarray]] = []
-    while covered.sum() < p.target_coverage * target:
-        gains = np.array([np.count_nonzero(~covered[v]) for v in vis])
-        best = int(np.argmax(gains))
-        if gains[best] == 0:
-            break
-        new = vis[best][~covered[vis[best]]]
+    while covered.sum() < need and heap:
+        g, i = heapq.heappop(heap)
+        gain = int(np.count_nonzero(~covered[vis[i]]))
+        if gain == 0:
+            continue
+        if heap and gain < -heap[0][0]:
+            heapq.heappush(heap, (-gain, i))
+            continue
+        new = vis[i][~covered[vis[i]]]
         covered[new] = True
-        chosen.append((best, new))
-    wx, wy = grid.cell_to_world(cells[:, 0], cells[:, 1])
-    pts = []
-    for ci, new in chosen:
+        chosen.append((i, new))
+    graph = _Graph(grid, reach)
+    nodes = [graph.node(*start)] + [graph.node(*cands[i]) for i, _ in chosen]
+    dist0 = graph.distances(nodes)
+    dpos = {nd: j for j, nd in enumerate(nodes)}
+    order = order_tour(dist0)  # indices into nodes; 0 is the start
+    stops = []  # (candidate index, assigned targets, headings, seen by its looks)
+    for j in order[1:]:
+        ci, new = chosen[j - 1]
         vx, vy = cands[ci]
-        heads = _look_headings(vx, vy, np.column_stack([wx[new], wy[new]]), p.fov, p.merge_headings)
-        pts.append(ExplorationPoint(float(vx), float(vy), heads, int(len(new))))
-    dist = path_lengths(grid, reach, [tuple(start)] + [(q.x, q.y) for q in pts])
-    order = order_tour(dist)
-    length = _path_len(order, dist)
-    ordered = tuple(pts[i - 1] for i in order[1:])
-    return Tour(ordered, len(cells), int(covered.sum()), length, "coverage",
-                {"seeable": target, "candidates": len(cands)})
+        heads = _look_headings(vx, vy, targets.xy[new], p.fov, p.merge_headings)
+        stops.append([ci, new, heads, _looks_see(caster, vx, vy, heads, p.fov), nodes[j]])
+    # what each path segment's frames see (drive credit)
+    seg_cache: dict[tuple[int, int], np.ndarray] = {}
+
+    def seg_seen(a: int, b: int) -> np.ndarray:
+        if not p.drive_credit:
+            return np.zeros(0, dtype=np.int64)
+        key = (a, b)
+        if key not in seg_cache:
+            pts = graph.path(a, b, float(dist0[dpos[a], dpos[b]]))
+            fr = path_frames(pts, p.frame_spacing)
+            seen = [caster.see(x, y, h, p.drive_fov) for x, y, h in fr]
+            seg_cache[key] = np.unique(np.concatenate(seen)) if seen else np.zeros(0, dtype=np.int64)
+        return seg_cache[key]
+
+    seq = [nodes[0]] + [s[4] for s in stops]
+    counts = np.zeros(n, dtype=np.int64)
+    for s in stops:
+        counts[s[3]] += 1
+    for a, b in zip(seq, seq[1:]):
+        counts[seg_seen(a, b)] += 1
+    dropped = 0
+    if p.redundant_stops and len(stops) > 1:
+        # fewest own targets first; stable on ties (deterministic)
+        trial = sorted(range(len(stops)), key=lambda i: (len(stops[i][1]), i))
+        alive = [True] * len(stops)
+        for i in trial:
+            if _time.perf_counter() - t0 > p.budget_s:
+                break
+            idx = [j for j in range(len(stops)) if alive[j]]
+            pos = idx.index(i)
+            prev = nodes[0] if pos == 0 else stops[idx[pos - 1]][4]
+            nxt = stops[idx[pos + 1]][4] if pos + 1 < len(idx) else None
+            c2 = counts.copy()
+            c2[stops[i][3]] -= 1
+            if p.drive_credit:
+                c2[seg_seen(prev, stops[i][4])] -= 1
+                if nxt is not None:
+                    c2[seg_seen(stops[i][4], nxt)] -= 1
+                    c2[seg_seen(prev, nxt)] += 1
+            if np.count_nonzero((c2 > 0) & seeable) >= need:
+                counts = c2
+                alive[i] = False
+                dropped += 1
+        stops = [s for s, a in zip(stops, alive) if a]
+    # each target left unseen by the frames while driving goes to the first stop that sees it;
+    # a stop looks only where its own targets are
+    seq = [nodes[0]] + [s[4] for s in stops]
+    drive_seen = np.zeros(n, dtype=bool)
+    for a, b in zip(seq, seq[1:]):
+        drive_seen[seg_seen(a, b)] = True
+    taken = drive_seen.copy()
+    pts = []
+    for s in stops:
+        ci, new, heads, seen, _ = s
+        own = seen[~taken[seen]]
+        vx, vy = cands[ci]
+        if len(own) == 0:
+            continue
+        taken[own] = True
+        heads = _look_headings(vx, vy, targets.xy[own], p.fov, p.merge_headings)
+        pts.append(ExplorationPoint(float(vx), float(vy), heads, int(len(own)), own))
+    final_nodes = [nodes[0]] + [graph.node(q.x, q.y) for q in pts]
+    length = float(sum(dist0[dpos[a], dpos[b]] for a, b in zip(final_nodes, final_nodes[1:])))
+    seen_all = taken
+    frames = []
+    if p.drive_credit:
+        for a, b in zip(final_nodes, final_nodes[1:]):
+            frames.append(path_frames(graph.path(a, b, float(dist0[dpos[a], dpos[b]])), p.frame_spacing))
+    frames = np.concatenate(frames) if frames else np.zeros((0, 3))
+    walls = [k for k, s in enumerate(targets.surfaces) if s == "wall"]
+    wall_cells = len(targets.cells)
+    wall_seen = np.zeros(wall_cells, dtype=bool)
+    for k in walls[:1]:
+        ids = np.nonzero((targets.kind == k) & seen_all)[0]
+        wall_seen[targets.cell[ids]] = True
+    points = tuple(pts)
+    return Tour(points, wall_cells, int(wall_seen.sum()), length, "coverage",
+                {"targets": targets, "seeable": int(seeable.sum()), "covered_targets": int((seen_all & seeable).sum()),
+                 "candidates": len(cands), "dropped": dropped, "frames": frames,
+                 "expected_time_s": tour_time(points, length, p), "plan_time_s": _time.perf_counter() - t0})
+
+
+def _looks_see(caster: _Caster, x: float, y: float, headings, fov: float) -> np.ndarray:
+    """Target ids the looks at these headings see from (x, y)."""
+    seen = [caster.see(x, y, h, fov) for h in headings]
+    return np.unique(np.concatenate(seen)) if seen else np.zeros(0, dtype=np.int64)
+
+
+def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen_poses: np.ndarray,
+           params: ExplorationParams | None = None, *, fov: float | None = None, min_left: float = 0.05) -> Tour:
+    """The tour from ``index`` on, re-planned from ``pose`` (x, y, yaw): every point whose own
+    targets have been seen from ``seen_poses`` (x, y, heading: where the camera took frames,
+    from the pose estimate) but for less than ``min_left`` of them (and 3) is dropped, the others
+    look only where their unseen targets are, and the points left are re-ordered into a short
+    path from the pose. Points before ``index`` stay. Deterministic."""
+    p = params or ExplorationParams()
+    targets = tour.extra.get("targets")
+    rest = list(tour.points[index:])
+    if targets is None or not rest:
+        return tour
+    caster = _Caster(grid, targets, p)
+    seen = np.zeros(len(targets), dtype=bool)
+    f = p.fov if fov is None else fov
+    for x, y, h in np.asarray(seen_poses, dtype=float).reshape(-1, 3):
+        seen[caster.see(float(x), float(y), float(h), f)] = True
+    keep = []
+    skipped = 0
+    for q in rest:
+        if q.targets is None or len(q.targets) == 0:
+            keep.append(q)
+            continue
+        left = q.targets[~seen[q.targets]]
+        if len(left) <= max(3, min_left * len(q.targets)):
+            skipped += 1
+            continue
+        heads = _look_headings(q.x, q.y, targets.xy[left], p.fov, p.merge_headings)
+        keep.append(ExplorationPoint(q.x, q.y, heads, int(len(left)), left))
+    reach = reachable_free(grid, (pose[0], pose[1]), radius=p.robot_radius + p.clearance)
+    if len(keep) > 1 and reach.any():
+        graph = _Graph(grid, reach)
+        nodes = [graph.node(pose[0], pose[1])] + [graph.node(q.x, q.y) for q in keep]
+        dist = graph.distances(nodes)
+        order = order_tour(dist)
+        keep = [keep[i - 1] for i in order[1:]]
+    points = tuple(tour.points[:index]) + tuple(keep)
+    extra = {**tour.extra, "replanned": tour.extra.get("replanned", 0) + 1,
+             "skipped_seen": tour.extra.get("skipped_seen", 0) + skipped}
+    return replace(tour, points=points, extra=extra)
 
 
 def original_points(grid: OccupancyGrid, start: tuple[float, float], params: ExplorationParams | None = None,
@@ -372,3 +848,112 @@ def tour_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationPar
         inside = np.abs(np.remainder(bearing - h + np.pi, 2 * np.pi) - np.pi) <= p.fov / 2
         seen[v[inside]] = True
     return float((seen & seeable).sum() / max(seeable.sum(), 1))
+
+
+def verify_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationParams | None = None, *,
+                    start: tuple[float, float], frames: np.ndarray | None = None,
+                    ray_step_deg: float = 0.25, reverse_step_deg: float = 2.0) -> dict:
+    """An independent check of a tour, apart from the planner's own accounting.
+
+    The denominator: every wall-surface cell from which a reverse ray (every ``reverse_step_deg``
+    within the model's incidence about its normal, half-cell steps) reaches a cell where the robot
+    can stand, at a distance within the model's range, before any blocking cell; and every open
+    floor place (``floor_places``) that such a ray from it reaches. The numerator: what dense
+    forward rays (every ``ray_step_deg``, quarter-cell steps) from the executed camera poses (the
+    looks ``poses`` with the look field of view ``params.fov``; ``frames`` while driving with
+    ``params.drive_fov``) hit first among those cells, within range and incidence.
+
+    Returns per model ``{name: {"seeable": n, "seen": m, "coverage": m / n}}`` and ``"walls"``:
+    the wall cells seen within every wall model, as a share of those seeable within every one.
+    """
+    p = params or ExplorationParams()
+    reach = reachable_free(grid, start, radius=p.robot_radius + p.clearance)
+    cells, normals = wall_surface(grid, reach)
+    floor = floor_places(grid, reach, spacing=p.floor_spacing)
+    blocking = ~grid.free
+    res = grid.resolution
+    out = {}
+    wx, wy = grid.cell_to_world(cells[:, 0], cells[:, 1]) if len(cells) else (np.zeros(0), np.zeros(0))
+    fx, fy = grid.cell_to_world(floor[:, 0], floor[:, 1]) if len(floor) else (np.zeros(0), np.zeros(0))
+
+    def march(x0, y0, ang, r0, r1, step):
+        """(rows, cols) along rays from (x0, y0)[i] at ang[i], from r0 to r1 m; inside mask."""
+        s = np.arange(r0, r1 + step / 2, step)
+        px = x0[:, None] + np.cos(ang)[:, None] * s[None, :]
+        py = y0[:, None] + np.sin(ang)[:, None] * s[None, :]
+        r, c = grid.world_to_cell(px, py)
+        inside = (r >= 0) & (r < grid.rows) & (c >= 0) & (c < grid.cols)
+        return np.where(inside, r, 0), np.where(inside, c, 0), inside, s
+
+    all_poses = [(np.asarray(poses, dtype=float).reshape(-1, 3), p.fov)]
+    if frames is not None and len(frames):
+        all_poses.append((np.asarray(frames, dtype=float).reshape(-1, 3), p.drive_fov))
+    wall_ok_all, wall_seen_all = np.ones(len(cells), dtype=bool), np.ones(len(cells), dtype=bool)
+    for name, surface, m in p.models():
+        if surface == "wall":
+            tx, ty = wx, wy
+            base = np.arctan2(normals[:, 1], normals[:, 0]) if len(cells) else np.zeros(0)
+            offs = np.radians(np.arange(-math.degrees(m.max_incidence), math.degrees(m.max_incidence) + 1e-9,
+                                        reverse_step_deg))
+        else:
+            tx, ty = fx, fy
+            base = np.zeros(len(floor))
+            offs = np.radians(np.arange(0.0, 360.0, reverse_step_deg))
+        nt = len(tx)
+        seeable = np.zeros(nt, dtype=bool)
+        for chunk in range(0, nt, 256):
+            sl = slice(chunk, min(nt, chunk + 256))
+            k = sl.stop - sl.start
+            ang = (base[sl][:, None] + offs[None, :]).ravel()
+            x0 = np.repeat(tx[sl], len(offs))
+            y0 = np.repeat(ty[sl], len(offs))
+            # from the target outwards: skip the wall cell itself (walls); the first blocking cell ends it
+            start_r = res * 0.75 if surface == "wall" else res / 2
+            r, c, inside, s = march(x0, y0, ang, start_r, m.max_range, res / 2)
+            block = blocking[r, c] | ~inside
+            if surface == "wall":  # leave the wall: ignore blocking cells within the first 0.15 m
+                block[:, s < 0.15] = False
+            first = np.where(block.any(axis=1), block.argmax(axis=1), len(s))
+            ok = reach[r, c] & inside & (np.arange(len(s))[None, :] < first[:, None]) & (s[None, :] >= m.min_range)
+            seeable[sl] = ok.any(axis=1).reshape(k, len(offs)).any(axis=1)
+        seen = np.zeros(nt, dtype=bool)
+        index = -np.ones(grid.shape, dtype=np.int64)
+        if surface == "wall" and nt:
+            index[cells[:, 0], cells[:, 1]] = np.arange(nt)
+        elif nt:
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    index[np.clip(floor[:, 0] + dr, 0, grid.rows - 1), np.clip(floor[:, 1] + dc, 0, grid.cols - 1)] = np.arange(nt)
+        for ps, fov in all_poses:
+            for x, y, h in ps:
+                n = int(math.ceil(math.degrees(fov) / ray_step_deg)) + 1
+                ang = h + np.linspace(-fov / 2, fov / 2, n)
+                r, c, inside, s = march(np.full(n, x), np.full(n, y), ang, res / 4, m.max_range, res / 4)
+                block = blocking[r, c] | ~inside
+                anyb = block.any(axis=1)
+                first = np.where(anyb, block.argmax(axis=1), len(s))
+                if surface == "wall":
+                    hit = index[r[anyb, first[anyb]], c[anyb, first[anyb]]]
+                else:
+                    before = np.arange(len(s))[None, :] < first[:, None]
+                    hit = index[r[before], c[before]]
+                hit = np.unique(hit[hit >= 0])
+                if not len(hit):
+                    continue
+                dx, dy = tx[hit] - x, ty[hit] - y
+                d = np.hypot(dx, dy)
+                ok = (d >= m.min_range) & (d <= m.max_range)
+                if surface == "wall":
+                    cosi = -(dx * normals[hit, 0] + dy * normals[hit, 1]) / np.maximum(d, 1e-9)
+                    ok &= cosi >= math.cos(m.max_incidence)
+                seen[hit[ok]] = True
+        out[name] = {"seeable": int(seeable.sum()), "seen": int((seen & seeable).sum()),
+                     "coverage": float((seen & seeable).sum() / seeable.sum()) if seeable.any() else 1.0}
+        if surface == "wall":
+            wall_ok_all &= seeable
+            wall_seen_all &= seen
+    n = int(wall_ok_all.sum())
+    out["walls"] = {"seeable": n, "seen": int((wall_ok_all & wall_seen_all).sum()),
+                    "coverage": float((wall_ok_all & wall_seen_all).sum() / n) if n else 1.0,
+                    "length_m": n * res}
+    return out

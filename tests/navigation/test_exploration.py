@@ -40,7 +40,7 @@ def test_coverage_tour_sees_every_wall_from_within_range():
 
 def test_a_single_look_sees_only_its_field_of_view():
     g = l_room()
-    one = np.array([[1.5, 1.5, 0.0]])
+    one = np.array([[1.5, 1.5, -math.pi / 2]])  # facing the south wall 1.4 m away
     full = np.array([[1.5, 1.5, k * math.pi / 3] for k in range(6)])
     a, b = tour_coverage(g, one, start=(1.5, 1.5)), tour_coverage(g, full, start=(1.5, 1.5))
     assert 0 < a < b < 0.9  # one point in one room cannot see the whole L
