@@ -10,7 +10,9 @@ import py_trees
 from behaviours import events, keys, recovery
 from behaviours.connect import Connected
 from behaviours.motion import approach, look
-from navigation.exploration import ExplorationParams, coverage_points
+import numpy as np
+
+from navigation.exploration import ExplorationParams, coverage_points, replan, seen_mask, tour_time
 from robot_api.geometry import wrap_angle
 from robot_api.platform import ROBOT_RADIUS
 
@@ -24,11 +26,74 @@ Status = py_trees.common.Status
 SECOND_PASS = ExplorationParams(max_range=1.8, max_incidence=math.radians(50))
 
 
+class ViewLog:
+    """Where the camera took frames: base poses (x, y, yaw) from the pose estimate, logged by
+    ``TrackViews`` while the robot stands still and is localized (the camera streams only then:
+    ``behaviours.services.ServiceParams.camera_rate_moving``), at most one per ``min_move`` m or
+    ``min_turn`` rad. Robot side only: the estimate and the static map, never ground truth."""
+
+    def __init__(self, min_move: float = 0.05, min_turn: float = math.radians(3)):
+        self.min_move, self.min_turn = min_move, min_turn
+        self.poses: list[tuple[float, float, float]] = []
+        self._last_tick = None
+
+    def note(self, pose, still: bool) -> None:
+        if not still:
+            return
+        if self.poses:
+            x, y, a = self.poses[-1]
+            if math.hypot(pose[0] - x, pose[1] - y) < self.min_move and abs(wrap_angle(pose[2] - a)) < self.min_turn:
+                return
+        self.poses.append((float(pose[0]), float(pose[1]), float(pose[2])))
+
+    def array(self) -> np.ndarray:
+        return np.array(self.poses, dtype=float).reshape(-1, 3)
+
+
+class TrackViews(py_trees.behaviour.Behaviour):
+    """Log where the camera took frames (``ViewLog``): each tick, the pose estimate when it has
+    not moved since the last tick (standing: the camera streams). Always SUCCESS.
+
+    Blackboard:
+        POSE [r], LOCALIZED [r]
+    """
+
+    def __init__(self, name: str = "Track views", log: ViewLog | None = None, still_move: float = 0.003,
+                 still_turn: float = 0.005):
+        super().__init__(name)
+        self.log = log if log is not None else ViewLog()
+        self.still_move, self.still_turn = still_move, still_turn
+        self._prev = None
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.POSE, access=Access.READ)
+        self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
+
+    def update(self) -> Status:
+        pose = self.bb.get(keys.POSE)
+        if pose is None or not self.bb.get(keys.LOCALIZED):
+            self._prev = None
+            return Status.SUCCESS
+        prev, self._prev = self._prev, pose
+        if prev is not None:
+            still = (math.hypot(pose[0] - prev[0], pose[1] - prev[1]) <= self.still_move
+                     and abs(wrap_angle(pose[2] - prev[2])) <= self.still_turn)
+            self.log.note(pose, still)
+        return Status.SUCCESS
+
+
 class NextPoint(Connected, py_trees.behaviour.Behaviour):
     """SUCCESS while an exploration point is left (computing the tour from the static map at the
     first call of each pass: ``params``, then ``SECOND_PASS``, or the robot's
     ``behaviours.exploration`` and ``behaviours.second_pass`` taken at setup); once every point has been visited:
     RUNNING for the tick that sets EXPLORED, then FAILURE.
+
+    At every later call (the next point, or the exploration taken up again after the story had the
+    robot elsewhere) the rest of the tour is re-planned from the pose estimate
+    (``navigation.exploration.replan``): points whose walls and floor the camera has already seen
+    from the poses in ``views`` (``ViewLog``) are dropped, the others look only where they still
+    must, and the order starts from where the robot is. Frames while driving are credited in the
+    plan only where the robot's camera streams while moving (``services.camera_rate_moving``).
+    The tour's expected time (``Tour.extra["expected_time_s"]``) is logged with it.
 
     Blackboard:
         POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORE_PASS [r], EXPLORED [w]
@@ -36,10 +101,15 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
 
     params_path = "behaviours.exploration"
 
-    def __init__(self, name: str = "Next point?", params: ExplorationParams | None = None):
+    def __init__(self, name: str = "Next point?", params: ExplorationParams | None = None,
+                 views: ViewLog | None = None):
         super().__init__(name)
         self.use_params(params, ExplorationParams())
         self.second_pass = SECOND_PASS
+        self.views = views
+        self.drive_credit = False
+        self._planned_at = None  # (tour, index) last re-planned
+        self._seen = None  # (the tour's targets, seen mask over them, log poses counted)
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
@@ -50,17 +120,28 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
     def take_params(self, robot_params) -> None:
         super().take_params(robot_params)
         self.second_pass = robot_params.behaviours.second_pass
+        self.drive_credit = getattr(getattr(robot_params, "services", None), "camera_rate_moving", 0.0) > 0.0
+
+    def _params(self, second: bool) -> ExplorationParams:
+        p = self.second_pass if second else self.params
+        return replace(p, drive_credit=p.drive_credit and self.drive_credit)
 
     def update(self) -> Status:
         tour = self.bb.get(keys.EXPLORE_TOUR)
+        second = self.bb.get(keys.EXPLORE_PASS) >= 2
+        i = self.bb.get(keys.EXPLORE_INDEX)
         if tour is None:
             pose = self.bb.get(keys.POSE)
-            second = self.bb.get(keys.EXPLORE_PASS) >= 2
-            tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), self.second_pass if second else self.params)
+            tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), self._params(second))
             self.bb.set(keys.EXPLORE_TOUR, tour)
+            self._planned_at = (id(tour), i)
+            expected = tour.extra.get("expected_time_s")
             events.log(self.bb, self.robot.now(), f"{'second ' if second else ''}exploration tour: {len(tour.points)} points, "
-                                                               f"{tour.length:.1f} m, {tour.coverage:.1%} of the walls")
-        i = self.bb.get(keys.EXPLORE_INDEX)
+                                                               f"{tour.length:.1f} m, {tour.coverage:.1%} of the walls"
+                       + (f", expected {expected:.0f} s" if expected is not None else ""))
+        elif (self.views is not None and i < len(tour.points) and tour.extra.get("targets") is not None
+              and self._planned_at != (id(tour), i)):
+            tour = self._replan(tour, i, second)
         if i >= len(tour.points):
             if not self.bb.get(keys.EXPLORED):
                 # RUNNING for this one tick: the jobs that wait for a fully explored arena get
@@ -73,6 +154,29 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
             return Status.FAILURE
         self.feedback_message = f"point {i + 1} of {len(tour.points)}"
         return Status.SUCCESS
+
+    def _replan(self, tour, i: int, second: bool):
+        pose = self.bb.get(keys.POSE)
+        p = self._params(second)
+        grid, targets = self.robot.static_map(), tour.extra["targets"]
+        if self._seen is None or self._seen[0] is not targets:  # a new tour: every logged view counts
+            self._seen = (targets, np.zeros(len(targets), dtype=bool), 0)
+        _, mask, done = self._seen
+        poses = self.views.array()
+        seen_mask(grid, targets, poses[done:], p, mask=mask)
+        self._seen = (targets, mask, len(poses))
+        new = replan(grid, tour, i, pose, mask, p)
+        skipped = new.extra.get("skipped_seen", 0) - tour.extra.get("skipped_seen", 0)
+        if skipped or [(q.x, q.y) for q in new.points] != [(q.x, q.y) for q in tour.points]:
+            left = new.points[i:]
+            expected = tour_time(left, 0.0, p)
+            events.log(self.bb, self.robot.now(), f"exploration re-planned from ({pose[0]:.2f}, {pose[1]:.2f}): "
+                                                  f"{skipped} point(s) seen already, {len(left)} left"
+                                                  f" (looks and stops {expected:.0f} s)")
+            self.bb.set(keys.EXPLORE_TOUR, new)
+            tour = new
+        self._planned_at = (id(tour), i)
+        return tour
 
 
 class AdvancePoint(py_trees.behaviour.Behaviour):
@@ -151,15 +255,19 @@ class SkipPoint(Connected, py_trees.behaviour.Behaviour):
 
 
 LOOK_DWELL = 0.8  # s still at each heading: 4 frames at the camera's 5 Hz
-MAX_LOOK_GAP = math.radians(60)  # headings at most this far apart: the camera (77 deg wide) sees all around
+MAX_LOOK_GAP = math.radians(60)  # headings at most this far apart: the camera (75 deg wide) sees all around
 
 
 def _headings(bb):
-    """The point's look headings (walls to see), with headings added so that no gap between
-    neighbours exceeds MAX_LOOK_GAP: wells stand in the open, not only by the walls."""
+    """The point's look headings, counter-clockwise from the first. Where a point carries its
+    targets (the planner's walls and open floor: wells stand in the open too) they are all its
+    looks; a point without (a tour from elsewhere) gets headings added so that no gap between
+    neighbours exceeds MAX_LOOK_GAP."""
     p = _current(bb)
     if p is None:
         return ()
+    if p.targets is not None and p.headings:
+        return fill_headings(p.headings, 2 * math.pi + 1.0)
     return fill_headings(p.headings, MAX_LOOK_GAP)
 
 
@@ -191,4 +299,8 @@ def wander_subtree(name: str = "Wander", params: ExplorationParams | None = None
     visit = py_trees.composites.Selector("Visit (or skip)", memory=True, children=[
         py_trees.composites.Sequence("Visit", memory=True, children=[go, look_around]),
         SkipPoint(reason_from=go)])
-    return py_trees.composites.Sequence(name, memory=True, children=[NextPoint(params=params), visit, AdvancePoint()])
+    views = ViewLog()
+    tour = py_trees.composites.Sequence("Tour", memory=True, children=[NextPoint(params=params, views=views), visit,
+                                                                       AdvancePoint()])
+    # the view log first at every tick (no memory), then the tour where it was (memory)
+    return py_trees.composites.Sequence(name, memory=False, children=[TrackViews(log=views), tour])

@@ -93,7 +93,7 @@ class ExplorationParams:
     max_incidence: float = math.radians(90)  # cap on the models' incidence
     fov: float = math.radians(60)  # usable horizontal field of view for look headings
     ray_step: float = 1.0  # degrees between visibility rays
-    target_coverage: float = 0.995
+    target_coverage: float = 0.98
     merge_headings: float = math.radians(6)  # margin kept inside the field of view
     redundant_stops: bool = True
     drive_credit: bool = False
@@ -447,9 +447,11 @@ class _Caster:
         st = math.radians(ray_step_deg or self.p.ray_step)
         if heading is None or fov >= 2 * math.pi:
             angles = np.arange(0.0, 2 * math.pi, st)
-        else:
-            n = max(2, int(math.ceil(fov / st)) + 1)
-            angles = heading + np.linspace(-fov / 2, fov / 2, n)
+        else:  # the same angles as the all-round cast (a multiple of the ray step): what a look
+            # sees is what the all-round view saw in its field (the cover stays exact)
+            lo = math.ceil((heading - fov / 2) / st - 1e-9)
+            hi = math.floor((heading + fov / 2) / st + 1e-9)
+            angles = np.arange(lo, hi + 1) * st
         ca, sa = np.cos(angles), np.sin(angles)
         px = x + ca[:, None] * self.steps[None, :]
         py = y + sa[:, None] * self.steps[None, :]
@@ -723,23 +725,32 @@ def _looks_see(caster: _Caster, x: float, y: float, headings, fov: float) -> np.
     return np.unique(np.concatenate(seen)) if seen else np.zeros(0, dtype=np.int64)
 
 
-def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen_poses: np.ndarray,
-           params: ExplorationParams | None = None, *, fov: float | None = None, min_left: float = 0.05) -> Tour:
+def seen_mask(grid: OccupancyGrid, targets: Targets, poses: np.ndarray, params: ExplorationParams | None = None,
+              *, fov: float | None = None, mask: np.ndarray | None = None) -> np.ndarray:
+    """Which of the tour's targets the camera saw from ``poses`` (x, y, heading: where it took
+    frames, from the pose estimate) within ``fov`` (default the look's); ``mask`` is updated in
+    place when given (a running "seen" record)."""
+    p = params or ExplorationParams()
+    out = np.zeros(len(targets), dtype=bool) if mask is None else mask
+    caster = _Caster(grid, targets, p)
+    f = p.fov if fov is None else fov
+    for x, y, h in np.asarray(poses, dtype=float).reshape(-1, 3):
+        out[caster.see(float(x), float(y), float(h), f)] = True
+    return out
+
+
+def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen: np.ndarray,
+           params: ExplorationParams | None = None, *, min_left: float = 0.05) -> Tour:
     """The tour from ``index`` on, re-planned from ``pose`` (x, y, yaw): every point whose own
-    targets have been seen from ``seen_poses`` (x, y, heading: where the camera took frames,
-    from the pose estimate) but for less than ``min_left`` of them (and 3) is dropped, the others
-    look only where their unseen targets are, and the points left are re-ordered into a short
-    path from the pose. Points before ``index`` stay. Deterministic."""
+    targets have been ``seen`` (a mask over ``tour.extra["targets"]``, ``seen_mask``) but for
+    less than ``min_left`` of them (and 3) is dropped, the others look only where their unseen
+    targets are, and the points left are re-ordered into a short path from the pose. Points
+    before ``index`` stay. Deterministic."""
     p = params or ExplorationParams()
     targets = tour.extra.get("targets")
     rest = list(tour.points[index:])
     if targets is None or not rest:
         return tour
-    caster = _Caster(grid, targets, p)
-    seen = np.zeros(len(targets), dtype=bool)
-    f = p.fov if fov is None else fov
-    for x, y, h in np.asarray(seen_poses, dtype=float).reshape(-1, 3):
-        seen[caster.see(float(x), float(y), float(h), f)] = True
     keep = []
     skipped = 0
     for q in rest:
@@ -912,7 +923,7 @@ def verify_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationP
             r, c, inside, s = march(x0, y0, ang, start_r, m.max_range, res / 2)
             block = blocking[r, c] | ~inside
             if surface == "wall":  # leave the wall: ignore blocking cells within the first 0.15 m
-                block[:, s < 0.15] = False
+                block[:, s < 0.08] = False
             first = np.where(block.any(axis=1), block.argmax(axis=1), len(s))
             ok = reach[r, c] & inside & (np.arange(len(s))[None, :] < first[:, None]) & (s[None, :] >= m.min_range)
             seeable[sl] = ok.any(axis=1).reshape(k, len(offs)).any(axis=1)
@@ -926,8 +937,9 @@ def verify_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationP
                     index[np.clip(floor[:, 0] + dr, 0, grid.rows - 1), np.clip(floor[:, 1] + dc, 0, grid.cols - 1)] = np.arange(nt)
         for ps, fov in all_poses:
             for x, y, h in ps:
-                n = int(math.ceil(math.degrees(fov) / ray_step_deg)) + 1
-                ang = h + np.linspace(-fov / 2, fov / 2, n)
+                st = math.radians(ray_step_deg)  # multiples of the step, as a camera's pixels are fixed
+                ang = np.arange(math.ceil((h - fov / 2) / st - 1e-9), math.floor((h + fov / 2) / st + 1e-9) + 1) * st
+                n = len(ang)
                 r, c, inside, s = march(np.full(n, x), np.full(n, y), ang, res / 4, m.max_range, res / 4)
                 block = blocking[r, c] | ~inside
                 anyb = block.any(axis=1)

@@ -42,7 +42,130 @@ def exploration_world(seed, workdir):
     return row
 
 
+MAPS_DIR_ENV = "MISSION_MAPS"  # where the real ROS maps are (default: ../shared/maps beside the checkout)
+#: the willow_garage crop: rows, cols of a 20 x 15 m part (400 x 300 cells) with about 250 m^2 free
+WILLOW_CROP = (slice(470, 770), slice(700, 1100))
+VERIFY_TARGET = 0.95  # the independent check: share of the seeable wall length and floor seen
+
+
+def previous_params():
+    """The planner before per-detector views: every wall seen from 0.4-2.5 m within 65 degrees,
+    no floor targets (the looks were filled to 60 degree gaps instead), no stop dropped."""
+    import math
+
+    from navigation.exploration import ExplorationParams, ViewModel
+
+    return ExplorationParams(faces=ViewModel(0.4, 2.5, math.radians(65)), rings=None, wells=None,
+                             redundant_stops=False)
+
+
+def maps_dir():
+    import os
+
+    here = Path(__file__).resolve().parents[2]
+    return Path(os.environ.get(MAPS_DIR_ENV, here.parent / "shared" / "maps"))
+
+
+def bench_maps(seeds=(1, 2, 3)):
+    """(name, grid, start) of the maps the bench plans on: the default world, turtlebot3_world and
+    a willow_garage crop (where the shared maps are), generated worlds of ``seeds``."""
+    import tempfile
+
+    import numpy as np
+
+    from navigation.exploration import reachable_free
+    from navigation.grid import OccupancyGrid
+    from sim.assets import default_world_path
+    from sim.generator import generate_world
+    from sim.world_file import load_world
+
+    out = []
+    w = load_world(default_world_path())
+    out.append(("default", w.grid, tuple(w.start[:2])))
+    d = maps_dir()
+
+    def centre_start(g):
+        reach = reachable_free(g, None, radius=0.35)
+        rr, cc = np.nonzero(reach)
+        k = int(np.argmin((rr - rr.mean()) ** 2 + (cc - cc.mean()) ** 2))
+        return tuple(float(v) for v in g.cell_to_world(rr[k], cc[k]))
+
+    if (d / "turtlebot3_world.yaml").is_file():
+        g = OccupancyGrid.from_map_server(d / "turtlebot3_world.yaml")
+        out.append(("turtlebot3_world", g, centre_start(g)))
+    if (d / "willow_garage.yaml").is_file():
+        g = OccupancyGrid.from_map_server(d / "willow_garage.yaml")
+        rs, cs = WILLOW_CROP
+        data = g.data[rs, cs].copy()
+        ox = g.origin[0] + cs.start * g.resolution
+        oy = g.origin[1] + (g.rows - rs.stop) * g.resolution
+        crop = OccupancyGrid(data, g.resolution, (ox, oy, 0.0))
+        out.append(("willow_garage 20x15 m", crop, centre_start(crop)))
+    with tempfile.TemporaryDirectory(prefix="bench-exp-maps-") as tmp:
+        for seed in seeds:
+            w = load_world(generate_world(seed, Path(tmp) / f"world-{seed}"))
+            out.append((f"generated {seed}", w.grid, tuple(w.start[:2])))
+    return out
+
+
+def plan_row(name, grid, start):
+    """Previous planner, ours (the mission's: no credit for frames while driving) and ours with the
+    drive credit, each checked by ``verify_coverage`` (the independent check)."""
+    import numpy as np
+
+    from behaviours.wander import MAX_LOOK_GAP, fill_headings
+    from navigation.exploration import (ExplorationParams, ExplorationPoint, coverage_points, reachable_free,
+                                        tour_time, verify_coverage)
+
+    ours = ExplorationParams()
+    row = {"map": name, "free_m2": float(reachable_free(grid, start, radius=ours.robot_radius + ours.clearance).sum()
+                                         * grid.resolution ** 2)}
+    from dataclasses import replace as _replace
+    for label, params, fill in (("previous", previous_params(), True), ("ours", ours, False),
+                                ("ours_drive", _replace(ours, drive_credit=True), False)):
+        t = time.perf_counter()
+        tour = coverage_points(grid, start, params)
+        dt = time.perf_counter() - t
+        pts = tour.points
+        if fill:  # the mission filled every point's looks to 60 degree gaps (wells in the open)
+            pts = tuple(ExplorationPoint(q.x, q.y, fill_headings(q.headings, MAX_LOOK_GAP), q.covers) for q in pts)
+        poses = np.array([(q.x, q.y, h) for q in pts for h in q.headings]).reshape(-1, 3)
+        frames = tour.extra.get("frames") if params.drive_credit else None
+        v = verify_coverage(grid, poses, ours, start=start, frames=frames)
+        row[label] = {"stops": len(pts), "looks": len(poses), "length_m": tour.length,
+                      "expected_s": tour_time(pts, tour.length, ours), "plan_s": dt,
+                      "walls": v["walls"]["coverage"], "wall_m": v["walls"]["length_m"],
+                      "faces": v["faces"]["coverage"], "rings": v["rings"]["coverage"], "wells": v["wells"]["coverage"]}
+    return row
+
+
+def cmd_bench_maps(args) -> int:
+    rows = [plan_row(*m) for m in bench_maps(tuple(range(1, args.worlds + 1)))]
+    if args.json:
+        print(json.dumps({"maps": rows, "verify_target": VERIFY_TARGET}, indent=2))
+        return EXIT_OK
+    print("exploration tours: previous planner (walls from 0.4-2.5 m within 65 deg, looks filled to 60 deg gaps) / ours "
+          "(per-detector views, stops dropped) / ours crediting frames while driving; coverage by verify_coverage "
+          "(walls: within the face and ring models; wells: open floor)")
+    print(f"  {'map':<22} {'free':>5} | {'method':<10} {'stops':>5} {'looks':>5} {'tour m':>7} {'exp. s':>7} "
+          f"{'walls':>6} {'wells':>6} {'plan s':>6}")
+    ok = True
+    for r in rows:
+        for label in ("previous", "ours", "ours_drive"):
+            o = r[label]
+            print(f"  {r['map'] if label == 'previous' else '':<22} {r['free_m2'] if label == 'previous' else '':>5.5} | "
+                  f"{label:<10} {o['stops']:>5} {o['looks']:>5} {o['length_m']:>7.1f} {o['expected_s']:>7.0f} "
+                  f"{100 * o['walls']:>5.1f}% {100 * o['wells']:>5.1f}% {o['plan_s']:>6.2f}")
+        ok &= r["ours"]["walls"] >= VERIFY_TARGET and r["ours"]["wells"] >= VERIFY_TARGET
+    print("targets:")
+    print(f"  ours: walls and wells >= {100 * VERIFY_TARGET:g}% by the independent check on every map  "
+          f"{'PASS' if ok else 'FAIL'}")
+    return EXIT_OK
+
+
 def cmd_bench_exploration(args) -> int:
+    if getattr(args, "maps", False):
+        return cmd_bench_maps(args)
     import tempfile
 
     if args.worlds < 1:
@@ -91,4 +214,7 @@ def add_parser(bsub) -> None:
                                     "our coverage tour and the original Harris/Delaunay method, side by side.")
     p.add_argument("--worlds", type=int, default=10, help="generated worlds, seeds 1..N (default 10)")
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--maps", action="store_true",
+                   help="the previous planner beside ours on the default world, turtlebot3_world, a willow_garage "
+                        "crop (where ../shared/maps is) and --worlds generated worlds, by the independent check")
     p.set_defaults(func=cmd_bench_exploration)
