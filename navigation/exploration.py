@@ -65,6 +65,9 @@ class ExplorationParams:
         faces, rings: the wall surfaces must be seen within each model once (faces on walls, rings
             hanging by them); wells: the open floor (a lattice of ``floor_spacing``) must be seen
             within it (None: not planned for).
+        floor_spacing: open-floor places (a well's) every this many m.
+        min_wall_length: walls shorter than this (a SLAM map's specks) are not to be seen: a
+            face picture is 0.3 m wide.
         max_range, min_range, max_incidence: caps on every model (the second pass: nearer, more
             head-on); ``min_range`` is also the near limit of ``tour_coverage``.
         fov: usable horizontal field of view of one look (the camera's is about 75 degrees).
@@ -88,6 +91,7 @@ class ExplorationParams:
     rings: ViewModel | None = RING_VIEW
     wells: ViewModel | None = WELL_VIEW
     floor_spacing: float = 0.5  # m between open-floor targets (a well's place)
+    min_wall_length: float = 0.3  # m: shorter occupied specks (SLAM noise) are no wall to see
     max_range: float = 3.0  # cap on every model's range (m)
     min_range: float = 0.4  # floor on every model's near limit (m)
     max_incidence: float = math.radians(90)  # cap on the models' incidence
@@ -160,9 +164,11 @@ def reachable_free(grid: OccupancyGrid, start: tuple[float, float] | None, *, ra
     return lab == keep
 
 
-def wall_surface(grid: OccupancyGrid, reachable: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def wall_surface(grid: OccupancyGrid, reachable: np.ndarray, *, min_length: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Wall-surface cells: occupied cells 4-adjacent to free space that the robot's free space
     can see (within the reachable region's dilation); with their outward normals (unit, world).
+    With ``min_length``, only cells of occupied components (8-connected) at least that long (the
+    larger side of their bounding box): a SLAM map's specks carry no picture and no ring.
 
     Returns:
         (cells (N, 2) of row, col; normals (N, 2) of nx, ny).
@@ -174,6 +180,10 @@ def wall_surface(grid: OccupancyGrid, reachable: np.ndarray) -> tuple[np.ndarray
     # only walls facing the region the robot can reach (not the outer faces of outer walls)
     region = ndimage.binary_dilation(reachable, iterations=int(math.ceil(3.0 / grid.resolution)))
     cells = np.argwhere(near_free & region)
+    if min_length > 0 and len(cells):
+        lab, n = ndimage.label(occ, structure=np.ones((3, 3)))
+        ext = np.array([max(a.stop - a.start, b.stop - b.start) for a, b in ndimage.find_objects(lab)]) * grid.resolution
+        cells = cells[ext[lab[cells[:, 0], cells[:, 1]] - 1] >= min_length]
     sm = ndimage.gaussian_filter(occ.astype(float), 1.5)
     gr, gc = np.gradient(sm)
     lx, ly = -gc[cells[:, 0], cells[:, 1]], gr[cells[:, 0], cells[:, 1]]
@@ -381,7 +391,7 @@ def floor_places(grid: OccupancyGrid, reachable: np.ndarray, *, spacing: float, 
 
 def plan_targets(grid: OccupancyGrid, reachable: np.ndarray, params: ExplorationParams) -> Targets:
     """The targets of a tour on ``grid`` for the robot's reachable cells (see ``Targets``)."""
-    cells, normals = wall_surface(grid, reachable)
+    cells, normals = wall_surface(grid, reachable, min_length=params.min_wall_length)
     floor = floor_places(grid, reachable, spacing=params.floor_spacing) if params.wells is not None \
         else np.zeros((0, 2), dtype=int)
     wx, wy = grid.cell_to_world(cells[:, 0], cells[:, 1]) if len(cells) else (np.zeros(0), np.zeros(0))
@@ -437,21 +447,60 @@ class _Caster:
         for k in range(len(targets.names)):
             sel = np.nonzero(targets.kind == k)[0]
             self.by_kind[k] = sel  # ids in cell order (built in that order)
+        # rays as integer cell offsets from a cell centre, one row per angle (multiples of the ray
+        # step): a pose is cast from its cell's centre, on a grid padded with blocking cells
+        self.st = math.radians(params.ray_step)
+        self.n_angles = int(round(2 * math.pi / self.st))
+        ang = np.arange(self.n_angles) * self.st
+        r0, c0 = grid.world_to_grid_continuous(0.0, 0.0)
+        rr, cc = grid.world_to_grid_continuous(np.cos(ang)[:, None] * self.steps[None, :],
+                                               np.sin(ang)[:, None] * self.steps[None, :])
+        self.dr = np.floor(0.5 + (rr - r0)).astype(np.int64)
+        self.dc = np.floor(0.5 + (cc - c0)).astype(np.int64)
+        self.pad = int(max(np.abs(self.dr).max(), np.abs(self.dc).max())) + 1 if self.dr.size else 1
+        P = self.pad
+        self.blocking_p = np.pad(self.blocking, P, constant_values=True)
+        self.wall_p = np.pad(self.wall_index, P, constant_values=-1)
+        self.floor_p = np.pad(self.floor_index, P, constant_values=-1)
 
     def see(self, x: float, y: float, heading: float | None = None, fov: float = 2 * math.pi,
             ray_step_deg: float | None = None) -> np.ndarray:
-        """Target ids seen from (x, y); with a heading, within ``fov`` about it."""
+        """Target ids seen from (x, y) (cast from its cell's centre); with a heading, within ``fov``
+        about it. ``ray_step_deg``: another angular step than the planner's (slower)."""
         g, t = self.grid, self.t
         if len(t) == 0:
             return np.zeros(0, dtype=np.int64)
-        st = math.radians(ray_step_deg or self.p.ray_step)
+        if ray_step_deg is not None and abs(math.radians(ray_step_deg) - self.st) > 1e-12:
+            return self._see_general(x, y, heading, fov, math.radians(ray_step_deg))
+        if heading is None or fov >= 2 * math.pi:
+            rows = np.arange(self.n_angles)
+        else:  # the same angles as the all-round cast: what a look sees is what the all-round view
+            # saw in its field (the cover stays exact)
+            lo = math.ceil((heading - fov / 2) / self.st - 1e-9)
+            hi = math.floor((heading + fov / 2) / self.st + 1e-9)
+            rows = np.mod(np.arange(lo, hi + 1), self.n_angles)
+        r0, c0 = g.world_to_cell(x, y)
+        if not g.in_bounds(r0, c0):
+            return np.zeros(0, dtype=np.int64)
+        r = self.dr[rows] + (r0 + self.pad)
+        c = self.dc[rows] + (c0 + self.pad)
+        hit = self.blocking_p[r, c]
+        anyhit = hit.any(axis=1)
+        first = np.where(anyhit, hit.argmax(axis=1), hit.shape[1])
+        wall = self.wall_p[r[anyhit, first[anyhit]], c[anyhit, first[anyhit]]]
+        wall = np.unique(wall[wall >= 0])
+        before = np.arange(hit.shape[1])[None, :] < first[:, None]
+        fl = self.floor_p[r[before], c[before]]
+        fl = np.unique(fl[fl >= 0])
+        cx, cy = g.cell_to_world(r0, c0)
+        return self._filter(float(cx), float(cy), wall, fl, heading, fov)
+
+    def _see_general(self, x, y, heading, fov, st) -> np.ndarray:
+        g = self.grid
         if heading is None or fov >= 2 * math.pi:
             angles = np.arange(0.0, 2 * math.pi, st)
-        else:  # the same angles as the all-round cast (a multiple of the ray step): what a look
-            # sees is what the all-round view saw in its field (the cover stays exact)
-            lo = math.ceil((heading - fov / 2) / st - 1e-9)
-            hi = math.floor((heading + fov / 2) / st + 1e-9)
-            angles = np.arange(lo, hi + 1) * st
+        else:
+            angles = np.arange(math.ceil((heading - fov / 2) / st - 1e-9), math.floor((heading + fov / 2) / st + 1e-9) + 1) * st
         ca, sa = np.cos(angles), np.sin(angles)
         px = x + ca[:, None] * self.steps[None, :]
         py = y + sa[:, None] * self.steps[None, :]
@@ -469,6 +518,11 @@ class _Caster:
         before = np.arange(len(self.steps))[None, :] < first[:, None]
         fl = self.floor_index[r[before], c[before]]
         fl = np.unique(fl[fl >= 0])
+        return self._filter(x, y, wall, fl, heading, fov)
+
+    def _filter(self, x, y, wall, fl, heading, fov) -> np.ndarray:
+        """Target ids of the wall cells and floor places hit, within each target's model."""
+        t, out = self.t, []
         for k, surface in enumerate(t.surfaces):
             ids = self.by_kind[k][wall] if surface == "wall" else self.by_kind[k][fl]
             if len(ids):
@@ -879,7 +933,7 @@ def verify_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationP
     """
     p = params or ExplorationParams()
     reach = reachable_free(grid, start, radius=p.robot_radius + p.clearance)
-    cells, normals = wall_surface(grid, reach)
+    cells, normals = wall_surface(grid, reach, min_length=p.min_wall_length)
     floor = floor_places(grid, reach, spacing=p.floor_spacing)
     blocking = ~grid.free
     res = grid.resolution
