@@ -305,6 +305,15 @@ def order_tour(dist: np.ndarray) -> list[int]:
     n = len(dist)
     if n <= 2:
         return list(range(n))
+    if n > 60:  # Christofides' matching grows fast: nearest neighbour, then 2-opt
+        left = set(range(1, n))
+        order = [0]
+        while left:
+            last = order[-1]
+            nxt = min(left, key=lambda j: (dist[last, j], j))
+            order.append(nxt)
+            left.remove(nxt)
+        return _two_opt(order, dist)
     g = nx.Graph()
     for i in range(n):
         for j in range(i + 1, n):
@@ -326,20 +335,30 @@ def _path_len(order, dist) -> float:
 
 
 def _two_opt(order: list[int], dist: np.ndarray, max_rounds: int = 50) -> list[int]:
+    """2-opt on an open path from ``order[0]``: for each edge, the best reversal after it (numpy
+    over the candidates), until no reversal shortens the path."""
     order = list(order)
     n = len(order)
+    if n < 3:
+        return order
     for _ in range(max_rounds):
         improved = False
         for i in range(1, n - 1):
-            for j in range(i + 1, n):
-                a, b = order[i - 1], order[i]
-                c = order[j]
-                d = order[j + 1] if j + 1 < n else None
-                before = dist[a, b] + (dist[c, d] if d is not None else 0.0)
-                after = dist[a, c] + (dist[b, d] if d is not None else 0.0)
-                if after < before - 1e-9:
-                    order[i:j + 1] = order[i:j + 1][::-1]
-                    improved = True
+            o = np.asarray(order)
+            a, b = o[i - 1], o[i]
+            js = np.arange(i + 1, n)
+            c = o[js]
+            d = np.where(js + 1 < n, o[np.minimum(js + 1, n - 1)], -1)
+            has_d = d >= 0
+            dd = np.where(has_d, d, 0)
+            before = dist[a, b] + np.where(has_d, dist[c, dd], 0.0)
+            after = dist[a, c] + np.where(has_d, dist[b, dd], 0.0)
+            gain = before - after
+            k = int(np.argmax(gain))
+            if gain[k] > 1e-9:
+                j = int(js[k])
+                order[i:j + 1] = order[i:j + 1][::-1]
+                improved = True
         if not improved:
             break
     return order
@@ -459,9 +478,12 @@ class _Caster:
         self.dc = np.floor(0.5 + (cc - c0)).astype(np.int64)
         self.pad = int(max(np.abs(self.dr).max(), np.abs(self.dc).max())) + 1 if self.dr.size else 1
         P = self.pad
-        self.blocking_p = np.pad(self.blocking, P, constant_values=True)
-        self.wall_p = np.pad(self.wall_index, P, constant_values=-1)
-        self.floor_p = np.pad(self.floor_index, P, constant_values=-1)
+        self.blocking_p = np.pad(self.blocking, P, constant_values=True).ravel()
+        self.wall_p = np.pad(self.wall_index, P, constant_values=-1).ravel()
+        self.floor_p = np.pad(self.floor_index, P, constant_values=-1).ravel()
+        self.width_p = grid.cols + 2 * P
+        self.flat = self.dr * self.width_p + self.dc  # flat offsets into the padded grid
+        self.has_floor = bool(len(targets.floor))
 
     def see(self, x: float, y: float, heading: float | None = None, fov: float = 2 * math.pi,
             ray_step_deg: float | None = None) -> np.ndarray:
@@ -482,16 +504,18 @@ class _Caster:
         r0, c0 = g.world_to_cell(x, y)
         if not g.in_bounds(r0, c0):
             return np.zeros(0, dtype=np.int64)
-        r = self.dr[rows] + (r0 + self.pad)
-        c = self.dc[rows] + (c0 + self.pad)
-        hit = self.blocking_p[r, c]
+        idx = self.flat[rows] + ((r0 + self.pad) * self.width_p + c0 + self.pad)
+        hit = self.blocking_p[idx]
         anyhit = hit.any(axis=1)
         first = np.where(anyhit, hit.argmax(axis=1), hit.shape[1])
-        wall = self.wall_p[r[anyhit, first[anyhit]], c[anyhit, first[anyhit]]]
+        wall = self.wall_p[idx[anyhit, first[anyhit]]]
         wall = np.unique(wall[wall >= 0])
-        before = np.arange(hit.shape[1])[None, :] < first[:, None]
-        fl = self.floor_p[r[before], c[before]]
-        fl = np.unique(fl[fl >= 0])
+        if self.has_floor:
+            before = np.arange(hit.shape[1])[None, :] < first[:, None]
+            fl = self.floor_p[idx[before]]
+            fl = np.unique(fl[fl >= 0])
+        else:
+            fl = np.zeros(0, dtype=np.int64)
         cx, cy = g.cell_to_world(r0, c0)
         return self._filter(float(cx), float(cy), wall, fl, heading, fov)
 
@@ -543,56 +567,105 @@ class _Caster:
 
 class _Graph:
     """The reachable cells as an 8-connected graph (no corner cutting): geodesic distances and
-    paths (scipy.sparse.csgraph)."""
+    paths (scipy.sparse.csgraph). On large maps (more than ``coarse_above`` reachable cells) the
+    graph is built on 2x2 blocks (a block is in where any of its cells is): 4x fewer nodes, paths
+    within a cell of the fine ones."""
 
-    def __init__(self, grid: OccupancyGrid, reachable: np.ndarray):
+    def __init__(self, grid: OccupancyGrid, reachable: np.ndarray, *, coarse_above: int = 40000):
         from scipy.sparse import csr_matrix
 
         self.grid = grid
-        rows, cols = grid.shape
-        self.ids = -np.ones(grid.shape, dtype=np.int64)
-        rr, cc = np.nonzero(reachable)
+        self.k = 2 if int(reachable.sum()) > coarse_above else 1
+        k = self.k
+        if k > 1:
+            rows, cols = -(-grid.rows // k), -(-grid.cols // k)
+            pad = np.zeros((rows * k, cols * k), dtype=bool)
+            pad[:grid.rows, :grid.cols] = reachable
+            reach = pad.reshape(rows, k, cols, k).any(axis=(1, 3))
+        else:
+            reach = reachable
+            rows, cols = grid.shape
+        self.reach = reach
+        self.ids = -np.ones(reach.shape, dtype=np.int64)
+        rr, cc = np.nonzero(reach)
         self.rr, self.cc = rr, cc
         self.ids[rr, cc] = np.arange(len(rr))
         src, dst, w = [], [], []
         for dr, dc, cost in ((0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2))):
             r2, c2 = rr + dr, cc + dc
             ok = (r2 >= 0) & (r2 < rows) & (c2 >= 0) & (c2 < cols)
-            ok[ok] &= reachable[r2[ok], c2[ok]]
+            ok[ok] &= reach[r2[ok], c2[ok]]
             if dr and dc:
-                ok[ok] &= reachable[rr[ok] + dr, cc[ok]] & reachable[rr[ok], cc[ok] + dc]
+                ok[ok] &= reach[rr[ok] + dr, cc[ok]] & reach[rr[ok], cc[ok] + dc]
             src.append(self.ids[rr[ok], cc[ok]])
             dst.append(self.ids[r2[ok], c2[ok]])
-            w.append(np.full(ok.sum(), cost * grid.resolution))
+            w.append(np.full(ok.sum(), cost * grid.resolution * k))
         n = len(rr)
         self.m = csr_matrix((np.concatenate(w), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
 
     def node(self, x: float, y: float) -> int:
         r, c = self.grid.world_to_cell(x, y)
-        if self.grid.in_bounds(r, c) and self.ids[r, c] >= 0:
+        r, c = r // self.k, c // self.k
+        if 0 <= r < self.reach.shape[0] and 0 <= c < self.reach.shape[1] and self.ids[r, c] >= 0:
             return int(self.ids[r, c])
-        k = int(np.argmin((self.rr - r) ** 2 + (self.cc - c) ** 2))
-        return k
+        return int(np.argmin((self.rr - r) ** 2 + (self.cc - c) ** 2))
 
-    def distances(self, nodes: list[int]) -> np.ndarray:
+    def xy(self, nodes) -> np.ndarray:
+        nodes = np.asarray(nodes, dtype=np.int64)
+        off = (self.k - 1) / 2.0
+        rc = np.column_stack([self.rr[nodes] * self.k + off, self.cc[nodes] * self.k + off])
+        x, y = self.grid.grid_to_world_continuous(rc[:, 0] + 0.5, rc[:, 1] + 0.5)
+        return np.column_stack([x, y])
+
+    def distances(self, nodes: list[int], *, limit: float = np.inf) -> np.ndarray:
+        """Geodesic distances (m) between the nodes; beyond ``limit`` m: inf."""
         from scipy.sparse.csgraph import dijkstra
 
-        return dijkstra(self.m, directed=False, indices=nodes)[:, nodes]
+        return dijkstra(self.m, directed=False, indices=nodes, limit=limit)[:, nodes]
 
     def path(self, a: int, b: int, length: float) -> np.ndarray:
-        """Cells' world points (K, 2) of a shortest path from node a to node b (``length`` m apart)."""
+        """World points (K, 2) of a shortest path from node a to node b (``length`` m apart)."""
         from scipy.sparse.csgraph import dijkstra
 
         if a == b:
-            return np.array(self.grid.cell_to_world(self.rr[[a]], self.cc[[a]])).T.reshape(-1, 2)
-        lim = length + 2 * self.grid.resolution if math.isfinite(length) else np.inf
+            return self.xy([a])
+        lim = length + 2 * self.grid.resolution * self.k if math.isfinite(length) else np.inf
         _, pred = dijkstra(self.m, directed=False, indices=a, return_predecessors=True, limit=lim)
         seq = [b]
         while seq[-1] != a and pred[seq[-1]] >= 0:
             seq.append(int(pred[seq[-1]]))
-        seq = seq[::-1]
-        x, y = self.grid.cell_to_world(self.rr[seq], self.cc[seq])
-        return np.column_stack([x, y])
+        return self.xy(seq[::-1])
+
+
+def _tour_distances(graph: _Graph, nodes: list[int], *, local: float = 12.0) -> np.ndarray:
+    """Distances for ordering a tour: exact geodesics between all nodes on small problems; on
+    large ones exact within ``local`` m and, farther, the straight line times 1.5 plus ``local``
+    (an order needs the near ones right)."""
+    if len(nodes) <= 80:
+        return graph.distances(nodes)
+    d = graph.distances(nodes, limit=local)
+    far = ~np.isfinite(d)
+    if far.any():
+        xy = graph.xy(nodes)
+        e = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+        d[far] = 1.5 * e[far] + local
+    return d
+
+
+def _walk_length(graph: _Graph, nodes: list[int], known=None) -> float:
+    """Geodesic length (m) of the walk through the nodes in order: ``known(a, b)`` where it
+    gives an exact figure (not None), else one search a leg."""
+    from scipy.sparse.csgraph import dijkstra
+
+    total = 0.0
+    for a, b in zip(nodes, nodes[1:]):
+        if a == b:
+            continue
+        d = known(a, b) if known is not None else None
+        if d is None:
+            d = float(dijkstra(graph.m, directed=False, indices=a)[b])
+        total += d
+    return total
 
 
 def path_frames(points: np.ndarray, spacing: float) -> np.ndarray:
@@ -682,7 +755,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
         chosen.append((i, new))
     graph = _Graph(grid, reach)
     nodes = [graph.node(*start)] + [graph.node(*cands[i]) for i, _ in chosen]
-    dist0 = graph.distances(nodes)
+    dist0 = _tour_distances(graph, nodes)
     dpos = {nd: j for j, nd in enumerate(nodes)}
     order = order_tour(dist0)  # indices into nodes; 0 is the start
     stops = []  # (candidate index, assigned targets, headings, seen by its looks)
@@ -699,7 +772,8 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
             return np.zeros(0, dtype=np.int64)
         key = (a, b)
         if key not in seg_cache:
-            pts = graph.path(a, b, float(dist0[dpos[a], dpos[b]]))
+            d = float(dist0[dpos[a], dpos[b]])
+            pts = graph.path(a, b, d if d <= 12.0 else np.inf)
             fr = path_frames(pts, p.frame_spacing)
             seen = [caster.see(x, y, h, p.drive_fov) for x, y, h in fr]
             seg_cache[key] = np.unique(np.concatenate(seen)) if seen else np.zeros(0, dtype=np.int64)
@@ -753,12 +827,18 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
         heads = _look_headings(vx, vy, targets.xy[own], p.fov, p.merge_headings)
         pts.append(ExplorationPoint(float(vx), float(vy), heads, int(len(own)), own))
     final_nodes = [nodes[0]] + [graph.node(q.x, q.y) for q in pts]
-    length = float(sum(dist0[dpos[a], dpos[b]] for a, b in zip(final_nodes, final_nodes[1:])))
+    local = len(nodes) > 80  # _tour_distances: exact within 12 m only
+
+    def known(a, b):
+        d = float(dist0[dpos[a], dpos[b]])
+        return d if (not local or d <= 12.0) else None
+
+    length = _walk_length(graph, final_nodes, known)
     seen_all = taken
     frames = []
     if p.drive_credit:
         for a, b in zip(final_nodes, final_nodes[1:]):
-            frames.append(path_frames(graph.path(a, b, float(dist0[dpos[a], dpos[b]])), p.frame_spacing))
+            frames.append(path_frames(graph.path(a, b, np.inf), p.frame_spacing))
     frames = np.concatenate(frames) if frames else np.zeros((0, 3))
     walls = [k for k, s in enumerate(targets.surfaces) if s == "wall"]
     wall_cells = len(targets.cells)
