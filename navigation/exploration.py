@@ -100,6 +100,7 @@ class ExplorationParams:
     target_coverage: float = 0.98
     merge_headings: float = math.radians(6)  # margin kept inside the field of view
     redundant_stops: bool = True
+    overcover: float = 0.01  # the cover's share beyond the target before stops are dropped
     drive_credit: bool = False
     frame_spacing: float = 0.15  # m between credited frames while driving
     drive_fov: float = math.radians(50)
@@ -297,7 +298,7 @@ def path_lengths(grid: OccupancyGrid, reachable: np.ndarray, sources: list[tuple
     return dist[:, nodes]
 
 
-def order_tour(dist: np.ndarray) -> list[int]:
+def order_tour(dist: np.ndarray, *, method: str = "auto") -> list[int]:
     """A short open tour starting at node 0 through all nodes (networkx Christofides-style TSP
     approximation on the metric closure, then cut into a path from node 0 and 2-opt improved)."""
     import networkx as nx
@@ -305,7 +306,7 @@ def order_tour(dist: np.ndarray) -> list[int]:
     n = len(dist)
     if n <= 2:
         return list(range(n))
-    if n > 60:  # Christofides' matching grows fast: nearest neighbour, then 2-opt
+    if n > 60 and method != "christofides":  # its matching grows fast: nearest neighbour, then 2-opt
         left = set(range(1, n))
         order = [0]
         while left:
@@ -319,7 +320,9 @@ def order_tour(dist: np.ndarray) -> list[int]:
         for j in range(i + 1, n):
             g.add_edge(i, j, weight=float(dist[i, j]))
     cycle = nx.approximation.traveling_salesman_problem(g, cycle=True, method=nx.approximation.christofides)
-    cycle = cycle[:-1]
+    # (networkx's TSP walks the metric closure: a node may come twice where float sums tie)
+    cycle = list(dict.fromkeys(cycle))
+    cycle += [i for i in range(n) if i not in set(cycle)]
     k = cycle.index(0)
     cycle = cycle[k:] + cycle[:k]
     # open path from 0: drop the most expensive edge of the cycle when it's cheaper to
@@ -735,6 +738,9 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     targets = Targets(**{**targets.__dict__, "seeable": seeable})
     caster.t = targets
     need = p.target_coverage * int(seeable.sum())
+    # the cover goes on past the target (``overcover``), then stops are dropped back down to it:
+    # big views chosen late often make earlier, smaller ones redundant
+    goal = min(1.0, p.target_coverage + p.overcover) * int(seeable.sum()) if p.redundant_stops else need
     # lazy greedy set cover (gains only fall as more is covered)
     import heapq
 
@@ -742,7 +748,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     heap = [(-len(v), i) for i, v in enumerate(vis)]
     heapq.heapify(heap)
     chosen: list[tuple[int, np.ndarray]] = []
-    while covered.sum() < need and heap:
+    while covered.sum() < goal and heap:
         g, i = heapq.heappop(heap)
         gain = int(np.count_nonzero(~covered[vis[i]]))
         if gain == 0:
@@ -908,6 +914,54 @@ def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen: np.ndarray,
     extra = {**tour.extra, "replanned": tour.extra.get("replanned", 0) + 1,
              "skipped_seen": tour.extra.get("skipped_seen", 0) + skipped}
     return replace(tour, points=points, extra=extra)
+
+
+def previous_points(grid: OccupancyGrid, start: tuple[float, float], *, max_range: float = 2.5,
+                    min_range: float = 0.4, max_incidence: float = math.radians(65),
+                    target_coverage: float = 0.995) -> Tour:
+    """The planner before per-detector views (kept for comparison, as at b77a3b4): every wall
+    cell (specks included) seen once from ``min_range``-``max_range`` within ``max_incidence``,
+    no floor targets, a greedy set cover of it, look headings per point, a Christofides + 2-opt
+    tour; no stop dropped. (The mission filled each point's looks to 60 degree gaps.)"""
+    p = ExplorationParams(faces=None, rings=None, wells=None, max_range=max_range, min_range=min_range,
+                          max_incidence=max_incidence, target_coverage=target_coverage)
+    model = ViewModel(min_range, max_range, max_incidence)
+    reach = reachable_free(grid, start, radius=p.robot_radius + p.clearance)
+    cells, normals = wall_surface(grid, reach)
+    k = max(1, int(round(p.spacing / grid.resolution)))
+    rr, cc = np.nonzero(reach)
+    sel = (rr % k == 0) & (cc % k == 0)
+    cx, cy = grid.cell_to_world(rr[sel], cc[sel])
+    cands = np.column_stack([cx, cy])
+    if len(cands) == 0 or len(cells) == 0:
+        return Tour((), len(cells), 0, 0.0, "previous")
+    vis = visibility(grid, cands, cells, normals, p, model)
+    seeable = np.zeros(len(cells), dtype=bool)
+    for v in vis:
+        seeable[v] = True
+    target = int(seeable.sum())
+    covered = np.zeros(len(cells), dtype=bool)
+    chosen: list[tuple[int, np.ndarray]] = []
+    while covered.sum() < p.target_coverage * target:
+        gains = np.array([np.count_nonzero(~covered[v]) for v in vis])
+        best = int(np.argmax(gains))
+        if gains[best] == 0:
+            break
+        new = vis[best][~covered[vis[best]]]
+        covered[new] = True
+        chosen.append((best, new))
+    wx, wy = grid.cell_to_world(cells[:, 0], cells[:, 1])
+    pts = []
+    for ci, new in chosen:
+        vx, vy = cands[ci]
+        heads = _look_headings(vx, vy, np.column_stack([wx[new], wy[new]]), p.fov, p.merge_headings)
+        pts.append(ExplorationPoint(float(vx), float(vy), heads, int(len(new))))
+    dist = path_lengths(grid, reach, [tuple(start)] + [(q.x, q.y) for q in pts])
+    order = order_tour(dist, method="christofides")
+    length = _path_len(order, dist)
+    ordered = tuple(pts[i - 1] for i in order[1:])
+    return Tour(ordered, len(cells), int(covered.sum()), length, "previous",
+                {"seeable": target, "candidates": len(cands)})
 
 
 def original_points(grid: OccupancyGrid, start: tuple[float, float], params: ExplorationParams | None = None,

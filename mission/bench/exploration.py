@@ -48,17 +48,6 @@ WILLOW_CROP = (slice(470, 770), slice(700, 1100))
 VERIFY_TARGET = 0.95  # the independent check: share of the seeable wall length and floor seen
 
 
-def previous_params():
-    """The planner before per-detector views: every wall seen from 0.4-2.5 m within 65 degrees,
-    no floor targets (the looks were filled to 60 degree gaps instead), no stop dropped."""
-    import math
-
-    from navigation.exploration import ExplorationParams, ViewModel
-
-    return ExplorationParams(faces=ViewModel(0.4, 2.5, math.radians(65)), rings=None, wells=None,
-                             redundant_stops=False)
-
-
 def maps_dir():
     import os
 
@@ -114,23 +103,23 @@ def plan_row(name, grid, start):
     import numpy as np
 
     from behaviours.wander import MAX_LOOK_GAP, fill_headings
-    from navigation.exploration import (ExplorationParams, ExplorationPoint, coverage_points, reachable_free,
-                                        tour_time, verify_coverage)
+    from navigation.exploration import (ExplorationParams, ExplorationPoint, coverage_points, previous_points,
+                                        reachable_free, tour_time, verify_coverage)
 
     ours = ExplorationParams()
     row = {"map": name, "free_m2": float(reachable_free(grid, start, radius=ours.robot_radius + ours.clearance).sum()
                                          * grid.resolution ** 2)}
     from dataclasses import replace as _replace
-    for label, params, fill in (("previous", previous_params(), True), ("ours", ours, False),
+    for label, params, fill in (("previous", None, True), ("ours", ours, False),
                                 ("ours_drive", _replace(ours, drive_credit=True), False)):
         t = time.perf_counter()
-        tour = coverage_points(grid, start, params)
+        tour = previous_points(grid, start) if params is None else coverage_points(grid, start, params)
         dt = time.perf_counter() - t
         pts = tour.points
         if fill:  # the mission filled every point's looks to 60 degree gaps (wells in the open)
             pts = tuple(ExplorationPoint(q.x, q.y, fill_headings(q.headings, MAX_LOOK_GAP), q.covers) for q in pts)
         poses = np.array([(q.x, q.y, h) for q in pts for h in q.headings]).reshape(-1, 3)
-        frames = tour.extra.get("frames") if params.drive_credit else None
+        frames = tour.extra.get("frames") if params is not None and params.drive_credit else None
         v = verify_coverage(grid, poses, ours, start=start, frames=frames)
         row[label] = {"stops": len(pts), "looks": len(poses), "length_m": tour.length,
                       "expected_s": tour_time(pts, tour.length, ours), "plan_s": dt,
