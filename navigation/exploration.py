@@ -97,7 +97,7 @@ class ExplorationParams:
     max_incidence: float = math.radians(90)  # cap on the models' incidence
     fov: float = math.radians(60)  # usable horizontal field of view for look headings
     ray_step: float = 1.0  # degrees between visibility rays
-    target_coverage: float = 0.98
+    target_coverage: float = 0.97  # of each detector's seeable targets
     merge_headings: float = math.radians(6)  # margin kept inside the field of view
     redundant_stops: bool = True
     overcover: float = 0.01  # the cover's share beyond the target before stops are dropped
@@ -735,12 +735,29 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     seeable = np.zeros(n, dtype=bool)
     for v in vis:
         seeable[v] = True
+    # targets no lattice point sees: candidates from the targets themselves (a reverse ray to a
+    # place the robot can stand, as a next-best-view planner scores views of what is left)
+    extra = _views_of(grid, reach, targets, np.nonzero(~seeable)[0], exclude=cands)
+    if len(extra):
+        ev = [caster.see(x, y) for x, y in extra]
+        for v in ev:
+            seeable[v] = True
+        cands = np.concatenate([cands, extra])
+        vis = vis + ev
     targets = Targets(**{**targets.__dict__, "seeable": seeable})
     caster.t = targets
-    need = p.target_coverage * int(seeable.sum())
+    # the target share of each detector's seeable targets (not of all together: a detector's
+    # hard walls may not hide behind another's easy ones)
+    kinds = [targets.kind == k for k in range(len(targets.names))]
+    need = np.array([p.target_coverage * np.count_nonzero(seeable & m) for m in kinds])
     # the cover goes on past the target (``overcover``), then stops are dropped back down to it:
     # big views chosen late often make earlier, smaller ones redundant
-    goal = min(1.0, p.target_coverage + p.overcover) * int(seeable.sum()) if p.redundant_stops else need
+    goal = np.array([min(1.0, p.target_coverage + p.overcover) * np.count_nonzero(seeable & m) for m in kinds]) \
+        if p.redundant_stops else need
+
+    def short(mask, bound) -> bool:
+        return any(np.count_nonzero(mask & seeable & m) < b for m, b in zip(kinds, bound))
+
     # lazy greedy set cover (gains only fall as more is covered)
     import heapq
 
@@ -748,7 +765,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     heap = [(-len(v), i) for i, v in enumerate(vis)]
     heapq.heapify(heap)
     chosen: list[tuple[int, np.ndarray]] = []
-    while covered.sum() < goal and heap:
+    while short(covered, goal) and heap:
         g, i = heapq.heappop(heap)
         gain = int(np.count_nonzero(~covered[vis[i]]))
         if gain == 0:
@@ -810,7 +827,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
                 if nxt is not None:
                     c2[seg_seen(stops[i][4], nxt)] -= 1
                     c2[seg_seen(prev, nxt)] += 1
-            if np.count_nonzero((c2 > 0) & seeable) >= need:
+            if not short(c2 > 0, need):
                 counts = c2
                 alive[i] = False
                 dropped += 1
@@ -857,6 +874,55 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
                 {"targets": targets, "seeable": int(seeable.sum()), "covered_targets": int((seen_all & seeable).sum()),
                  "candidates": len(cands), "dropped": dropped, "frames": frames,
                  "expected_time_s": tour_time(points, length, p), "plan_time_s": _time.perf_counter() - t0})
+
+
+def _views_of(grid: OccupancyGrid, reach: np.ndarray, targets: Targets, ids: np.ndarray, *,
+              exclude: np.ndarray, step_deg: float = 5.0, limit: int = 2000) -> np.ndarray:
+    """Viewpoints (x, y) for the targets ``ids``: for each, along reverse rays (every
+    ``step_deg`` within its model's incidence about the wall normal, all round for floor
+    places), the first reachable cell within its model's range before any blocking cell, the
+    one nearest the middle of the range; one viewpoint per cell, none at an ``exclude`` point."""
+    if len(ids) == 0:
+        return np.zeros((0, 2))
+    ids = ids[:limit]
+    res = grid.resolution
+    blocking = ~grid.free
+    s = np.arange(0.0, float(targets.rmax[ids].max()) + res / 2, res / 2)
+    cells = set()
+    for t in ids:
+        x0, y0 = targets.xy[t]
+        wall = bool(np.any(targets.normals[t] != 0))
+        if wall:
+            base = math.atan2(targets.normals[t, 1], targets.normals[t, 0])
+            half = math.degrees(math.acos(max(-1.0, min(1.0, float(targets.cos_inc[t])))))
+            offs = np.radians(np.arange(-half, half + 1e-9, step_deg))
+            ang = base + offs
+        else:
+            ang = np.radians(np.arange(0.0, 360.0, step_deg))
+        px = x0 + np.cos(ang)[:, None] * s[None, :]
+        py = y0 + np.sin(ang)[:, None] * s[None, :]
+        r, c = grid.world_to_cell(px, py)
+        inside = (r >= 0) & (r < grid.rows) & (c >= 0) & (c < grid.cols)
+        r, c = np.where(inside, r, 0), np.where(inside, c, 0)
+        block = (blocking[r, c] | ~inside) & (s[None, :] >= (0.08 if wall else 0.0))
+        first = np.where(block.any(axis=1), block.argmax(axis=1), len(s))
+        ok = reach[r, c] & inside & (np.arange(len(s))[None, :] < first[:, None]) \
+            & (s[None, :] >= targets.rmin[t] + 0.05) & (s[None, :] <= targets.rmax[t] - 0.05)
+        if not ok.any():
+            continue
+        mid = 0.5 * (targets.rmin[t] + targets.rmax[t])
+        score = np.where(ok, np.abs(s[None, :] - mid), np.inf)
+        k = int(np.argmin(score))
+        cells.add((int(r.flat[k]), int(c.flat[k])))
+    if not cells:
+        return np.zeros((0, 2))
+    rc = np.array(sorted(cells))
+    x, y = grid.cell_to_world(rc[:, 0], rc[:, 1])
+    pts = np.column_stack([x, y])
+    if len(exclude):
+        d = np.min(np.hypot(pts[:, None, 0] - exclude[None, :, 0], pts[:, None, 1] - exclude[None, :, 1]), axis=1)
+        pts = pts[d > 1e-6]
+    return pts
 
 
 def _looks_see(caster: _Caster, x: float, y: float, headings, fov: float) -> np.ndarray:
