@@ -159,3 +159,35 @@ def test_a_skipped_point_comes_again_at_the_end_of_the_tour_once():
     skips = [e for _, e in bb.get(keys.EVENTS) if "skipped" in e]
     assert len(skips) == 2 and "comes again" in skips[0] and "comes again" not in skips[1]
     assert bb.get(keys.EXPLORED) and len(bb.get(keys.EXPLORE_TOUR).points) == 4
+
+
+def test_points_whose_walls_the_camera_saw_are_not_visited_and_the_views_are_logged_standing():
+    from behaviours.wander import TrackViews
+
+    bb, robot, services, w = make(())
+    bb.set(keys.EXPLORE_TOUR, None)  # the tour from the static map (the planner's targets with it)
+    bb.set(keys.LOCALIZED, True)
+    bb.set(keys.POSE, robot.pose)
+    w.tick_once()
+    tour = bb.get(keys.EXPLORE_TOUR)
+    assert len(tour.points) >= 2 and tour.extra["expected_time_s"] > 0
+    far = max(tour.points[1:], key=lambda q: math.hypot(q.x - robot.pose[0], q.y - robot.pose[1]))
+    log = next(n for n in w.iterate() if isinstance(n, TrackViews)).log
+    n0 = len(log.poses)
+    for h in far.headings:  # the camera stood there and looked (say, on the story's errand)
+        log.note((far.x, far.y, h), still=True)
+    log.note((far.x + 0.5, far.y, 0.0), still=False)  # frames are credited standing only
+    assert len(log.poses) == n0 + len(far.headings)
+    visited = []
+
+    def note(i):
+        if looking(w):
+            p = bb.get(keys.EXPLORE_TOUR).points[bb.get(keys.EXPLORE_INDEX)]
+            if not visited or visited[-1] != (p.x, p.y):
+                visited.append((p.x, p.y))
+
+    run(bb, robot, w, 8000, note)
+    assert bb.get(keys.EXPLORED)
+    assert (far.x, far.y) not in visited and len(visited) < len(tour.points)
+    assert any("re-planned" in e and "seen already" in e for _, e in bb.get(keys.EVENTS))
+    assert len(log.poses) > n0 + len(far.headings)  # the robot's own looks, standing, were logged
