@@ -131,7 +131,7 @@ def plan_row(name, grid, start):
 def cmd_bench_maps(args) -> int:
     rows = [plan_row(*m) for m in bench_maps(tuple(range(1, args.worlds + 1)))]
     if args.json:
-        print(json.dumps({"maps": rows, "verify_target": VERIFY_TARGET}, indent=2))
+        print(json.dumps({"maps": rows, "whole_willow": whole_willow(), "verify_target": VERIFY_TARGET}, indent=2))
         return EXIT_OK
     print("exploration tours: previous planner (walls from 0.4-2.5 m within 65 deg, looks filled to 60 deg gaps) / ours "
           "(per-detector views, stops dropped) / ours crediting frames while driving; coverage by verify_coverage "
@@ -146,13 +146,126 @@ def cmd_bench_maps(args) -> int:
                   f"{label:<10} {o['stops']:>5} {o['looks']:>5} {o['length_m']:>7.1f} {o['expected_s']:>7.0f} "
                   f"{100 * o['walls']:>5.1f}% {100 * o['wells']:>5.1f}% {o['plan_s']:>6.2f}")
         ok &= r["ours"]["walls"] >= VERIFY_TARGET and r["ours"]["wells"] >= VERIFY_TARGET
+    whole = whole_willow()
+    if whole is not None:
+        print(f"  whole willow_garage (1165x945 cells, {whole['free_m2']:.0f} m^2 reachable): ours {whole['stops']} stops, "
+              f"{whole['length_m']:.0f} m, expected {whole['expected_s']:.0f} s; planned in {whole['plan_s']:.1f} s")
     print("targets:")
     print(f"  ours: walls and wells >= {100 * VERIFY_TARGET:g}% by the independent check on every map  "
-          f"{'PASS' if ok else 'FAIL'}")
+          f"{'PASS' if ok else 'FAIL'}"
+          + ("" if ok else " (" + ", ".join(f"{r['map']} walls {100 * r['ours']['walls']:.1f}%" for r in rows
+                                           if r["ours"]["walls"] < VERIFY_TARGET or r["ours"]["wells"] < VERIFY_TARGET) + ")"))
+    return EXIT_OK
+
+
+def whole_willow():
+    """Ours on the whole willow_garage map from the reachable cell nearest its centre (None
+    without the shared maps): stops, length, expected time, planning time."""
+    import numpy as np
+
+    from navigation.exploration import coverage_points, reachable_free
+    from navigation.grid import OccupancyGrid
+
+    path = maps_dir() / "willow_garage.yaml"
+    if not path.is_file():
+        return None
+    g = OccupancyGrid.from_map_server(path)
+    reach = reachable_free(g, None, radius=0.35)
+    rr, cc = np.nonzero(reach)
+    k = int(np.argmin((rr - rr.mean()) ** 2 + (cc - cc.mean()) ** 2))
+    start = tuple(float(v) for v in g.cell_to_world(rr[k], cc[k]))
+    t = time.perf_counter()
+    tour = coverage_points(g, start)
+    dt = time.perf_counter() - t
+    return {"stops": len(tour.points), "length_m": tour.length, "expected_s": tour.extra["expected_time_s"],
+            "plan_s": dt, "free_m2": float(reachable_free(g, start, radius=0.30).sum() * g.resolution ** 2)}
+
+
+DETECTOR_DISTANCES = (0.6, 1.0, 1.4, 1.8, 2.2, 2.6, 3.0, 3.4)  # m, camera to object
+DETECTOR_ANGLES = (0, 20, 35, 45, 55, 65, 75)  # degrees off the wall normal (both sides)
+
+
+def detector_ranges(world_arg: str = "default", *, seed: int = 0) -> dict:
+    """Where each detector finds its objects: every face, ring and well of the world rendered from
+    each of DETECTOR_DISTANCES and DETECTOR_ANGLES (wells: from four sides), the base teleported
+    there (camera facing the object, clear of walls and wells, a clear line of sight), one frame
+    (default noise), the detector run on it with the true pose; a hit is a detection within 0.3 m
+    of the object. Returns ``{"face|1.4|45": [views, hits], ...}``. The planning view models
+    (``navigation.exploration.FACE_VIEW``, ``RING_VIEW``, ``WELL_VIEW``) keep a margin inside."""
+    import math
+
+    from mission.commands.common import load_world_arg
+    from mission.commands.perceive import _pose_ok, _segment_clear
+    from mission.report import world_targets
+    from perception.cylinders import CylinderDetector
+    from perception.faces import FaceDetector
+    from perception.rings import RingDetector
+    from robot_api.geometry import wrap_angle
+    from sim.simulator import Simulation
+
+    world = load_world_arg(world_arg)
+    res: dict[str, list[int]] = {}
+    with Simulation(world, seed=seed, noise="default") as sim:
+        r = sim.robot
+        info, grid = r.camera_info(), r.static_map()
+        mount_x = info.mount_xyz[0]
+        dets = {"face": FaceDetector(info, grid, r.gallery()), "ring": RingDetector(info, grid),
+                "cylinder": CylinderDetector(info, grid)}
+        for t in world_targets(sim):
+            if t["kind"] == "poster":
+                continue
+            pos = t["position"]
+            wall = t["normal"] is not None
+            for d in DETECTOR_DISTANCES:
+                for a in (DETECTOR_ANGLES if wall else (0, 90, 180, 270)):
+                    for sgn in ((1, -1) if wall and a else (1,)):
+                        ang = (math.atan2(t["normal"][1], t["normal"][0]) + sgn * math.radians(a)) if wall \
+                            else math.radians(a)
+                        cx, cy = pos[0] + d * math.cos(ang), pos[1] + d * math.sin(ang)
+                        yaw = ang + math.pi
+                        bx, by = cx - mount_x * math.cos(yaw), cy - mount_x * math.sin(yaw)
+                        if not _pose_ok(world, bx, by, 0.22, world.cylinders):
+                            continue
+                        if not _segment_clear(world, (cx, cy), (pos[0], pos[1]), skip_end=0.12 if wall else 0.0,
+                                              wells=world.cylinders, skip_well=t["well"]):
+                            continue
+                        sim.place_robot((bx, by, wrap_angle(yaw)))
+                        r.set_camera_rate(5.0)
+                        sim.step(0.25)
+                        r.set_camera_rate(0.0)
+                        ims = r.read_images()
+                        rgb = next(i for i in ims if i.data.ndim == 3)
+                        depth = next(i for i in ims if i.data.ndim == 2)
+                        found = dets[t["kind"]].detect(rgb.data, depth.data, sim.truth.robot_pose(), stamp=rgb.stamp)
+                        hit = any(math.dist(o.position[:2], pos[:2]) < 0.3 for o in found)
+                        k = f"{t['kind']}|{d}|{a}"
+                        n, h = res.get(k, [0, 0])
+                        res[k] = [n + 1, h + int(hit)]
+    return res
+
+
+def cmd_bench_detectors(args) -> int:
+    res = detector_ranges()
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return EXIT_OK
+    print("detections / views of every object of the default world, one frame each, by distance (m, rows) and "
+          "angle off the wall normal (degrees, columns; wells: four sides)")
+    for kind in ("face", "ring", "cylinder"):
+        angles = DETECTOR_ANGLES if kind != "cylinder" else (0, 90, 180, 270)
+        print(f"  {kind}s" + "".join(f"{a:>8}" for a in angles))
+        for d in DETECTOR_DISTANCES:
+            cells = []
+            for a in angles:
+                v = res.get(f"{kind}|{d}|{a}")
+                cells.append(f"{v[1]:>3}/{v[0]:<3}" if v else "     - ")
+            print(f"  {d:>5.1f}" + " ".join(f"{c:>7}" for c in cells))
     return EXIT_OK
 
 
 def cmd_bench_exploration(args) -> int:
+    if getattr(args, "detectors", False):
+        return cmd_bench_detectors(args)
     if getattr(args, "maps", False):
         return cmd_bench_maps(args)
     import tempfile
@@ -206,4 +319,7 @@ def add_parser(bsub) -> None:
     p.add_argument("--maps", action="store_true",
                    help="the previous planner beside ours on the default world, turtlebot3_world, a willow_garage "
                         "crop (where ../shared/maps is) and --worlds generated worlds, by the independent check")
+    p.add_argument("--detectors", action="store_true",
+                   help="measure where each detector finds its objects (distance, angle off the wall) on the default "
+                        "world: the figures behind the planner's view models")
     p.set_defaults(func=cmd_bench_exploration)
