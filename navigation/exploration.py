@@ -81,7 +81,8 @@ class ExplorationParams:
             drive_fov (their usable field of view).
         speed, stop_time, look_time, turn_rate: the time model of a tour: path length / speed,
             plus stop_time per stop, plus look_time per heading and the turns at turn_rate.
-        budget_s: wall-clock budget of the stop dropping (the rest is bounded by the map).
+        max_drop_trials: stops tried for dropping at most (an iteration budget: the tour stays
+            the same on any machine; the rest is bounded by the map).
     """
 
     robot_radius: float = ROBOT_RADIUS
@@ -104,11 +105,12 @@ class ExplorationParams:
     drive_credit: bool = False
     frame_spacing: float = 0.15  # m between credited frames while driving
     drive_fov: float = math.radians(50)
-    speed: float = 0.3  # m/s average along the tour's path
-    stop_time: float = 3.0  # s per stop (slowing down, the final turn)
-    look_time: float = 0.8  # s still at each heading
-    turn_rate: float = 1.2  # rad/s turning between headings
-    budget_s: float = 10.0
+    # the time model, roughly as the default mission drives (its first four points)
+    speed: float = 0.25  # m/s average along the tour's path
+    stop_time: float = 6.0  # s per stop (slowing down, the final approach)
+    look_time: float = 1.0  # s at each heading (the 0.8 s dwell, settling)
+    turn_rate: float = 0.8  # rad/s turning between headings (ramps included)
+    max_drop_trials: int = 2000
 
     def models(self) -> list[tuple[str, str, "ViewModel"]]:
         """(name, surface, model) of each planned detector, the caps applied."""
@@ -716,10 +718,8 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
 
     Returns a ``Tour`` whose ``extra`` holds ``targets`` (``Targets``), ``seeable``, ``candidates``,
     ``expected_time_s``, ``frames`` (credited poses while driving) and ``dropped`` (stops)."""
-    import time as _time
 
     p = params or ExplorationParams()
-    t0 = _time.perf_counter()
     reach = reachable_free(grid, start, radius=p.robot_radius + p.clearance)
     targets = plan_targets(grid, reach, p)
     k = max(1, int(round(p.spacing / grid.resolution)))
@@ -813,9 +813,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
         # fewest own targets first; stable on ties (deterministic)
         trial = sorted(range(len(stops)), key=lambda i: (len(stops[i][1]), i))
         alive = [True] * len(stops)
-        for i in trial:
-            if _time.perf_counter() - t0 > p.budget_s:
-                break
+        for i in trial[:p.max_drop_trials]:
             idx = [j for j in range(len(stops)) if alive[j]]
             pos = idx.index(i)
             prev = nodes[0] if pos == 0 else stops[idx[pos - 1]][4]
@@ -873,7 +871,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     return Tour(points, wall_cells, int(wall_seen.sum()), length, "coverage",
                 {"targets": targets, "seeable": int(seeable.sum()), "covered_targets": int((seen_all & seeable).sum()),
                  "candidates": len(cands), "dropped": dropped, "frames": frames,
-                 "expected_time_s": tour_time(points, length, p), "plan_time_s": _time.perf_counter() - t0})
+                 "expected_time_s": tour_time(points, length, p)})
 
 
 def _views_of(grid: OccupancyGrid, reach: np.ndarray, targets: Targets, ids: np.ndarray, *,

@@ -1,5 +1,8 @@
 """``mission bench exploration``: our wall-coverage tour beside the original (Harris/Delaunay)
-method on generated worlds; coverage by the independent check ``tour_coverage`` (camera FOV).
+method on generated worlds, coverage by ``tour_coverage`` (camera FOV, the face model) and by the
+independent check ``verify_coverage``; ``--maps``: ours beside the previous planner on the
+default world, the shared ROS maps and generated worlds; ``--detectors``: where each detector
+finds its objects.
 
 The original method spins at each of its points: ``ORIGINAL_HEADINGS`` looks, every 45 degrees,
 so that the 60 degree camera sees all around (with 15 degrees of overlap); ours looks only where
@@ -14,14 +17,15 @@ from pathlib import Path
 
 from mission.commands.common import EXIT_OK, InputError
 
-EXP_TARGET = 0.98  # ours, on every world
+EXP_TARGET = 0.95  # ours, on every world, by the independent check (walls within every wall model)
 ORIGINAL_HEADINGS = 8  # looks per point of the original method: at least ceil(360 / 60) = 6
 
 
 def exploration_world(seed, workdir):
     import numpy as np
 
-    from navigation.exploration import ExplorationParams, coverage_points, original_points, tour_coverage
+    from navigation.exploration import (ExplorationParams, coverage_points, original_points, tour_coverage,
+                                        verify_coverage)
     from sim.generator import generate_world
     from sim.world_file import load_world
 
@@ -35,10 +39,10 @@ def exploration_world(seed, workdir):
         dt = time.perf_counter() - t
         poses = np.array([(q.x, q.y, h) for q in tour.points for h in q.headings]).reshape(-1, 3)
         cov = tour_coverage(world.grid, poses, params, start=start) if len(poses) else 0.0
+        check = verify_coverage(world.grid, poses, params, start=start)
         row[name] = {"points": len(tour.points), "looks": len(poses), "length_m": tour.length,
-                     "coverage": cov, "time_s": dt, "wall_cells": tour.wall_cells}
-        if name == "ours":
-            row["seeable_share"] = tour.extra.get("seeable", tour.wall_cells) / max(tour.wall_cells, 1)
+                     "coverage": cov, "check_walls": check["walls"]["coverage"], "check_wells": check["wells"]["coverage"],
+                     "time_s": dt, "wall_cells": tour.wall_cells}
     return row
 
 
@@ -195,7 +199,6 @@ def detector_ranges(world_arg: str = "default", *, seed: int = 0) -> dict:
     import math
 
     from mission.commands.common import load_world_arg
-    from mission.commands.perceive import _pose_ok, _segment_clear
     from mission.report import world_targets
     from perception.cylinders import CylinderDetector
     from perception.faces import FaceDetector
@@ -244,6 +247,41 @@ def detector_ranges(world_arg: str = "default", *, seed: int = 0) -> dict:
     return res
 
 
+def _pose_ok(world, x, y, clearance, wells) -> bool:
+    """A free cell with ``clearance`` to walls and wells."""
+    import math
+
+    g = world.grid
+    r, c = g.world_to_cell(x, y)
+    if not g.in_bounds(r, c) or not g.free[r, c] or world.wall_clearance(x, y) < clearance:
+        return False
+    return all(math.hypot(x - w.at[0], y - w.at[1]) >= w.radius + clearance for w in wells)
+
+
+def _segment_clear(world, a, b, *, skip_end: float, wells, skip_well=None) -> bool:
+    """No occupied cell on a -> b (less its last ``skip_end`` m) and no well across it."""
+    import math
+
+    import numpy as np
+
+    g = world.grid
+    length = math.dist(a, b)
+    if length <= skip_end:
+        return True
+    t = np.linspace(0.0, (length - skip_end) / length, max(2, int((length - skip_end) / (g.resolution / 2))))
+    r, c = g.world_to_cell(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
+    if not np.all(g.in_bounds(r, c)) or g.occupied[r, c].any():
+        return False
+    for i, w in enumerate(wells):
+        if i == skip_well:
+            continue
+        px, py, dx, dy = w.at[0] - a[0], w.at[1] - a[1], b[0] - a[0], b[1] - a[1]
+        u = max(0.0, min(1.0, (px * dx + py * dy) / (length * length)))
+        if math.hypot(px - u * dx, py - u * dy) < w.radius + 0.03:
+            return False
+    return True
+
+
 def cmd_bench_detectors(args) -> int:
     res = detector_ranges()
     if args.json:
@@ -279,32 +317,36 @@ def cmd_bench_exploration(args) -> int:
         for seed in range(1, args.worlds + 1):
             rows.append(exploration_world(seed, Path(tmp)))
             bar.advance(note=f"seed {seed}")
-    worst = min(r["ours"]["coverage"] for r in rows)
+    worst = min(r["ours"]["check_walls"] for r in rows)
     summary = {
-        "ours_min_coverage": worst,
-        "ours_all_meet_target": all(r["ours"]["coverage"] >= EXP_TARGET for r in rows),
+        "ours_min_check_walls": worst,
+        "ours_min_check_wells": min(r["ours"]["check_wells"] for r in rows),
+        "ours_all_meet_target": all(r["ours"]["check_walls"] >= EXP_TARGET for r in rows),
         "ours_total_length_m": sum(r["ours"]["length_m"] for r in rows),
         "original_total_length_m": sum(r["original"]["length_m"] for r in rows),
+        "ours_min_coverage": min(r["ours"]["coverage"] for r in rows),
         "original_min_coverage": min(r["original"]["coverage"] for r in rows),
+        "original_min_check_walls": min(r["original"]["check_walls"] for r in rows),
     }
     if args.json:
         print(json.dumps({"worlds": rows, "summary": summary, "target": EXP_TARGET,
                           "original_headings": ORIGINAL_HEADINGS}, indent=2))
         return EXIT_OK
-    print("exploration tours on generated worlds; coverage = tour_coverage (seeable wall cells seen from "
-          f"<= 2.5 m within the camera FOV); the original spins, {ORIGINAL_HEADINGS} looks per point")
-    print(f"  {'seed':>4} | {'ours: pts':>9} {'looks':>5} {'tour m':>7} {'cover':>7} | "
-          f"{'original: pts':>13} {'looks':>5} {'tour m':>7} {'cover':>7} | seeable/all walls")
+    print("exploration tours on generated worlds; cover = tour_coverage (wall cells seen within the face model "
+          "and the look FOV), check = verify_coverage walls (the independent check: within every wall model); "
+          f"the original spins, {ORIGINAL_HEADINGS} looks per point")
+    print(f"  {'seed':>4} | {'ours: pts':>9} {'looks':>5} {'tour m':>7} {'cover':>7} {'check':>7} | "
+          f"{'original: pts':>13} {'looks':>5} {'tour m':>7} {'cover':>7} {'check':>7}")
     for r in rows:
         o, g = r["ours"], r["original"]
-        print(f"  {r['seed']:>4} | {o['points']:>9} {o['looks']:>5} {o['length_m']:>7.1f} {100 * o['coverage']:>6.1f}% | "
-              f"{g['points']:>13} {g['looks']:>5} {g['length_m']:>7.1f} {100 * g['coverage']:>6.1f}% | "
-              f"{100 * r['seeable_share']:.1f}%")
+        print(f"  {r['seed']:>4} | {o['points']:>9} {o['looks']:>5} {o['length_m']:>7.1f} {100 * o['coverage']:>6.1f}% "
+              f"{100 * o['check_walls']:>6.1f}% | {g['points']:>13} {g['looks']:>5} {g['length_m']:>7.1f} "
+              f"{100 * g['coverage']:>6.1f}% {100 * g['check_walls']:>6.1f}%")
     print(f"  total tour length: ours {summary['ours_total_length_m']:.1f} m, original "
-          f"{summary['original_total_length_m']:.1f} m; least coverage: ours {100 * worst:.1f}%, original "
-          f"{100 * summary['original_min_coverage']:.1f}%")
+          f"{summary['original_total_length_m']:.1f} m; least check: ours walls {100 * worst:.1f}% (wells "
+          f"{100 * summary['ours_min_check_wells']:.1f}%), original walls {100 * summary['original_min_check_walls']:.1f}%")
     print("targets:")
-    print(f"  ours coverage >= {100 * EXP_TARGET:g}% on every world: least {100 * worst:.2f}%  "
+    print(f"  ours walls >= {100 * EXP_TARGET:g}% by the independent check on every world: least {100 * worst:.2f}%  "
           f"{'PASS' if summary['ours_all_meet_target'] else 'FAIL'}")
     return EXIT_OK
 
