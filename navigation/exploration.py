@@ -948,8 +948,9 @@ def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen: np.ndarray,
     """The tour from ``index`` on, re-planned from ``pose`` (x, y, yaw): every point whose own
     targets have been ``seen`` (a mask over ``tour.extra["targets"]``, ``seen_mask``) but for
     less than ``min_left`` of them (and 3) is dropped, the others look only where their unseen
-    targets are, and the points left are re-ordered into a short path from the pose. Points
-    before ``index`` stay. Deterministic."""
+    targets are, and the points left are re-ordered into a short path from the pose; points to be
+    tried again (``tour.extra["retried"]``) stay at the end. Points before ``index`` stay.
+    Deterministic."""
     p = params or ExplorationParams()
     targets = tour.extra.get("targets")
     rest = list(tour.points[index:])
@@ -967,6 +968,10 @@ def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen: np.ndarray,
             continue
         heads = _look_headings(q.x, q.y, targets.xy[left], p.fov, p.merge_headings)
         keep.append(ExplorationPoint(q.x, q.y, heads, int(len(left)), left))
+    # points to be tried again (``extra["retried"]``: skipped once) stay at the end, in order
+    again = set(tour.extra.get("retried", ()))
+    tail = [q for q in keep if (q.x, q.y) in again]
+    keep = [q for q in keep if (q.x, q.y) not in again]
     reach = reachable_free(grid, (pose[0], pose[1]), radius=p.robot_radius + p.clearance)
     if len(keep) > 1 and reach.any():
         graph = _Graph(grid, reach)
@@ -974,6 +979,7 @@ def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen: np.ndarray,
         dist = graph.distances(nodes)
         order = order_tour(dist)
         keep = [keep[i - 1] for i in order[1:]]
+    keep += tail
     points = tuple(tour.points[:index]) + tuple(keep)
     extra = {**tour.extra, "replanned": tour.extra.get("replanned", 0) + 1,
              "skipped_seen": tour.extra.get("skipped_seen", 0) + skipped}

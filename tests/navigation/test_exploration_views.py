@@ -145,6 +145,11 @@ def test_replan_from_a_pose_skips_points_whose_walls_were_seen():
     part[q.targets[: len(q.targets) // 2]] = True
     kept = next(p for p in replan(g, tour, 0, (*start, 0.0), part).points if (p.x, p.y) == (q.x, q.y))
     assert kept.covers < q.covers
+    # a point to be tried again (skipped once: ``SkipPoint``) stays at the end of the tour
+    first = tour.points[0]
+    again = replace(tour, points=tour.points[1:] + (first,), extra={**tour.extra, "retried": ((first.x, first.y),)})
+    moved = replan(g, again, 0, (first.x, first.y, 0.0), np.zeros(len(targets), dtype=bool))
+    assert (moved.points[-1].x, moved.points[-1].y) == (first.x, first.y)
 
 
 def test_tours_and_replans_are_deterministic():
