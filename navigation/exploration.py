@@ -147,6 +147,16 @@ class Tour:
         return self.covered / self.wall_cells if self.wall_cells else 1.0
 
 
+def lattice_points(grid: OccupancyGrid, mask: np.ndarray, spacing: float) -> np.ndarray:
+    """(N, 2) map-frame centres (m) of the cells of ``mask`` on a lattice of about ``spacing`` m
+    (every k-th row and column of the grid): the candidate viewpoints."""
+    k = max(1, int(round(spacing / grid.resolution)))
+    rr, cc = np.nonzero(mask)
+    sel = (rr % k == 0) & (cc % k == 0)
+    cx, cy = grid.cell_to_world(rr[sel], cc[sel])
+    return np.column_stack([cx, cy])
+
+
 def reachable_free(grid: OccupancyGrid, start: tuple[float, float] | None, *, radius: float) -> np.ndarray:
     """Cells where a disc of ``radius`` fits (no occupied or unknown cell within), connected to
     ``start`` (the component containing it, or the largest one when start is None or blocked)."""
@@ -540,7 +550,6 @@ class _Caster:
         hit = self.blocking[r, c] | ~inside
         anyhit = hit.any(axis=1)
         first = np.where(anyhit, hit.argmax(axis=1), len(self.steps))
-        out = []
         okw = anyhit
         wall = self.wall_index[r[okw, first[okw]], c[okw, first[okw]]]
         wall = np.unique(wall[wall >= 0])
@@ -722,11 +731,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     p = params or ExplorationParams()
     reach = reachable_free(grid, start, radius=p.robot_radius + p.clearance)
     targets = plan_targets(grid, reach, p)
-    k = max(1, int(round(p.spacing / grid.resolution)))
-    rr, cc = np.nonzero(reach)
-    sel = (rr % k == 0) & (cc % k == 0)
-    cx, cy = grid.cell_to_world(rr[sel], cc[sel])
-    cands = np.column_stack([cx, cy])
+    cands = lattice_points(grid, reach, p.spacing)
     if len(cands) == 0 or len(targets) == 0:
         return Tour((), len(targets.cells), 0, 0.0, extra={"targets": targets, "expected_time_s": 0.0})
     caster = _Caster(grid, targets, p)
@@ -998,11 +1003,7 @@ def previous_points(grid: OccupancyGrid, start: tuple[float, float], *, max_rang
     model = ViewModel(min_range, max_range, max_incidence)
     reach = reachable_free(grid, start, radius=p.robot_radius + p.clearance)
     cells, normals = wall_surface(grid, reach)
-    k = max(1, int(round(p.spacing / grid.resolution)))
-    rr, cc = np.nonzero(reach)
-    sel = (rr % k == 0) & (cc % k == 0)
-    cx, cy = grid.cell_to_world(rr[sel], cc[sel])
-    cands = np.column_stack([cx, cy])
+    cands = lattice_points(grid, reach, p.spacing)
     if len(cands) == 0 or len(cells) == 0:
         return Tour((), len(cells), 0, 0.0, "previous")
     vis = visibility(grid, cands, cells, normals, p, model)
@@ -1100,12 +1101,8 @@ def tour_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationPar
     cells, normals = wall_surface(grid, reach)
     if len(cells) == 0:
         return 1.0
-    rr, cc = np.nonzero(reach)
-    k = max(1, int(round(p.spacing / grid.resolution)))
-    sel = (rr % k == 0) & (cc % k == 0)
-    cx, cy = grid.cell_to_world(rr[sel], cc[sel])
     seeable = np.zeros(len(cells), dtype=bool)
-    for v in visibility(grid, np.column_stack([cx, cy]), cells, normals, p):
+    for v in visibility(grid, lattice_points(grid, reach, p.spacing), cells, normals, p):
         seeable[v] = True
     wx, wy = grid.cell_to_world(cells[:, 0], cells[:, 1])
     seen = np.zeros(len(cells), dtype=bool)

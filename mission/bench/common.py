@@ -1,5 +1,6 @@
-"""What more than one benchmark uses: the laser keyword arguments of a particle-filter update
-and the PASS/FAIL lines of figures against targets."""
+"""What more than one benchmark uses: the laser keyword arguments of a particle-filter update,
+one RGB-D frame pair from a pose the bench puts the robot at, and the PASS/FAIL lines of figures
+against targets."""
 
 from __future__ import annotations
 
@@ -20,3 +21,15 @@ def verdict_lines(figures, targets):
         ok = v <= bound if op == "<=" else v >= bound
         lines.append(f"  {key:<24} {op} {bound:g}: {v:.2f}  {'PASS' if ok else 'FAIL'}")
     return lines
+
+
+def frame_at(sim, pose, *, settle: float = 0.25):
+    """Put the simulated robot at ``pose`` (x, y, yaw), let the camera take a frame for ``settle``
+    s of simulated time, and return ``(rgb, depth)`` (the camera's stamped images)."""
+    r = sim.robot
+    sim.place_robot(pose)
+    r.set_camera_rate(5.0)
+    sim.step(settle)
+    r.set_camera_rate(0.0)
+    ims = r.read_images()
+    return next(i for i in ims if i.data.ndim == 3), next(i for i in ims if i.data.ndim == 2)

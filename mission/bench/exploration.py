@@ -15,6 +15,7 @@ import json
 import time
 from pathlib import Path
 
+from mission.bench.common import frame_at
 from mission.commands.common import EXIT_OK, InputError
 
 EXP_TARGET = 0.95  # ours, on every world, by the independent check (walls within every wall model)
@@ -232,13 +233,7 @@ def detector_ranges(world_arg: str = "default", *, seed: int = 0) -> dict:
                         if not _segment_clear(world, (cx, cy), (pos[0], pos[1]), skip_end=0.12 if wall else 0.0,
                                               wells=world.cylinders, skip_well=t["well"]):
                             continue
-                        sim.place_robot((bx, by, wrap_angle(yaw)))
-                        r.set_camera_rate(5.0)
-                        sim.step(0.25)
-                        r.set_camera_rate(0.0)
-                        ims = r.read_images()
-                        rgb = next(i for i in ims if i.data.ndim == 3)
-                        depth = next(i for i in ims if i.data.ndim == 2)
+                        rgb, depth = frame_at(sim, (bx, by, wrap_angle(yaw)))
                         found = dets[t["kind"]].detect(rgb.data, depth.data, sim.truth.robot_pose(), stamp=rgb.stamp)
                         hit = any(math.dist(o.position[:2], pos[:2]) < 0.3 for o in found)
                         k = f"{t['kind']}|{d}|{a}"

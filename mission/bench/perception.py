@@ -14,7 +14,7 @@ import statistics
 import time
 from pathlib import Path
 
-from mission.bench.common import verdict_lines
+from mission.bench.common import frame_at, verdict_lines
 from mission.commands.common import EXIT_OK, InputError
 
 PERC_TARGETS = {  # figure -> (comparison, bound)
@@ -38,13 +38,7 @@ def perception_frames(world, width, height, *, seed=0):
         r = sim.robot
         info, grid, gallery = r.camera_info(), r.static_map(), r.gallery()
         for v in viewing_poses(world, world_targets(sim), PerceiveParams(), mount_x=info.mount_xyz[0]):
-            sim.place_robot(v["pose"])
-            r.set_camera_rate(5.0)
-            sim.step(0.25)
-            r.set_camera_rate(0.0)
-            ims = r.read_images()
-            rgb = next(i for i in ims if i.data.ndim == 3)
-            depth = next(i for i in ims if i.data.ndim == 2)
+            rgb, depth = frame_at(sim, v["pose"])
             x, y, yaw = sim.truth.robot_pose()
             well = None
             if v["kind"] == "cylinder":
