@@ -6,6 +6,7 @@ from __future__ import annotations
 import py_trees
 import pytest
 
+from behaviours.converse import REPOSITION_BUDGET, Reposition
 from behaviours.budget import SimBudget
 from behaviours.motion import APPROACH_BUDGET, LOOK_BUDGET, Approach, Look, approach
 from fakes import FakeRobot, drive, fresh_blackboard, services_for
@@ -84,7 +85,9 @@ def test_every_approach_and_look_of_the_mission_is_under_a_budget_shown_in_the_t
     assert len(waiting) >= 15
     for n in waiting:
         assert isinstance(n.parent, SimBudget), f"{n.name}: not under a SimBudget"
-        expected = APPROACH_BUDGET if isinstance(n, Approach) else LOOK_BUDGET
+        # a reposition after a silence (behaviours.converse) is a shorter move with its own budget
+        expected = (REPOSITION_BUDGET if isinstance(n, Reposition) else APPROACH_BUDGET if isinstance(n, Approach)
+                    else LOOK_BUDGET)
         assert n.parent.budget == expected and n.parent.name == f"Within {expected:g} s"
     dot = py_trees.display.dot_tree(root).to_string()
     assert f"Within {APPROACH_BUDGET:g} s" in dot and f"Within {LOOK_BUDGET:g} s" in dot
