@@ -149,11 +149,7 @@ def line_of_sight(grid, x0, y0, x1, y1, *, skip_end: float = 0.15) -> np.ndarray
     usable = t <= (length - skip_end)[:, None]
     frac = np.divide(t, length[:, None], out=np.zeros_like(t * length[:, None]), where=length[:, None] > 0)
     px, py = x0[:, None] + frac * dx[:, None], y0[:, None] + frac * dy[:, None]
-    r, c = grid.world_to_cell(px, py)
-    inb = grid.in_bounds(r, c)
-    blocked = ~inb
-    rr, cc = np.where(inb, r, 0), np.where(inb, c, 0)
-    blocked |= ~grid.free[rr, cc]
+    blocked = ~grid.mask_at(grid.free, px, py)  # off the grid blocks too
     return ~np.any(blocked & usable, axis=1)
 
 

@@ -155,6 +155,15 @@ class OccupancyGrid:
         ok = (row >= 0) & (row < self.rows) & (col >= 0) & (col < self.cols)
         return bool(ok) if ok.ndim == 0 else ok
 
+    def mask_at(self, mask: np.ndarray, x, y, *, outside: bool = False) -> np.ndarray:
+        """``mask`` (a boolean array of the grid's shape, e.g. ``occupied``) at world points
+        ``(x, y)`` (arrays of any one shape); ``outside`` where a point lies off the grid."""
+        r, c = self.world_to_cell(x, y)
+        inb = self.in_bounds(r, c)
+        out = np.full(np.shape(r), outside, dtype=bool)
+        out[inb] = mask[r[inb], c[inb]]
+        return out
+
     def value_at(self, x: float, y: float) -> int:
         """Cell value at a world point; points outside the grid are UNKNOWN."""
         r, c = self.world_to_cell(x, y)

@@ -252,10 +252,7 @@ def classify_mount(grid: OccupancyGrid, m, feats: MapFeatures, hard: HardParams 
     us = np.arange(-far, far + 1e-9, res / 2)
     ds = np.arange(0.01, 0.10 + 1e-9, res / 4)
     pts = p0[None, None, :] + us[:, None, None] * t - ds[None, :, None] * n
-    r, c = grid.world_to_cell(pts[..., 0], pts[..., 1])
-    inb = grid.in_bounds(r, c)
-    occ = np.zeros(r.shape, dtype=bool)
-    occ[inb] = grid.occupied[r[inb], c[inb]]
+    occ = grid.mask_at(grid.occupied, pts[..., 0], pts[..., 1])
     on = occ.any(axis=1)
     centre = np.abs(us) <= half
     if not on[centre].all():
@@ -339,10 +336,7 @@ def straight_wall(grid: OccupancyGrid, m, params: GeneratorParams) -> bool:
     us = np.linspace(-(FACE_SIZE / 2 + 0.05), FACE_SIZE / 2 + 0.05, 9)
     ds = np.arange(0.01, 0.10 + 1e-9, res / 4)
     pts = p0[None, None, :] + us[:, None, None] * tng - ds[None, :, None] * n
-    r, c = grid.world_to_cell(pts[..., 0], pts[..., 1])
-    inb = grid.in_bounds(r, c)
-    occ = np.zeros(r.shape, dtype=bool)
-    occ[inb] = grid.occupied[r[inb], c[inb]]
+    occ = grid.mask_at(grid.occupied, pts[..., 0], pts[..., 1])
     if not occ.any(axis=1).all():
         return False
     # nothing occupied in front of the wall plane within corner_clearance
