@@ -35,12 +35,15 @@ class ServiceParams:
     relocalize_sigma_yaw: float = math.radians(60)
     relocalize_global: float = 0.5  # ... and this fraction uniform over the free space
     camera_rate: float = 5.0  # Hz while the base stands still (sharp, cheap: the scene does not move)
-    camera_rate_moving: float = 0.0  # Hz while it drives or turns (its RGB and depth would not register)
+    #: Hz while it drives or turns: a pair whose camera turned more than max_pair_turn between its
+    #: RGB and depth is dropped (turning), one taken driving straight registers (the 30 ms lag at
+    #: 0.3 m/s is 9 mm of travel: a depth pixel moves by a fraction of a pixel)
+    camera_rate_moving: float = 2.0
     #: Hz once the base has stood still camera_idle_after s (talking, working the arm: the scene in
     #: view was seen at camera_rate already), unless a look is holding still for the camera
     camera_rate_idle: float = 1.0
     camera_idle_after: float = 1.0  # s
-    max_pair_motion: float = 0.005  # m the camera may move between a pair's RGB and depth stamps
+    max_pair_motion: float = 0.012  # m the camera may move between a pair's RGB and depth stamps
     max_pair_turn: float = 0.005  # rad it may turn between them
     still_v: float = 0.02  # m/s: slower counts as standing still
     still_omega: float = 0.05  # rad/s

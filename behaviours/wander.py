@@ -29,17 +29,30 @@ SECOND_PASS = ExplorationParams(max_range=1.8, max_incidence=math.radians(50))
 
 class ViewLog:
     """Where the camera took frames: base poses (x, y, yaw) from the pose estimate, logged by
-    ``TrackViews`` while the robot stands still and is localized (the camera streams only then:
-    ``behaviours.services.ServiceParams.camera_rate_moving``), at most one per ``min_move`` m or
-    ``min_turn`` rad. Robot side only: the estimate and the static map, never ground truth."""
+    ``TrackViews``: while the robot stands still and is localized, at most one per ``min_move`` m
+    or ``min_turn`` rad (``poses``); and, where the camera streams while moving
+    (``moving_frames``, set by ``NextPoint`` from ``services.camera_rate_moving``), while it drives
+    without turning fast enough to spoil an RGB-D pair, one per ``drive_spacing`` m (``moving``,
+    seen with the drive's narrower field of view). Robot side only: the estimate and the static
+    map, never ground truth."""
 
-    def __init__(self, min_move: float = 0.05, min_turn: float = math.radians(3)):
-        self.min_move, self.min_turn = min_move, min_turn
+    def __init__(self, min_move: float = 0.05, min_turn: float = math.radians(3), drive_spacing: float = 0.15):
+        self.min_move, self.min_turn, self.drive_spacing = min_move, min_turn, drive_spacing
         self.poses: list[tuple[float, float, float]] = []
+        self.moving: list[tuple[float, float, float]] = []
+        self.moving_frames = False
         self._last_tick = None
 
-    def note(self, pose, still: bool) -> None:
+    def note(self, pose, still: bool, steady: bool = False) -> None:
+        """``still``: the base stands; ``steady``: it drives without turning fast (a frame
+        registers)."""
         if not still:
+            if steady and self.moving_frames:
+                if self.moving:
+                    x, y, _ = self.moving[-1]
+                    if math.hypot(pose[0] - x, pose[1] - y) < self.drive_spacing:
+                        return
+                self.moving.append((float(pose[0]), float(pose[1]), float(pose[2])))
             return
         if self.poses:
             x, y, a = self.poses[-1]
@@ -49,6 +62,9 @@ class ViewLog:
 
     def array(self) -> np.ndarray:
         return np.array(self.poses, dtype=float).reshape(-1, 3)
+
+    def moving_array(self) -> np.ndarray:
+        return np.array(self.moving, dtype=float).reshape(-1, 3)
 
 
 class TrackViews(py_trees.behaviour.Behaviour):
@@ -60,10 +76,10 @@ class TrackViews(py_trees.behaviour.Behaviour):
     """
 
     def __init__(self, name: str = "Track views", log: ViewLog | None = None, still_move: float = 0.003,
-                 still_turn: float = 0.005):
+                 still_turn: float = 0.005, steady_turn: float = 0.015):
         super().__init__(name)
         self.log = log if log is not None else ViewLog()
-        self.still_move, self.still_turn = still_move, still_turn
+        self.still_move, self.still_turn, self.steady_turn = still_move, still_turn, steady_turn
         self._prev = None
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
@@ -76,9 +92,9 @@ class TrackViews(py_trees.behaviour.Behaviour):
             return Status.SUCCESS
         prev, self._prev = self._prev, pose
         if prev is not None:
-            still = (math.hypot(pose[0] - prev[0], pose[1] - prev[1]) <= self.still_move
-                     and abs(wrap_angle(pose[2] - prev[2])) <= self.still_turn)
-            self.log.note(pose, still)
+            turn = abs(wrap_angle(pose[2] - prev[2]))
+            still = math.hypot(pose[0] - prev[0], pose[1] - prev[1]) <= self.still_move and turn <= self.still_turn
+            self.log.note(pose, still, steady=turn <= self.steady_turn)
         return Status.SUCCESS
 
 
@@ -122,6 +138,8 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
         super().take_params(robot_params)
         self.second_pass = robot_params.behaviours.second_pass
         self.drive_credit = getattr(getattr(robot_params, "services", None), "camera_rate_moving", 0.0) > 0.0
+        if self.views is not None:
+            self.views.moving_frames = self.drive_credit
 
     def _params(self, second: bool) -> ExplorationParams:
         p = self.second_pass if second else self.params
@@ -161,14 +179,17 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
         p = self._params(second)
         grid, targets = self.robot.static_map(), tour.extra["targets"]
         if self._seen is None or self._seen[0] is not targets:  # a new tour: every logged view counts
-            self._seen = (targets, np.zeros(len(targets), dtype=bool), 0)
-        _, mask, done = self._seen
-        poses = self.views.array()
+            self._seen = (targets, np.zeros(len(targets), dtype=bool), 0, 0, np.zeros(len(targets), dtype=np.int64))
+        _, mask, done, done_moving, counts = self._seen
+        poses, moving = self.views.array(), self.views.moving_array()
         seen_mask(grid, targets, poses[done:], p, mask=mask)
-        self._seen = (targets, mask, len(poses))
+        if len(moving) > done_moving:
+            seen_mask(grid, targets, moving[done_moving:], p, fov=p.drive_fov, mask=mask, driving=True, counts=counts)
+        self._seen = (targets, mask, len(poses), len(moving), counts)
         new = replan(grid, tour, i, pose, mask, p)
         skipped = new.extra.get("skipped_seen", 0) - tour.extra.get("skipped_seen", 0)
-        if skipped or [(q.x, q.y) for q in new.points] != [(q.x, q.y) for q in tour.points]:
+        if skipped or [(q.x, q.y, q.headings) for q in new.points] != [(q.x, q.y, q.headings) for q in tour.points]:
+            # (a point kept with fewer looks, where its other targets were seen, is a new plan too)
             left = new.points[i:]
             expected = tour_time(left, 0.0, p)
             events.log(self.bb, self.robot.now(), f"exploration re-planned from ({pose[0]:.2f}, {pose[1]:.2f}): "

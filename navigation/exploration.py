@@ -34,11 +34,13 @@ class ViewModel:
     Attributes:
         min_range, max_range: camera-to-target distance (m).
         max_incidence: largest angle between the view ray and the wall normal (walls only).
+        moving: found in frames taken while driving (``ExplorationParams.drive_credit``).
     """
 
     min_range: float
     max_range: float
     max_incidence: float = math.pi / 2
+    moving: bool = True
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_range < self.max_range:
@@ -49,9 +51,12 @@ class ViewModel:
 #: degrees off the wall normal and running each detector on one frame (README, Benchmarks):
 #: faces 0.6-2.6 m up to 55 degrees (none at 65), rings 0.6-2.2 m up to 65 degrees (none at 2.6 m:
 #: the ring detector cuts depth at 2.5 m; none at 75 degrees), wells 0.6-2.6 m from any side. The
-#: planning models keep a margin inside those figures.
+#: planning models keep a margin inside those figures. Rings are not credited to frames taken
+#: while driving: their band is a few pixels wide, and the turn a pair of a driving camera may have
+#: (``services.max_pair_turn``, 3 px) spoils its depth; the default world's first tour found 2 of
+#: its 5 rings with them credited, all 5 without.
 FACE_VIEW = ViewModel(0.6, 2.5, math.radians(50))
-RING_VIEW = ViewModel(0.6, 2.2, math.radians(60))
+RING_VIEW = ViewModel(0.6, 2.2, math.radians(60), moving=False)
 WELL_VIEW = ViewModel(0.6, 2.4)
 
 
@@ -78,11 +83,19 @@ class ExplorationParams:
             while driving) already see.
         drive_credit: credit the frames the camera takes while driving between stops (only where
             the robot's camera streams while moving); frame_spacing (m between such frames) and
-            drive_fov (their usable field of view).
+            drive_fov (their usable field of view); a target counts as seen by them once it is in
+            ``drive_frames`` of them (one frame confirms nothing: the face tracker confirms on 4
+            sightings; on the --hard seed 2 arena a pillar's side credited to single frames
+            while driving was never confirmed).
         speed, stop_time, look_time, turn_rate: the time model of a tour: path length / speed,
             plus stop_time per stop, plus look_time per heading and the turns at turn_rate.
         max_drop_trials: stops tried for dropping at most (an iteration budget: the tour stays
             the same on any machine; the rest is bounded by the map).
+        patch_size, patch_share: besides ``target_coverage`` of each detector's targets, every
+            patch of wall (``wall_patches``: ``patch_size`` squares of one wall's side, a picture's
+            width) gets ``patch_share`` of its seeable cells seen. The share alone leaves out
+            what is costliest to see, which is where hard placements are: the far side of a
+            post, a nook (a face on a pillar's side was never in view, ``--hard`` seed 2).
     """
 
     robot_radius: float = ROBOT_RADIUS
@@ -102,15 +115,18 @@ class ExplorationParams:
     merge_headings: float = math.radians(6)  # margin kept inside the field of view
     redundant_stops: bool = True
     overcover: float = 0.01  # the cover's share beyond the target before stops are dropped
-    drive_credit: bool = False
+    drive_credit: bool = True
     frame_spacing: float = 0.15  # m between credited frames while driving
     drive_fov: float = math.radians(50)
+    drive_frames: int = 4  # frames while driving a target must be in to count as seen (a face track confirms on 4)
     # the time model, roughly as the default mission drives (its first four points)
     speed: float = 0.25  # m/s average along the tour's path
     stop_time: float = 6.0  # s per stop (slowing down, the final approach)
     look_time: float = 1.0  # s at each heading (the 0.8 s dwell, settling)
     turn_rate: float = 0.8  # rad/s turning between headings (ramps included)
     max_drop_trials: int = 2000
+    patch_size: float = 0.3  # m: a picture's width; every such patch of wall is seen in part
+    patch_share: float = 0.34  # of each patch's seeable cells (a third), per wall model
 
     def models(self) -> list[tuple[str, str, "ViewModel"]]:
         """(name, surface, model) of each planned detector, the caps applied."""
@@ -120,7 +136,7 @@ class ExplorationParams:
             if m is not None:
                 out.append((name, surface, ViewModel(max(m.min_range, self.min_range),
                                                      max(min(m.max_range, self.max_range), max(m.min_range, self.min_range) + 1e-3),
-                                                     min(m.max_incidence, self.max_incidence))))
+                                                     min(m.max_incidence, self.max_incidence), m.moving)))
         return out
 
 
@@ -391,6 +407,7 @@ class Targets:
         rmin, rmax, cos_inc: (N,) each target's model.
         cells: (M, 2) wall-surface cells (row, col); floor: (K, 2) floor place cells (row, col).
         seeable: (N,) bool, seen from some candidate viewpoint of the planner.
+        moving: (N,) bool, its model finds it in frames taken while driving (None: every one).
     """
 
     names: tuple[str, ...]
@@ -405,6 +422,7 @@ class Targets:
     cells: np.ndarray
     floor: np.ndarray
     seeable: np.ndarray | None = None
+    moving: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.xy)
@@ -421,6 +439,55 @@ def floor_places(grid: OccupancyGrid, reachable: np.ndarray, *, spacing: float, 
     rr, cc = np.nonzero((dist >= min_wall) & near)
     sel = (rr % k == k // 2) & (cc % k == k // 2)
     return np.column_stack([rr[sel], cc[sel]])
+
+
+def wall_patches(grid: OccupancyGrid, targets: Targets, size: float) -> np.ndarray:
+    """Each target's patch of wall (-1 for floor places): its wall model, its occupied component
+    (8-connected: a post is its own), the quarter its outward normal points to (the sides of a
+    post or a pillar are apart) and its ``size`` square of the map. Ids 0..P-1, deterministic."""
+    out = -np.ones(len(targets), dtype=np.int64)
+    wall = np.array([targets.surfaces[k] == "wall" for k in targets.kind], dtype=bool) if len(targets) else \
+        np.zeros(0, dtype=bool)
+    if not wall.any():
+        return out
+    lab, _ = ndimage.label(grid.occupied, structure=np.ones((3, 3)))
+    cells = targets.cells[targets.cell[wall]]
+    comp = lab[cells[:, 0], cells[:, 1]]
+    quarter = np.floor(np.mod(np.arctan2(targets.normals[wall, 1], targets.normals[wall, 0]) + math.pi / 4,
+                              2 * math.pi) / (math.pi / 2)).astype(np.int64)
+    bx = np.floor(targets.xy[wall, 0] / size).astype(np.int64)
+    by = np.floor(targets.xy[wall, 1] / size).astype(np.int64)
+    key = np.column_stack([targets.kind[wall], comp, quarter, bx, by])
+    _, ids = np.unique(key, axis=0, return_inverse=True)
+    out[wall] = ids.ravel()
+    return out
+
+
+class _PatchNeed:
+    """The patch rule of a cover (``ExplorationParams.patch_share``): how many seeable targets of
+    each patch must be seen, and what a set of seen targets still lacks."""
+
+    def __init__(self, patch: np.ndarray, seeable: np.ndarray, share: float):
+        self.patch = patch
+        self.ok = seeable & (patch >= 0)
+        self.n = int(patch.max()) + 1 if len(patch) and patch.max() >= 0 else 0
+        have = np.bincount(patch[self.ok], minlength=self.n)
+        self.need = np.where(have >= 2, np.ceil(share * have - 1e-9), 0).astype(np.int64)
+
+    def deficit(self, seen: np.ndarray) -> np.ndarray:
+        got = np.bincount(self.patch[seen & self.ok], minlength=self.n)
+        return np.maximum(self.need - got, 0)
+
+    def short(self, seen: np.ndarray) -> bool:
+        return self.n > 0 and bool(self.deficit(seen).any())
+
+    def gain(self, new: np.ndarray, deficit: np.ndarray) -> int:
+        """What newly seen targets ``new`` (ids) give towards ``deficit``."""
+        pp = self.patch[new[self.ok[new]]]
+        if len(pp) == 0:
+            return 0
+        u, c = np.unique(pp, return_counts=True)
+        return int(np.minimum(deficit[u], c).sum())
 
 
 def plan_targets(grid: OccupancyGrid, reachable: np.ndarray, params: ExplorationParams) -> Targets:
@@ -450,7 +517,8 @@ def plan_targets(grid: OccupancyGrid, reachable: np.ndarray, params: Exploration
     rmin = np.concatenate([np.full(len(q[0]), q[4].min_range) for q in parts])
     rmax = np.concatenate([np.full(len(q[0]), q[4].max_range) for q in parts])
     cosi = np.concatenate([np.full(len(q[0]), math.cos(q[4].max_incidence)) for q in parts])
-    return Targets(tuple(names), tuple(surfaces), xy, nm, kind, cell, rmin, rmax, cosi, cells, floor)
+    moving = np.concatenate([np.full(len(q[0]), q[4].moving) for q in parts]).astype(bool)
+    return Targets(tuple(names), tuple(surfaces), xy, nm, kind, cell, rmin, rmax, cosi, cells, floor, moving=moving)
 
 
 class _Caster:
@@ -726,7 +794,8 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     ``target_coverage`` of what the candidates can see. Deterministic.
 
     Returns a ``Tour`` whose ``extra`` holds ``targets`` (``Targets``), ``seeable``, ``candidates``,
-    ``expected_time_s``, ``frames`` (credited poses while driving) and ``dropped`` (stops)."""
+    ``expected_time_s``, ``frames`` (credited poses while driving), ``patches`` (the patch rule,
+    ``_PatchNeed``; None without it) and ``dropped`` (stops)."""
 
     p = params or ExplorationParams()
     reach = reachable_free(grid, start, radius=p.robot_radius + p.clearance)
@@ -760,8 +829,12 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     goal = np.array([min(1.0, p.target_coverage + p.overcover) * np.count_nonzero(seeable & m) for m in kinds]) \
         if p.redundant_stops else need
 
+    patches = _PatchNeed(wall_patches(grid, targets, p.patch_size), seeable, p.patch_share) \
+        if p.patch_share > 0 else None
+
     def short(mask, bound) -> bool:
-        return any(np.count_nonzero(mask & seeable & m) < b for m, b in zip(kinds, bound))
+        return (any(np.count_nonzero(mask & seeable & m) < b for m, b in zip(kinds, bound))
+                or (patches is not None and patches.short(mask)))
 
     # lazy greedy set cover (gains only fall as more is covered)
     import heapq
@@ -770,6 +843,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     heap = [(-len(v), i) for i, v in enumerate(vis)]
     heapq.heapify(heap)
     chosen: list[tuple[int, np.ndarray]] = []
+    picked = set()
     while short(covered, goal) and heap:
         g, i = heapq.heappop(heap)
         gain = int(np.count_nonzero(~covered[vis[i]]))
@@ -781,6 +855,26 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
         new = vis[i][~covered[vis[i]]]
         covered[new] = True
         chosen.append((i, new))
+        picked.add(i)
+    if patches is not None and patches.short(covered):
+        # the patches the share left short: a lazy greedy cover of what they lack (the gain is
+        # submodular too: what a view adds to a patch is capped by the patch's deficit)
+        deficit = patches.deficit(covered)
+        heap = [(-patches.gain(v, deficit), i) for i, v in enumerate(vis) if i not in picked]
+        heap = [h for h in heap if h[0] < 0]
+        heapq.heapify(heap)
+        while deficit.any() and heap:
+            g, i = heapq.heappop(heap)
+            new = vis[i][~covered[vis[i]]]
+            gain = patches.gain(new, deficit)
+            if gain == 0:
+                continue
+            if heap and gain < -heap[0][0]:
+                heapq.heappush(heap, (-gain, i))
+                continue
+            covered[new] = True
+            chosen.append((i, new))
+            deficit = patches.deficit(covered)
     graph = _Graph(grid, reach)
     nodes = [graph.node(*start)] + [graph.node(*cands[i]) for i, _ in chosen]
     dist0 = _tour_distances(graph, nodes)
@@ -804,7 +898,9 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
             pts = graph.path(a, b, d if d <= 12.0 else np.inf)
             fr = path_frames(pts, p.frame_spacing)
             seen = [caster.see(x, y, h, p.drive_fov) for x, y, h in fr]
-            seg_cache[key] = np.unique(np.concatenate(seen)) if seen else np.zeros(0, dtype=np.int64)
+            ids, k = np.unique(np.concatenate(seen), return_counts=True) if seen else (np.zeros(0, dtype=np.int64),) * 2
+            ids = ids[k >= p.drive_frames]
+            seg_cache[key] = ids[targets.moving[ids]] if targets.moving is not None else ids
         return seg_cache[key]
 
     seq = [nodes[0]] + [s[4] for s in stops]
@@ -875,7 +971,7 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     points = tuple(pts)
     return Tour(points, wall_cells, int(wall_seen.sum()), length, "coverage",
                 {"targets": targets, "seeable": int(seeable.sum()), "covered_targets": int((seen_all & seeable).sum()),
-                 "candidates": len(cands), "dropped": dropped, "frames": frames,
+                 "candidates": len(cands), "dropped": dropped, "frames": frames, "patches": patches,
                  "expected_time_s": tour_time(points, length, p)})
 
 
@@ -935,16 +1031,29 @@ def _looks_see(caster: _Caster, x: float, y: float, headings, fov: float) -> np.
 
 
 def seen_mask(grid: OccupancyGrid, targets: Targets, poses: np.ndarray, params: ExplorationParams | None = None,
-              *, fov: float | None = None, mask: np.ndarray | None = None) -> np.ndarray:
+              *, fov: float | None = None, mask: np.ndarray | None = None, driving: bool = False,
+              counts: np.ndarray | None = None) -> np.ndarray:
     """Which of the tour's targets the camera saw from ``poses`` (x, y, heading: where it took
     frames, from the pose estimate) within ``fov`` (default the look's); ``mask`` is updated in
-    place when given (a running "seen" record)."""
+    place when given (a running "seen" record). ``driving``: frames taken while driving, which
+    count only for the models that find their objects in them (``Targets.moving``), and a target
+    only once it is in ``params.drive_frames`` of them (``counts``: a running count per target,
+    updated in place when given)."""
     p = params or ExplorationParams()
     out = np.zeros(len(targets), dtype=bool) if mask is None else mask
     caster = _Caster(grid, targets, p)
     f = p.fov if fov is None else fov
+    if driving and counts is None:
+        counts = np.zeros(len(targets), dtype=np.int64)
     for x, y, h in np.asarray(poses, dtype=float).reshape(-1, 3):
-        out[caster.see(float(x), float(y), float(h), f)] = True
+        ids = caster.see(float(x), float(y), float(h), f)
+        if driving:
+            counts[ids] += 1
+        else:
+            out[ids] = True
+    if driving:
+        ok = counts >= p.drive_frames
+        out |= ok & targets.moving if targets.moving is not None else ok
     return out
 
 
@@ -952,7 +1061,8 @@ def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen: np.ndarray,
            params: ExplorationParams | None = None, *, min_left: float = 0.05) -> Tour:
     """The tour from ``index`` on, re-planned from ``pose`` (x, y, yaw): every point whose own
     targets have been ``seen`` (a mask over ``tour.extra["targets"]``, ``seen_mask``) but for
-    less than ``min_left`` of them (and 3) is dropped, the others look only where their unseen
+    less than ``min_left`` of them (and 3) is dropped, unless those give a patch of wall what it
+    still lacks (``tour.extra["patches"]``, the patch rule), the others look only where their unseen
     targets are, and the points left are re-ordered into a short path from the pose; points to be
     tried again (``tour.extra["retried"]``) stay at the end. Points before ``index`` stay.
     Deterministic."""
@@ -963,13 +1073,15 @@ def replan(grid: OccupancyGrid, tour: Tour, index: int, pose, seen: np.ndarray,
         return tour
     keep = []
     skipped = 0
+    patches = tour.extra.get("patches")
+    deficit = patches.deficit(seen) if patches is not None else None
     for q in rest:
         if q.targets is None or len(q.targets) == 0:
             keep.append(q)
             continue
         left = q.targets[~seen[q.targets]]
-        if len(left) <= max(3, min_left * len(q.targets)):
-            skipped += 1
+        if len(left) <= max(3, min_left * len(q.targets)) and (patches is None or patches.gain(left, deficit) == 0):
+            skipped += 1  # (but a point that still gives a patch of wall what it lacks stays)
             continue
         heads = _look_headings(q.x, q.y, targets.xy[left], p.fov, p.merge_headings)
         keep.append(ExplorationPoint(q.x, q.y, heads, int(len(left)), left))
@@ -1151,9 +1263,9 @@ def verify_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationP
         inside = (r >= 0) & (r < grid.rows) & (c >= 0) & (c < grid.cols)
         return np.where(inside, r, 0), np.where(inside, c, 0), inside, s
 
-    all_poses = [(np.asarray(poses, dtype=float).reshape(-1, 3), p.fov)]
+    all_poses = [(np.asarray(poses, dtype=float).reshape(-1, 3), p.fov, False)]
     if frames is not None and len(frames):
-        all_poses.append((np.asarray(frames, dtype=float).reshape(-1, 3), p.drive_fov))
+        all_poses.append((np.asarray(frames, dtype=float).reshape(-1, 3), p.drive_fov, True))
     wall_ok_all, wall_seen_all = np.ones(len(cells), dtype=bool), np.ones(len(cells), dtype=bool)
     for name, surface, m in p.models():
         if surface == "wall":
@@ -1190,7 +1302,10 @@ def verify_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationP
             for dr in (-1, 0, 1):
                 for dc in (-1, 0, 1):
                     index[np.clip(floor[:, 0] + dr, 0, grid.rows - 1), np.clip(floor[:, 1] + dc, 0, grid.cols - 1)] = np.arange(nt)
-        for ps, fov in all_poses:
+        for ps, fov, driving in all_poses:
+            if driving and not m.moving:
+                continue  # not found in frames while driving
+            hits = np.zeros(nt, dtype=np.int64)  # frames while driving: a target needs p.drive_frames of them
             for x, y, h in ps:
                 st = math.radians(ray_step_deg)  # multiples of the step, as a camera's pixels are fixed
                 ang = np.arange(math.ceil((h - fov / 2) / st - 1e-9), math.floor((h + fov / 2) / st + 1e-9) + 1) * st
@@ -1213,7 +1328,12 @@ def verify_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationP
                 if surface == "wall":
                     cosi = -(dx * normals[hit, 0] + dy * normals[hit, 1]) / np.maximum(d, 1e-9)
                     ok &= cosi >= math.cos(m.max_incidence)
-                seen[hit[ok]] = True
+                if driving:
+                    hits[hit[ok]] += 1
+                else:
+                    seen[hit[ok]] = True
+            if driving:
+                seen |= hits >= p.drive_frames
         out[name] = {"seeable": int(seeable.sum()), "seen": int((seen & seeable).sum()),
                      "coverage": float((seen & seeable).sum() / seeable.sum()) if seeable.any() else 1.0}
         if surface == "wall":

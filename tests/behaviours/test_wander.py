@@ -191,3 +191,56 @@ def test_points_whose_walls_the_camera_saw_are_not_visited_and_the_views_are_log
     assert (far.x, far.y) not in visited and len(visited) < len(tour.points)
     assert any("re-planned" in e and "seen already" in e for _, e in bb.get(keys.EVENTS))
     assert len(log.poses) > n0 + len(far.headings)  # the robot's own looks, standing, were logged
+
+
+def test_frames_while_driving_are_logged_only_where_the_camera_streams_moving_and_credited_in_the_re_plan():
+    from behaviours.wander import TrackViews, ViewLog
+
+    log = ViewLog()
+    log.note((0.0, 0.0, 0.0), still=False, steady=True)
+    assert len(log.moving) == 0  # a camera that does not stream moving took no frame
+    log.moving_frames = True
+    for i in range(9):  # driving straight along x, 10 cm a tick: a frame every 0.15 m at most
+        log.note((0.1 * i, 0.0, 0.0), still=False, steady=True)
+    log.note((1.2, 0.0, 0.5), still=False, steady=False)  # turning fast: the pair would not register
+    assert [round(p[0], 2) for p in log.moving] == [0.0, 0.2, 0.4, 0.6, 0.8]
+    assert len(log.poses) == 0
+
+    # in the tree: NextPoint turns the log's moving frames on from the robot's parameters; a point
+    # whose walls the camera saw while driving past keeps only what frames while driving do not
+    # find (rings: RING_VIEW.moving), and still comes
+    bb, robot, services, w = make(())
+    from behaviours.wander import NextPoint
+    from behaviours.params import RobotParams
+    nxt = next(n for n in w.iterate() if isinstance(n, NextPoint))
+    nxt.take_params(RobotParams())
+    log = next(n for n in w.iterate() if isinstance(n, TrackViews)).log
+    assert log.moving_frames and nxt.drive_credit
+    bb.set(keys.EXPLORE_TOUR, None)
+    bb.set(keys.LOCALIZED, True)
+    bb.set(keys.POSE, robot.pose)
+    w.tick_once()
+    tour = bb.get(keys.EXPLORE_TOUR)
+    far = max(tour.points[1:], key=lambda q: math.hypot(q.x - robot.pose[0], q.y - robot.pose[1]))
+    for h in far.headings:  # frames taken while driving through the point, facing each look
+        for k in range(-3, 4):
+            log.moving.append((far.x + 0.03 * k * math.cos(h), far.y + 0.03 * k * math.sin(h), h))
+    visited = []
+
+    def note(i):
+        if looking(w):
+            p = bb.get(keys.EXPLORE_TOUR).points[bb.get(keys.EXPLORE_INDEX)]
+            if not visited or visited[-1] != (p.x, p.y):
+                visited.append((p.x, p.y))
+
+    run(bb, robot, w, 8000, note)
+    assert bb.get(keys.EXPLORED)
+    assert (far.x, far.y) in visited
+    t = bb.get(keys.EXPLORE_TOUR)
+    q = next(q for q in t.points if (q.x, q.y) == (far.x, far.y))
+    names = t.extra["targets"].names
+    after = [names[k] for k in t.extra["targets"].kind[q.targets]]
+    before = [names[k] for k in t.extra["targets"].kind[far.targets]]
+    # a ring needs the camera standing (only the robot's own looks at the start saw any of these)
+    assert after.count("rings") >= 0.9 * before.count("rings") > 0
+    assert after.count("faces") < before.count("faces") // 2  # the frames while driving saw its faces' walls
