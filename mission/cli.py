@@ -30,16 +30,23 @@ def _version() -> str:
 
 
 def cmd_world_validate(args) -> int:
+    from mission.reachability import check_reachability
+
     world = load_world_arg(args.file)
     n = len(world.people), len(world.rings), len(world.cylinders), len(world.posters)
+    # reachability is a warning here (the world is valid); `world check` counts it in the story
+    warnings = list(check_reachability(world).unreachable().values())
     if args.json:
         import json
 
         print(json.dumps({"file": str(world.path), "valid": True, "name": world.name,
                           "grid": {"cols": world.grid.cols, "rows": world.grid.rows,
                                    "resolution": world.grid.resolution},
-                          "people": n[0], "rings": n[1], "cylinders": n[2], "posters": n[3]}, indent=2))
+                          "people": n[0], "rings": n[1], "cylinders": n[2], "posters": n[3],
+                          "warnings": warnings}, indent=2))
         return EXIT_OK
+    for w in warnings:
+        print(f"mission: warning: {w}", file=sys.stderr)
     print(f"{world.path}: valid ({world.grid.cols}x{world.grid.rows} cells at {world.grid.resolution:g} m; "
           f"{n[0]} people, {n[1]} rings, {n[2]} cylinders, {n[3]} posters)")
     return EXIT_OK
@@ -59,6 +66,7 @@ def cmd_world_render(args) -> int:
 
 
 def cmd_world_generate(args) -> int:
+    from mission.reachability import story_reachable
     from sim.generator import HardParams, generate_map_world, generate_world
 
     if args.seed < 0:
@@ -67,7 +75,7 @@ def cmd_world_generate(args) -> int:
         raise InputError(f"--region {args.region}: only with --map")
     if args.map is None:
         out = check_output_dir("-o", args.output)
-        path = generate_world(args.seed, out, hard=HardParams() if args.hard else None)
+        path = generate_world(args.seed, out, hard=HardParams() if args.hard else None, accept=story_reachable)
     else:
         # the map and the region are checked (WorldError, exit 2) before anything is written
         from sim.generator.maps import crop_grid, load_map, parse_region
@@ -75,20 +83,24 @@ def cmd_world_generate(args) -> int:
         box = parse_region(args.region) if args.region is not None else None
         crop_grid(load_map(args.map), box, text=args.region)
         out = check_output_dir("-o", args.output)
-        path = generate_map_world(args.map, args.seed, out, region=args.region, hard=args.hard).path
+        path = generate_map_world(args.map, args.seed, out, region=args.region, hard=args.hard,
+                                  accept=story_reachable).path
     print(str(path))
     return EXIT_OK
 
 
 def cmd_world_check(args) -> int:
+    from mission.reachability import check_reachability
     from sim.solvability import check_story
 
     world = load_world_arg(args.file)
-    result = check_story(world)
+    reach = check_reachability(world)
+    result = check_story(world, unreachable=reach.unreachable())
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(json.dumps({**result.to_dict(), "reachability": reach.to_dict()}, indent=2))
     else:
         print(result.summary())
+        print(reach.summary())
     return EXIT_OK if result.solvable else EXIT_FAILURE
 
 
@@ -194,7 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "with --map and without --hard 30%% of them")
     g.set_defaults(func=cmd_world_generate)
     c = wsub.add_parser("check", help="say whether the story of a world has a solution",
-                        description="Say whether the story has a solution (a matching, approved, willing woman whose favourite colour has a ring and a well), and which. Exit 0 if it has, 1 if not.")
+                        description="Say whether the story has a solution (a matching, approved, willing woman whose favourite colour has a ring and a well), and which; every face, ring and well the robot cannot reach from its start (no pose in front of a face within hearing, no pick pose, no toss pose on the costmap it will use) is named and counts as absent. Exit 0 if it has, 1 if not.")
     c.add_argument("file", help="world YAML file, or 'default'")
     c.add_argument("--json", action="store_true", help="print JSON")
     c.set_defaults(func=cmd_world_check)

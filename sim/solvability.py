@@ -28,6 +28,17 @@ def no_well_reason(colour: str) -> str:
     return f"no well of colour {colour} in the arena"
 
 
+def no_reachable_ring_reason(colour: str, why: list[str]) -> str:
+    return f"no reachable ring of colour {colour} ({'; '.join(why)})"
+
+
+def no_reachable_well_reason(colour: str, why: list[str]) -> str:
+    return f"no reachable well of colour {colour} ({'; '.join(why)})"
+
+
+_MISSING = ("no ring", "no well", "no reachable ring", "no reachable well")
+
+
 # Overall reasons when the story has no solution (the mission's failure reasons).
 NO_WOMAN = "no woman in the arena"
 NO_WILLING_WOMAN = "no willing woman"
@@ -51,6 +62,7 @@ class WomanCheck:
     has_ring: bool  # a ring of her favourite colour is in the arena
     has_well: bool  # a well (cylinder) of her favourite colour is in the arena
     reasons: tuple[str, ...]  # every failing step, in story order; empty when she is a solution
+    reachable: bool = True  # the robot can reach a pose in front of her face (``unreachable``)
 
     @property
     def ok(self) -> bool:
@@ -71,6 +83,7 @@ class WomanCheck:
             "willing": self.willing,
             "has_ring": self.has_ring,
             "has_well": self.has_well,
+            "reachable": self.reachable,
             "ok": self.ok,
             "reason": self.reason,
             "reasons": list(self.reasons),
@@ -132,7 +145,7 @@ class StoryCheck:
         return "\n".join(lines)
 
 
-def check_story(world) -> StoryCheck:
+def check_story(world, *, unreachable: dict[str, str] | None = None) -> StoryCheck:
     """Solve the story of ``world`` (a :class:`sim.world.World`) from its ground truth.
 
     For each woman, in story order: her hair must match gargamel's ``prefers``; her favourite
@@ -141,12 +154,28 @@ def check_story(world) -> StoryCheck:
     (``will_marry``). When nobody passes, the overall reason is the step at which the last
     candidates dropped out: no woman matches, the colours' rings or wells are missing (each missing
     one named), gargamel approves none of them, or no willing woman.
+
+    ``unreachable``: ``{key: message}`` of the objects the robot cannot reach (``people[i]``,
+    ``rings[i]``, ``cylinders[i]``; ``mission.reachability``), which count as absent: gargamel
+    unreachable, nobody can be married; a woman whose face is unreachable cannot be (the message
+    is her reason, after the hair); a colour whose rings or wells are all unreachable has none.
     """
+    unreachable = dict(unreachable or {})
     garg = world.gargamel
     prefers = tuple(garg.prefers) if garg.prefers is not None else ("?", "?")
     approves = None if garg.approves is None else tuple(garg.approves)
-    ring_colours = {r.colour for r in world.rings}
-    well_colours = {c.colour for c in world.cylinders}
+    keys = {id(p): f"people[{i}]" for i, p in enumerate(world.people)}
+    garg_why = unreachable.get(keys[id(garg)])
+    ring_colours = {r.colour for i, r in enumerate(world.rings) if f"rings[{i}]" not in unreachable}
+    well_colours = {c.colour for i, c in enumerate(world.cylinders) if f"cylinders[{i}]" not in unreachable}
+    ring_why: dict[str, list[str]] = {}
+    for i, r in enumerate(world.rings):
+        if f"rings[{i}]" in unreachable:
+            ring_why.setdefault(r.colour, []).append(unreachable[f"rings[{i}]"])
+    well_why: dict[str, list[str]] = {}
+    for i, c in enumerate(world.cylinders):
+        if f"cylinders[{i}]" in unreachable:
+            well_why.setdefault(c.colour, []).append(unreachable[f"cylinders[{i}]"])
 
     women = []
     for p in world.women:
@@ -157,21 +186,27 @@ def check_story(world) -> StoryCheck:
         willing = bool(p.will_marry)
         has_ring = fav in ring_colours
         has_well = fav in well_colours
+        face_why = unreachable.get(keys[id(p)])
         reasons = []
+        if garg_why is not None:
+            reasons.append(garg_why)
         if not matches:
             reasons.append(HAIR_MISMATCH)
+        if face_why is not None:
+            reasons.append(face_why)
         if not has_ring:
-            reasons.append(no_ring_reason(fav))
+            reasons.append(no_reachable_ring_reason(fav, ring_why[fav]) if fav in ring_why else no_ring_reason(fav))
         if not has_well:
-            reasons.append(no_well_reason(fav))
+            reasons.append(no_reachable_well_reason(fav, well_why[fav]) if fav in well_why else no_well_reason(fav))
         if not approved:
             reasons.append(NOT_APPROVED)
         if not willing:
             reasons.append(REFUSES)
-        women.append(WomanCheck(p.name, hair, fav, matches, approved, willing, has_ring, has_well, tuple(reasons)))
+        women.append(WomanCheck(p.name, hair, fav, matches, approved, willing, has_ring, has_well, tuple(reasons),
+                                reachable=face_why is None))
 
     solutions = tuple(w.name for w in women if w.ok)
-    reason = None if solutions else _overall_reason(women, prefers)
+    reason = None if solutions else (garg_why or _overall_reason(women, prefers))
     return StoryCheck(
         solvable=bool(solutions),
         solutions=solutions,
@@ -189,12 +224,15 @@ def _overall_reason(women: list[WomanCheck], prefers: tuple[str, str]) -> str:
     candidates = [w for w in women if w.matches]
     if not candidates:
         return no_match_reason(prefers)
+    if not any(w.reachable for w in candidates):
+        return "; ".join(next(r for r in w.reasons if r != HAIR_MISMATCH) for w in candidates)
+    candidates = [w for w in candidates if w.reachable]
     feasible = [w for w in candidates if w.has_ring and w.has_well]
     if not feasible:
         missing: list[str] = []
         for w in candidates:
             for r in w.reasons:
-                if r.startswith("no ring") or r.startswith("no well"):
+                if r.startswith(_MISSING):
                     if r not in missing:
                         missing.append(r)
         return "; ".join(missing)

@@ -168,13 +168,14 @@ def well_capacity(grid: OccupancyGrid, feats, params: GeneratorParams = Generato
 
 
 def generate_map_world(map_yaml, seed: int, out_dir, *, region: str | tuple | None = None, hard: bool = False,
-                       params: MapGenParams = MapGenParams()) -> MapWorld:
+                       params: MapGenParams = MapGenParams(), accept=None) -> MapWorld:
     """Write a valid, solvable world on the map ``map_yaml`` for ``seed`` into ``out_dir``.
 
     ``region``: ``"x0,y0,x1,y1"`` or a tuple (metres, map frame) to crop the map to. Raises
     WorldError (bad input: the map, the region, the seed, a map with no free region the story
     fits in) before anything is written, and GenerationError when no placement passed within
-    ``params.placement_tries``.
+    ``params.placement_tries``. ``accept``: as for ``generate_world`` (a last check of each world
+    before it is written; ``mission world generate --map`` passes the reachability check).
     """
     check_seed(seed)
     box = parse_region(region) if isinstance(region, str) else region
@@ -215,7 +216,7 @@ def generate_map_world(map_yaml, seed: int, out_dir, *, region: str | tuple | No
             last_error = "could not place every object"
             continue
         path, last_error = realise(rng, scene, cast, fld, out_dir, name=name, comment=comment, time_budget=budget,
-                                   area=area)
+                                   area=area, accept=accept)
         if path is not None:
             return MapWorld(path, area, budget, hard_kinds(path))
     raise GenerationError(f"{map_yaml} seed {seed}: no valid world after {params.placement_tries} placements "

@@ -72,10 +72,13 @@ def hard_kinds(world_yaml_path) -> dict[str, str]:
 
 
 def realise(rng, scene, cast, fld, out_dir: Path, *, name: str, comment: str, time_budget: int,
-            area: float | None = None):
+            area: float | None = None, accept=None):
     """Assemble a placed scene into a world, check it (validity, story), write it, load it back
     and check again: ``(path, None)``, or ``(None, why not)`` for the caller to try again. With
-    ``area`` the header names the area, the budget and the hard placements."""
+    ``area`` the header names the area, the budget and the hard placements. ``accept``: a last
+    check of the world before it is written, ``accept(world) -> None`` or why not (``mission``
+    passes ``mission.reachability.story_reachable``, which sim may not import); a world it
+    accepts is written as without it, byte for byte."""
     grid = scene.grid
     people, rings, cylinders, posters, guess = assemble(rng, scene, cast, fld)
     world = World(path=str(out_dir / "world.yaml"), name=name, grid=grid, wall_height=0.5,
@@ -87,6 +90,10 @@ def realise(rng, scene, cast, fld, out_dir: Path, *, name: str, comment: str, ti
         return None, str(exc)
     if not check_story(world).solvable:  # cannot happen by construction; checked anyway
         return None, "story has no solution"
+    if accept is not None:
+        why = accept(world)
+        if why is not None:
+            return None, why
     if area is not None:
         comment += "\n" + hard_header(placement_kinds(scene, people, rings, cylinders, posters), area, time_budget)
     text = world_yaml(name=name, comment=comment, time_budget=time_budget, start=scene.start, guess=guess,
