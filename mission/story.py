@@ -215,6 +215,19 @@ def choose_woman_job() -> py_trees.behaviour.Behaviour:
                                                   Decide("Pick the nearest match", choose_woman, writes=(keys.WOMAN,))])
 
 
+def could_not_ask(bb, who: str, reason: str) -> str:
+    """Why the robot gave up asking ``who``: where every try ended without a path (``reason``, from
+    ``behaviours.nodes.tried``, names only "no path ..." failures), her face by name and place as
+    ``mission world check`` names an unreachable one ("ana's face at (-0.30, 0.40): no reachable
+    pose in front (...)", at the tracked position); else ``could not ask her (reason)``."""
+    what = reason.split(" rounds: ", 1)[-1]
+    f = face_of(bb, who)
+    if f is not None and what and all(part.startswith("no path") for part in what.split(", ")):
+        return (f"{who}'s face at ({float(f.position[0]):.2f}, {float(f.position[1]):.2f}): no reachable pose in "
+                f"front (could not ask her: {reason})")
+    return f"could not ask her ({reason})"
+
+
 def ask_colour_job() -> py_trees.behaviour.Behaviour:
     def ready(bb):
         w = bb.get(keys.WOMAN)
@@ -233,7 +246,7 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
                  woman, keys.WOMAN),
     ])
     action = Attempts("Ask her favourite colour", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not ask her ({reason})"))
+                      give_up=lambda bb, robot, t, reason: reject(bb, robot, t, could_not_ask(bb, t, reason)))
     return py_trees.composites.Sequence("Learn her colour", memory=False, children=[Guard("Chosen, colour unknown?", ready), action])
 
 
