@@ -6,6 +6,10 @@ her; she must be willing. ``check_story`` walks the women through these steps in
 robot meets them (hair, then the colour's ring and well, then Gargamel's approval, then the
 proposal) and records, for each woman who cannot be married, the first step that fails.
 
+Objects the robot cannot reach (``mission.reachability``, which ``mission world check`` and the
+generator's ``accept`` hook run, since sim may not import the robot's costmap and goals) come in
+as ``unreachable`` and count as absent.
+
 This is simulator-side code: it reads ground truth (favourite colours, willingness, approvals) and
 is used by ``mission world check``, the world generator and the scoring, never by the robot.
 """
