@@ -110,14 +110,16 @@ def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str
 
     label = label or f"seed-{seed}"
     if world_file is None:
+        from mission.reachability import story_reachable
         from sim.generator import HardParams, generate_map_world, generate_world
 
         gen = dict(generator or {})  # a dict, or its items as eval_jobs passes them
         if gen.get("map"):
             path = generate_map_world(gen["map"], seed, Path(root) / f"world-{seed}", region=gen.get("region"),
-                                      hard=bool(gen.get("hard"))).path
+                                      hard=bool(gen.get("hard")), accept=story_reachable).path
         else:
-            path = generate_world(seed, Path(root) / f"world-{seed}", hard=HardParams() if gen.get("hard") else None)
+            path = generate_world(seed, Path(root) / f"world-{seed}", hard=HardParams() if gen.get("hard") else None,
+                                  accept=story_reachable)
     else:
         path = Path(world_file)
     world = load_world(path)
