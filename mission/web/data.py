@@ -175,6 +175,14 @@ class ViewBuilder:
         self._ticked_before = now
         self._c["tree"].append([changes, came, gone] if changes or came or gone else 0)
 
+    def skip(self, time: float) -> None:
+        """A tick whose messages did not reach the builder (the live view dropped them): its time,
+        and nothing changed in it."""
+        self._ticks += 1
+        self.times.append(time)
+        self._c["t"].append(round(time, 4))
+        self._c["tree"].append(0)
+
     def _on_blackboard(self, m: dict) -> None:
         tick = int(m.get("tick", self._tick))
         out, objects = [], False
