@@ -92,17 +92,16 @@ class LiveView:
         self._topics = frozenset(VIEW_TOPICS)
         self._server = _Server((HOST, port), _handler(self), self)
         self.port = self._server.server_address[1]
-        self._threads: list[threading.Thread] = []
+        self._feeder = threading.Thread(target=self._feed, name=f"view-{self.port}-feeder", daemon=True)
+        self._serving = threading.Thread(target=self._serve, name=f"view-{self.port}-server", daemon=True)
 
     @property
     def url(self) -> str:
         return f"http://{HOST}:{self.port}/"
 
     def start(self) -> None:
-        for target, name in ((self._serve, "view-server"), (self._feed, "view-feeder")):
-            t = threading.Thread(target=target, name=name, daemon=True)
-            t.start()
-            self._threads.append(t)
+        self._serving.start()
+        self._feeder.start()
 
     # ------------------------------------------------------------------ the recorder's side (never waits)
     def message(self, topic: str, msg: dict) -> None:
@@ -129,9 +128,9 @@ class LiveView:
     def closed(self) -> None:
         if self._closed.is_set():
             return
-        if self._batch or self._gap:
+        if self._batch:  # (messages after the last tick: none from the recorder)
             self.tick_done()
-        self._closed.set()
+        self._closed.set()  # (from now on the feeder owns ``_gap``: the ticks dropped last)
 
     # ------------------------------------------------------------------ the feeder
     def _feed(self) -> None:
@@ -143,18 +142,24 @@ class LiveView:
                 if self._closed.is_set() and self._queue.empty():
                     break
                 continue
-            for t in gap:
-                self.builder.skip(t)
-            for topic, msg in batch:
-                self.builder.add(topic, msg)
+            self._build(gap, batch)
             now = time.monotonic()
             if now - last >= self.interval:
                 last = now
                 self._publish()
+        if not self._abandon.is_set():  # the ticks dropped at the end, after the last one queued
+            gap, self._gap = self._gap, []
+            self._build(gap, [])
         self._publish()
         with self._cond:
             self.ended = True
             self._cond.notify_all()
+
+    def _build(self, gap: list[float], batch: list) -> None:
+        for t in gap:
+            self.builder.skip(t)
+        for topic, msg in batch:
+            self.builder.add(topic, msg)
 
     def _publish(self) -> None:
         chunk = self.builder.chunk()
@@ -177,18 +182,17 @@ class LiveView:
         every thread of the view joined."""
         lim = self.limits
         self.closed()
-        feeder = next((t for t in self._threads if t.name == "view-feeder"), None)
-        if feeder is not None:
-            feeder.join(timeout=lim.drain)
-            if feeder.is_alive():  # what it has not built by now is dropped
+        if self._feeder.ident is not None:  # (started)
+            self._feeder.join(timeout=lim.drain)
+            if self._feeder.is_alive():  # what it has not built by now is dropped
                 self._abandon.set()
-                feeder.join(timeout=lim.join)
+                self._feeder.join(timeout=lim.join)
         while True:
             try:
                 gap, batch = self._queue.get_nowait()
             except queue.Empty:
                 break
-            self.dropped["ticks"] += len(gap) + sum(topic == "/tree" for topic, _ in batch)
+            self.dropped["ticks"] += sum(topic == "/tree" for topic, _ in batch)  # (the gap's are counted)
             self.dropped["messages"] += len(batch)
         with self._cond:
             self.ended = True
@@ -200,9 +204,8 @@ class LiveView:
             self._stopping = True
             self._cond.notify_all()
         self._server.close_clients()
-        server = next((t for t in self._threads if t.name == "view-server"), None)
-        if server is not None:
-            server.join(timeout=lim.join)
+        if self._serving.ident is not None:
+            self._serving.join(timeout=lim.join)
         self._server.server_close()
         deadline = time.monotonic() + lim.join
         for t in self._server.client_threads():
@@ -210,7 +213,7 @@ class LiveView:
 
     def threads(self) -> list[threading.Thread]:
         """The view's threads still alive (none after ``stop()``)."""
-        return [t for t in self._threads + self._server.client_threads() if t.is_alive()]
+        return [t for t in (self._serving, self._feeder, *self._server.client_threads()) if t.is_alive()]
 
     # ------------------------------------------------------------------ a stream
     def stream(self, write, start: int) -> None:
@@ -251,7 +254,7 @@ class _Server(ThreadingHTTPServer):
 
     def process_request(self, request, client_address):
         t = threading.Thread(target=self.process_request_thread, args=(request, client_address),
-                             name=f"view-client-{client_address[1]}", daemon=True)
+                             name=f"view-{self.server_address[1]}-client-{client_address[1]}", daemon=True)
         with self._lock:
             if self.view._stopping:  # (accepted as the server closes: no thread for it)
                 self.shutdown_request(request)
