@@ -152,6 +152,7 @@ def cmd_run(args) -> int:
     finally:
         if live is not None:
             live.stop()
+            _say_dropped(live.dropped)
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
     if scratch is not None:
@@ -163,6 +164,16 @@ def cmd_run(args) -> int:
     elif not args.quiet:
         _summary(report)
     return EXIT_OK if report["success"] else EXIT_FAILURE
+
+
+def _say_dropped(dropped: dict) -> None:
+    """One warning line when the live view left something out (the mission never waits for it)."""
+    if dropped["ticks"] or dropped["clients"]:
+        import logging
+
+        logging.getLogger("mission.run").warning(
+            "--serve: the live view dropped %d ticks (%d messages) it could not keep up with and %d clients that "
+            "stopped reading (a flight recording, --record or --report, has every tick)", dropped["ticks"], dropped["messages"], dropped["clients"])
 
 
 def _write_view(record: Path, out: Path) -> None:

@@ -173,8 +173,12 @@ class LiveView:
     # ------------------------------------------------------------------ the server
     def _serve(self) -> None:
         self._server.timeout = self.limits.poll
-        while not self._stopping:
-            self._server.handle_request()  # (one connection accepted, or ``poll`` seconds passed)
+        try:
+            while not self._stopping:
+                self._server.handle_request()  # (one connection accepted, or ``poll`` seconds passed)
+        except (OSError, ValueError):  # (the listening socket closed under it: stop() gave up waiting)
+            if not self._stopping:
+                raise
 
     def stop(self) -> None:
         """After the mission, in at most ``limits.stop_bound`` seconds whatever the clients do:
