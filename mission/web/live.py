@@ -88,6 +88,7 @@ class LiveView:
         self._closed = threading.Event()
         self._abandon = threading.Event()  # the feeder stops building (stop() ran out of drain time)
         self._stopping = False
+        self._streaming: set[threading.Thread] = set()  # the client threads inside stream()
         self._page = render(None, title=title, live=True).encode("utf-8")
         self._topics = frozenset(VIEW_TOPICS)
         self._server = _Server((HOST, port), _handler(self), self)
@@ -202,7 +203,9 @@ class LiveView:
             self.ended = True
             self._cond.notify_all()
         deadline = time.monotonic() + lim.end_grace  # the streams write their last chunks and end
-        for t in self._server.client_threads():
+        with self._cond:
+            streams = list(self._streaming)
+        for t in streams:
             t.join(timeout=max(0.0, deadline - time.monotonic()))
         with self._cond:
             self._stopping = True
@@ -223,6 +226,16 @@ class LiveView:
     def stream(self, write, start: int) -> None:
         """Chunks ``start``, ``start + 1``, ... as server-sent events, new ones as they come, then
         ``end``; ``write`` raises OSError when the browser has gone (or did not read in time)."""
+        me = threading.current_thread()
+        with self._cond:
+            self._streaming.add(me)
+        try:
+            self._stream(write, start)
+        finally:
+            with self._cond:
+                self._streaming.discard(me)
+
+    def _stream(self, write, start: int) -> None:
         i, quiet_since = start, time.monotonic()
         while True:
             with self._cond:

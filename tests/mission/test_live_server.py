@@ -190,6 +190,19 @@ def read_stream(s: socket.socket) -> bytes:
     return got
 
 
+def gone(port: int, end: float) -> tuple[float, list[str], bool]:
+    """When the server of ``port`` is over (no thread of it alive, the port free), looked at
+    every 20 ms until ``BOUND_S`` + 1 s after ``end``; returns that time (or the last look), the
+    threads still alive and whether the port is free."""
+    while True:
+        now = time.monotonic()
+        threads = [t.name for t in threading.enumerate() if t.name.startswith(f"view-{port}-")]
+        free = not threads and port_free(port)
+        if free or now - end > BOUND_S + 1.0:
+            return now, threads, free
+        time.sleep(0.02)
+
+
 # ---------------------------------------------------------------------------------- the race
 def test_clients_that_never_read_or_never_ask_cannot_hold_the_end(feed):
     """The race of issue 27, deterministic: a client that asks for /stream and never reads (the
@@ -214,20 +227,22 @@ def test_clients_that_never_read_or_never_ask_cannot_hold_the_end(feed):
         worst_call = play(live, feed * 3, 0.0005)  # (about 6 MB of stream: more than the sockets' buffers hold)
         end = time.monotonic()
         live.stop()
-        delay = time.monotonic() - end
+        stop_s = time.monotonic() - end
+        over, _, _ = gone(port, end)
+        delay = over - end
         t.join(timeout=10)
         left = [th for th in threading.enumerate() if th not in before]
         held = port_held(port)
     finally:
         for s in (silent, stalled, reader):
             s.close()
-    print(f"stop took {delay:.2f} s (bound {live.limits.stop_bound:.1f} s), longest recorder call "
+    print(f"stop took {stop_s:.2f} s (at most {live.limits.stop_bound:.1f} s), over {delay:.2f} s after the end; longest recorder call "
           f"{worst_call * 1e3:.1f} ms, dropped {live.dropped}")
     assert not left, f"threads left alive after stop(): {[th.name for th in left]}"
     assert not held, f"sockets still on port {port}: states {held}"
     assert port_free(port)
-    assert delay <= min(BOUND_S, live.limits.stop_bound + 1.0)
-    assert worst_call < 0.5  # (the recorder's calls only append and put_nowait)
+    assert delay <= BOUND_S and stop_s <= live.limits.stop_bound + 0.5
+    assert worst_call < 2.0  # (they only append and put_nowait: the GIL's waits, never a client's 5 s timeout)
     text = got[0].decode()
     assert text.rstrip().endswith("event: end\ndata: {}")
     chunks = [json.loads(line[6:]) for line in text.splitlines() if line.startswith("data: {") and line != "data: {}"]
@@ -304,14 +319,16 @@ def _client(kind: str, port: int, rng: np.random.Generator, mission_s: float, en
 
 
 def one_run(i: int, feed, seed: int) -> dict:
-    """A short mission with the server: the feed (a random slice of 20 to 300 ticks, over 0.8 to
-    2 s of wall time) and 3 to 7 random clients; returns its end delay and what was left."""
+    """A short mission with the server: the feed (a random slice of 20 to 300 ticks played 1 to 3
+    times, over about 0.8 to 2 s of wall time) and 3 to 7 random clients; returns its end delay and what was left."""
     rng = np.random.default_rng([seed, i])
     n = int(rng.integers(20, len(feed) // 2))
     start = int(rng.integers(0, len(feed) - n))
-    ticks = feed[:1] + feed[start + 1:start + n]  # (the first tick carries the tree and the map)
+    # (the first tick carries the tree and the map; a slice played up to 3 times: up to about 3.5 MB
+    # of stream, more than a socket's buffers hold for a client that does not read)
+    ticks = feed[:1] + feed[start + 1:start + n] * int(rng.integers(1, 4))
     mission_s = float(rng.uniform(0.8, 2.0))
-    period = mission_s / n
+    period = mission_s / len(ticks)
     live = LiveView(0, interval=float(rng.uniform(0.05, 0.5)))
     port = live.port
     live.start()
@@ -328,9 +345,7 @@ def one_run(i: int, feed, seed: int) -> dict:
     ended.set()
     live.stop()
     stopped = time.monotonic()
-    view_threads = [t.name for t in threading.enumerate() if t.name.startswith(f"view-{port}-")]
-    free = port_free(port)
-    over = time.monotonic()
+    over, view_threads, free = gone(port, end)
     hold.set()
     for c in clients:
         c.join(timeout=20)
@@ -361,7 +376,7 @@ def test_serve_stress_clients_cannot_hold_the_end(feed):
         assert r["end_delay_s"] <= BOUND_S, r
         assert not r["threads"], r
         assert r["free"], r
-        assert r["worst_call_s"] < 0.5, r
+        assert r["worst_call_s"] < 2.0, r  # (the GIL's waits only: never a client's)
     time.sleep(0.2)
     left = [t.name for t in threading.enumerate() if t not in before]
     assert not left, left
