@@ -208,8 +208,9 @@ def test_clients_that_never_read_or_never_ask_cannot_hold_the_end(feed):
     """The race of issue 27, deterministic: a client that asks for /stream and never reads (the
     server's write to it fills the socket's buffers and blocks) and one that connects and never
     sends its request (the server's read of the request line blocks); the old server had no
-    timeout on either and closed neither at the end, so their threads outlived the mission (and
-    a server that joined its handlers, as ``block_on_close`` does, would have hung for good).
+    timeout on either and closed neither at the end, so both threads and their sockets outlived
+    the mission (daemons: Python 3.11 still exits; handler threads that are not daemons,
+    socketserver's default, are joined by ``server_close()``, which would then hang for good).
     Beside them a client that reads it all gets every tick and the ``end`` event."""
     before = set(threading.enumerate())
     live = LiveView(0, interval=0.05)
