@@ -96,6 +96,10 @@ class ExplorationParams:
             width) gets ``patch_share`` of its seeable cells seen. The share alone leaves out
             what is costliest to see, which is where hard placements are: the far side of a
             post, a nook (a face on a pillar's side was never in view, ``--hard`` seed 2).
+        post_extent, post_share: a post's patches (an occupied component at most ``post_extent``
+            wide) get ``post_share`` of their cells seen: on a round post each cell faces its own
+            way, and a picture there faces where its cell does (a third of a pillar's quarter was
+            seen from 67 degrees off the picture's normal on that arena).
     """
 
     robot_radius: float = ROBOT_RADIUS
@@ -127,6 +131,8 @@ class ExplorationParams:
     max_drop_trials: int = 2000
     patch_size: float = 0.3  # m: a picture's width; every such patch of wall is seen in part
     patch_share: float = 0.34  # of each patch's seeable cells (a third), per wall model
+    post_extent: float = 0.7  # m: an occupied component at most this wide is a post ...
+    post_share: float = 1.0  # ... and its patches get this share seen (a picture on a round post faces where its cell does)
 
     def models(self) -> list[tuple[str, str, "ViewModel"]]:
         """(name, surface, model) of each planned detector, the caps applied."""
@@ -441,18 +447,24 @@ def floor_places(grid: OccupancyGrid, reachable: np.ndarray, *, spacing: float, 
     return np.column_stack([rr[sel], cc[sel]])
 
 
-def wall_patches(grid: OccupancyGrid, targets: Targets, size: float) -> np.ndarray:
+def wall_patches(grid: OccupancyGrid, targets: Targets, size: float, *, post_extent: float | None = None):
     """Each target's patch of wall (-1 for floor places): its wall model, its occupied component
     (8-connected: a post is its own), the quarter its outward normal points to (the sides of a
-    post or a pillar are apart) and its ``size`` square of the map. Ids 0..P-1, deterministic."""
+    post or a pillar are apart) and its ``size`` square of the map. Ids 0..P-1, deterministic.
+    With ``post_extent``: also, per target, whether its component is a post (at most that wide);
+    returns (ids, post)."""
     out = -np.ones(len(targets), dtype=np.int64)
+    post = np.zeros(len(targets), dtype=bool)
     wall = np.array([targets.surfaces[k] == "wall" for k in targets.kind], dtype=bool) if len(targets) else \
         np.zeros(0, dtype=bool)
     if not wall.any():
-        return out
+        return out if post_extent is None else (out, post)
     lab, _ = ndimage.label(grid.occupied, structure=np.ones((3, 3)))
     cells = targets.cells[targets.cell[wall]]
     comp = lab[cells[:, 0], cells[:, 1]]
+    if post_extent is not None:
+        ext = np.array([max(a.stop - a.start, b.stop - b.start) for a, b in ndimage.find_objects(lab)]) * grid.resolution
+        post[wall] = ext[comp - 1] <= post_extent
     quarter = np.floor(np.mod(np.arctan2(targets.normals[wall, 1], targets.normals[wall, 0]) + math.pi / 4,
                               2 * math.pi) / (math.pi / 2)).astype(np.int64)
     bx = np.floor(targets.xy[wall, 0] / size).astype(np.int64)
@@ -460,19 +472,24 @@ def wall_patches(grid: OccupancyGrid, targets: Targets, size: float) -> np.ndarr
     key = np.column_stack([targets.kind[wall], comp, quarter, bx, by])
     _, ids = np.unique(key, axis=0, return_inverse=True)
     out[wall] = ids.ravel()
-    return out
+    return out if post_extent is None else (out, post)
 
 
 class _PatchNeed:
     """The patch rule of a cover (``ExplorationParams.patch_share``): how many seeable targets of
     each patch must be seen, and what a set of seen targets still lacks."""
 
-    def __init__(self, patch: np.ndarray, seeable: np.ndarray, share: float):
+    def __init__(self, patch: np.ndarray, seeable: np.ndarray, share: float, post: np.ndarray | None = None,
+                 post_share: float | None = None):
         self.patch = patch
         self.ok = seeable & (patch >= 0)
         self.n = int(patch.max()) + 1 if len(patch) and patch.max() >= 0 else 0
         have = np.bincount(patch[self.ok], minlength=self.n)
-        self.need = np.where(have >= 2, np.ceil(share * have - 1e-9), 0).astype(np.int64)
+        shares = np.full(self.n, share)
+        if post is not None and post_share is not None and self.n:
+            on_post = np.bincount(patch[self.ok & post], minlength=self.n) > 0
+            shares[on_post] = max(share, post_share)
+        self.need = np.where(have >= 2, np.ceil(shares * have - 1e-9), 0).astype(np.int64)
 
     def deficit(self, seen: np.ndarray) -> np.ndarray:
         got = np.bincount(self.patch[seen & self.ok], minlength=self.n)
@@ -829,8 +846,11 @@ def coverage_points(grid: OccupancyGrid, start: tuple[float, float], params: Exp
     goal = np.array([min(1.0, p.target_coverage + p.overcover) * np.count_nonzero(seeable & m) for m in kinds]) \
         if p.redundant_stops else need
 
-    patches = _PatchNeed(wall_patches(grid, targets, p.patch_size), seeable, p.patch_share) \
-        if p.patch_share > 0 else None
+    if p.patch_share > 0:
+        ids, post = wall_patches(grid, targets, p.patch_size, post_extent=p.post_extent)
+        patches = _PatchNeed(ids, seeable, p.patch_share, post, p.post_share)
+    else:
+        patches = None
 
     def short(mask, bound) -> bool:
         return (any(np.count_nonzero(mask & seeable & m) < b for m, b in zip(kinds, bound))

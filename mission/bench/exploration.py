@@ -103,8 +103,9 @@ def bench_maps(seeds=(1, 2, 3)):
 
 
 def plan_row(name, grid, start):
-    """Previous planner, ours (the mission's: no credit for frames while driving) and ours with the
-    drive credit, each checked by ``verify_coverage`` (the independent check)."""
+    """Previous planner, ours standing (no credit for frames while driving) and ours (the
+    mission's: frames while driving credited for faces and wells), each checked by
+    ``verify_coverage`` (the independent check, given the frames where they are credited)."""
     import numpy as np
 
     from behaviours.wander import MAX_LOOK_GAP, fill_headings
@@ -115,8 +116,8 @@ def plan_row(name, grid, start):
     row = {"map": name, "free_m2": float(reachable_free(grid, start, radius=ours.robot_radius + ours.clearance).sum()
                                          * grid.resolution ** 2)}
     from dataclasses import replace as _replace
-    for label, params, fill in (("previous", None, True), ("ours", ours, False),
-                                ("ours_drive", _replace(ours, drive_credit=True), False)):
+    for label, params, fill in (("previous", None, True), ("ours_standing", _replace(ours, drive_credit=False), False),
+                                ("ours", ours, False)):
         t = time.perf_counter()
         tour = previous_points(grid, start) if params is None else coverage_points(grid, start, params)
         dt = time.perf_counter() - t
@@ -139,13 +140,14 @@ def cmd_bench_maps(args) -> int:
         print(json.dumps({"maps": rows, "whole_willow": whole_willow(), "verify_target": VERIFY_TARGET}, indent=2))
         return EXIT_OK
     print("exploration tours: previous planner (walls from 0.4-2.5 m within 65 deg, looks filled to 60 deg gaps) / ours "
-          "(per-detector views, stops dropped) / ours crediting frames while driving; coverage by verify_coverage "
+          "(per-detector views, stops dropped) standing / ours as the mission plans (frames while driving credited "
+          "for faces and wells, 4 a target); coverage by verify_coverage "
           "(walls: within the face and ring models; wells: open floor)")
     print(f"  {'map':<22} {'free':>5} | {'method':<10} {'stops':>5} {'looks':>5} {'tour m':>7} {'exp. s':>7} "
           f"{'walls':>6} {'wells':>6} {'plan s':>6}")
     ok = True
     for r in rows:
-        for label in ("previous", "ours", "ours_drive"):
+        for label in ("previous", "ours_standing", "ours"):
             o = r[label]
             print(f"  {r['map'] if label == 'previous' else '':<22} {r['free_m2'] if label == 'previous' else '':>5.5} | "
                   f"{label:<10} {o['stops']:>5} {o['looks']:>5} {o['length_m']:>7.1f} {o['expected_s']:>7.0f} "

@@ -143,6 +143,6 @@ def test_every_patch_of_wall_is_seen_in_part_a_post_s_far_side_included(tmp_path
     without, at_face0, _, _ = blind(replace(STANDING, patch_share=0.0))
     with_rule, at_face, tour, poses = blind(STANDING)
     assert without >= 1 and at_face0 <= 1  # the pillar's side: one of its 5 cells seen
-    assert with_rule == 0 and at_face >= 3
+    assert with_rule == 0 and at_face >= 5  # a post: every seeable cell of its sides
     check = verify_coverage(w.grid, poses, start=start)
     assert check["walls"]["coverage"] >= 0.97

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from behaviours.wander import MAX_LOOK_GAP, fill_headings
+
 from navigation.exploration import (FACE_VIEW, RING_VIEW, WELL_VIEW, ExplorationParams, ViewModel,
                                     coverage_points, previous_points, replan, seen_mask, tour_time,
                                     verify_coverage)
@@ -181,7 +183,11 @@ def test_turtlebot3_world_is_covered_with_fewer_looks_than_before():
 
     name, g, start = next(m for m in bench_maps(seeds=()) if m[0] == "turtlebot3_world")
     ours, before = coverage_points(g, start), previous_points(g, start)
-    assert len(ours.points) <= len(before.points)
+    # its nine round pillars are posts: every side of each is seen (the post rule), which takes a
+    # stop more than the previous planner's 15, with far fewer looks (62 against 109 filled)
+    assert len(ours.points) <= len(before.points) + 1
+    assert sum(len(q.headings) for q in ours.points) < 0.7 * sum(len(fill_headings(q.headings, MAX_LOOK_GAP))
+                                                                 for q in before.points)
     check = verify_coverage(g, looks(ours), start=start, frames=ours.extra["frames"])
     assert check["walls"]["coverage"] >= 0.95 and check["wells"]["coverage"] >= 0.95
 
