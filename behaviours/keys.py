@@ -43,10 +43,11 @@ RING_HOME = "/story/ring_home"  #: (colour, (x, y, z), approach pose or None) of
 RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpose (DropRing, HangRing). [w] DropRing, HangRing
 HEARD_FROM = "/story/heard_from"  #: dict name -> tuple of behaviours.greet.HeardAt (the robot's estimated pose and the sim time at each reply of that person, understood or not, oldest first): where she can hear it. [w] Ask (with ``who``)
 EVENTS = "/story/events"  #: list of (sim time, text): what the robot did and decided. [w] all
+DEADLINE = "/mission/deadline"  #: float, the simulated time (s) at which the mission's time budget runs out, or None (no budget). [w] Time budget
 RECOVERIES = "/story/recoveries"  #: tuple of (sim time, kind, trigger), see behaviours/recovery.py. [w] recovering behaviours
 
 ALL = (POSE, POSE_SPREAD, LOCALIZED, FACES, RINGS, CYLINDERS, COINS, SIGHTINGS, CHECKED, LOOK_TARGET, RELOOK_TARGET, EXPLORED, EXPLORE_INDEX, EXPLORE_PASS, EXPLORE_TOUR, GARGAMEL, PREFS, WOMAN,
-       REJECTED, FAVOURITE, APPROVED, COIN, COINED, TOSS, TOSSED, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RING_HOME, RELEASING, HEARD_FROM, EVENTS, RECOVERIES)
+       REJECTED, FAVOURITE, APPROVED, COIN, COINED, TOSS, TOSSED, RING, ANSWER, OUTCOME, DROPPED, ATTEMPTS, RING_HOME, RELEASING, HEARD_FROM, EVENTS, RECOVERIES, DEADLINE)
 
 
 #: The keys the story's generic nodes (behaviours/nodes.py) and jobs read and write.
@@ -62,4 +63,4 @@ def defaults() -> dict:
     return {POSE: None, POSE_SPREAD: (float("inf"), float("inf"), 0.0), LOCALIZED: False, FACES: [], RINGS: [],
             CYLINDERS: [], COINS: [], SIGHTINGS: [], CHECKED: set(), LOOK_TARGET: None, RELOOK_TARGET: None, EXPLORED: False, EXPLORE_INDEX: 0, EXPLORE_PASS: 1, EXPLORE_TOUR: None, GARGAMEL: None, PREFS: None, WOMAN: None, REJECTED: {},
             FAVOURITE: {}, APPROVED: None, COIN: None, COINED: [], TOSS: None, TOSSED: [], RING: None, ANSWER: None, OUTCOME: None, DROPPED: [], ATTEMPTS: {}, RING_HOME: None, RELEASING: False,
-            HEARD_FROM: {}, EVENTS: [], RECOVERIES: ()}
+            HEARD_FROM: {}, EVENTS: [], RECOVERIES: (), DEADLINE: None}

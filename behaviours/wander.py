@@ -110,10 +110,13 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
     from the poses in ``views`` (``ViewLog``) are dropped, the others look only where they still
     must, and the order starts from where the robot is. Frames while driving are credited in the
     plan only where the robot's camera streams while moving (``services.camera_rate_moving``).
-    The tour's expected time (``Tour.extra["expected_time_s"]``) is logged with it.
+    The tour's expected time (``Tour.extra["expected_time_s"]``) is logged with it, and weighed
+    against the time left (``DEADLINE``): a denser second tour that would not fit gives way to the
+    first tour's views, and a tour (or its rest, at a re-plan) expected to take longer than the
+    time left less ``time_reserve`` puts the points that see least last until the rest fits (``_fit``).
 
     Blackboard:
-        POSE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORE_PASS [r], EXPLORED [w]
+        POSE [r], DEADLINE [r], EXPLORE_TOUR [w], EXPLORE_INDEX [r], EXPLORE_PASS [r], EXPLORED [w]
     """
 
     params_path = "behaviours.exploration"
@@ -131,6 +134,7 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_INDEX, access=Access.READ)
         self.bb.register_key(key=keys.EXPLORE_PASS, access=Access.READ)
+        self.bb.register_key(key=keys.DEADLINE, access=Access.READ)
         for k in (keys.EXPLORE_TOUR, keys.EXPLORED):
             self.bb.register_key(key=k, access=Access.WRITE)
 
@@ -151,13 +155,26 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
         i = self.bb.get(keys.EXPLORE_INDEX)
         if tour is None:
             pose = self.bb.get(keys.POSE)
-            tour = coverage_points(self.robot.static_map(), (pose[0], pose[1]), self._params(second))
+            grid = self.robot.static_map()
+            tour = coverage_points(grid, (pose[0], pose[1]), self._params(second))
+            left, note = self._time_left(), ""
+            p = self._params(second)
+            if second and left is not None and tour.extra.get("expected_time_s", 0.0) > left - p.time_reserve:
+                # the denser second tour would not fit: the first tour's views, if they take less
+                plain = coverage_points(grid, (pose[0], pose[1]), self._params(False))
+                if plain.extra.get("expected_time_s", 0.0) < tour.extra.get("expected_time_s", 0.0):
+                    note = (f" (the denser tour, expected {tour.extra['expected_time_s']:.0f} s, does not fit "
+                            f"the {left:.0f} s left: the first tour's views)")
+                    tour = plain
+            tour, dropped = self._fit(tour, 0, pose, second)
             self.bb.set(keys.EXPLORE_TOUR, tour)
             self._planned_at = (id(tour), i)
             expected = tour.extra.get("expected_time_s")
             events.log(self.bb, self.robot.now(), f"{'second ' if second else ''}exploration tour: {len(tour.points)} points, "
                                                                f"{tour.length:.1f} m, {tour.coverage:.1%} of the walls"
-                       + (f", expected {expected:.0f} s" if expected is not None else ""))
+                       + (f", expected {expected:.0f} s" if expected is not None else "")
+                       + (f" of the {left:.0f} s left" if left is not None else "") + note
+                       + (f"; the {dropped} point(s) that see least go last, to fit the time left" if dropped else ""))
         elif (self.views is not None and i < len(tour.points) and tour.extra.get("targets") is not None
               and self._planned_at != (id(tour), i)):
             tour = self._replan(tour, i, second)
@@ -174,6 +191,39 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
         self.feedback_message = f"point {i + 1} of {len(tour.points)}"
         return Status.SUCCESS
 
+    def _time_left(self) -> float | None:
+        deadline = self.bb.get(keys.DEADLINE)
+        return None if deadline is None else float(deadline) - self.robot.now()
+
+    def _fit(self, tour, i: int, pose, second: bool):
+        """The tour from ``i`` on weighed against the time left less ``time_reserve``
+        (``DEADLINE``): while the expected time (``tour_time`` of the points, the path as straight
+        legs from the pose) of the points kept first is more, the point that sees least (fewest
+        own targets) goes to the end of the tour: what fits is seen first, the rest if time is
+        left (the tour never claims to be done with a point it has not visited). Returns (tour,
+        points moved); the tour unchanged without a deadline, when it fits, or when not even one
+        point fits."""
+        left = self._time_left()
+        if left is None:
+            return tour, 0
+        p = self._params(second)
+        rest = list(tour.points[i:])
+
+        def expected(pts) -> float:
+            xy = [(pose[0], pose[1])] + [(q.x, q.y) for q in pts]
+            legs = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(xy, xy[1:]))
+            return tour_time(pts, legs, p)
+
+        kept, moved = list(rest), []
+        while kept and expected(kept) > left - p.time_reserve:
+            k = min(range(len(kept)), key=lambda j: (kept[j].covers, -j))
+            moved.append(kept.pop(k))
+        if not moved or not kept:
+            return tour, 0
+        later = [q for q in rest if any(q is m for m in moved)]  # in the tour's order
+        extra = {**tour.extra, "moved_for_time": tour.extra.get("moved_for_time", 0) + len(moved)}
+        return replace(tour, points=tuple(tour.points[:i]) + tuple(kept) + tuple(later), extra=extra), len(moved)
+
     def _replan(self, tour, i: int, second: bool):
         pose = self.bb.get(keys.POSE)
         p = self._params(second)
@@ -187,6 +237,10 @@ class NextPoint(Connected, py_trees.behaviour.Behaviour):
             seen_mask(grid, targets, moving[done_moving:], p, fov=p.drive_fov, mask=mask, driving=True, counts=counts)
         self._seen = (targets, mask, len(poses), len(moving), counts)
         new = replan(grid, tour, i, pose, mask, p)
+        new, dropped = self._fit(new, i, pose, second)
+        if dropped:
+            events.log(self.bb, self.robot.now(), f"exploration: the {dropped} point(s) that see least go last, to "
+                                                  f"fit the {self._time_left():.0f} s left")
         skipped = new.extra.get("skipped_seen", 0) - tour.extra.get("skipped_seen", 0)
         if skipped or [(q.x, q.y, q.headings) for q in new.points] != [(q.x, q.y, q.headings) for q in tour.points]:
             # (a point kept with fewer looks, where its other targets were seen, is a new plan too)

@@ -56,7 +56,7 @@ class TimeBudget(Connected, py_trees.behaviour.Behaviour):
     each woman's case).
 
     Blackboard:
-        OUTCOME [w]; WOMAN, FAVOURITE, PREFS, FACES, GARGAMEL, ATTEMPTS, REJECTED, RECOVERIES,
+        OUTCOME [w], DEADLINE [w] (at the first tick); WOMAN, FAVOURITE, PREFS, FACES, GARGAMEL, ATTEMPTS, REJECTED, RECOVERIES,
         EXPLORE_PASS, EXPLORED [r] (for the reason)
     """
 
@@ -65,6 +65,7 @@ class TimeBudget(Connected, py_trees.behaviour.Behaviour):
         self.budget = budget
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.OUTCOME, access=Access.WRITE)
+        self.bb.register_key(key=keys.DEADLINE, access=Access.WRITE)
         for k in (keys.WOMAN, keys.FAVOURITE, keys.PREFS, keys.FACES, keys.GARGAMEL, keys.ATTEMPTS, keys.REJECTED,
                   keys.RECOVERIES, keys.EXPLORE_PASS, keys.EXPLORED):
             self.bb.register_key(key=k, access=Access.READ)
@@ -74,6 +75,7 @@ class TimeBudget(Connected, py_trees.behaviour.Behaviour):
         now = self.robot.now()
         if self._t0 is None:
             self._t0 = now
+            self.bb.set(keys.DEADLINE, now + self.budget)  # the exploration weighs its tours against it
         if now - self._t0 <= self.budget:
             self.feedback_message = f"{now - self._t0:.0f} of {self.budget:.0f} s"
             return Status.FAILURE

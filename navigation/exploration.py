@@ -89,6 +89,9 @@ class ExplorationParams:
             while driving was never confirmed).
         speed, stop_time, look_time, turn_rate: the time model of a tour: path length / speed,
             plus stop_time per stop, plus look_time per heading and the turns at turn_rate.
+        time_reserve: what a tour leaves of the time left to the mission (``NextPoint``: a tour
+            expected to take longer than the time left less this visits its least seeing points
+            last).
         max_drop_trials: stops tried for dropping at most (an iteration budget: the tour stays
             the same on any machine; the rest is bounded by the map).
         patch_size, patch_share: besides ``target_coverage`` of each detector's targets, every
@@ -129,6 +132,7 @@ class ExplorationParams:
     look_time: float = 1.0  # s at each heading (the 0.8 s dwell, settling)
     turn_rate: float = 0.8  # rad/s turning between headings (ramps included)
     max_drop_trials: int = 2000
+    time_reserve: float = 240.0  # s of the budget kept for the story after a tour (dialogues, coin, ring)
     patch_size: float = 0.3  # m: a picture's width; every such patch of wall is seen in part
     patch_share: float = 0.34  # of each patch's seeable cells (a third), per wall model
     post_extent: float = 0.7  # m: an occupied component at most this wide is a post ...

@@ -244,3 +244,30 @@ def test_frames_while_driving_are_logged_only_where_the_camera_streams_moving_an
     # a ring needs the camera standing (only the robot's own looks at the start saw any of these)
     assert after.count("rings") >= 0.9 * before.count("rings") > 0
     assert after.count("faces") < before.count("faces") // 2  # the frames while driving saw its faces' walls
+
+
+def test_a_tour_is_weighed_against_the_time_left_and_the_points_that_see_least_go_last():
+    bb, robot, services, w = make(())
+    bb.set(keys.EXPLORE_TOUR, None)
+    bb.set(keys.LOCALIZED, True)
+    bb.set(keys.POSE, robot.pose)
+    w.tick_once()
+    full = bb.get(keys.EXPLORE_TOUR)
+    assert "s left" not in bb.get(keys.EVENTS)[-1][1]  # no deadline: nothing weighed
+    expected = full.extra["expected_time_s"]
+    reserve = next(n for n in w.iterate() if hasattr(n, "_fit")).params.time_reserve
+
+    bb2, robot2, _, w2 = make(())
+    bb2.set(keys.EXPLORE_TOUR, None)
+    bb2.set(keys.LOCALIZED, True)
+    bb2.set(keys.POSE, robot2.pose)
+    bb2.set(keys.DEADLINE, robot2.now() + reserve + 0.5 * expected)  # half the tour's time left
+    w2.tick_once()
+    fitted = bb2.get(keys.EXPLORE_TOUR)
+    assert sorted((q.x, q.y) for q in fitted.points) == sorted((q.x, q.y) for q in full.points)  # none dropped
+    moved = fitted.extra["moved_for_time"]
+    assert 0 < moved < len(full.points)
+    event = bb2.get(keys.EVENTS)[-1][1]
+    assert "s left" in event and "see least go last" in event
+    first, last = fitted.points[:-moved], fitted.points[-moved:]
+    assert max(q.covers for q in last) <= min(q.covers for q in first)  # what sees most comes first

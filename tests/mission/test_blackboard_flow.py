@@ -89,4 +89,4 @@ def test_mission_tree_draws_the_data_flow(capsys):
     table = capsys.readouterr().out
     pose = next(line for line in table.splitlines() if line.startswith("/robot/pose "))
     assert pose.split()[1:4] == ["Pose", "from", "scans"]
-    assert "write declarations for 35 keys" in table
+    assert "write declarations for 36 keys" in table
