@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from mission.bench.common import frame_at
-from mission.commands.common import EXIT_OK, InputError
+from mission.commands.common import EXIT_OK, InputError, one_line
 
 EXP_TARGET = 0.95  # ours, on every world, by the independent check (walls within every wall model)
 ORIGINAL_HEADINGS = 8  # looks per point of the original method: at least ceil(360 / 60) = 6
@@ -134,26 +134,51 @@ def plan_row(name, grid, start):
     return row
 
 
+def world_file_maps(spec: str):
+    """(name, grid, start) of each world file of ``--world-files A,B,...`` (the robot's start, its
+    map); InputError naming the file when one does not load."""
+    from sim.world_file import load_world
+    from sim.world_spec import WorldError
+
+    out = []
+    for f in [x for x in spec.split(",") if x]:
+        try:
+            w = load_world(f)
+        except (WorldError, OSError) as e:
+            raise InputError(f"--world-files {f}: {one_line(e)}") from None
+        out.append((Path(f).parent.name or Path(f).stem, w.grid, tuple(w.start[:2])))
+    if not out:
+        raise InputError("--world-files: expected FILE[,FILE...]")
+    return out
+
+
 def cmd_bench_maps(args) -> int:
-    rows = [plan_row(*m) for m in bench_maps(tuple(range(1, args.worlds + 1)))]
+    spec = getattr(args, "world_files", None)
+    maps = world_file_maps(spec) if spec else bench_maps(tuple(range(1, args.worlds + 1)))
+    rows = [plan_row(*m) for m in maps]
     if args.json:
-        print(json.dumps({"maps": rows, "whole_willow": whole_willow(), "verify_target": VERIFY_TARGET}, indent=2))
+        print(json.dumps({"maps": rows, "whole_willow": whole_willow() if not spec else None,
+                          "verify_target": VERIFY_TARGET}, indent=2))
         return EXIT_OK
     print("exploration tours: previous planner (walls from 0.4-2.5 m within 65 deg, looks filled to 60 deg gaps) / ours "
           "(per-detector views, stops dropped) standing / ours as the mission plans (frames while driving credited "
           "for faces and wells, 4 a target); coverage by verify_coverage "
           "(walls: within the face and ring models; wells: open floor)")
-    print(f"  {'map':<22} {'free':>5} | {'method':<10} {'stops':>5} {'looks':>5} {'tour m':>7} {'exp. s':>7} "
+    print(f"  {'map':<22} {'free':>5} | {'method':<13} {'stops':>5} {'looks':>5} {'tour m':>7} {'exp. s':>7} "
           f"{'walls':>6} {'wells':>6} {'plan s':>6}")
     ok = True
     for r in rows:
         for label in ("previous", "ours_standing", "ours"):
             o = r[label]
             print(f"  {r['map'] if label == 'previous' else '':<22} {r['free_m2'] if label == 'previous' else '':>5.5} | "
-                  f"{label:<10} {o['stops']:>5} {o['looks']:>5} {o['length_m']:>7.1f} {o['expected_s']:>7.0f} "
+                  f"{label:<13} {o['stops']:>5} {o['looks']:>5} {o['length_m']:>7.1f} {o['expected_s']:>7.0f} "
                   f"{100 * o['walls']:>5.1f}% {100 * o['wells']:>5.1f}% {o['plan_s']:>6.2f}")
         ok &= r["ours"]["walls"] >= VERIFY_TARGET and r["ours"]["wells"] >= VERIFY_TARGET
-    whole = whole_willow()
+    whole = whole_willow() if not spec else None
+    if spec:
+        walls = sorted(r["ours"]["walls"] for r in rows)
+        print(f"  ours on {len(rows)} world files: walls {100 * walls[0]:.1f}% least, {100 * walls[len(walls) // 2]:.1f}% "
+              f"median; wells {100 * min(r['ours']['wells'] for r in rows):.1f}% least")
     if whole is not None:
         print(f"  whole willow_garage (1165x945 cells, {whole['free_m2']:.0f} m^2 reachable): ours {whole['stops']} stops, "
               f"{whole['length_m']:.0f} m, expected {whole['expected_s']:.0f} s; planned in {whole['plan_s']:.1f} s")
@@ -358,6 +383,8 @@ def add_parser(bsub) -> None:
     p.add_argument("--maps", action="store_true",
                    help="the previous planner beside ours on the default world, turtlebot3_world, a willow_garage "
                         "crop (where ../shared/maps is) and --worlds generated worlds, by the independent check")
+    p.add_argument("--world-files", default=None, metavar="FILE,...",
+                   help="with --maps: plan on these world files (their maps, from their robot's start) instead")
     p.add_argument("--detectors", action="store_true",
                    help="measure where each detector finds its objects (distance, angle off the wall) on the default "
                         "world: the figures behind the planner's view models")

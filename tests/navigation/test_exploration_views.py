@@ -202,3 +202,25 @@ def test_willow_garage_crop_takes_far_fewer_stops_than_before():
     check = verify_coverage(g, looks(ours), start=start, frames=ours.extra["frames"])
     assert check["walls"]["seeable"] > 0 and check["walls"]["coverage"] >= 0.85
     assert check["wells"]["coverage"] >= 0.95
+
+
+def test_bench_plans_and_checks_tours_on_the_world_files_it_is_given(tmp_path, capsys):
+    """``mission bench exploration --maps --world-files A,B``: a user's worlds (here a --hard arena
+    and the default world), each planned from its robot's start and checked independently; a file
+    that does not load is a one-line error naming it, exit 2."""
+    import json
+
+    from mission.cli import main
+    from sim.assets import default_world_path
+    from sim.generator import HardParams, generate_world
+
+    hard = generate_world(2, tmp_path / "hard-2", hard=HardParams())
+    assert main(["bench", "exploration", "--maps", "--json", "--world-files", f"{hard},{default_world_path()}"]) == 0
+    rows = json.loads(capsys.readouterr().out)["maps"]
+    assert [r["map"] for r in rows] == ["hard-2", default_world_path().parent.name]
+    for r in rows:
+        assert r["ours"]["walls"] >= 0.95 and r["ours"]["wells"] >= 0.95
+        assert r["ours_standing"]["stops"] >= r["ours"]["stops"] > 0
+    assert main(["bench", "exploration", "--maps", "--world-files", str(tmp_path / "none.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--world-files" in err and "none.yaml" in err
