@@ -704,7 +704,8 @@ class _Graph:
             dst.append(self.ids[r2[ok], c2[ok]])
             w.append(np.full(ok.sum(), cost * grid.resolution * k))
         n = len(rr)
-        self.m = csr_matrix((np.concatenate(w), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
+        m = csr_matrix((np.concatenate(w), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
+        self.m = (m + m.T).tocsr()  # both directions once: the searches need no conversion each
 
     def node(self, x: float, y: float) -> int:
         r, c = self.grid.world_to_cell(x, y)
@@ -724,7 +725,7 @@ class _Graph:
         """Geodesic distances (m) between the nodes; beyond ``limit`` m: inf."""
         from scipy.sparse.csgraph import dijkstra
 
-        return dijkstra(self.m, directed=False, indices=nodes, limit=limit)[:, nodes]
+        return dijkstra(self.m, directed=True, indices=nodes, limit=limit)[:, nodes]
 
     def path(self, a: int, b: int, length: float) -> np.ndarray:
         """World points (K, 2) of a shortest path from node a to node b (``length`` m apart)."""
@@ -733,7 +734,7 @@ class _Graph:
         if a == b:
             return self.xy([a])
         lim = length + 2 * self.grid.resolution * self.k if math.isfinite(length) else np.inf
-        _, pred = dijkstra(self.m, directed=False, indices=a, return_predecessors=True, limit=lim)
+        _, pred = dijkstra(self.m, directed=True, indices=a, return_predecessors=True, limit=lim)
         seq = [b]
         while seq[-1] != a and pred[seq[-1]] >= 0:
             seq.append(int(pred[seq[-1]]))
@@ -766,7 +767,7 @@ def _walk_length(graph: _Graph, nodes: list[int], known=None) -> float:
             continue
         d = known(a, b) if known is not None else None
         if d is None:
-            d = float(dijkstra(graph.m, directed=False, indices=a)[b])
+            d = float(dijkstra(graph.m, directed=True, indices=a)[b])
         total += d
     return total
 
