@@ -151,6 +151,7 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
             "real_time_factor": round(sim.time / wall, 3) if wall > 0 else None,
             "distance_m": round(sim.truth.distance, 3),
             "collisions": sim.truth.contacts,
+            "collisions_at": [[round(t, 2), e] for t, e in sim.truth.contact_events],  # ground truth: where it bumped
             "stopped_by_run_loop": stopped_by_loop,
             "story": story,
             "perception": scoring.score_perception(sim, confirmed),

@@ -287,6 +287,11 @@ class SimTruth:
         return self._sim.robot._contacts
 
     @property
+    def contact_events(self) -> list[tuple[float, str]]:
+        """(sim time, what) of each contact onset: which obstacle, where it touched, where the base was."""
+        return [e for e in self._sim.robot._events if e[1].startswith("contact with")]
+
+    @property
     def contact_steps(self) -> int:
         return self._sim.robot._contact_steps
 

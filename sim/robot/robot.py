@@ -88,6 +88,7 @@ class SimRobot(SensorsMixin, SpeechMixin):
         pb.resetJointState(self._body, self._j_lift, a.stow_lift - self._z0, physicsClientId=c)
         self.arm._apply()
         self._obstacles = set(ctx.scene.walls) | {w.body for w in ctx.scene.wells}
+        self._wells = {w.body for w in ctx.scene.wells}
         self._faults = ctx.faults  # the simulator's fault injector (sim/faults/), or None
 
         # --- drive state
@@ -266,17 +267,19 @@ class SimRobot(SensorsMixin, SpeechMixin):
         self._prev_xy, self._prev_yaw = (pos[0], pos[1]), yaw
 
         # contacts with walls and wells
-        touching = False
+        touching = None
         for cp in pb.getContactPoints(bodyA=self._body, physicsClientId=c):
             if cp[2] in self._obstacles and cp[8] < 0.001:
-                touching = True
+                touching = cp
                 break
-        if touching:
+        if touching is not None:
             self._contact_steps += 1
             if not self._in_contact:
                 self._contacts += 1
-                self._event("contact with an obstacle")
-        self._in_contact = touching
+                what = "a well" if touching[2] in self._wells else "a wall"
+                self._event(f"contact with {what} at ({touching[6][0]:.2f}, {touching[6][1]:.2f}), the base at "
+                            f"({pos[0]:.2f}, {pos[1]:.2f})")
+        self._in_contact = touching is not None
 
         # odometry: integrate the measured body motion of this step
         if not tipped:

@@ -74,6 +74,8 @@ def test_walls_stop_the_robot_without_tunnelling(tmp_path):
             sim.step(0.1)
             xs.append(sim.truth.robot_pose()[0])
         assert sim.truth.contacts >= 1
+        events = sim.truth.contact_events  # each onset named: the wall, where it touched, where the base was
+        assert len(events) == sim.truth.contacts and "contact with a wall at (3.9" in events[0][1]
     radius = sim.config.robot.radius
     assert max(xs) < 3.9 - radius + 0.005  # never through the wall's surface
     assert xs[-1] > 3.9 - radius - 0.01  # pressed against it
