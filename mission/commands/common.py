@@ -81,9 +81,22 @@ def check_output_file(option: str, arg: str) -> Path:
             raise InputError(f"{option} {arg}: directory {out.parent} does not exist")
         if not out.parent.is_dir():
             raise InputError(f"{option} {arg}: {out.parent} is not a directory")
+        _probe(option, arg, out.parent)
     except OSError as exc:  # a name too long, ...
         raise InputError(f"{option} {arg}: unusable path ({exc.strerror})") from None
     return out
+
+
+def _probe(option: str, arg: str, where: Path) -> None:
+    """Can files be made in the directory ``where``? A temporary directory is made there and
+    removed again (``os.access`` says yes to root on /proc and on a read-only mount): InputError
+    when it cannot be, before anything is written."""
+    import tempfile
+
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".mission-probe-", dir=where))
+    except OSError as exc:
+        raise InputError(f"{option} {arg}: cannot write in {where} ({exc.strerror or exc})") from None
 
 
 def check_output_dir(option: str, arg: str) -> Path:
@@ -97,6 +110,8 @@ def check_output_dir(option: str, arg: str) -> Path:
             above = above.parent
         if above.exists() and not above.is_dir():
             raise InputError(f"{option} {arg}: {above} is not a directory")
+        if above.is_dir():
+            _probe(option, arg, above)
     except OSError as exc:
         raise InputError(f"{option} {arg}: unusable path ({exc.strerror})") from None
     return out

@@ -142,3 +142,18 @@ def test_dot_graph_has_the_missions_name(tmp_path, capsys):
     assert main(["tree", "--format", "dot", "--blackboard", "-o", str(tmp_path / "t.dot")]) == 0
     assert (tmp_path / "t.dot").read_text().startswith("digraph gargamel_mission {")
     assert "pastafarianism" not in (tmp_path / "t.dot").read_text()
+
+
+# ---------------------------------------------------------------------------------- output paths
+
+@pytest.mark.parametrize("argv", [
+    ["world", "generate", "--seed", "1", "-o", "/proc/nope/w"],
+    ["world", "generate", "--seed", "1", "--hard", "-o", "/proc/nope/w"],
+    ["run", "--world", "default", "--report", "/proc/nope/r"],
+    ["tree", "-o", "/proc/nope.dot"],
+])
+def test_an_output_path_that_cannot_be_written_is_one_line_before_anything_starts(argv, capsys):
+    """Issue 23: these gave a traceback (exit 1), ``run`` after the mission had started: the
+    directory that exists above the path takes no files (/proc), which only a probe finds."""
+    line = one_error(argv, capsys)
+    assert "/proc" in line and "cannot write" in line
