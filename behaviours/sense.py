@@ -130,7 +130,8 @@ class ObjectsFromRgbd(Connected, py_trees.behaviour.Behaviour):
             still = abs(odom.v) < p.still_v and abs(odom.omega) < p.still_omega
             if not still:
                 self._still_since = None
-                rate = p.camera_rate_moving
+                # turning faster, its RGB and depth would not register (max_pair_turn): no frames
+                rate = p.camera_rate_moving if abs(odom.omega) <= p.camera_max_turn_rate else 0.0
             else:
                 if self._still_since is None:
                     self._still_since = now

@@ -39,6 +39,9 @@ class ServiceParams:
     #: RGB and depth is dropped (turning), one taken driving straight registers (the 30 ms lag at
     #: 0.3 m/s is 9 mm of travel: a depth pixel moves by a fraction of a pixel)
     camera_rate_moving: float = 2.0
+    #: rad/s: turning faster than this the camera does not stream while moving (0.005 rad in the
+    #: 30 ms between its RGB and depth is 0.17 rad/s: such pairs would be dropped, rendered for nothing)
+    camera_max_turn_rate: float = 0.15
     #: Hz once the base has stood still camera_idle_after s (talking, working the arm: the scene in
     #: view was seen at camera_rate already), unless a look is holding still for the camera
     camera_rate_idle: float = 1.0
