@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from mission.commands.common import (EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, InputError, Parser, check_output_dir,
-                                     check_output_file, has_display, load_world_arg, one_line)
+                                     check_output_file, has_display, load_world_arg, one_line, resolve_map_path)
 from navigation.grid import MapError
 
 def _version() -> str:
@@ -80,10 +80,11 @@ def cmd_world_generate(args) -> int:
         # the map and the region are checked (WorldError, exit 2) before anything is written
         from sim.generator.maps import crop_grid, load_map, parse_region
 
+        map_path = resolve_map_path(args.map)  # 'default': the bundled world's map
         box = parse_region(args.region) if args.region is not None else None
-        crop_grid(load_map(args.map), box, text=args.region)
+        crop_grid(load_map(map_path), box, text=args.region)
         out = check_output_dir("-o", args.output)
-        path = generate_map_world(args.map, args.seed, out, region=args.region, hard=args.hard,
+        path = generate_map_world(map_path, args.seed, out, region=args.region, hard=args.hard,
                                   accept=story_reachable).path
     print(str(path))
     return EXIT_OK

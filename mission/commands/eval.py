@@ -294,10 +294,11 @@ def _generator_arg(args, worlds) -> dict | None:
     if args.matrix:
         raise InputError(f"{what}: not with --matrix (the matrix runs on plain generated worlds)")
     if map_arg is not None:
+        from mission.commands.common import resolve_map_path
         from sim.generator.maps import crop_grid, load_map, parse_region
 
+        map_arg = str(resolve_map_path(map_arg).resolve())  # 'default': the bundled world's map
         crop_grid(load_map(map_arg), parse_region(region) if region is not None else None, text=region)
-        map_arg = str(Path(map_arg).resolve())
     return {"hard": bool(hard), "map": map_arg, "region": region}
 
 

@@ -157,3 +157,18 @@ def test_an_output_path_that_cannot_be_written_is_one_line_before_anything_start
     directory that exists above the path takes no files (/proc), which only a probe finds."""
     line = one_error(argv, capsys)
     assert "/proc" in line and "cannot write" in line
+
+
+def test_world_generate_on_the_bundled_worlds_map_by_default(tmp_path, capsys):
+    """``--map default`` means the bundled world's map, as for ``mission plan`` (it was "map file
+    not found"): the story placed anew on that arena, its map written beside it."""
+    from navigation.grid import OccupancyGrid
+    from sim.assets import default_map_path
+    from sim.world_file import load_world
+
+    assert main(["world", "generate", "--seed", "3", "--map", "default", "-o", str(tmp_path / "w")]) == 0
+    path = capsys.readouterr().out.strip()
+    w = load_world(path)
+    src = OccupancyGrid.from_map_server(default_map_path())
+    assert w.grid.shape == src.shape and (w.grid.data[1:-1, 1:-1] == src.data[1:-1, 1:-1]).all()  # (its edge: walls)
+    assert "from map.yaml (seed 3)" in open(path).readline()
