@@ -18,12 +18,29 @@ from mission import goals
 LOOK_JOB = "Look closer"
 
 
+def doubtful_faces(faces) -> list:
+    """Confirmed faces whose name another confirmed face carries with more votes: each person has
+    one face, so one of them is misnamed (seen obliquely, or far); the weaker ones."""
+    out = []
+    for f in faces:
+        name = getattr(f, "identity", None)
+        if name in (None, "unknown"):
+            continue
+        mine = (getattr(f, "identity_votes", None) or {}).get(name, 0.0)
+        if any(o is not f and getattr(o, "identity", None) == name
+               and ((getattr(o, "identity_votes", None) or {}).get(name, 0.0), -o.id) > (mine, -f.id) for o in faces):
+            out.append(f)
+    return out
+
+
 def open_sightings(bb):
-    """Objects worth a closer look, once each: tracks seen but not confirmed, and confirmed faces
-    whose identity is not known (seen only obliquely or far: a frontal look names them)."""
+    """Objects worth a closer look, once each: tracks seen but not confirmed, confirmed faces
+    whose identity is not known (seen only obliquely or far: a frontal look names them), and the
+    weaker of two faces with one name (``doubtful_faces``: a misnamed face hid Gargamel once)."""
     checked = bb.get(keys.CHECKED)
-    unnamed = [f for f in bb.get(keys.FACES) if getattr(f, "identity", None) in (None, "unknown")]
-    return [t for t in list(bb.get(keys.SIGHTINGS)) + unnamed if t.id not in checked]
+    faces = list(bb.get(keys.FACES))
+    unnamed = [f for f in faces if getattr(f, "identity", None) in (None, "unknown")]
+    return [t for t in list(bb.get(keys.SIGHTINGS)) + unnamed + doubtful_faces(faces) if t.id not in checked]
 
 
 def _next_sighting(bb):

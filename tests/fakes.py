@@ -249,6 +249,7 @@ class Obj:
     identity: str | None = None
     colour: str | None = None
     image: object = None
+    identity_votes: dict = field(default_factory=dict)  # name -> summed vote weight (faces)
 
 
 class FakeTracker:

@@ -152,3 +152,21 @@ def test_a_confirmed_face_without_a_name_is_worth_one_closer_look():
     assert [t.id for t in open_sightings(bb)] == [7]
     bb.set(keys.CHECKED, {7})  # looked at once: not again
     assert open_sightings(bb) == []
+
+
+def test_the_weaker_of_two_faces_with_one_name_is_worth_one_closer_look():
+    """Each person has one face: two confirmed faces named anna means one is misnamed (on the
+    --hard seed 2 arena Gargamel's face on a post was taken for another's, and he was "not
+    found"). The one with fewer votes for the name gets a frontal look, once."""
+    from dataclasses import replace as _replace
+
+    from mission.look_jobs import open_sightings
+
+    bb = fresh_blackboard()
+    strong = _replace(face(2, "anna", 4.5, 3.9, 0, -1), identity_votes={"anna": 6.0})
+    weak = _replace(face(8, "anna", 0.1, 3.0, 1, 0), identity_votes={"anna": 2.5, "gargamel": 2.0})
+    bb.set(keys.FACES, [face(3, "bella", 5.9, 2.0, -1, 0), strong, weak])
+    bb.set(keys.SIGHTINGS, [])
+    assert [t.id for t in open_sightings(bb)] == [8]
+    bb.set(keys.CHECKED, {8})
+    assert open_sightings(bb) == []
