@@ -205,9 +205,19 @@ def visible_poses(target_xy, normal, services, pose, reach: Reach) -> list[tuple
 
 
 def _visible(obj, services, pose, reach: Reach) -> list[tuple[float, float, float]]:
+    """``visible_poses`` about the object's normal; where none is found there, about the static
+    map's wall normal toward the robot, then all around: a sighting seen once can carry a normal
+    that points into its wall (a face on the depot's wall, its approach 0.5 m behind it, was set
+    aside three times with "no goal (no candidate pose with clearance)")."""
     toward = pose[:2] if pose is not None else obj.position[:2]
     n = object_normal(obj, services.grid, toward)
-    return visible_poses(obj.position[:2], n, services, pose, reach)
+    out = visible_poses(obj.position[:2], n, services, pose, reach)
+    if out or n is None:
+        return out
+    est = wall_normal(services.grid, float(obj.position[0]), float(obj.position[1]), (float(toward[0]), float(toward[1])))
+    if est is not None and float(np.dot(est.normal, n)) < math.cos(reach.max_angle):
+        out = visible_poses(obj.position[:2], est.normal, services, pose, reach)
+    return out or visible_poses(obj.position[:2], None, services, pose, reach)
 
 
 def face_candidates(face, services, pose) -> list[tuple[float, float, float]]:

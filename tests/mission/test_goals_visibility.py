@@ -148,3 +148,18 @@ def test_a_sighting_with_no_pose_in_front_gets_an_oblique_or_farther_view():
     assert goals.line_of_sight(grid, [x], [y], *FACE_XY)[0]
     assert not any("not looked at" in e for _, e in bb.get(keys.EVENTS))
     assert "set_aside" not in counts(bb.get(keys.RECOVERIES))
+
+
+def test_a_sighting_whose_normal_points_into_its_wall_is_still_looked_at_from_the_room():
+    """Seen once, a face's tracked approach can lie behind its wall (on the depot map: 0.5 m
+    behind, "no goal (no candidate pose with clearance)" three times, then set aside). The view
+    falls back to the static map's wall normal, then to all round: poses on the room's side."""
+    grid = _grid()
+    _, services = _services(grid)
+    behind = Obj(12, "face", (FACE_XY[0], FACE_XY[1], 0.35), (FACE_XY[0], FACE_XY[1] + 0.5, -math.pi / 2),
+                 identity="unknown")
+    poses = goals.view_candidates(behind, services, (1.0, 1.2, 0.0))
+    assert poses
+    for x, y, _ in poses:
+        assert y < 3.9 - ROBOT_RADIUS  # in the room, not behind the north wall
+        assert _off_normal((x, y)) <= math.degrees(goals.VIEWING.max_angle) + 1.0
