@@ -480,7 +480,11 @@ class FaceDetector:
             if plane_n is not None:
                 depth_normal = t_map[:3, :3] @ plane_n
             view = world[:2] - cam_xy
-            nrm = wall.normal if wall is not None else (depth_normal[:2] if depth_normal is not None else None)
+            # the picture's normal as the detection will give it (``face_normal``: the picture's
+            # own plane where the map's line disagrees, on a pillar or a post), else the plane's
+            nrm = face_normal(wall, depth_normal, float(pt[2]), p)
+            if nrm is None and depth_normal is not None:
+                nrm = depth_normal[:2]
             if nrm is not None and np.hypot(*view) > 0:
                 squeeze = float(np.clip(abs(np.dot(view, nrm)) / (np.hypot(*view) * max(np.hypot(*nrm), 1e-9)), 0.3, 1.0))
             size_px = info.fy * p.picture_size / pt[2]

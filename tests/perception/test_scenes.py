@@ -151,6 +151,31 @@ def test_a_face_on_a_round_pillar_gets_its_own_normal_not_the_maps_chord(tmp_pat
         assert seen >= 12
 
 
+
+def test_a_face_on_a_round_pillar_is_named_the_squeeze_from_its_own_plane(tmp_path):
+    """The picture's width is foreshortened by the angle between the view ray and its normal; on
+    a round pillar that normal is the picture's own plane, not the map's chord (about 20 degrees
+    off here). With the chord's squeeze lea's face on a depot pillar was "unknown" from in front
+    (0.73 to 0.78, under the 0.8 threshold) and never courted; named with its own plane."""
+    world = _room_with_round_pillar(tmp_path, radius=0.3, face_angle=math.radians(30))
+    with Simulation(world, seed=0, noise="default") as sim:
+        r = sim.robot
+        det = FaceDetector(r.camera_info(), r.static_map(), r.gallery())
+        t = next(f for f in sim.truth.faces() if f["name"] == "anna")
+        tn, tp = np.array(t["normal"][:2]), np.array(t["position"][:2])
+        names = []
+        for dist in (0.6, 0.9, 1.3):
+            for off in (-30, -15, 0, 15, 30):
+                a = math.atan2(tn[1], tn[0]) + math.radians(off)
+                x, y = tp[0] + dist * math.cos(a), tp[1] + dist * math.sin(a)
+                place(sim, x, y, math.atan2(tp[1] - y, tp[0] - x))
+                rgb, depth = frame(sim)
+                names += [d.identity for d in det.detect(rgb.data, depth.data, sim.truth.robot_pose(), stamp=rgb.stamp)
+                          if math.dist(d.position[:2], tp) < 0.3]
+        assert len(names) >= 12
+        assert names.count("anna") >= 0.9 * len(names), names
+
+
 def _tool():
     spec = importlib.util.spec_from_file_location("colour_samples", ROOT / "tools" / "colour_samples.py")
     mod = importlib.util.module_from_spec(spec)
