@@ -305,25 +305,36 @@ def pick_pose(ring_xy: tuple[float, float], camera_xy: tuple[float, float], robo
     x, y = float(ring_xy[0]), float(ring_xy[1])
     info: dict = {"normal": None, "wall_distance": None, "clearance": None, "component_ok": None, "reason": None}
     est = wall_normal(grid, x, y, (float(camera_xy[0]), float(camera_xy[1])), params=p.wall)
-    if est is None:
-        # no straight wall nearby: the direction from the nearest obstacle cell, toward the camera
+    side = np.array([camera_xy[0] - x, camera_xy[1] - y])
+
+    def nearest_normal():
+        """The direction from the nearest obstacle cell to the ring (None off the map or on it)."""
         r, c = grid.world_to_cell(x, y)
         if not grid.in_bounds(r, c):
-            info["reason"] = "outside the map"
-            return None, info
+            return None
         wx, wy = grid.cell_to_world(int(free.nearest[0, r, c]), int(free.nearest[1, r, c]))
         v = np.array([x - wx, y - wy])
-        if np.hypot(*v) < 1e-9:
-            info["reason"] = "no wall near the ring"
-            return None, info
-        n = v / np.hypot(*v)
-    else:
-        n = np.array(est.normal, dtype=float)
-    side = np.array([camera_xy[0] - x, camera_xy[1] - y])
+        return None if np.hypot(*v) < 1e-9 else v / np.hypot(*v)
+
+    # the map's wall line, else (no straight wall nearby) the nearest obstacle's direction
+    n = np.array(est.normal, dtype=float) if est is not None else nearest_normal()
+    if n is None:
+        r, c = grid.world_to_cell(x, y)
+        info["reason"] = "outside the map" if not grid.in_bounds(r, c) else "no wall near the ring"
+        return None, info
     if n @ side < 0:
         n = -n
-    info["normal"] = (float(n[0]), float(n[1]))
     d_wall = free.surface_distance(x, y, (-n[0], -n[1]), max_distance=0.5)
+    if d_wall is None and est is not None:
+        # the line of clutter (a SLAM map's shelf corner, a post) can point past what the ring
+        # hangs on (58 degrees off on a depot post): the nearest obstacle's direction instead
+        m = nearest_normal()
+        if m is not None:
+            m = -m if m @ side < 0 else m
+            d2 = free.surface_distance(x, y, (-m[0], -m[1]), max_distance=0.5)
+            if d2 is not None:
+                n, d_wall = m, d2
+    info["normal"] = (float(n[0]), float(n[1]))
     if d_wall is None:
         info["reason"] = "no wall behind the ring within 0.5 m"
         return None, info

@@ -350,3 +350,52 @@ def test_a_drawn_ring_goes_all_round_its_hole():
         rgb, depth, _ = draw_ring(wall_depth, centre, rng=rng, sigma=0.0012 + 0.0019 * (wall_depth - 0.4) ** 2)
         dets = detector().detect(rgb, depth, (0.0, 0.0, 0.0))
         assert len(dets) == 1 and dets[0].extra["annulus_sectors"] == 12
+
+
+#: Shelving on the depot map (navigation2's depot.pgm near (7.3, 11.4), 5 cm cells, as generated
+#: there): a ragged frame whose best Hough line runs 58 degrees off the side a ring
+#: hangs on (x: the ring's centre, 9 cm from the post).
+DEPOT_POST = """\
+..........###.....###...
+..........###.....###...
+..........###.....###...
+..........###########...
+..........##.......##...
+...........#.......##...
+..........###.###.###...
+..........###########...
+........x..###....###...
+..........###.....###...
+...........##......#....
+........................
+........................
+"""
+
+def test_a_ring_on_clutter_whose_line_points_past_it_still_has_a_wall_behind_and_a_pick_pose():
+    """The ring detector drops a 'ring' with no wall behind it (OFF_WALL). On the depot's posts the
+    wall line pointed past the post, so a white ring hung there was never detected from anywhere
+    (depot seed 123 failed: "no white ring after two tours"); the nearest obstacle's direction
+    is taken when the line's finds no wall."""
+    from navigation.grid import OccupancyGrid
+    from perception.rings import RingParams, pick_pose
+    from perception.walls import FreeSpace
+
+    rows = DEPOT_POST.splitlines()
+    pad = 12  # free floor around it: the robot must fit in front
+    h, w = len(rows) + 2 * pad, len(rows[0]) + 2 * pad
+    data = np.zeros((h, w), dtype=np.int8)
+    ring = None
+    for r, line in enumerate(rows):
+        for c, ch in enumerate(line):
+            if ch == "#":
+                data[r + pad, c + pad] = 100
+            if ch == "x":
+                ring = (r + pad, c + pad)
+    g = OccupancyGrid(data, 0.05, (0.0, 0.0, 0.0))
+    x, y = g.cell_to_world(*ring)
+    x, y = float(x) + 0.005, float(y)
+    cam = (x - 0.8, y)
+    pose, info = pick_pose((x, y), cam, cam, g, FreeSpace(g), params=RingParams())
+    assert pose is not None, info
+    assert info["wall_distance"] <= RingParams().max_wall_gap
+    assert info["normal"][0] < -math.cos(math.radians(30))  # facing the camera's side, west
