@@ -233,14 +233,16 @@ def rerun(rec: Recording, *, progress=None) -> dict:
     meta = rec.meta
     robot = ReplayRobot(rec)
     names = ("face", "ring", "cylinder", "coin")
-    robot_params = None  # a mission run with --params recorded them
+    from behaviours.params import RobotParams
+
+    robot_params = RobotParams()  # the mission's own, as run_mission takes them; --params recorded its
     if meta.get("params") is not None:
         from mission.params import from_dict
 
         robot_params = from_dict(meta["params"], source="the recording's parameters").robot
     services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([int(meta["seed"]), 1])),
                              detectors=[ReplayDetector(robot, n) for n in names],
-                             tracker=Robustifier(robot_params.perception.robustifier if robot_params else None),
+                             tracker=Robustifier(robot_params.perception.robustifier),
                              robot_params=robot_params)
     services.sync = ReplaySync(robot)
     init_blackboard()
