@@ -253,6 +253,9 @@ def build_parser() -> argparse.ArgumentParser:
     from mission.commands.view import add_view_parser
 
     add_view_parser(sub)
+    from mission.commands.export import add_export_parser
+
+    add_export_parser(sub)
     return p
 
 

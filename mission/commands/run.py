@@ -28,6 +28,8 @@ def add_run_parser(sub) -> None:
     rec.add_argument("--record", metavar="FILE", help="write the flight recording (MCAP) to FILE (default: "
                                                       "flight.mcap in the --report directory)")
     rec.add_argument("--no-record", action="store_true", help="no flight recording")
+    r.add_argument("--rosbag2", metavar="DIR", help="also write the flight recording as a ROS 2 bag in DIR (new, or "
+                                                    "empty): `mission export FILE.mcap --rosbag2 DIR`")
     r.add_argument("--serve", action="store_true",
                    help="serve the web view (as `mission view` writes it) on 127.0.0.1 while the mission runs, "
                         "updated live; the URL goes to stderr")
@@ -131,6 +133,12 @@ def cmd_run(args) -> int:
     from mission.commands.params import load_params_arg
 
     params = load_params_arg(args)
+    if args.rosbag2 is not None:
+        from mission.commands.export import check_bag_arg
+
+        if args.no_record:
+            raise InputError(f"--rosbag2 {args.rosbag2}: not with --no-record (the bag is made from the recording)")
+        check_bag_arg(args.rosbag2)
     world = load_world_arg(args.world)
     live, scratch = None, None
     if args.serve:
@@ -147,8 +155,18 @@ def cmd_run(args) -> int:
             record = scratch / "flight.mcap"
         live.start()
         print(f"mission: web view at {live.url} (live while the mission runs)", file=sys.stderr, flush=True)
+    if args.rosbag2 is not None and record is None:  # the bag is made from a recording that is not kept
+        import tempfile
+
+        scratch = Path(tempfile.mkdtemp(prefix="mission-bag-"))
+        record = scratch / "flight.mcap"
     try:
         report = _run(args, world, record, live, params)
+        if args.rosbag2 is not None and record is not None and record.exists():
+            from mission.commands.export import export_bag
+
+            counts = export_bag(record, args.rosbag2)
+            report["rosbag2"] = {"dir": str(args.rosbag2), "messages": counts}
     finally:
         if live is not None:
             live.stop()
