@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import statistics
+import sys
 import tempfile
 import time
 from collections import Counter
@@ -73,6 +74,9 @@ def add_eval_parser(sub) -> None:
                           "deleted); default with -o FILE: FILE's name without its suffix plus -recordings; "
                           "without -o: not recorded")
     rec.add_argument("--no-recordings", action="store_true", help="no flight recordings")
+    e.add_argument("--rosbag2", action="store_true",
+                   help="each recording kept also as a ROS 2 bag beside it: seed-N.mcap and the directory "
+                        "seed-N.rosbag2 (`mission export FILE.mcap --rosbag2 DIR`)")
     e.set_defaults(func=cmd_eval)
 
 
@@ -246,6 +250,8 @@ def cmd_eval(args) -> int:
         args.recordings = str(Path(args.output).with_suffix("")) + "-recordings"
     if args.recordings is not None:
         check_output_dir("--recordings", args.recordings)
+    if getattr(args, "rosbag2", False) and args.recordings is None:
+        raise InputError("--rosbag2: needs recordings (--recordings DIR, or -o FILE without --no-recordings)")
     from mission.fault_matrix import parse_cells, parse_faults_arg, run_matrix
     from mission.params import read_file
 
@@ -256,6 +262,8 @@ def cmd_eval(args) -> int:
             raise InputError(f"--faults {args.faults}: not with --matrix (the matrix chooses each cell's faults)")
         if worlds is not None:
             raise InputError(f"--worlds {args.worlds}: not with --matrix (the matrix runs on generated worlds)")
+        if getattr(args, "rosbag2", False):
+            raise InputError("--rosbag2: not with --matrix (export a cell's recording with `mission export`)")
         parse_cells(args.cells)
     elif args.cells is not None:
         raise InputError(f"--cells {args.cells}: only with --matrix")
@@ -350,6 +358,8 @@ def run_eval(args, seeds: list[int], worlds: list[Path] | None, jsonl: Path | No
         if tmp is not None:
             tmp.cleanup()
     wall = time.perf_counter() - wall0
+    if getattr(args, "rosbag2", False):
+        bags_of(r for _, r in new)
     # the summary from the file: what was there before and what this run added
     records = read_results(jsonl)[0] if jsonl is not None else [{"job": j, "report": r} for j, r in new]
     order = {job_key(j): i for i, (j, _) in enumerate(planned)}
@@ -379,6 +389,25 @@ def run_eval(args, seeds: list[int], worlds: list[Path] | None, jsonl: Path | No
              "reason": None if rec["report"].get("success") else rec["report"].get("reason"),
              "crash": bool(rec["report"].get("crash"))} for rec in records])
     return EXIT_OK if summary["succeeded"] == summary["missions"] else EXIT_FAILURE
+
+
+def bags_of(reports) -> None:
+    """``--rosbag2``: each kept recording's bag beside it (``seed-N.mcap``: ``seed-N.rosbag2/``), its
+    directory in the report's ``recording``."""
+    from mission.commands.common import InputError
+    from mission.commands.export import export_bag
+
+    for r in reports:
+        rec = r.get("recording") or {}
+        f = Path(rec["file"]) if rec.get("file") else None
+        if f is not None and f.is_file():
+            out = f.with_suffix(".rosbag2")
+            try:
+                export_bag(f, out)
+            except InputError as exc:  # (a bag of an earlier eval there): said, the eval's results stand
+                print(f"mission: warning: {exc}", file=sys.stderr)
+                continue
+            rec["rosbag2"] = str(out)
 
 
 def _name(job: dict, worlds: list[Path] | None) -> str:

@@ -262,3 +262,19 @@ def test_run_writes_the_bag_of_its_recording(tmp_path, capsys):
     assert counts == {t: c for t, c in report["rosbag2"]["messages"].items() if c}
     assert counts["/clock"] == round(report["sim_time_s"] / 0.1) + 1
     assert main(["run", "--world", str(world), "--no-record", "--rosbag2", str(tmp_path / "b2")]) == 2
+
+
+def test_eval_rosbag2_writes_each_kept_recordings_bag_beside_it(short, tmp_path, capsys):
+    import shutil
+
+    from mission.commands.eval import bags_of
+
+    kept = tmp_path / "seed-3.mcap"
+    shutil.copy(short["record"], kept)
+    reports = [{"success": False, "recording": {"file": str(kept)}}, {"success": True}]
+    bags_of(reports)
+    assert reports[0]["recording"]["rosbag2"] == str(tmp_path / "seed-3.rosbag2")
+    assert (tmp_path / "seed-3.rosbag2" / "metadata.yaml").is_file()
+    bags_of(reports)  # a bag already there: a warning, the eval's results stand
+    assert "mission: warning: --rosbag2" in capsys.readouterr().err
+    assert main(["eval", "--seeds", "1", "--no-recordings", "--rosbag2"]) == 2
