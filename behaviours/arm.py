@@ -8,6 +8,8 @@ load on the hook).
 
 from __future__ import annotations
 
+import logging
+
 import math
 from dataclasses import dataclass
 from typing import Callable
@@ -340,7 +342,7 @@ class HookWatch(Connected, py_trees.behaviour.Behaviour):
             c, s = math.cos(pose[2]), math.sin(pose[2])
             reach = TIP_REACH + self.robot.arm.state().positions.get("arm_extend", 0.0)
             self.bb.set(keys.DROPPED, list(self.bb.get(keys.DROPPED)) + [(pose[0] + reach * s, pose[1] - reach * c)])
-        events.log(self.bb, now, f"the {ring} ring is no longer on the hook (load {load:.2f} N)")
+        events.log(self.bb, now, f"the {ring} ring is no longer on the hook (load {load:.2f} N)", level=logging.WARNING)
         recovery.record(self.bb, now, "ring_lost", f"hook load {load:.2f} N < {self.params.min_ring_load:g} N "
                                                     f"with the {ring} ring held")
         self.feedback_message = f"the {ring} ring fell off the hook"

@@ -24,6 +24,8 @@ silence ends in the caller's ``Attempts`` (retry later, set aside, given up) as 
 
 from __future__ import annotations
 
+import logging
+
 import math
 from dataclasses import dataclass, replace
 from typing import Callable, Iterator, Sequence
@@ -183,7 +185,7 @@ class Converse(Connected, py_trees.composites.Composite):
         trigger = (f"{self._who()} silent{at}: to {there.what} ({there.pose[0]:.2f}, {there.pose[1]:.2f})"
                    f" for {self.ask.name}")
         recovery.record(self.bb, now, "reposition", trigger)
-        events.log(self.bb, now, f"{self.ask.name}: not heard, moving ({trigger})")
+        events.log(self.bb, now, f"{self.ask.name}: not heard, moving ({trigger})", level=logging.WARNING)
         self.tried.append(there.pose)  # not moved to twice
 
     def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
@@ -215,7 +217,7 @@ class Converse(Connected, py_trees.composites.Composite):
             # the move ended (arrived, no path, or out of time): ask again from where it is
             if status == Status.FAILURE:
                 events.log(self.bb, self.robot.now(), f"{self.ask.name}: reposition failed "
-                                                      f"({self.move.feedback_message}); asking from here")
+                                                      f"({self.move.feedback_message}); asking from here", level=logging.WARNING)
             self.move.stop(Status.INVALID)
             self.ask.resume()
             self.current_child = self.ask

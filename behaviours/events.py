@@ -7,7 +7,10 @@ always with ``set()`` (never an in-place append), so py_trees' activity stream, 
 listening to it, sees each entry. Nodes that decide by the logs (the time budget's summary) declare
 read access like any other reader.
 
-Each entry also goes to the standard library logger ``behaviours.events`` (``LOGGER``) at INFO,
+An event has a level (``logging``'s INFO, WARNING for a failure or a recovery, ERROR for a failed
+mission): an entry is an ``Event``, a ``(time, text)`` pair that carries it as ``level``.
+
+Each entry also goes to the standard library logger ``behaviours.events`` (``LOGGER``) at its level,
 with its simulated time (``record.sim_time``) and kind (``record.entry``: ``event`` or
 ``recovery``), so a command can show the log live (``mission -v run``); the logger decides
 nothing and the blackboard's log stays the record.
@@ -38,15 +41,29 @@ def journal() -> py_trees.blackboard.Client:
     return c
 
 
-def log(bb, now: float, text: str) -> None:
-    """Append ``(now, text)`` to ``keys.EVENTS`` (through the journal; ``bb``, the caller's
-    blackboard client, needs no access to the log)."""
+class Event(tuple):
+    """One event: the pair ``(time, text)`` (it unpacks, compares and serializes as the pair) with
+    its ``level`` (``logging.INFO``, ``WARNING``, ``ERROR``)."""
+
+    def __new__(cls, now: float, text: str, level: int = logging.INFO):
+        e = super().__new__(cls, (float(now), str(text)))
+        e.level = int(level)
+        return e
+
+    def __getnewargs__(self):
+        return (self[0], self[1], self.level)
+
+
+def log(bb, now: float, text: str, *, level: int = logging.INFO) -> None:
+    """Append the ``Event`` ``(now, text)`` at ``level`` to ``keys.EVENTS`` (through the journal;
+    ``bb``, the caller's blackboard client, needs no access to the log). ``level``: WARNING for a
+    failure or a recovery, ERROR for a failed mission."""
     j = journal()
-    j.set(keys.EVENTS, [*j.get(keys.EVENTS), (float(now), str(text))])
-    announce(now, text)
+    j.set(keys.EVENTS, [*j.get(keys.EVENTS), Event(now, text, level)])
+    announce(now, text, level=level)
 
 
-def announce(now: float, text: str, *, entry: str = "event") -> None:
-    """One entry of the logs to ``LOGGER`` (INFO; nothing done when nobody listens)."""
-    if LOGGER.isEnabledFor(logging.INFO):
-        LOGGER.info("t=%7.2f s  %s", float(now), text, extra={"sim_time": float(now), "entry": entry})
+def announce(now: float, text: str, *, entry: str = "event", level: int = logging.INFO) -> None:
+    """One entry of the logs to ``LOGGER`` (at ``level``; nothing done when nobody listens)."""
+    if LOGGER.isEnabledFor(level):
+        LOGGER.log(level, "t=%7.2f s  %s", float(now), text, extra={"sim_time": float(now), "entry": entry})

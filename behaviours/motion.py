@@ -7,6 +7,8 @@ them; ``Approach`` and ``Look`` alone are for tests and harnesses that bound the
 
 from __future__ import annotations
 
+import logging
+
 import math
 from dataclasses import dataclass, replace
 from typing import Callable
@@ -195,7 +197,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
                 return
             self.path = replace(self.path, poses=np.vstack([np.asarray(start, dtype=float)[None, :], self.path.poses]))
             events.log(self.bb, self.robot.now(), f"{self.name}: start within the robot radius of an "
-                                                                f"obstacle, out via ({escape[0]:.2f}, {escape[1]:.2f})")
+                                                                f"obstacle, out via ({escape[0]:.2f}, {escape[1]:.2f})", level=logging.WARNING)
         except PlanningError as exc:
             self._error = f"{type(exc).__name__}: {exc}"
             return
@@ -250,7 +252,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             self._cm_version = self.services.costmap_version
             ahead = self._ctrl.ahead()
             if self.services.path_blocked(ahead[1:], now):  # a new obstacle on the way: replan now
-                events.log(self.bb, now, f"{self.name}: obstacle on the path, replanning")
+                events.log(self.bb, now, f"{self.name}: obstacle on the path, replanning", level=logging.WARNING)
                 self._plan()
                 if self._error is not None:
                     return self.update()
@@ -278,7 +280,7 @@ class Approach(Connected, py_trees.behaviour.Behaviour):
             return Status.FAILURE
         what = self.LADDER[self._ladder - 1]
         prim = {"back_up": BackUp(0.15, 0.1), "spin": Spin(math.pi / 2), "wait": Wait(2.0)}.get(what)
-        events.log(self.bb, now, f"{self.name}: no progress, recovery: {what}")
+        events.log(self.bb, now, f"{self.name}: no progress, recovery: {what}", level=logging.WARNING)
         recovery.record(self.bb, now, what, f"{self.name}: no progress for {self.params.no_progress:g} s")
         self.robot.cmd_vel(0.0, 0.0)
         self._progress.reset()

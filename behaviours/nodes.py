@@ -11,6 +11,8 @@ such rounds is it given up, with a reason that names what was tried.
 
 from __future__ import annotations
 
+import logging
+
 from typing import Callable
 
 import py_trees
@@ -28,8 +30,8 @@ BACKOFF = (3.0, 20.0)  # s before the next try: first, at most (doubling)
 ASIDE_MIN = 10.0  # s a target stays set aside at least, whatever new is known
 
 
-def log(bb, robot, text: str) -> None:
-    events.log(bb, robot.now(), text)
+def log(bb, robot, text: str, *, level: int = logging.INFO) -> None:
+    events.log(bb, robot.now(), text, level=level)
 
 
 def _declare(bb, writes: tuple[str, ...]) -> None:
@@ -169,7 +171,7 @@ class Attempts(Connected, py_trees.decorators.Decorator):
         sid = None if subj is None else str(getattr(subj, "id", None))
         if sid is not None:
             e["by_subject"] = {**e.get("by_subject", {}), sid: e.get("by_subject", {}).get(sid, 0) + 1}
-        log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}")
+        log(self.bb, self.robot, f"{self.decorated.name} failed for {t}: {reason}", level=logging.WARNING)
         if self.final is not None and self.final(reason):
             forget(self.bb, k)
             self.give_up(self.bb, self.robot, t, f"{reason}: nothing to try again")
@@ -187,7 +189,7 @@ class Attempts(Connected, py_trees.decorators.Decorator):
                      where=None if subj is None else (tuple(subj.position), None if subj.approach is None
                                                       else tuple(subj.approach)))
             recovery.record(self.bb, now, "set_aside", f"{self.name} for {t}: {e['failures']} failures ({reason})")
-            log(self.bb, self.robot, f"{self.name} for {t}: set aside after {e['failures']} failures")
+            log(self.bb, self.robot, f"{self.name} for {t}: set aside after {e['failures']} failures", level=logging.WARNING)
         else:
             wait = min(self.backoff[0] * 2 ** (e["failures"] - 1), self.backoff[1])
             e["not_before"] = now + wait
@@ -211,7 +213,7 @@ class Attempts(Connected, py_trees.decorators.Decorator):
         x, y = other.position[0], other.position[1]
         recovery.record(self.bb, now, "other_object", f"{self.name} for {self.target(self.bb)}: "
                                                       f"{fails[str(failed.id)]} failures at one, another at ({x:.2f}, {y:.2f})")
-        log(self.bb, self.robot, f"{self.name} for {self.target(self.bb)}: trying the other one at ({x:.2f}, {y:.2f})")
+        log(self.bb, self.robot, f"{self.name} for {self.target(self.bb)}: trying the other one at ({x:.2f}, {y:.2f})", level=logging.WARNING)
         return True
 
     @staticmethod

@@ -19,6 +19,7 @@ on its peg, for a later woman, instead of being dropped on the floor).
 
 from __future__ import annotations
 
+import logging
 from collections import Counter
 
 from behaviours import keys
@@ -36,7 +37,7 @@ def record(bb, now: float, kind: str, trigger: str) -> None:
         raise ValueError(f"recovery kind: expected one of {', '.join(KINDS)}, got {kind!r}")
     j = journal()
     j.set(keys.RECOVERIES, tuple(j.get(keys.RECOVERIES)) + ((float(now), kind, str(trigger)),))
-    announce(now, f"recovery {kind}: {trigger}", entry="recovery")
+    announce(now, f"recovery {kind}: {trigger}", entry="recovery", level=logging.WARNING)
 
 
 def counts(recoveries) -> dict[str, int]:

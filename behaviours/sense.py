@@ -4,6 +4,8 @@ RGB-D frames -> detectors -> robustifier -> the objects the robot knows (``Objec
 
 from __future__ import annotations
 
+import logging
+
 import bisect
 import math
 
@@ -89,7 +91,7 @@ class PoseFromScans(Connected, py_trees.behaviour.Behaviour):
         self.bb.set(keys.LOCALIZED, False)
         recovery.record(self.bb, now, "relocalize", trigger)
         events.log(self.bb, now, f"lost localization at ({est[0]:.2f}, {est[1]:.2f}, {est[2]:.2f}): "
-                                 f"{trigger}; re-localizing")
+                                 f"{trigger}; re-localizing", level=logging.WARNING)
 
 
 class ObjectsFromRgbd(Connected, py_trees.behaviour.Behaviour):

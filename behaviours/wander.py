@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import math
 from dataclasses import replace
 
@@ -326,7 +328,7 @@ class SkipPoint(Connected, py_trees.behaviour.Behaviour):
                                                    extra={**tour.extra, "retried": retried + ((p.x, p.y),)}))
             recovery.record(self.bb, self.robot.now(), "retry_later", f"exploration point {i + 1}: {why}")
         events.log(self.bb, self.robot.now(), f"exploration point {i + 1} skipped: {why}"
-                                              + ("; it comes again at the end of the tour" if again else ""))
+                                              + ("; it comes again at the end of the tour" if again else ""), level=logging.WARNING)
         return Status.SUCCESS
 
 

@@ -8,6 +8,8 @@ and tried again from an adjusted pose; every action is wrapped in ``behaviours.n
 
 from __future__ import annotations
 
+import logging
+
 import math
 
 import py_trees
@@ -162,7 +164,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
         strays = coins_beside_the_well(bb)
         if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
             x, y = strays[0].position[0], strays[0].position[1]
-            log(bb, robot, f"a coin lies beside the {c} well at ({x:.2f}, {y:.2f}): toss again")
+            log(bb, robot, f"a coin lies beside the {c} well at ({x:.2f}, {y:.2f}): toss again", level=logging.WARNING)
             recovery.record(bb, robot.now(), "re_toss", f"a coin seen on the floor {_dist_to_toss(bb, strays[0]):.2f} m "
                                                         f"from the {c} well's centre after the toss")
             bb.set(keys.TOSS, None)
@@ -193,7 +195,7 @@ def coin_job() -> py_trees.behaviour.Behaviour:
             # a coin went over her well before and the check judged it a miss (a coin seen on the
             # floor beside it, which may be a false sighting): going on with it is her only chance
             bb.set(keys.COIN, t)
-            log(bb, robot, f"no coins left; a coin went over the {t} well before (judged a miss): going on with it")
+            log(bb, robot, f"no coins left; a coin went over the {t} well before (judged a miss): going on with it", level=logging.WARNING)
             return
         reject(bb, robot, bb.get(keys.WOMAN), f"could not toss a coin into the {t} well ({reason})")
 
@@ -308,7 +310,7 @@ def hang_back_job() -> py_trees.behaviour.Behaviour:
 
     def give_up(bb, robot, t, reason):
         bb.set(keys.RING_HOME, None)  # the hook is freed on the floor instead
-        log(bb, robot, f"could not hang the {t} ring back ({reason}): putting it down")
+        log(bb, robot, f"could not hang the {t} ring back ({reason}): putting it down", level=logging.WARNING)
 
     home_keys = (keys.RING_HOME, keys.RING)
     seq = py_trees.composites.Sequence("Hang it back", memory=True, children=[

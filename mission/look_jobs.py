@@ -5,6 +5,8 @@ set aside after failures is looked at again, so that fresh detections re-estimat
 
 from __future__ import annotations
 
+import logging
+
 import math
 
 import py_trees
@@ -67,7 +69,7 @@ def look_closer_job() -> py_trees.behaviour.Behaviour:
 
     def give_up(bb, robot, target, reason):
         bb.set(keys.CHECKED, set(bb.get(keys.CHECKED)) | {target})
-        log(bb, robot, f"sighting {target} not looked at: {reason}")
+        log(bb, robot, f"sighting {target} not looked at: {reason}", level=logging.WARNING)
 
     def target(bb):
         t = _next_sighting(bb)

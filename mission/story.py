@@ -17,6 +17,8 @@ the robot's beliefs is in ``mission.beliefs``; goal geometry in ``mission.goals`
 
 from __future__ import annotations
 
+import logging
+
 import math
 from typing import Callable
 
@@ -90,7 +92,7 @@ SECOND_PASS_WRITES = (keys.EXPLORE_PASS, keys.EXPLORE_TOUR, keys.EXPLORE_INDEX, 
 def fail(bb, robot, reason: str) -> None:
     if bb.get(keys.OUTCOME) is None:
         bb.set(keys.OUTCOME, ("failure", reason))
-        log(bb, robot, f"mission failed: {reason}")
+        log(bb, robot, f"mission failed: {reason}", level=logging.ERROR)
 
 
 def reject(bb, robot, name: str, reason: str) -> None:

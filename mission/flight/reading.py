@@ -11,7 +11,10 @@ from pathlib import Path
 from behaviours import keys
 
 READ_TOPICS = ("/tree/structure", "/tree", "/blackboard", "/events", "/recoveries", "/cmd_vel", "/arm", "/transcript")
-INPUT_TOPICS = ("/meta", "/odom", "/scan", "/heard", "/inputs")  # what a rerun reads besides
+INPUT_TOPICS = ("/meta", "/odom", "/scan/exact", "/scan", "/heard", "/inputs")  # what a rerun reads besides
+#: the scans as JSON records with their exact ranges: ``/scan/exact`` (``/scan`` in recordings made
+#: before ``/scan`` became a ROS 2 LaserScan in CDR); read into ``messages["/scan"]``
+SCAN_TOPICS = ("/scan/exact", "/scan")
 
 
 class RecordingError(ValueError):
@@ -41,10 +44,13 @@ class Recording:
         try:
             with open(self.path, "rb") as f:
                 for _schema, channel, message in make_reader(f).iter_messages(topics=list(topics)):
-                    self.messages[channel.topic].append(json.loads(message.data))
+                    if channel.message_encoding == "json":  # (not the CDR channels: /scan)
+                        self.messages[channel.topic].append(json.loads(message.data))
         except Exception as exc:  # noqa: BLE001 - whatever a damaged or foreign file raises: one line
             raise RecordingError(f"{self.path}: not a flight recording (MCAP): {type(exc).__name__}: "
                                  f"{str(exc).splitlines()[0] if str(exc) else 'unreadable'}") from None
+        if inputs:
+            self.messages["/scan"] = self.messages.pop("/scan/exact") or self.messages["/scan"]
         if not self.messages["/tree/structure"] or not self.messages["/tree"]:
             raise RecordingError(f"{self.path}: not a flight recording: no /tree channel")
         if inputs and not self.messages["/meta"]:

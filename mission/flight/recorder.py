@@ -47,7 +47,7 @@ from mcap.writer import CompressionType, Writer
 
 from behaviours import keys
 from behaviours.motion import Approach
-from mission.flight.schemas import schema_bytes
+from mission.flight.schemas import laser_scan_cdr, schema_bytes, schema_encoding
 
 ARRAY_LIMIT = 1024  # arrays with more elements are recorded as shape, dtype and checksum
 #: the robot's base frame: the odometry's child frame (``robot_api.messages.Odometry``), where the
@@ -62,6 +62,7 @@ CHANNELS: dict[str, str] = {
     "/events": "foxglove.Log",
     "/transcript": "foxglove.Log",
     "/recoveries": "gargamel.Record",
+    "/recoveries/log": "foxglove.Log",
     "/cmd_vel": "gargamel.Record",
     "/arm": "gargamel.Record",
     "/pose": "foxglove.PoseInFrame",
@@ -71,7 +72,8 @@ CHANNELS: dict[str, str] = {
     "/objects": "foxglove.SceneUpdate",
     "/faults": "gargamel.Record",
     "/odom": "gargamel.Record",
-    "/scan": "foxglove.LaserScan",
+    "/scan": "sensor_msgs/msg/LaserScan",
+    "/scan/exact": "gargamel.Scan",
     "/heard": "gargamel.Record",
     "/map": "foxglove.Grid",
     "/meta": "gargamel.Record",
@@ -80,6 +82,8 @@ CHANNELS: dict[str, str] = {
     "/truth/objects": "foxglove.SceneUpdate",
 }
 
+#: logging's levels as foxglove.Log's (1 DEBUG, 2 INFO, 3 WARNING, 4 ERROR, 5 FATAL)
+LOG_LEVELS = {10: 1, 20: 2, 30: 3, 40: 4, 50: 5}
 STATUS_NAMES = {py_trees.common.Status.SUCCESS: "SUCCESS", py_trees.common.Status.FAILURE: "FAILURE",
            py_trees.common.Status.RUNNING: "RUNNING", py_trees.common.Status.INVALID: "INVALID"}
 _OBJECT_RGB = {"face": (0.95, 0.8, 0.6), "ring": (0.9, 0.2, 0.2), "cylinder": (0.2, 0.5, 0.9), "coin": (1.0, 0.85, 0.1)}
@@ -280,9 +284,10 @@ class FlightRecorder:
         self._f = open(self.path, "wb")
         self._w = Writer(self._f, compression=CompressionType.ZSTD)
         self._w.start(profile="", library="gargamel-mission flight recorder")
-        schema_ids = {name: self._w.register_schema(name=name, encoding="jsonschema", data=schema_bytes(name))
+        schema_ids = {name: self._w.register_schema(name=name, encoding=schema_encoding(name)[0],
+                                                    data=schema_bytes(name))
                       for name in sorted(set(CHANNELS.values()))}
-        self._ch = {topic: self._w.register_channel(topic=topic, message_encoding="json",
+        self._ch = {topic: self._w.register_channel(topic=topic, message_encoding=schema_encoding(name)[1],
                                                     schema_id=schema_ids[name]) for topic, name in CHANNELS.items()}
         self._seq = 0
         self._clock = robot.now
@@ -296,6 +301,7 @@ class FlightRecorder:
         self._last_raw: dict[str, list | None] = {}
         self._last_cmd: tuple | None = None
         self._last_pose = None
+        self._laser_frame = None
         self._last_truth: tuple | None = None
         self._plans: dict[int, int] = {}
         self._events_seen = 0
@@ -306,6 +312,13 @@ class FlightRecorder:
         self._closed = False
 
     # ------------------------------------------------------------------ writing
+    def _write_raw(self, topic: str, data: bytes, t: float) -> None:
+        """A message already encoded (CDR), not shown to the listener."""
+        ns = max(0, int(round(t * 1e9)))
+        self._w.add_message(channel_id=self._ch[topic], log_time=ns, publish_time=ns, sequence=self._seq, data=data)
+        self._seq += 1
+        self.counts[topic] += 1
+
     def _write(self, topic: str, msg: dict, t: float | None = None) -> None:
         t = self._clock() if t is None else t
         ns = max(0, int(round(t * 1e9)))
@@ -335,17 +348,29 @@ class FlightRecorder:
 
     def scan(self, s) -> None:
         r = np.asarray(s.ranges, dtype=float)
-        # to the millimetre (the laser's noise is about 1 cm). JSON has no infinities, so each is
-        # written as a finite range outside the laser's limits: no return (+inf) beyond range_max,
-        # as Foxglove expects, too close to measure (-inf, REP 117) as 0, below range_min; NaN as
-        # no return. The web view draws neither; ``exact`` keeps the ranges as read.
-        outside = np.where(np.isneginf(r), 0.0, float(s.range_max) + 1.0)
-        ranges = np.round(np.where(np.isfinite(r), r, outside), 3).tolist()
         angles = np.asarray(s.angles)
         mx, my = s.mount_xy  # the laser frame (s.frame_id) in the base frame
-        self._write("/scan", {"timestamp": stamp(s.stamp), "frame_id": BASE_FRAME, "pose": pose_msg(mx, my, 0.0),
-                              "start_angle": float(angles[0]), "end_angle": float(angles[-1]), "ranges": ranges,
-                              "intensities": [], "tick": self.tick_index, "exact": _exact(s)}, s.stamp)
+        if self._laser_frame != (s.frame_id, mx, my):  # the laser's mount, for Foxglove to place /scan
+            self._laser_frame = (s.frame_id, mx, my)
+            self._write("/tf", {"timestamp": stamp(0.0), "parent_frame_id": BASE_FRAME, "child_frame_id": s.frame_id,
+                                "translation": {"x": float(mx), "y": float(my), "z": 0.0},
+                                "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}, s.stamp)
+        # /scan: as ROS 2 has it (CDR), the exact ranges with +inf (no return) and -inf (closer than
+        # range_min, REP 117), which Foxglove does not draw
+        ts = stamp(s.stamp)
+        self._write_raw("/scan", laser_scan_cdr(sec=ts["sec"], nanosec=ts["nsec"], frame_id=s.frame_id,
+                                                angle_min=float(angles[0]), angle_max=float(angles[-1]),
+                                                angle_increment=float(s.angle_increment), range_min=float(s.range_min),
+                                                range_max=float(s.range_max), ranges=s.ranges), s.stamp)
+        # /scan/exact (JSON, for our tools): to the millimetre (the laser's noise is about 1 cm). JSON
+        # has no infinities, so each is written as a finite range outside the laser's limits: no
+        # return (+inf) beyond range_max, too close to measure (-inf, REP 117) as 0, below range_min;
+        # NaN as no return. The web view draws neither; ``exact`` keeps the ranges as read.
+        outside = np.where(np.isneginf(r), 0.0, float(s.range_max) + 1.0)
+        ranges = np.round(np.where(np.isfinite(r), r, outside), 3).tolist()
+        self._write("/scan/exact", {"timestamp": ts, "frame_id": BASE_FRAME, "pose": pose_msg(mx, my, 0.0),
+                                    "start_angle": float(angles[0]), "end_angle": float(angles[-1]), "ranges": ranges,
+                                    "intensities": [], "tick": self.tick_index, "exact": _exact(s)}, s.stamp)
 
     def detectors(self, detectors, names=("face", "ring", "cylinder", "coin")) -> list:
         return [RecordingDetector(d, self, n) for d, n in zip(detectors, names)]
@@ -482,12 +507,13 @@ class FlightRecorder:
             self._last_raw[item.key] = list(raw) if isinstance(raw, list) else None
             out.append(msg)
             if item.key == keys.EVENTS:
-                for et, text_ in list(item.current_value)[self._events_seen:]:
-                    self.log("/events", "robot", text_, et)
+                for e in list(item.current_value)[self._events_seen:]:  # (an Event carries its level)
+                    self.log("/events", "robot", e[1], e[0], level=LOG_LEVELS.get(getattr(e, "level", 20), 2))
                 self._events_seen = len(item.current_value)
             elif item.key == keys.RECOVERIES:
                 for rt, kind, trigger in list(item.current_value)[self._recoveries_seen:]:
                     self.record("/recoveries", {"kind": kind, "trigger": trigger}, rt)
+                    self.log("/recoveries/log", "recovery", f"recovery {kind}: {trigger}", rt, level=3)  # WARNING
                 self._recoveries_seen = len(item.current_value)
         stream.clear()
         if out:

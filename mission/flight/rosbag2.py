@@ -28,7 +28,8 @@ topic                   type                                            from (on
 /cmd_vel                geometry_msgs/msg/Twist                         ``/cmd_vel`` message
 /plan                   nav_msgs/msg/Path                               ``/plan`` message
 /objects                visualization_msgs/msg/MarkerArray              ``/objects`` message
-/rosout                 rcl_interfaces/msg/Log                          ``/events`` and
+/rosout                 rcl_interfaces/msg/Log                          ``/events``,
+                                                                        ``/recoveries/log`` and
                                                                         ``/transcript`` message
 /behavior_tree_log      nav2_msgs/msg/BehaviorTreeLog                   ``/tree`` tick with a
                                                                         status change
@@ -204,7 +205,8 @@ def read_recording(path: Path) -> dict[str, list[tuple[int, dict]]]:
     try:
         with open(path, "rb") as f:
             for _s, channel, m in make_reader(f).iter_messages():
-                out.setdefault(channel.topic, []).append((m.log_time, json.loads(m.data)))
+                if channel.message_encoding == "json":  # (the CDR /scan has its exact twin /scan/exact)
+                    out.setdefault(channel.topic, []).append((m.log_time, json.loads(m.data)))
     except Exception as exc:  # noqa: BLE001 - whatever a damaged or foreign file raises: one line
         first = str(exc).splitlines()[0] if str(exc) else "unreadable"
         raise ExportError(f"{path}: not a flight recording (MCAP): {type(exc).__name__}: {first}") from None
@@ -222,7 +224,7 @@ def bag_messages(rec: dict[str, list[tuple[int, dict]]], build: Builder):
     for ns, m in rec["/tree"]:
         yield "/clock", ns, build("rosgraph_msgs/msg/Clock", clock=_time(m["time"]))
     # ---- /tf_static: the laser's and the camera's mounts on the base
-    scans = rec.get("/scan", [])
+    scans = rec.get("/scan/exact") or [(ns, m) for ns, m in rec.get("/scan", []) if isinstance(m, dict)]
     statics = []
     if scans:
         s0 = rebuild(scans[0][1]["exact"])
@@ -254,6 +256,8 @@ def bag_messages(rec: dict[str, list[tuple[int, dict]]], build: Builder):
     stamps = np.array([s[0] for s in samples])
     estimates = []  # (time, map -> odom)
     for _ns0, m in rec.get("/tf", []):
+        if m["parent_frame_id"] != MAP_FRAME:  # (the laser's mount: /tf_static)
+            continue
         t = _stamp_s(m["timestamp"])
         i = int(np.searchsorted(stamps, t + 1e-9, side="right")) - 1
         odom_pose = tuple(samples[i][1:4]) if i >= 0 else (0.0, 0.0, 0.0)
@@ -307,10 +311,10 @@ def bag_messages(rec: dict[str, list[tuple[int, dict]]], build: Builder):
         for ns, m in rec.get(topic, []):
             yield topic, ns, build("visualization_msgs/msg/MarkerArray", markers=_markers(m, ns))
     # ---- /rosout: events and transcript, with their levels
-    logs = [(ns, "events", m) for ns, m in rec.get("/events", [])] + \
-        [(ns, "transcript", m) for ns, m in rec.get("/transcript", [])]
-    for ns, what, m in sorted(logs, key=lambda x: x[0]):
-        name = "mission" if what == "events" else f"mission.transcript.{m.get('name') or 'robot'}"
+    logs = [(ns, "mission", m) for ns, m in rec.get("/events", [])] + \
+        [(ns, "mission.recovery", m) for ns, m in rec.get("/recoveries/log", [])] + \
+        [(ns, f"mission.transcript.{m.get('name') or 'robot'}", m) for ns, m in rec.get("/transcript", [])]
+    for ns, name, m in sorted(logs, key=lambda x: x[0]):
         yield "/rosout", ns, build("rcl_interfaces/msg/Log", stamp=_time(_stamp_s(m["timestamp"])),
                                    level=ROS_LEVEL.get(int(m.get("level", 2)), 20), name=name,
                                    msg=m["message"], file=m.get("file", ""), line=int(m.get("line", 0)))

@@ -1,11 +1,14 @@
 """JSON schemas of the recording's channels.
 
 Where Foxglove has a well-known schema for what a channel carries, the channel uses it under its
-Foxglove name (``foxglove.LaserScan``, ``foxglove.PoseInFrame``, ``foxglove.Grid``,
-``foxglove.Log``, ``foxglove.SceneUpdate``), written here from the field lists of Foxglove's
-schema reference (``foxglove.FrameTransform`` too, for the robot's frame), so that Foxglove's 3D,
-Log and Map panels show the recording without any set-up;
-the other channels carry our own records (the tree, blackboard writes, commands).
+Foxglove name (``foxglove.PoseInFrame``, ``foxglove.Grid``, ``foxglove.Log``,
+``foxglove.SceneUpdate``, ``foxglove.FrameTransform``), written here from the field lists of
+Foxglove's schema reference, so that Foxglove's 3D panel (the grid, poses, frames, objects) and Log
+panel show the recording without any set-up. The laser's ``/scan`` is a ROS 2
+``sensor_msgs/msg/LaserScan`` in CDR (``ROS2MSG``): Foxglove draws a ROS scan's ranges within its
+range_min and range_max only, so a beam with no return (+inf) or too close (-inf) is no point,
+whereas a ``foxglove.LaserScan`` (JSON: no infinities) has every finite range drawn. The other
+channels carry our own records (the tree, blackboard writes, commands, ``/scan/exact``).
 """
 
 from __future__ import annotations
@@ -45,9 +48,6 @@ NUMERIC_TYPE = _enum("foxglove.NumericType", ("UNKNOWN", "UINT8", "INT8", "UINT1
                                               "FLOAT32", "FLOAT64"))
 
 FOXGLOVE: dict[str, dict] = {
-    "foxglove.LaserScan": _obj({"timestamp": TIME, "frame_id": STRING, "pose": POSE, "start_angle": NUMBER,
-                                "end_angle": NUMBER, "ranges": {"type": "array", "items": NUMBER},
-                                "intensities": {"type": "array", "items": NUMBER}}, title="foxglove.LaserScan"),
     "foxglove.FrameTransform": _obj({"timestamp": TIME, "parent_frame_id": STRING, "child_frame_id": STRING,
                                      "translation": VECTOR3, "rotation": QUATERNION}, title="foxglove.FrameTransform"),
     "foxglove.PoseInFrame": _obj({"timestamp": TIME, "frame_id": STRING, "pose": POSE}, title="foxglove.PoseInFrame"),
@@ -92,8 +92,51 @@ OURS: dict[str, dict] = {
         title="gargamel.BlackboardWrites", required=("tick", "writes")),
     "gargamel.Record": _obj({"tick": INTEGER, "time": NUMBER}, title="gargamel.Record", required=("tick", "time")),
 }
+OURS["gargamel.Scan"] = _obj({"timestamp": TIME, "frame_id": STRING, "pose": POSE, "start_angle": NUMBER,
+                              "end_angle": NUMBER, "ranges": {"type": "array", "items": NUMBER},
+                              "intensities": {"type": "array", "items": NUMBER}, "tick": INTEGER, "exact": _ANY},
+                             title="gargamel.Scan", required=("timestamp", "ranges", "tick", "exact"))
 SCHEMAS: dict[str, dict] = {**FOXGLOVE, **OURS}
+
+#: ROS 2 message definitions (``ros2msg``: the type, then each dependency after a line of 80 ``=``),
+#: for channels in CDR: ``sensor_msgs/msg/LaserScan`` as ROS 2 Jazzy defines it (comments left out)
+ROS2MSG: dict[str, str] = {
+    "sensor_msgs/msg/LaserScan": "\n".join([
+        "std_msgs/Header header",
+        "float32 angle_min", "float32 angle_max", "float32 angle_increment", "float32 time_increment",
+        "float32 scan_time", "float32 range_min", "float32 range_max", "float32[] ranges", "float32[] intensities",
+        "=" * 80, "MSG: std_msgs/Header",
+        "builtin_interfaces/Time stamp", "string frame_id",
+        "=" * 80, "MSG: builtin_interfaces/Time",
+        "int32 sec", "uint32 nanosec", ""]),
+}
+
+
+def schema_encoding(name: str) -> tuple[str, str]:
+    """(schema encoding, message encoding) of a channel whose schema is ``name``."""
+    return ("ros2msg", "cdr") if name in ROS2MSG else ("jsonschema", "json")
 
 
 def schema_bytes(name: str) -> bytes:
+    if name in ROS2MSG:
+        return ROS2MSG[name].encode()
     return json.dumps(SCHEMAS[name], separators=(",", ":")).encode()
+
+
+def laser_scan_cdr(*, sec: int, nanosec: int, frame_id: str, angle_min: float, angle_max: float,
+                   angle_increment: float, range_min: float, range_max: float, ranges,
+                   time_increment: float = 0.0, scan_time: float = 0.0) -> bytes:
+    """A ``sensor_msgs/msg/LaserScan`` in CDR (little endian, with its encapsulation header): the
+    ranges as float32, +inf and -inf kept (REP 117), no intensities."""
+    import struct
+
+    import numpy as np
+
+    name = frame_id.encode() + b"\0"
+    out = bytearray(b"\x00\x01\x00\x00")  # CDR_LE
+    out += struct.pack("<iII", int(sec), int(nanosec), len(name)) + name
+    out += b"\0" * (-(len(out) - 4) % 4)  # (alignment counts from after the header)
+    out += struct.pack("<7f", angle_min, angle_max, angle_increment, time_increment, scan_time, range_min, range_max)
+    r = np.ascontiguousarray(ranges, dtype="<f4")
+    out += struct.pack("<I", r.size) + r.tobytes() + struct.pack("<I", 0)
+    return bytes(out)

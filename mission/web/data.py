@@ -53,7 +53,8 @@ VALUE_LIMIT = 20_000  # characters of one blackboard value kept (longer ones are
 
 #: what the view reads (never the rerun's inputs: /odom, /inputs, /detections, /tf are not needed)
 VIEW_TOPICS = ("/meta", "/tree/structure", "/tree", "/blackboard", "/events", "/transcript", "/recoveries",
-               "/faults", "/cmd_vel", "/pose", "/plan", "/scan", "/map", "/truth/pose", "/truth/objects")
+               "/faults", "/cmd_vel", "/pose", "/plan", "/scan/exact", "/scan", "/map", "/truth/pose",
+               "/truth/objects")  # (/scan: the JSON scans of older recordings; now /scan/exact, /scan is CDR)
 
 
 def pack(a: np.ndarray) -> str:
@@ -225,6 +226,9 @@ class ViewBuilder:
         self._c["plans"].append([int(m.get("tick", self._tick)), m.get("node"), m.get("name", ""),
                                  rounded(list(m.get("goal") or []), 2), xy])
 
+    def _on_scan_exact(self, m: dict) -> None:
+        self._on_scan(m)
+
     def _on_scan(self, m: dict) -> None:
         r = np.asarray(m["ranges"], dtype=float)
         exact = m.get("exact") or {}
@@ -289,7 +293,8 @@ def build(path, *, topics=VIEW_TOPICS) -> tuple[dict, ViewBuilder]:
     try:
         with open(path, "rb") as f:
             for _schema, channel, message in make_reader(f).iter_messages(topics=list(topics), log_time_order=False):
-                b.add(channel.topic, json.loads(message.data))
+                if channel.message_encoding == "json":  # (not the CDR channels: /scan)
+                    b.add(channel.topic, json.loads(message.data))
     except Exception as exc:  # noqa: BLE001 - whatever a damaged or foreign file raises: one line
         raise RecordingError(f"{path}: not a flight recording (MCAP): {type(exc).__name__}: "
                              f"{str(exc).splitlines()[0] if str(exc) else 'unreadable'}") from None

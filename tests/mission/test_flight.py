@@ -33,7 +33,8 @@ def messages(path):
         schemas = {c.topic: reader.get_summary().schemas[c.schema_id].name
                    for c in reader.get_summary().channels.values()}
         for _s, channel, m in reader.iter_messages():
-            out.setdefault(channel.topic, []).append((m.log_time, json.loads(m.data)))
+            if channel.message_encoding == "json":  # (/scan is CDR: see the scans' test)
+                out.setdefault(channel.topic, []).append((m.log_time, json.loads(m.data)))
     return out, schemas
 
 
@@ -57,20 +58,20 @@ def short_runs(tmp_path_factory):
 def test_every_channel_is_written_with_its_schema_and_one_tree_record_per_tick(short_runs):
     msgs, schemas = messages(short_runs["a"])
     assert schemas == CHANNELS
-    empty = {t for t in CHANNELS if not msgs.get(t)}
-    assert empty <= {"/recoveries"}, f"channels with no messages: {empty}"  # no recovery needed in 70 s here
+    empty = {t for t in CHANNELS if not msgs.get(t) and t != "/scan"}
+    assert empty <= {"/recoveries", "/recoveries/log"}, f"channels with no messages: {empty}"  # no recovery needed in 70 s here
     report = short_runs["a_report"]
     ticks = msgs["/tree"]
     assert [m["tick"] for _, m in ticks] == list(range(len(ticks)))
     assert len(ticks) == round(report["sim_time_s"] / 0.1) + 1  # a tick every 0.1 s, the first at 0
-    for topic, name in CHANNELS.items():  # every message valid against its channel's schema
-        for _, m in msgs.get(topic, [])[:50]:
+    for topic, name in CHANNELS.items():  # every JSON message valid against its channel's schema
+        for _, m in msgs.get(topic, [])[:50] if name in SCHEMAS else ():
             jsonschema.validate(m, SCHEMAS[name])
     assert set(FOXGLOVE) <= set(CHANNELS.values())  # Foxglove's panels need no set-up
     # stamped in simulated time
     t_last, last = ticks[-1]
     assert abs(t_last * 1e-9 - last["time"]) < 1e-6 and abs(last["time"] - report["sim_time_s"]) < 0.11
-    scan = msgs["/scan"][-1][1]
+    scan = msgs["/scan/exact"][-1][1]
     assert len(scan["ranges"]) == 360 and math.isclose(scan["end_angle"] - scan["start_angle"], 2 * math.pi, rel_tol=0.02)
     writers = {w["writer"] for _, m in msgs["/blackboard"] for w in m["writes"]}
     assert {"Pose from scans", "Journal", "Objects from RGB-D"} <= writers
@@ -143,7 +144,7 @@ def test_scans_and_odometry_are_written_with_their_frames_and_finite_ranges(tmp_
     rec.tick(robot.now())
     rec.close()
     msgs, _ = messages(tmp_path / "f.mcap")
-    scan = msgs["/scan"][0][1]
+    scan = msgs["/scan/exact"][0][1]
     assert scan["ranges"] == [1.0, 9.0, 0.0, 9.0]
     assert scan["frame_id"] == "base_footprint" and scan["pose"]["position"]["x"] == 0.05
     back = rebuild(scan["exact"])
@@ -155,7 +156,7 @@ def test_scans_and_odometry_are_written_with_their_frames_and_finite_ranges(tmp_
     o = replay.read_odometry()[0]
     assert (o.frame_id, o.child_frame_id) == ("odom", "base_footprint")
     view = ViewBuilder()
-    view.add("/scan", scan)
+    view.add("/scan/exact", scan)
     z = np.frombuffer(zlib.decompress(base64.b64decode(view.chunk()["scan"]["z"])), "<u2")
     assert np.cumsum(z, dtype=np.uint16).tolist() == [100, 0, 0, 0]  # centimetres, 0: nothing drawn
 
@@ -242,3 +243,40 @@ def test_rerun_names_the_first_decision_that_differs(short_runs, capsys, monkeyp
     assert main(["replay", str(short_runs["a"]), "--rerun"]) == 1
     out = capsys.readouterr().out
     assert out.startswith("rerun: first difference at tick 0 ") and "'Time budget'" in out and "changed: " in out
+
+
+def test_scan_is_a_ros2_laser_scan_whose_no_return_beams_foxglove_does_not_draw(tmp_path):
+    """/scan is a sensor_msgs/msg/LaserScan in CDR (its ros2msg schema embedded): decoded as that
+    schema defines it (Foxglove's own mcap-ros2-support), +inf and -inf are kept, and only the
+    ranges within [range_min, range_max] are points (what Foxglove draws of a ROS scan); the
+    laser's mount is a frame on /tf."""
+    import numpy as np
+
+    from mcap_ros2.decoder import DecoderFactory
+    from robot_api.messages import LaserScan
+
+    robot = FakeRobot()
+    rec = FlightRecorder(tmp_path / "f.mcap", robot)
+    tree = py_trees.trees.BehaviourTree(py_trees.behaviours.Success("Done"))
+    rec.start(tree, robot.static_map())
+    ranges = np.array([1.0, np.inf, -np.inf, np.nan, 7.5], dtype=np.float32)
+    rec.scan(LaserScan(0.1, -math.pi, math.pi / 2, ranges, 0.12, 8.0, mount_xy=(0.05, 0.0)))
+    tree.tick()
+    rec.tick(robot.now())
+    rec.close()
+    with open(tmp_path / "f.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        (ch,) = [c for c in summary.channels.values() if c.topic == "/scan"]
+        assert (ch.message_encoding, summary.schemas[ch.schema_id].encoding) == ("cdr", "ros2msg")
+        (_s, _c, _m, scan), = list(reader.iter_decoded_messages(topics=["/scan"]))
+    r = np.asarray(scan.ranges, dtype=np.float32)
+    assert r.tobytes() == ranges.tobytes() and scan.header.frame_id == "laser"
+    drawn = (r >= scan.range_min) & (r <= scan.range_max)  # NaN compares False: not drawn either
+    assert drawn.tolist() == [True, False, False, False, True]
+    assert scan.header.stamp.sec == 0 and scan.header.stamp.nanosec == 100_000_000
+    assert math.isclose(scan.angle_max, -math.pi + 4 * math.pi / 2, rel_tol=1e-6)
+    msgs, _ = messages(tmp_path / "f.mcap")
+    mounts = [m for _, m in msgs["/tf"] if m["child_frame_id"] == "laser"]
+    assert len(mounts) == 1 and mounts[0]["parent_frame_id"] == "base_footprint"
+    assert mounts[0]["translation"]["x"] == 0.05

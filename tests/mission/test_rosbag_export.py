@@ -57,11 +57,11 @@ def read_bag(path: Path) -> dict[str, list]:
 
 def expected_counts(rec: dict) -> dict[str, int]:
     """What the recording has of each thing the bag carries."""
-    n = {t: len(rec.get(t, [])) for t in ("/scan", "/pose", "/cmd_vel", "/plan", "/objects", "/truth/pose",
+    n = {t: len(rec.get(t, [])) for t in ("/pose", "/cmd_vel", "/plan", "/objects", "/truth/pose",
                                            "/truth/objects")}
     samples = sum(len(m["samples"]) for _, m in rec["/odom"])
-    return {**n, "/clock": len(rec["/tree"]), "/odom": samples, "/tf": samples, "/tf_static": 1, "/map": 1,
-            "/rosout": len(rec.get("/events", [])) + len(rec.get("/transcript", [])),
+    return {**n, "/scan": len(rec["/scan/exact"]), "/clock": len(rec["/tree"]), "/odom": samples, "/tf": samples, "/tf_static": 1, "/map": 1,
+            "/rosout": sum(len(rec.get(t, [])) for t in ("/events", "/recoveries/log", "/transcript")),
             "/behavior_tree_log": sum(1 for c in status_changes(rec).values() if c)}
 
 
@@ -93,7 +93,7 @@ def test_every_topic_has_the_recordings_messages(short):
 
 def test_scan_ranges_are_bit_identical_with_inf(short):
     msgs, rec = short["msgs"], short["rec"]
-    for (ns, m), (rns, r) in zip(msgs["/scan"], rec["/scan"], strict=True):
+    for (ns, m), (rns, r) in zip(msgs["/scan"], rec["/scan/exact"], strict=True):
         s = rebuild(r["exact"])
         assert ns == rns and m.header.frame_id == s.frame_id == "laser"
         assert s.ranges.dtype == np.float32 and m.ranges.dtype == np.float32
@@ -181,7 +181,7 @@ def test_tf_tree_has_one_parent_per_frame_and_every_scan_reaches_map(short):
     for _ns, m in msgs["/objects"]:
         assert all(mk.header.frame_id == "map" for mk in m.markers)
     # map -> odom -> base_footprint at each recorded estimate is the estimate (/tf of the recording)
-    for _ns, m in rec["/tf"][::25]:
+    for _ns, m in [x for x in rec["/tf"] if x[1]["parent_frame_id"] == "map"][::25]:
         t = m["timestamp"]["sec"] * 10**9 + m["timestamp"]["nsec"]
         _, ox, oy, oth = _lookup(table, "odom", t)
         _, bx, by, bth = _lookup(table, "base_footprint", t)
