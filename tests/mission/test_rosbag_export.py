@@ -278,3 +278,28 @@ def test_eval_rosbag2_writes_each_kept_recordings_bag_beside_it(short, tmp_path,
     bags_of(reports)  # a bag already there: a warning, the eval's results stand
     assert "mission: warning: --rosbag2" in capsys.readouterr().err
     assert main(["eval", "--seeds", "1", "--no-recordings", "--rosbag2"]) == 2
+
+
+def test_log_levels_in_the_recording_and_on_rosout(short):
+    """The short mission fails (time budget): its last event is an ERROR (foxglove.Log 4, rcl 40);
+    plain events are INFO."""
+    events = short["rec"]["/events"]
+    failed = [m for _, m in events if m["message"].startswith("mission failed")]
+    assert failed and all(m["level"] == 4 for m in failed)
+    assert any(m["level"] == 2 for _, m in events)
+    rosout = [m for _, m in short["msgs"]["/rosout"]]
+    assert [m.level for m in rosout if m.msg.startswith("mission failed")] == [40] * len(failed)
+    assert {m.name for m in rosout} >= {"mission", "mission.transcript.robot", "mission.transcript.heard"}
+
+
+def test_a_warning_event_keeps_its_level_through_copies():
+    import copy
+    import logging
+    import pickle
+
+    from behaviours.events import Event
+
+    e = Event(1.5, "obstacle on the path, replanning", logging.WARNING)
+    assert e == (1.5, "obstacle on the path, replanning") and tuple(e) == (1.5, "obstacle on the path, replanning")
+    for c in (copy.deepcopy(e), copy.copy(e), pickle.loads(pickle.dumps(e))):
+        assert c == e and c.level == logging.WARNING
