@@ -10,7 +10,7 @@ read access like any other reader.
 An event has a level (``logging``'s INFO, WARNING for a failure or a recovery, ERROR for a failed
 mission): an entry is an ``Event``, a ``(time, text)`` pair that carries it as ``level``.
 
-Each entry also goes to the standard library logger ``behaviours.events`` (``LOGGER``) at its level,
+Each entry also goes to the standard library logger ``behaviours.events`` (``LOGGER``) at INFO,
 with its simulated time (``record.sim_time``) and kind (``record.entry``: ``event`` or
 ``recovery``), so a command can show the log live (``mission -v run``); the logger decides
 nothing and the blackboard's log stays the record.
@@ -64,6 +64,8 @@ def log(bb, now: float, text: str, *, level: int = logging.INFO) -> None:
 
 
 def announce(now: float, text: str, *, entry: str = "event", level: int = logging.INFO) -> None:
-    """One entry of the logs to ``LOGGER`` (at ``level``; nothing done when nobody listens)."""
-    if LOGGER.isEnabledFor(level):
-        LOGGER.log(level, "t=%7.2f s  %s", float(now), text, extra={"sim_time": float(now), "entry": entry})
+    """One entry of the logs to ``LOGGER`` (INFO, whatever its level, which the record carries as
+    ``record.level``: the command line shows the log with ``-v`` only; nothing done when nobody
+    listens)."""
+    if LOGGER.isEnabledFor(logging.INFO):
+        LOGGER.info("t=%7.2f s  %s", float(now), text, extra={"sim_time": float(now), "entry": entry, "level": level})

@@ -101,7 +101,8 @@ def test_view_writes_the_page_beside_the_recording(short_default_report, tmp_pat
 def _messages(path):
     with open(path, "rb") as f:
         for _s, channel, m in make_reader(f).iter_messages(log_time_order=False):
-            yield channel.topic, json.loads(m.data)
+            if channel.message_encoding == "json":  # (/scan is CDR; the recorder gives the view /scan/exact)
+                yield channel.topic, json.loads(m.data)
 
 
 def test_the_live_server_streams_chunks_then_ends(short_default_report):
