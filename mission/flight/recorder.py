@@ -552,8 +552,9 @@ def _entity(eid: str, kind: str, position, t: float, *, label: str, colour: str 
             "color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0}, "text": label}
     return {"timestamp": stamp(t), "frame_id": "map", "id": eid, "lifetime": {"sec": 0, "nsec": 0},
             "frame_locked": False, "metadata": [{"key": "kind", "value": kind}],
-            "cubes": [], "spheres": [prim] if kind != "cylinder" else [],
-            "cylinders": [dict(prim, bottom_scale=1.0, top_scale=1.0)] if kind == "cylinder" else [], "texts": [text]}
+            "arrows": [], "cubes": [], "spheres": [prim] if kind != "cylinder" else [],
+            "cylinders": [dict(prim, bottom_scale=1.0, top_scale=1.0)] if kind == "cylinder" else [],
+            "lines": [], "triangles": [], "texts": [text], "models": []}
 
 
 def keep_recording(report: dict, record: Path | None, recordings: str | None, name: str) -> None:

@@ -62,15 +62,41 @@ FOXGLOVE: dict[str, dict] = {
                                                                       "type": NUMERIC_TYPE})},
                            "data": {"type": "string", "contentEncoding": "base64"}}, title="foxglove.Grid"),
 }
+POINT3 = _obj({"x": NUMBER, "y": NUMBER, "z": NUMBER}, title="foxglove.Point3")
+
+
+def _array(items: dict) -> dict:
+    return {"type": "array", "items": items}
+
+
 _PRIMITIVE = {"pose": POSE, "size": VECTOR3, "color": COLOR}
 _TEXT = {"pose": POSE, "billboard": BOOLEAN, "font_size": NUMBER, "scale_invariant": BOOLEAN, "color": COLOR,
          "text": STRING}
+# every primitive of foxglove.SceneEntity (arrows, cubes, spheres, cylinders, lines, triangles,
+# texts, models), as Foxglove's schema reference lists their fields
 _ENTITY = _obj({"timestamp": TIME, "frame_id": STRING, "id": STRING, "lifetime": DURATION, "frame_locked": BOOLEAN,
-                "metadata": {"type": "array", "items": _obj({"key": STRING, "value": STRING})},
-                "cubes": {"type": "array", "items": _obj(_PRIMITIVE)},
-                "spheres": {"type": "array", "items": _obj(_PRIMITIVE)},
-                "cylinders": {"type": "array", "items": _obj({**_PRIMITIVE, "bottom_scale": NUMBER, "top_scale": NUMBER})},
-                "texts": {"type": "array", "items": _obj(_TEXT)}}, title="foxglove.SceneEntity")
+                "metadata": _array(_obj({"key": STRING, "value": STRING}, title="foxglove.KeyValuePair")),
+                "arrows": _array(_obj({"pose": POSE, "shaft_length": NUMBER, "shaft_diameter": NUMBER,
+                                       "head_length": NUMBER, "head_diameter": NUMBER, "color": COLOR},
+                                      title="foxglove.ArrowPrimitive")),
+                "cubes": _array(_obj(_PRIMITIVE, title="foxglove.CubePrimitive")),
+                "spheres": _array(_obj(_PRIMITIVE, title="foxglove.SpherePrimitive")),
+                "cylinders": _array(_obj({**_PRIMITIVE, "bottom_scale": NUMBER, "top_scale": NUMBER},
+                                         title="foxglove.CylinderPrimitive")),
+                "lines": _array(_obj({"type": _enum("foxglove.LineType", ("LINE_STRIP", "LINE_LOOP", "LINE_LIST")),
+                                      "pose": POSE, "thickness": NUMBER, "scale_invariant": BOOLEAN,
+                                      "points": _array(POINT3), "color": COLOR, "colors": _array(COLOR),
+                                      "indices": _array({"type": "integer", "minimum": 0})},
+                                     title="foxglove.LinePrimitive")),
+                "triangles": _array(_obj({"pose": POSE, "points": _array(POINT3), "color": COLOR,
+                                          "colors": _array(COLOR), "indices": _array({"type": "integer", "minimum": 0})},
+                                         title="foxglove.TriangleListPrimitive")),
+                "texts": _array(_obj(_TEXT, title="foxglove.TextPrimitive")),
+                "models": _array(_obj({"pose": POSE, "scale": VECTOR3, "color": COLOR, "override_color": BOOLEAN,
+                                       "url": STRING, "media_type": STRING,
+                                       "data": {"type": "string", "contentEncoding": "base64"}},
+                                      title="foxglove.ModelPrimitive"))},
+               title="foxglove.SceneEntity")
 FOXGLOVE["foxglove.SceneUpdate"] = _obj({
     "deletions": {"type": "array", "items": _obj({"timestamp": TIME, "type": _enum("foxglove.SceneEntityDeletionType",
                                                                                     ("MATCHING_ID", "ALL")),

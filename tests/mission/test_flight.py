@@ -280,3 +280,11 @@ def test_scan_is_a_ros2_laser_scan_whose_no_return_beams_foxglove_does_not_draw(
     mounts = [m for _, m in msgs["/tf"] if m["child_frame_id"] == "laser"]
     assert len(mounts) == 1 and mounts[0]["parent_frame_id"] == "base_footprint"
     assert mounts[0]["translation"]["x"] == 0.05
+
+
+def test_the_scene_update_schema_has_every_primitive_of_foxglove_scene_entity():
+    entity = FOXGLOVE["foxglove.SceneUpdate"]["properties"]["entities"]["items"]["properties"]
+    assert {"arrows", "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models"} <= set(entity)
+    assert set(entity["lines"]["items"]["properties"]) == {"type", "pose", "thickness", "scale_invariant", "points",
+                                                           "color", "colors", "indices"}
+    assert "foxglove.LaserScan" not in CHANNELS.values()  # /scan is a ROS 2 LaserScan (inf is not drawn)
