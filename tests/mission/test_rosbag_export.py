@@ -303,3 +303,31 @@ def test_a_warning_event_keeps_its_level_through_copies():
     assert e == (1.5, "obstacle on the path, replanning") and tuple(e) == (1.5, "obstacle on the path, replanning")
     for c in (copy.deepcopy(e), copy.copy(e), pickle.loads(pickle.dumps(e))):
         assert c == e and c.level == logging.WARNING
+
+
+def test_humble_has_the_same_definitions_of_every_type_the_bag_uses():
+    """What README says of Humble: after `ros2 bag reindex`, its nodes decode what the bag plays."""
+    from rosbags.typesys.base import Nodetype
+
+    from mission.flight.rosbag2 import typestore
+
+    humble, jazzy = get_typestore(Stores.ROS2_HUMBLE), typestore()
+    used: set[str] = set()
+
+    def walk(name):
+        if name in used:
+            return
+        used.add(name)
+        for _f, (t, d) in jazzy.fielddefs[name][1]:
+            if t == Nodetype.NAME:
+                walk(d)
+            elif t in (Nodetype.ARRAY, Nodetype.SEQUENCE) and d[0][0] == Nodetype.NAME:
+                walk(d[0][1])
+
+    for t in TOPICS.values():
+        walk(t)
+    ros = sorted(n for n in used if not n.startswith("nav2_msgs/"))
+    assert len(ros) > 20
+    assert [n for n in ros if n not in humble.fielddefs or humble.fielddefs[n][1] != jazzy.fielddefs[n][1]] == []
+    # (constants aside: Jazzy's Marker adds ARROW_STRIP, which the bag does not use)
+    assert [n for n in ros if humble.hash_rihs01(n) != jazzy.hash_rihs01(n)] == []
