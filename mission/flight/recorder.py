@@ -13,17 +13,22 @@ tick. What a tick leaves behind:
   value (detections and tracked objects in full, arrays over ``ARRAY_LIMIT`` elements as shape,
   dtype and checksum), and ``same`` where the value is the one written last (its value then left
   out);
-- ``/events``, ``/transcript`` (``foxglove.Log``), ``/recoveries``, ``/cmd_vel`` (each change of
+- ``/events``, ``/transcript`` (``foxglove.Log``: events at their level, WARNING for failures and
+  recoveries, ERROR for a failed mission), ``/recoveries`` (and each as a WARNING on
+  ``/recoveries/log``), ``/cmd_vel`` (each change of
   command), ``/arm`` (its
   commands, and its joints whenever they move),
   ``/pose`` (``foxglove.PoseInFrame``, with the particles' spread beside it; each tick it changed),
   ``/plan`` (each path an
   approach makes), ``/detections`` (per RGB-D pair), ``/objects`` (confirmed objects,
   ``foxglove.SceneUpdate``), ``/faults``; ``/tf`` (``foxglove.FrameTransform``: map to
-  base_footprint from the estimate, so that the laser's scans sit where the robot believes it is);
+  base_footprint from the estimate, so that the laser's scans sit where the robot believes it is,
+  and once base_footprint to the laser's frame, its mount);
 - the robot-side inputs: ``/odom`` (each read's samples, to the micrometre, with the odometry's
-  ``frame_id`` and ``child_frame_id``: odom and base_footprint), ``/scan`` (``foxglove.LaserScan``
-  in base_footprint, its ``pose`` the laser frame's mount, ranges to the millimetre), ``/heard``;
+  ``frame_id`` and ``child_frame_id``: odom and base_footprint), ``/scan`` (a ROS 2
+  ``sensor_msgs/msg/LaserScan`` in CDR, frame laser, the exact ranges with +inf and -inf, which
+  Foxglove does not draw), ``/scan/exact`` (the same scan as JSON for our tools: in base_footprint,
+  its ``pose`` the laser frame's mount, ranges to the millimetre, and the exact scan), ``/heard``;
 - ``/map`` (``foxglove.Grid``) once;
 - truth only on ``/truth/...`` (the true pose each tick it moved, the true objects once), written from the
   simulator side by the run loop and never read back by the robot-side commands.
@@ -265,8 +270,8 @@ class RecordingRobot:
 
 
 class FlightRecorder:
-    """Writes one mission's recording to ``path`` (MCAP, JSON messages with JSON schemas, zstd
-    chunks).
+    """Writes one mission's recording to ``path`` (MCAP, JSON messages with JSON schemas, and
+    ``/scan`` in CDR with its ROS 2 definition; zstd chunks).
 
     Args:
         path: the file to write.
