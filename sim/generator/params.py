@@ -61,6 +61,10 @@ class HardParams:
     fraction: float = 0.5  # share of objects drawn as hard
     blob_max_extent: float = 0.7  # m: an occupied component at most this wide (bounding box) is a post
     blob_min_cells: int = 2
+    #: m: a wall object's support (the occupied blob behind it) is at least this across: a face
+    #: picture's width (``sim.world.FACE_SIZE``), and the exploration's ``min_wall_length``
+    #: (shorter specks are a SLAM map's noise, no target of the tour)
+    min_support: float = 0.3
     clutter_reach: float = 0.6
     corner_reach: float = 0.45
     door_width: tuple[float, float] = (0.6, 1.6)

@@ -92,6 +92,13 @@ def _wall_spot(rng, scene: _Scene, kind: str, band: np.ndarray, params: Generato
             continue
         if not (params.wall_offset[0] - 0.03 <= m.wall_distance <= params.wall_offset[1] + 0.03):
             continue
+        if scene.feats is not None and scene.feats.extent is not None and scene.hard is not None:
+            # maps and hard arenas: what the picture or the ring hangs on is at least
+            # ``min_support`` across (a SLAM map's speck is noise: Gargamel's face on a 15 cm speck
+            # of willow_garage was never planned to be seen: the tour leaves specks out too)
+            support = fld_nearest(scene.feats, grid, np.array([m.x, m.y]), np.array([m.nx, m.ny]))
+            if support is None or scene.feats.extent[support] < scene.hard.min_support - 1e-9:
+                continue
         if style == "plain" and scene.axis is not None:
             err = (math.atan2(m.ny, m.nx) - scene.axis + math.pi / 4) % (math.pi / 2) - math.pi / 4
             if abs(err) > params.max_normal_error:
@@ -170,7 +177,7 @@ class MapFeatures:
     ``small[label]``: a post, pillar or piece of clutter), the distance (m) of every cell to the
     nearest small blob, the start component (``comp``), candidate cells per wall-object kind
     (``bands``: plain and each of ``WALL_KINDS``, ``(n, 2)`` rows and columns) and per well kind
-    (``well_cells``: plain and narrow)."""
+    (``well_cells``: plain and narrow); ``extent[label]``: the larger side (m) of each blob's box."""
 
     blobs: np.ndarray
     small: np.ndarray
@@ -178,6 +185,7 @@ class MapFeatures:
     comp: np.ndarray
     bands: dict
     well_cells: dict
+    extent: np.ndarray | None = None
 
 
 def distance_to(mask: np.ndarray, res: float) -> np.ndarray:
@@ -203,10 +211,12 @@ def map_features(grid: OccupancyGrid, fld: WallField, comp: np.ndarray, hard: Ha
     occ = grid.occupied
     blobs, n = ndimage.label(occ, structure=np.ones((3, 3), dtype=bool))
     small = np.zeros(n + 1, dtype=bool)
+    extent = np.zeros(n + 1)
     for i, sl in enumerate(ndimage.find_objects(blobs), start=1):
         if sl is None:
             continue
         h, w = sl[0].stop - sl[0].start, sl[1].stop - sl[1].start
+        extent[i] = max(h, w) * res
         small[i] = max(h, w) * res <= hard.blob_max_extent
     sizes = np.bincount(blobs.ravel(), minlength=n + 1)
     small &= sizes >= hard.blob_min_cells
@@ -228,7 +238,7 @@ def map_features(grid: OccupancyGrid, fld: WallField, comp: np.ndarray, hard: Ha
     clear = (fld.dist - 0.5) * res - params.well_radius
     well_cells = {"plain": np.argwhere(comp & (clear >= params.well_wall_passage)),
                   "narrow": np.argwhere(comp & (clear >= hard.narrow_passage[0]) & (clear <= hard.narrow_passage[1]))}
-    return MapFeatures(blobs, small, small_dist, comp, bands, well_cells)
+    return MapFeatures(blobs, small, small_dist, comp, bands, well_cells, extent)
 
 
 def classify_mount(grid: OccupancyGrid, m, feats: MapFeatures, hard: HardParams | None,

@@ -74,6 +74,30 @@ def _usable(world, comp, kind, at) -> bool:
     return False
 
 
+def _support_extent(world, at) -> float:
+    """The larger side (m) of the occupied blob (8-connected) a wall object's picture touches."""
+    m = world.wall_mount(at)
+    lab, _ = ndimage.label(world.grid.occupied, structure=np.ones((3, 3)))
+    for d in np.arange(0.0, 0.121, world.grid.resolution / 4):
+        r, c = world.grid.world_to_cell(m.x - m.nx * d, m.y - m.ny * d)
+        if world.grid.in_bounds(r, c) and lab[r, c]:
+            sl = ndimage.find_objects(lab)[lab[r, c] - 1]
+            return max(sl[0].stop - sl[0].start, sl[1].stop - sl[1].start) * world.grid.resolution
+    return 0.0
+
+
+@pytest.mark.skipif(not (SHARED / "willow_garage.yaml").is_file(), reason="shared maps not present")
+def test_no_wall_object_hangs_on_a_slam_speck(tmp_path):
+    """On willow_garage (region 0,20,25,45, seed 202) Gargamel's face hung on a speck of 3 cells
+    (15 cm), which the exploration leaves out as SLAM noise (walls under 0.3 m): he was never
+    seen, and the mission gave up with 1,100 s left. Every wall object's support is at least a
+    picture's width (``HardParams.min_support``)."""
+    r = generate_map_world(SHARED / "willow_garage.yaml", 202, tmp_path / "w", region="0,20,25,45")
+    world = load_world(r.path)
+    for at in [p.at for p in world.people] + [g.at for g in world.rings] + [p.at for p in world.posters]:
+        assert _support_extent(world, at) >= HardParams().min_support - 1e-9, at
+
+
 @pytest.mark.parametrize("name", BUNDLED)
 @pytest.mark.parametrize("seed", [0, 1])
 def test_map_world_valid_solvable_and_reachable(map_worlds, name, seed):
@@ -93,6 +117,7 @@ def test_map_world_valid_solvable_and_reachable(map_worlds, name, seed):
         assert world.grid.is_free(*at)
         assert _in(world.grid, near, *at), f"{kind} at {at} is not by the robot's reachable space"
         assert _usable(world, comp, kind, at), f"{kind} at {at}: no pose the robot can reach to use it"
+        assert _support_extent(world, at) >= HardParams().min_support - 1e-9, f"{kind} at {at} hangs on a speck"
     for c in world.cylinders:
         assert world.wall_clearance(*c.at) - c.radius >= 0.5
         assert _in(world.grid, near, *c.at)
