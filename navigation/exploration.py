@@ -1314,8 +1314,10 @@ def verify_coverage(grid: OccupancyGrid, poses: np.ndarray, params: ExplorationP
             start_r = res * 0.75 if surface == "wall" else res / 2
             r, c, inside, s = march(x0, y0, ang, start_r, m.max_range, res / 2)
             block = blocking[r, c] | ~inside
-            if surface == "wall":  # leave the wall: ignore blocking cells within the first 0.15 m
-                block[:, s < 0.08] = False
+            if surface == "wall":  # leave the target's own cell, but no other: a cell hidden behind
+                # its neighbours in a ragged wall is seen by no camera (with the first 8 cm skipped,
+                # a camera standing everywhere saw 91 % of the depot's "seeable" wall)
+                block[:, s < res * 0.75] = False
             first = np.where(block.any(axis=1), block.argmax(axis=1), len(s))
             ok = reach[r, c] & inside & (np.arange(len(s))[None, :] < first[:, None]) & (s[None, :] >= m.min_range)
             seeable[sl] = ok.any(axis=1).reshape(k, len(offs)).any(axis=1)

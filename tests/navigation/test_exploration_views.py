@@ -14,7 +14,8 @@ import pytest
 from behaviours.wander import MAX_LOOK_GAP, fill_headings
 
 from navigation.exploration import (FACE_VIEW, RING_VIEW, WELL_VIEW, ExplorationParams, ViewModel,
-                                    coverage_points, previous_points, replan, seen_mask, tour_time,
+                                    coverage_points, lattice_points, previous_points, reachable_free, replan, seen_mask,
+                                    tour_time,
                                     verify_coverage)
 from navigation.grid import OccupancyGrid
 
@@ -224,3 +225,25 @@ def test_bench_plans_and_checks_tours_on_the_world_files_it_is_given(tmp_path, c
     assert main(["bench", "exploration", "--maps", "--world-files", str(tmp_path / "none.yaml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--world-files" in err and "none.yaml" in err
+
+
+def test_the_independent_check_counts_only_what_some_camera_can_see():
+    """``verify_coverage``'s denominator is every wall cell a reverse ray leaves for a place the
+    robot can stand: a camera standing everywhere, looking everywhere, sees (nearly) all of it.
+    With the first 8 cm of each reverse ray let through its neighbours, it counted cells hidden
+    in a SLAM map's ragged walls that no camera sees: 91 % of the depot's was all there was."""
+    from sim.generator.maps import crop_grid, load_map
+
+    root = Path(__file__).resolve().parents[2]
+    g = crop_grid(load_map(root / "worlds" / "maps" / "depot.yaml"), (0.0, 0.0, 10.5, 15.4))
+    p = ExplorationParams()
+    reach = reachable_free(g, None, radius=p.robot_radius + p.clearance)
+    rr, cc = np.nonzero(reach)
+    k = int(np.argmin((rr - rr.mean()) ** 2 + (cc - cc.mean()) ** 2))
+    start = tuple(float(v) for v in g.cell_to_world(rr[k], cc[k]))
+    reach = reachable_free(g, start, radius=p.robot_radius + p.clearance)
+    pts = lattice_points(g, reach, 0.3)
+    everywhere = np.array([(x, y, h) for x, y in pts for h in np.radians(np.arange(0, 360, 50))])
+    v = verify_coverage(g, everywhere, p, start=start)
+    assert v["walls"]["seeable"] > 200
+    assert v["faces"]["coverage"] >= 0.99 and v["rings"]["coverage"] >= 0.99 and v["wells"]["coverage"] >= 0.99
