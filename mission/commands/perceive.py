@@ -215,7 +215,7 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
         robot = sim.robot
         robot_params = mission_params.robot if mission_params is not None else None
         detectors, tracker = build_perception(robot, robot_params.perception if robot_params else None)
-        timed = [TimedDetector(d, n) for d, n in zip(detectors, ("face", "ring", "cylinder"))]
+        timed = [TimedDetector(d, n) for d, n in zip(detectors, ("face", "ring", "cylinder", "coin"), strict=True)]
         services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
                                  detectors=timed, tracker=tracker, robot_params=robot_params)
         init_blackboard()
@@ -289,6 +289,8 @@ def perceive(world, *, seed: int = 0, noise: str = "default", params: PerceivePa
             "unviewed": unviewed,
             "frames": frames,
             "detections": services.detections,
+            # no coin lies in a world before a toss: every coin the robot confirms here is a false one
+            "false_coins": len(tracker.confirmed("coin")),
             "sim_time_s": round(sim.time, 3),
             "wall_time_s": round(time.perf_counter() - wall0, 3),
             "localization": {

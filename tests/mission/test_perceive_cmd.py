@@ -37,9 +37,10 @@ def test_a_run_on_a_tiny_world_exits_0_with_the_json_fields(tiny_run):
     for kind, e in r["perception"].items():
         assert SCORE_FIELDS <= set(e)
         assert ("identity_accuracy" if kind == "faces" else "colour_accuracy") in e
-    for k in ("face", "ring", "cylinder", "all"):
+    for k in ("face", "ring", "cylinder", "coin", "all"):  # every detector of a mission runs (coins too)
         assert r["cost_ms"][k]["frames"] == r["frames"] > 0
         assert r["cost_ms"][k]["median_ms"] > 0
+    assert r["false_coins"] == 0  # no coin lies in the world before a toss
     assert r["views"] == 2 * 5  # 2 faces, 1 ring, 1 poster, 1 well; two views each
     assert not r["unviewed"]
     assert r["localization"]["error_median_m"] < 0.03
