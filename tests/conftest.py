@@ -139,3 +139,22 @@ def browser():
         pytest.skip(f"chromium would not start: {str(exc).splitlines()[0]}")
     yield driver
     driver.quit()
+
+
+_MEASURED = pytest.StashKey[list]()
+
+
+@pytest.fixture
+def measured(request):
+    """``measured(line)``: a figure a test measured (a stress test's run count and worst delay),
+    shown in the session's summary, so CI's output carries it (pytest hides a passing test's prints)."""
+    lines = request.config.stash.setdefault(_MEASURED, [])
+    return lambda line: lines.append(f"{request.node.name}: {line}")
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    lines = config.stash.get(_MEASURED, [])
+    if lines:
+        terminalreporter.section("measured by the tests")
+        for line in lines:
+            terminalreporter.write_line(line)

@@ -355,7 +355,7 @@ def one_run(i: int, feed, seed: int) -> dict:
             "worst_call_s": worst_call, "dropped": dict(live.dropped), "clients_left": [c.name for c in clients if c.is_alive()]}
 
 
-def test_serve_stress_clients_cannot_hold_the_end(feed):
+def test_serve_stress_clients_cannot_hold_the_end(feed, measured):
     """Issue 27's stress test: 32 short runs with the live server, 4 at a time, each with 3 to 7
     clients (seeded) that read part of the page or the stream, stall and leave at random moments,
     never read, never ask, or come after the mission has ended. Every run is over (no thread of
@@ -370,8 +370,10 @@ def test_serve_stress_clients_cannot_hold_the_end(feed):
               f"end delay {r['end_delay_s']:.2f} s, clients {','.join(r['kinds'])}; {r['out']}"
               + (f", dropped {r['dropped']}" if any(r["dropped"].values()) else ""))
     worst = max(runs, key=lambda r: r["end_delay_s"])
-    print(f"{len(runs)} runs in {wall:.1f} s; worst end delay {worst['end_delay_s']:.2f} s (run {worst['run']}), "
-          f"bound {BOUND_S:.1f} s; longest recorder call {max(r['worst_call_s'] for r in runs) * 1e3:.1f} ms")
+    line = (f"{len(runs)} runs in {wall:.1f} s; worst end delay {worst['end_delay_s']:.2f} s (run {worst['run']}), "
+            f"bound {BOUND_S:.1f} s; longest recorder call {max(r['worst_call_s'] for r in runs) * 1e3:.1f} ms")
+    print(line)
+    measured(line)
     assert len(runs) >= 30
     for r in runs:
         assert r["end_delay_s"] <= BOUND_S, r
