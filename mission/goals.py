@@ -49,7 +49,11 @@ WELL_MARGIN_STATIC = 0.05  # m beyond the robot radius to the static walls besid
 FACE_OFFSETS = ((0.5, 0.0), (0.6, 0.0), (0.45, 0.0), (0.7, 0.0), (0.55, math.radians(15)), (0.55, -math.radians(15)),
                 (0.55, math.radians(30)), (0.55, -math.radians(30)), (0.8, 0.0), (0.7, math.radians(25)),
                 (0.7, -math.radians(25)), (0.6, math.radians(40)), (0.6, -math.radians(40)), (0.4, 0.0))
-VIEW_DISTANCES = (1.0, 0.8, 1.3)  # m in front of a sighting to look at it from
+#: m in front of a sighting to look at it from, head-on, before the oblique views: the nearest,
+#: 0.6 m (the detectors' near limit), comes before 40 degrees off (on the --hard seed 412 arena
+#: a face on a post 0.8 m from a wall was named from 0.6 m in front, 0.95, and "unknown" from
+#: 1.0 m at 40 degrees, 0.71-0.77, where the closer look went)
+VIEW_DISTANCES = (1.0, 0.8, 1.3, 0.6)
 VIEW_ANGLES = (0.0, math.radians(20), -math.radians(20), math.radians(40), -math.radians(40))
 
 
@@ -204,11 +208,12 @@ def visible_poses(target_xy, normal, services, pose, reach: Reach) -> list[tuple
     return out
 
 
-def _visible(obj, services, pose, reach: Reach) -> list[tuple[float, float, float]]:
+def _visible(obj, services, pose, reach: Reach, *, all_round: bool = True) -> list[tuple[float, float, float]]:
     """``visible_poses`` about the object's normal; where none is found there, about the static
-    map's wall normal toward the robot, then all around: a sighting seen once can carry a normal
-    that points into its wall (a face on the depot's wall, its approach 0.5 m behind it, was set
-    aside three times with "no goal (no candidate pose with clearance)")."""
+    map's wall normal toward the robot, then (``all_round``: a look, not a conversation: a person
+    hears only from in front) all around: a sighting seen once can carry a normal that points
+    into its wall (a face on the depot's wall, its approach 0.5 m behind it, was set aside three
+    times with "no goal (no candidate pose with clearance)")."""
     toward = pose[:2] if pose is not None else obj.position[:2]
     n = object_normal(obj, services.grid, toward)
     out = visible_poses(obj.position[:2], n, services, pose, reach)
@@ -217,7 +222,9 @@ def _visible(obj, services, pose, reach: Reach) -> list[tuple[float, float, floa
     est = wall_normal(services.grid, float(obj.position[0]), float(obj.position[1]), (float(toward[0]), float(toward[1])))
     if est is not None and float(np.dot(est.normal, n)) < math.cos(reach.max_angle):
         out = visible_poses(obj.position[:2], est.normal, services, pose, reach)
-    return out or visible_poses(obj.position[:2], None, services, pose, reach)
+    if out or not all_round:
+        return out
+    return visible_poses(obj.position[:2], None, services, pose, reach)
 
 
 def face_candidates(face, services, pose) -> list[tuple[float, float, float]]:
@@ -229,7 +236,7 @@ def face_candidates(face, services, pose) -> list[tuple[float, float, float]]:
     if ap is not None:  # first even where blocked: the planner says why, and the next one is taken
         first.append(tuple(float(v) for v in ap))
     return _dedupe(first + in_front_candidates(face, services, pose, FACE_OFFSETS, FACE_MARGIN)
-                   + _visible(face, services, pose, HEARING))
+                   + _visible(face, services, pose, HEARING, all_round=False))
 
 
 def view_candidates(obj, services, pose, distances=VIEW_DISTANCES) -> list[tuple[float, float, float]]:

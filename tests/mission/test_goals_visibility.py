@@ -117,10 +117,10 @@ def test_a_sighting_with_no_pose_in_front_gets_an_oblique_or_farther_view():
     services = services_for(robot)
     bb = fresh_blackboard()
     sighting = Obj(7, "face", (*FACE_XY, 0.35), None)
-    # what the old rule alone gave: nothing
+    # what the old fixed rule alone gave (0.8 to 1.3 m head-on, 1.0 m up to 40 degrees): nothing
+    old = (1.0, 0.8, 1.3)
     assert goals.in_front_candidates(sighting, services, robot.pose,
-                                     [(d, 0.0) for d in goals.VIEW_DISTANCES]
-                                     + [(goals.VIEW_DISTANCES[0], a) for a in goals.VIEW_ANGLES[1:]],
+                                     [(d, 0.0) for d in old] + [(old[0], a) for a in goals.VIEW_ANGLES[1:]],
                                      goals.VIEW_MARGIN) == []
     bb.set(keys.SIGHTINGS, [sighting])
     bb.set(keys.LOCALIZED, True)
@@ -140,9 +140,9 @@ def test_a_sighting_with_no_pose_in_front_gets_an_oblique_or_farther_view():
     assert looked_from, "it never looked"
     x, y, _ = looked_from[-1]
     d = math.hypot(x - FACE_XY[0], y - FACE_XY[1])
-    # nearer, more oblique or farther than the fixed rule's poses (0.8 to 1.3 m, up to 40 degrees),
+    # nearer, more oblique or farther than the old rule's poses (0.8 to 1.3 m, up to 40 degrees),
     # and within what the detectors confirm from (the coarse approach ends within 0.1 m)
-    assert d < min(goals.VIEW_DISTANCES) - 0.1 or _off_normal((x, y)) > 40.0 or d > max(goals.VIEW_DISTANCES)
+    assert d < min(old) - 0.1 or _off_normal((x, y)) > 40.0 or d > max(old)
     assert goals.VIEWING.near - 0.1 <= d <= goals.VIEWING.far + 0.1
     assert _off_normal((x, y)) <= math.degrees(goals.VIEWING.max_angle) + 10.0
     assert goals.line_of_sight(grid, [x], [y], *FACE_XY)[0]
