@@ -71,7 +71,8 @@ class ViewLog:
 
 class TrackViews(py_trees.behaviour.Behaviour):
     """Log where the camera took frames (``ViewLog``): each tick, the pose estimate when it has
-    not moved since the last tick (standing: the camera streams). Always SUCCESS.
+    not moved since the last tick (standing), or, where the camera streams while moving, when it
+    turned no more than ``steady_turn`` since (driving steadily: its pairs register). Always SUCCESS.
 
     Blackboard:
         POSE [r], LOCALIZED [r]
