@@ -42,6 +42,20 @@ def run(bb, robot, w, n, on_tick=None):
     return drive(bb, w, robot, n, on_tick, done=lambda st: bool(bb.get(keys.EXPLORED)) and st == S.FAILURE)
 
 
+def run_noting_visits(bb, robot, w, n=8000):
+    """Run the exploration to its end; the points (x, y) it looked around at, in order."""
+    visited = []
+
+    def note(i):
+        if looking(w):
+            p = bb.get(keys.EXPLORE_TOUR).points[bb.get(keys.EXPLORE_INDEX)]
+            if not visited or visited[-1] != (p.x, p.y):
+                visited.append((p.x, p.y))
+
+    run(bb, robot, w, n, note)
+    return visited
+
+
 POINTS = ((2.0, 1.0, (0.0, math.pi / 2)), (4.5, 1.2, (math.pi,)), (4.5, 3.0, (-math.pi / 2,)))
 
 
@@ -178,15 +192,7 @@ def test_points_whose_walls_the_camera_saw_are_not_visited_and_the_views_are_log
         log.note((far.x, far.y, h), still=True)
     log.note((far.x + 0.5, far.y, 0.0), still=False)  # frames are credited standing only
     assert len(log.poses) == n0 + len(far.headings)
-    visited = []
-
-    def note(i):
-        if looking(w):
-            p = bb.get(keys.EXPLORE_TOUR).points[bb.get(keys.EXPLORE_INDEX)]
-            if not visited or visited[-1] != (p.x, p.y):
-                visited.append((p.x, p.y))
-
-    run(bb, robot, w, 8000, note)
+    visited = run_noting_visits(bb, robot, w)
     assert bb.get(keys.EXPLORED)
     assert (far.x, far.y) not in visited and len(visited) < len(tour.points)
     assert any("re-planned" in e and "seen already" in e for _, e in bb.get(keys.EVENTS))
@@ -225,15 +231,7 @@ def test_frames_while_driving_are_logged_only_where_the_camera_streams_moving_an
     for h in far.headings:  # frames taken while driving through the point, facing each look
         for k in range(-3, 4):
             log.moving.append((far.x + 0.03 * k * math.cos(h), far.y + 0.03 * k * math.sin(h), h))
-    visited = []
-
-    def note(i):
-        if looking(w):
-            p = bb.get(keys.EXPLORE_TOUR).points[bb.get(keys.EXPLORE_INDEX)]
-            if not visited or visited[-1] != (p.x, p.y):
-                visited.append((p.x, p.y))
-
-    run(bb, robot, w, 8000, note)
+    visited = run_noting_visits(bb, robot, w)
     assert bb.get(keys.EXPLORED)
     assert (far.x, far.y) in visited
     t = bb.get(keys.EXPLORE_TOUR)

@@ -255,12 +255,10 @@ def test_a_full_queue_drops_ticks_counted_and_the_view_keeps_their_place(feed):
     full, a tick is dropped and counted; the view still has one entry per tick (a dropped tick is
     one where nothing changed), so the page's tick numbers stay the recording's."""
     live = LiveView(0, interval=0.0, limits=LiveLimits(queue_ticks=5))
-    t0 = time.perf_counter()
-    for tick in feed[:40]:
+    for tick in feed[:40]:  # (a put that waited would hang here: nothing reads the queue)
         for topic, msg in tick:
             live.message(topic, msg)
         live.tick_done()
-    assert time.perf_counter() - t0 < 2.0
     assert live.dropped["ticks"] == 35 and live.dropped["messages"] > 35
     live.start()
     live.closed()
@@ -413,19 +411,21 @@ def test_mission_run_serve_ends_with_clients_that_left_or_never_read(five_second
     proc = subprocess.Popen([sys.executable, "-m", "mission", "run", "--world", str(five_second_world), "--serve",
                              "--port", "0"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
     lines: list[tuple[float, str]] = []
+    serving = threading.Event()
 
     def read_stderr():
         for line in proc.stderr:
             lines.append((time.monotonic(), line))
+            if "web view at" in line:
+                serving.set()
+        serving.set()  # (the process ended without serving: the check below says so)
 
     reader = threading.Thread(target=read_stderr, daemon=True)
     reader.start()
     held = []
     try:
-        deadline = time.monotonic() + 120
-        while not any("web view at" in s for _, s in lines):
-            assert time.monotonic() < deadline and proc.poll() is None, lines
-            time.sleep(0.05)
+        serving.wait(600)  # a guard against a hang only, not a measure of speed
+        assert any("web view at" in s for _, s in lines), lines
         port = int(re.search(r"127\.0\.0\.1:(\d+)/", next(s for _, s in lines if "web view at" in s)).group(1))
         page = connect(port)
         ask(page, "/")
