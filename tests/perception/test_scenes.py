@@ -136,19 +136,25 @@ def test_a_face_on_a_round_pillar_gets_its_own_normal_not_the_maps_chord(tmp_pat
         est = wall_normal(r.static_map(), tp[0], tp[1], tuple(tp + tn))
         assert est is not None and angle_deg(est.normal, tn) > 10.0
         seen = 0
-        for dist in (0.8, 1.2, 1.8):
-            for off in (-40, -20, 0, 20, 40):
-                a = math.atan2(tn[1], tn[0]) + math.radians(off)
-                x, y = tp[0] + dist * math.cos(a), tp[1] + dist * math.sin(a)
-                place(sim, x, y, math.atan2(tp[1] - y, tp[0] - x))
-                rgb, depth = frame(sim)
-                dets = [d for d in det.detect(rgb.data, depth.data, sim.truth.robot_pose(), stamp=rgb.stamp)
-                        if math.dist(d.position[:2], tp) < 0.3]
-                for d in dets:
-                    seen += 1
-                    assert angle_deg(d.extra["normal"], tn) < 5.0, (dist, off)
-                    assert math.dist(d.approach[:2], tp + 0.5 * tn) < 0.08, (dist, off)
+        for (dist, off), d in _pillar_face_views(sim, det, tp, tn, (0.8, 1.2, 1.8), (-40, -20, 0, 20, 40)):
+            seen += 1
+            assert angle_deg(d.extra["normal"], tn) < 5.0, (dist, off)
+            assert math.dist(d.approach[:2], tp + 0.5 * tn) < 0.08, (dist, off)
         assert seen >= 12
+
+
+def _pillar_face_views(sim, det, tp, tn, dists, offs):
+    """The robot placed ``dist`` m from the face at ``tp`` and ``off`` degrees off its normal
+    ``tn``, facing it: ((dist, off), detection) for each detection within 0.3 m of it."""
+    for dist in dists:
+        for off in offs:
+            a = math.atan2(tn[1], tn[0]) + math.radians(off)
+            x, y = tp[0] + dist * math.cos(a), tp[1] + dist * math.sin(a)
+            place(sim, x, y, math.atan2(tp[1] - y, tp[0] - x))
+            rgb, depth = frame(sim)
+            for d in det.detect(rgb.data, depth.data, sim.truth.robot_pose(), stamp=rgb.stamp):
+                if math.dist(d.position[:2], tp) < 0.3:
+                    yield (dist, off), d
 
 
 
@@ -163,15 +169,7 @@ def test_a_face_on_a_round_pillar_is_named_the_squeeze_from_its_own_plane(tmp_pa
         det = FaceDetector(r.camera_info(), r.static_map(), r.gallery())
         t = next(f for f in sim.truth.faces() if f["name"] == "anna")
         tn, tp = np.array(t["normal"][:2]), np.array(t["position"][:2])
-        names = []
-        for dist in (0.6, 0.9, 1.3):
-            for off in (-30, -15, 0, 15, 30):
-                a = math.atan2(tn[1], tn[0]) + math.radians(off)
-                x, y = tp[0] + dist * math.cos(a), tp[1] + dist * math.sin(a)
-                place(sim, x, y, math.atan2(tp[1] - y, tp[0] - x))
-                rgb, depth = frame(sim)
-                names += [d.identity for d in det.detect(rgb.data, depth.data, sim.truth.robot_pose(), stamp=rgb.stamp)
-                          if math.dist(d.position[:2], tp) < 0.3]
+        names = [d.identity for _, d in _pillar_face_views(sim, det, tp, tn, (0.6, 0.9, 1.3), (-30, -15, 0, 15, 30))]
         assert len(names) >= 12
         assert names.count("anna") >= 0.9 * len(names), names
 
