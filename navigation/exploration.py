@@ -1055,6 +1055,20 @@ def _looks_see(caster: _Caster, x: float, y: float, headings, fov: float) -> np.
     return np.unique(np.concatenate(seen)) if seen else np.zeros(0, dtype=np.int64)
 
 
+_LAST_CASTER: list = []  # (grid, targets, ray step, caster) of the last seen_mask call
+
+
+def _caster_for(grid: OccupancyGrid, targets: Targets, p: ExplorationParams) -> _Caster:
+    """The caster of ``seen_mask``: kept for the next call on the same grid and targets (a tour's
+    re-plans at every point ask about standing and driving frames of one tour: the padded grids
+    are built once, not twice a re-plan)."""
+    if _LAST_CASTER and _LAST_CASTER[0] is grid and _LAST_CASTER[1] is targets and _LAST_CASTER[2] == p.ray_step:
+        return _LAST_CASTER[3]
+    caster = _Caster(grid, targets, p)
+    _LAST_CASTER[:] = [grid, targets, p.ray_step, caster]
+    return caster
+
+
 def seen_mask(grid: OccupancyGrid, targets: Targets, poses: np.ndarray, params: ExplorationParams | None = None,
               *, fov: float | None = None, mask: np.ndarray | None = None, driving: bool = False,
               counts: np.ndarray | None = None) -> np.ndarray:
@@ -1066,7 +1080,7 @@ def seen_mask(grid: OccupancyGrid, targets: Targets, poses: np.ndarray, params: 
     updated in place when given)."""
     p = params or ExplorationParams()
     out = np.zeros(len(targets), dtype=bool) if mask is None else mask
-    caster = _Caster(grid, targets, p)
+    caster = _caster_for(grid, targets, p)
     f = p.fov if fov is None else fov
     if driving and counts is None:
         counts = np.zeros(len(targets), dtype=np.int64)
