@@ -16,7 +16,7 @@ The pipeline for one RGB-D pair (``CylinderDetector.detect``), after the report'
    ``radius_range``) scored on a subsample, then a geometric least-squares refinement
    (Gauss-Newton) on the inliers. Several wells per frame: the inliers are removed and the fit
    repeated.
-5. Checks: radius, residual, the inliers' height span, the visible arc facing the camera,
+5. Checks: the points around the circle mostly on it (not a box's face or corner), radius, residual, the inliers' height span, the visible arc facing the camera,
    and (with a map) the centre in free space.
 6. Colour: the mean RGB of the inliers' pixels, labelled by the colour classifier.
 7. Approach pose: ``approach_distance`` from the centre on the line toward the robot, facing
@@ -69,6 +69,13 @@ class CylinderParams:
         min_height_span: the inliers must span at least this height.
         max_wells: at most this many wells per frame.
         max_misses: the circle search stops after this many rejected circles.
+        shape_band, support_tolerance, min_support: of the points within ``shape_band`` of the
+            circle's camera side (inside or out, removed planes' included) and those just beside
+            its silhouette at its depth, at least ``min_support`` must be within
+            ``support_tolerance`` of the circle (``CylinderDetector._support``; measured: wells
+            0.85 at the least under heavy depth noise, boxes 0.78 at the most). A well is round all over; a box's
+            face matches a circle of a well's radius over its middle 11 cm only and goes on
+            straight beyond it (the blocked_path fault's cardboard boxes were wells without it).
         approach_distance: the approach pose's distance from the centre (the original: 0.5 m).
         robot_radius, clearance_margin: the approach pose needs their sum of clearance.
         push_step, push_iterations: how the approach point is pushed off walls.
@@ -94,6 +101,9 @@ class CylinderParams:
     min_height_span: float = 0.12
     max_wells: int = 4
     max_misses: int = 2
+    shape_band: float = 0.08
+    support_tolerance: float = 0.025
+    min_support: float = 0.8
     approach_distance: float = 0.5
     robot_radius: float = ROBOT_RADIUS
     clearance_margin: float = 0.05
@@ -430,11 +440,13 @@ class CylinderDetector:
 
         Returns:
             one dict per well: ``centre`` (2,) and ``radius`` (base frame, m), ``rms`` (m),
-            ``inliers`` (indices into ``points``), ``top`` (m), ``planes`` (removed planes).
+            ``inliers`` (indices into ``points``), ``top`` (m), ``planes`` (removed planes), ``support`` (the inliers' share of the points
+            around the circle).
         """
         p = self.params
         keep, planes = remove_planes(points, self.rng, p)
         cand = np.flatnonzero(keep & (points[:, 2] > p.floor_cut))
+        around = points[points[:, 2] > p.floor_cut, :2]  # planes' points too: a box's face is one
         cam = np.asarray(self.info.mount_xyz[:2], dtype=float)
         out = []
         misses = 0
@@ -451,14 +463,35 @@ class CylinderDetector:
             idx = cand[inl]
             if len(idx) < p.min_cylinder_points:
                 break
+            support = self._support(around, c, r, cam)
             cand = cand[~inl]
-            ok = self._check(points[idx], c, r, cam)
+            ok = self._check(points[idx], c, r, cam) if support >= p.min_support else None
             if ok is None:
                 misses += 1
                 continue
             rms, top = ok
-            out.append({"centre": c, "radius": float(r), "rms": rms, "inliers": idx, "top": top, "planes": planes})
+            out.append({"centre": c, "radius": float(r), "rms": rms, "inliers": idx, "top": top, "planes": planes,
+                        "support": support})
         return out
+
+    def _support(self, xy: np.ndarray, c: np.ndarray, r: float, cam: np.ndarray) -> float:
+        """The share of the points near the circle's camera side (within ``shape_band`` of it,
+        removed planes' points included) that lie on it (within ``support_tolerance``). A well is
+        round all over its visible side and has free floor beside its silhouette; a box's face
+        meets a well-sized circle over 11 cm and goes on straight, and a circle through the
+        remnants of its faces (once the faces were removed as planes) has the faces beside it."""
+        p = self.params
+        rel = xy - c
+        to_cam = (cam - c) / max(1e-9, float(np.hypot(*(cam - c))))
+        d = np.hypot(rel[:, 0], rel[:, 1]) - r
+        near = (np.abs(d) < p.shape_band) & (rel @ to_cam > 0.0)
+        on = int((near & (np.abs(d) < p.support_tolerance)).sum())
+        # beside the silhouette, at the well's own depth: a well has free floor there
+        along = -(rel @ to_cam)  # toward the far side, from the centre
+        side = np.abs(rel[:, 0] * to_cam[1] - rel[:, 1] * to_cam[0])
+        beside = (side > r + p.support_tolerance) & (side < r + p.shape_band + 0.04) & (along > -r - 0.05) & (along < 0.05)
+        n = int(near.sum()) + int(beside.sum())
+        return float(on) / n if n else 0.0
 
     def _check(self, pts: np.ndarray, c: np.ndarray, r: float, cam: np.ndarray):
         p = self.params
@@ -492,7 +525,7 @@ class CylinderDetector:
         Returns:
             one ``ObjectDetection`` (type ``cylinder``) per well: ``position`` the axis at half
             the visible height (map, m), ``approach`` (x, y, yaw) or None, ``colour_rgb``,
-            ``colour_label``; ``extra`` holds ``radius``, ``rms``, ``points`` (inlier voxels),
+            ``colour_label``; ``extra`` holds ``radius``, ``rms``, ``support``, ``points`` (inlier voxels),
             ``top`` (m), ``range`` (base centre to axis, m) and ``approach_info``.
         """
         p = self.params
@@ -520,6 +553,6 @@ class CylinderDetector:
                 stamp=stamp, type="cylinder", position=(float(cm[0]), float(cm[1]), 0.5 * w["top"]),
                 approach=approach, colour_rgb=colour, colour_label=label, frame_seq=seq,
                 quality=float(len(w["inliers"]) / (1.0 + rng_m * rng_m)),
-                extra={"radius": w["radius"], "rms": w["rms"], "points": int(len(w["inliers"])), "top": w["top"],
+                extra={"radius": w["radius"], "rms": w["rms"], "support": w["support"], "points": int(len(w["inliers"])), "top": w["top"],
                        "range": rng_m, "approach_info": a_info}))
         return out

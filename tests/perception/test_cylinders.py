@@ -162,3 +162,47 @@ def test_rendered_well_within_3cm_with_colour_and_clear_approach(tmp_path):
             ax, ay, _ = d.approach
             assert free.clearance(ax, ay) >= 0.23
         assert max(errs) <= 0.03
+
+
+def test_rendered_cardboard_boxes_are_not_wells(tmp_path):
+    """The blocked_path fault's boxes (0.3 to 0.46 m) matched a well's circle over the middle of
+    a face or around a corner: a false well on open floor (fresh seed 3004 under --faults
+    moderate put the coin into one). Around a round well the points lie on its circle; around a
+    box they go on straight."""
+    from sim._bullet import pb
+    from sim.simulator import Simulation
+    from simworlds import box_world
+
+    world = box_world(tmp_path)
+    with Simulation(world, seed=0, noise="default") as sim:
+        det = CylinderDetector(sim.robot.camera_info(), world.grid)
+        r = sim.robot
+        well = np.array(sim.truth.wells()[0]["position"][:2])
+
+        def look_at(target, dist, ang):
+            x, y = target + dist * np.array([math.cos(ang), math.sin(ang)])
+            pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, ang + math.pi)),
+                                               physicsClientId=sim.client)
+            pb.resetBaseVelocity(r._body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
+            sim.step(0.05)
+            r.read_images()
+            r.set_camera_rate(5.0)
+            sim.step(0.1)
+            r.set_camera_rate(0.0)
+            ims = r.read_images()
+            rgb = [i for i in ims if i.data.ndim == 3][0]
+            depth = [i for i in ims if i.data.ndim == 2][0]
+            return det.detect(rgb.data, depth.data, sim.truth.robot_pose())
+
+        centre = np.array([1.6, 1.9])
+        views = [(d, a) for d in (0.7, 1.0, 1.4, 1.8) for a in np.linspace(-math.pi, math.pi, 6, endpoint=False)]
+        for half, yaw in ((0.15, 0.4), (0.19, 0.785), (0.23, 0.0)):
+            body = sim.add_box(centre, half, yaw)
+            false = [(d, round(a, 2), round(w.extra["support"], 2)) for d, a in views for w in look_at(centre, d, a)
+                     if math.hypot(w.position[0] - centre[0], w.position[1] - centre[1]) < 0.4]
+            pb.removeBody(body, physicsClientId=sim.client)
+            sim.scene.boxes.remove(body)
+            assert false == [], (2 * half, yaw)
+        # the well itself is still found, from the views the first rendered test uses
+        found = [look_at(well, d, a) for d, a in ((0.6, 0.0), (1.2, 2.0), (2.0, -2.8))]
+        assert all(len(f) == 1 and f[0].extra["support"] >= 0.8 for f in found)
