@@ -86,6 +86,9 @@ class RobotServices:
         self.detectors = list(detectors)
         self.tracker = tracker
         self.detections = 0
+        #: poses (map frame, at the RGB stamp) of the pairs that went through the detectors while
+        #: the base drove: where the exploration may count on frames taken moving
+        self.drive_frames: list[tuple[float, float, float]] = []
         #: until this simulated time a behaviour holds still for the camera (``Look``): frames at
         #: the full standing rate however long the base has stood
         self.frames_wanted_until = -math.inf

@@ -50,17 +50,22 @@ class ViewLog:
         registers)."""
         if not still:
             if steady and self.moving_frames:
-                if self.moving:
-                    x, y, _ = self.moving[-1]
-                    if math.hypot(pose[0] - x, pose[1] - y) < self.drive_spacing:
-                        return
-                self.moving.append((float(pose[0]), float(pose[1]), float(pose[2])))
+                self.note_frame(pose)
             return
         if self.poses:
             x, y, a = self.poses[-1]
             if math.hypot(pose[0] - x, pose[1] - y) < self.min_move and abs(wrap_angle(pose[2] - a)) < self.min_turn:
                 return
         self.poses.append((float(pose[0]), float(pose[1]), float(pose[2])))
+
+    def note_frame(self, pose) -> None:
+        """A frame that went through the detectors while the base drove (its pose at the stamp),
+        one per ``drive_spacing`` m."""
+        if self.moving:
+            x, y, _ = self.moving[-1]
+            if math.hypot(pose[0] - x, pose[1] - y) < self.drive_spacing:
+                return
+        self.moving.append((float(pose[0]), float(pose[1]), float(pose[2])))
 
     def array(self) -> np.ndarray:
         return np.array(self.poses, dtype=float).reshape(-1, 3)
@@ -69,10 +74,13 @@ class ViewLog:
         return np.array(self.moving, dtype=float).reshape(-1, 3)
 
 
-class TrackViews(py_trees.behaviour.Behaviour):
+class TrackViews(Connected, py_trees.behaviour.Behaviour):
     """Log where the camera took frames (``ViewLog``): each tick, the pose estimate when it has
-    not moved since the last tick (standing), or, where the camera streams while moving, when it
-    turned no more than ``steady_turn`` since (driving steadily: its pairs register). Always SUCCESS.
+    not moved since the last tick (standing); and, where the camera streams while moving, the
+    poses of the pairs the detectors really had while driving (``services.drive_frames``, written
+    by ``ObjectsFromRgbd``: pairs lost to drops, lag or a turn are not there, so the re-plan does
+    not count on them). Without such services (a harness), a driving pose that turned no more than
+    ``steady_turn`` since the last tick stands for a frame. Always SUCCESS.
 
     Blackboard:
         POSE [r], LOCALIZED [r]
@@ -84,6 +92,7 @@ class TrackViews(py_trees.behaviour.Behaviour):
         self.log = log if log is not None else ViewLog()
         self.still_move, self.still_turn, self.steady_turn = still_move, still_turn, steady_turn
         self._prev = None
+        self._frames_seen = 0
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
@@ -94,10 +103,16 @@ class TrackViews(py_trees.behaviour.Behaviour):
             self._prev = None
             return Status.SUCCESS
         prev, self._prev = self._prev, pose
+        frames = getattr(self.services, "drive_frames", None)
         if prev is not None:
             turn = abs(wrap_angle(pose[2] - prev[2]))
             still = math.hypot(pose[0] - prev[0], pose[1] - prev[1]) <= self.still_move and turn <= self.still_turn
-            self.log.note(pose, still, steady=turn <= self.steady_turn)
+            self.log.note(pose, still, steady=frames is None and turn <= self.steady_turn)
+        if frames is not None:
+            if self.log.moving_frames:
+                for f in frames[self._frames_seen:]:
+                    self.log.note_frame(f)
+            self._frames_seen = len(frames)
         return Status.SUCCESS
 
 
