@@ -103,6 +103,8 @@ class RingParams:
             ``annulus_sectors`` angular sectors round the hole, within ``annulus_reach`` times
             the ring's outer radius (in the hole's elliptic coordinates). A slit in a ragged SLAM
             wall or between furniture legs, enclosed by noise, has its near surface on two sides.
+        beyond_cut_sigmas: a hole with no depth within the cut shows, beyond it, something farther
+            than the ring's edge by this many of the edge's own noise sigmas (and ``min_gap``).
         classify: label the mean colour with the colour classifier.
     """
 
@@ -111,6 +113,7 @@ class RingParams:
     median: int = 3
     min_gap: float = 0.03
     gap_sigmas: float = 3.0
+    beyond_cut_sigmas: float = 4.0
     ring_radius: float = 0.07
     tube_radius: float = 0.015
     size_tolerance: float = 0.4
@@ -172,7 +175,7 @@ class Rejection(StrEnum):
     EDGE_SPREAD = "edge_spread"  # the edge around the hole spans more depth than a ring at its tilt (an occluding corner)
     FLAT = "flat"  # the hole lies less than min_gap behind the ring (a flat picture)
     NO_RETURN = "no_return"  # no depth in the hole even beyond the cut (a dropout)
-    FLAT_BEYOND_CUT = "flat_beyond_cut"  # beyond the cut the hole shows nothing farther than the ring
+    FLAT_BEYOND_CUT = "flat_beyond_cut"  # beyond the cut the hole shows nothing farther than the ring (by its edge's noise)
     HOLE_SIZE = "hole_size"  # the hole's height is off the physical hole's at the edge's depth
     NO_SURFACE = "no_surface"  # no ring surface grows from the hole's edge
     SMALL_MASK = "small_mask"  # fewer than min_mask_pixels in the histogram mask
@@ -536,8 +539,13 @@ class RingDetector:
                 # no return in the hole at all, even beyond the cut: a patch of missing depth
                 # (a dropout), not a view through a ring (its wall is well within the range)
                 return Rejection.NO_RETURN
-            if float(np.median(seen)) - z_edge < p.min_gap:
-                # what lies beyond the cut in the hole is no farther than the 'ring'
+            # what lies beyond the cut in the hole must be farther than the 'ring' by more than
+            # the depth noise on the ring's own edge (robust sigma of the unfiltered depth): a wall at the cut, its
+            # noise straddling it, shows itself in its speckle holes a sigma or so beyond
+            edge = np.asarray(uncut)[y0:y1, x0:x1][eb]
+            edge = edge[np.isfinite(edge)]
+            sigma = 1.4826 * float(np.median(np.abs(edge - np.median(edge))))
+            if float(np.median(seen)) - z_edge < max(p.min_gap, p.beyond_cut_sigmas * sigma):
                 return Rejection.FLAT_BEYOND_CUT
         expect_h = 2.0 * hole_r * self.info.fy / z_edge
         if abs(bh - expect_h) > p.size_tolerance * expect_h + 1.5:

@@ -95,6 +95,18 @@ def test_a_bare_wall_at_the_depth_cut_gives_no_ring(seed):
     assert detector().detect(rgb, depth.astype(np.float32), (0.0, 0.0, 0.0)) == []
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_a_bare_wall_at_the_depth_cut_under_heavy_depth_noise_gives_no_ring(seed):
+    # four times the Kinect model's noise (the depth_noise fault): the speckle holes show the
+    # same wall a sigma or two beyond the cut, more than min_gap (a false white ring on fresh
+    # seed 3001 under --faults moderate, its height 0.46, then 0.23 m)
+    rng = np.random.default_rng(seed)
+    depth = np.full((INFO.height, INFO.width), 2.49) + 4 * (0.0012 + 0.0019 * 2.1 ** 2) * rng.standard_normal(
+        (INFO.height, INFO.width))
+    rgb = np.full((INFO.height, INFO.width, 3), 150, np.uint8)
+    assert detector().detect(rgb, depth.astype(np.float32), (0.0, 0.0, 0.0)) == []
+
+
 def test_a_ring_just_inside_the_depth_cut_with_its_wall_beyond_is_found():
     rng = np.random.default_rng(5)
     rgb, depth, want = draw_ring(2.55, (0.0, 0.4), rng=rng, sigma=0.0012 + 0.0019 * 2.15 ** 2)
@@ -337,11 +349,12 @@ def test_slits_in_a_ragged_slam_wall_are_no_rings():
 
     data = np.load(Path(__file__).parent / "data" / "slam_wall_slits.npz")
     for depth, pose in zip(data["depth"], data["pose"]):
-        without = detector(annulus_missing=12)  # the check off: the old detector's answer
+        without = detector(annulus_missing=12, beyond_cut_sigmas=0.0)  # the checks off: the old detector's answer
         assert len(without.detect(None, depth, tuple(pose))) >= 1
-        det = detector()
+        det = detector(beyond_cut_sigmas=0.0)  # the annulus check alone rejects it
         assert det.detect(None, depth, tuple(pose)) == []
         assert det.rejected[Rejection.NO_ANNULUS] >= 1
+        assert detector().detect(None, depth, tuple(pose)) == []
 
 
 def test_a_drawn_ring_goes_all_round_its_hole():
