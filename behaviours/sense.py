@@ -163,8 +163,9 @@ class ObjectsFromRgbd(Connected, py_trees.behaviour.Behaviour):
                                         seq=pair.rgb.seq):
                         s.tracker.add(d)
                         s.detections += 1
-                if self._still_since is None and hasattr(s, "drive_frames"):
-                    s.drive_frames.append(tuple(pair.pose))
+                taken = getattr(s, "drive_frames" if self._still_since is None else "stand_frames", None)
+                if taken is not None:  # where the exploration may count on frames (TrackViews)
+                    taken.append(tuple(pair.pose))
             self._publish(r.now())
         return Status.SUCCESS
 

@@ -89,6 +89,7 @@ class RobotServices:
         #: poses (map frame, at the RGB stamp) of the pairs that went through the detectors while
         #: the base drove: where the exploration may count on frames taken moving
         self.drive_frames: list[tuple[float, float, float]] = []
+        self.stand_frames: list[tuple[float, float, float]] = []  # ... and while it stood still
         #: until this simulated time a behaviour holds still for the camera (``Look``): frames at
         #: the full standing rate however long the base has stood
         self.frames_wanted_until = -math.inf

@@ -75,24 +75,29 @@ class ViewLog:
 
 
 class TrackViews(Connected, py_trees.behaviour.Behaviour):
-    """Log where the camera took frames (``ViewLog``): each tick, the pose estimate when it has
-    not moved since the last tick (standing); and, where the camera streams while moving, the
-    poses of the pairs the detectors really had while driving (``services.drive_frames``, written
-    by ``ObjectsFromRgbd``: pairs lost to drops, lag or a turn are not there, so the re-plan does
-    not count on them). Without such services (a harness), a driving pose that turned no more than
-    ``steady_turn`` since the last tick stands for a frame. Always SUCCESS.
+    """Log where the camera took frames (``ViewLog``) from the pairs that really reached the
+    detectors (``services.stand_frames`` and ``drive_frames``, written by ``ObjectsFromRgbd``;
+    pairs lost to drops, freezes, lag or a turn are not there, so the re-plan does not count on
+    them): a standing pose once ``min_frames`` pairs were taken there (a look's dwell takes 4 at
+    the camera's 5 Hz; a well is confirmed by 5 sightings: under camera faults a look that got 2
+    pairs, both spoiled, had counted as seen and its well was never seen again); and, where the
+    camera streams while moving, the poses of the pairs taken driving. Without such services (a
+    harness), the pose estimate stands for the frames: standing when it has not moved since the
+    last tick, and driving when it turned no more than ``steady_turn``. Always SUCCESS.
 
     Blackboard:
         POSE [r], LOCALIZED [r]
     """
 
     def __init__(self, name: str = "Track views", log: ViewLog | None = None, still_move: float = 0.003,
-                 still_turn: float = 0.005, steady_turn: float = 0.015):
+                 still_turn: float = 0.005, steady_turn: float = 0.015, min_frames: int = 3):
         super().__init__(name)
         self.log = log if log is not None else ViewLog()
         self.still_move, self.still_turn, self.steady_turn = still_move, still_turn, steady_turn
         self._prev = None
         self._frames_seen = 0
+        self.min_frames = min_frames
+        self._stand_seen, self._anchor, self._anchor_n = 0, None, 0
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE, access=Access.READ)
         self.bb.register_key(key=keys.LOCALIZED, access=Access.READ)
@@ -104,15 +109,27 @@ class TrackViews(Connected, py_trees.behaviour.Behaviour):
             return Status.SUCCESS
         prev, self._prev = self._prev, pose
         frames = getattr(self.services, "drive_frames", None)
-        if prev is not None:
-            turn = abs(wrap_angle(pose[2] - prev[2]))
-            still = math.hypot(pose[0] - prev[0], pose[1] - prev[1]) <= self.still_move and turn <= self.still_turn
-            self.log.note(pose, still, steady=frames is None and turn <= self.steady_turn)
-        if frames is not None:
-            if self.log.moving_frames:
-                for f in frames[self._frames_seen:]:
-                    self.log.note_frame(f)
-            self._frames_seen = len(frames)
+        standing = getattr(self.services, "stand_frames", None)
+        if frames is None or standing is None:  # a harness without the camera's record: the poses
+            if prev is not None:
+                turn = abs(wrap_angle(pose[2] - prev[2]))
+                still = math.hypot(pose[0] - prev[0], pose[1] - prev[1]) <= self.still_move and turn <= self.still_turn
+                self.log.note(pose, still, steady=turn <= self.steady_turn)
+            return Status.SUCCESS
+        if self.log.moving_frames:
+            for f in frames[self._frames_seen:]:
+                self.log.note_frame(f)
+        self._frames_seen = len(frames)
+        for f in standing[self._stand_seen:]:
+            a = self._anchor
+            if (a is not None and math.hypot(f[0] - a[0], f[1] - a[1]) <= self.log.min_move
+                    and abs(wrap_angle(f[2] - a[2])) <= self.log.min_turn):
+                self._anchor_n += 1
+            else:
+                self._anchor, self._anchor_n = f, 1
+            if self._anchor_n == self.min_frames:  # a look whose frames reached the detectors
+                self.log.note(self._anchor, True)
+        self._stand_seen = len(standing)
         return Status.SUCCESS
 
 

@@ -45,8 +45,13 @@ def run(bb, robot, w, n, on_tick=None):
 def run_noting_visits(bb, robot, w, n=8000):
     """Run the exploration to its end; the points (x, y) it looked around at, in order."""
     visited = []
+    from behaviours.wander import TrackViews
+
+    services = next(n for n in w.iterate() if isinstance(n, TrackViews)).services
 
     def note(i):
+        if robot.cmd == (0.0, 0.0):  # the camera's pairs standing, as ObjectsFromRgbd records them
+            services.stand_frames.append(tuple(robot.pose))
         if looking(w):
             p = bb.get(keys.EXPLORE_TOUR).points[bb.get(keys.EXPLORE_INDEX)]
             if not visited or visited[-1] != (p.x, p.y):
@@ -269,3 +274,26 @@ def test_a_tour_is_weighed_against_the_time_left_and_the_points_that_see_least_g
     assert "s left" in event and "see least go last" in event
     first, last = fitted.points[:-moved], fitted.points[-moved:]
     assert max(q.covers for q in last) <= min(q.covers for q in first)  # what sees most comes first
+
+
+def test_a_look_counts_only_where_its_pairs_reached_the_detectors():
+    """Under camera faults a look whose pairs were dropped or spoiled had counted as seen: the
+    views logged come from the pairs ObjectsFromRgbd really had (fresh seed 3001 under --faults
+    moderate: 2 pairs at a stop in front of the red well, both missed it, never seen again)."""
+    from behaviours.wander import TrackViews
+
+    bb, robot, services, w = make(())
+    tv = next(n for n in w.iterate() if isinstance(n, TrackViews))
+    bb.set(keys.LOCALIZED, True)
+    bb.set(keys.POSE, robot.pose)
+    services.stand_frames.extend([(2.0, 1.0, 0.0), (2.0, 1.0, 0.001)])  # two pairs at one look
+    tv.tick_once()
+    assert tv.log.poses == []
+    services.stand_frames.append((2.01, 1.0, 0.0))  # the third
+    services.stand_frames.extend([(3.0, 1.0, 0.0), (3.0, 1.0, 0.0)])  # another look, two pairs
+    tv.tick_once()
+    assert tv.log.poses == [(2.0, 1.0, 0.0)]
+    tv.log.moving_frames = True
+    services.drive_frames.extend([(0.0, 0.0, 0.0), (0.05, 0.0, 0.0), (0.2, 0.0, 0.0)])  # one per 0.15 m
+    tv.tick_once()
+    assert tv.log.moving == [(0.0, 0.0, 0.0), (0.2, 0.0, 0.0)]
