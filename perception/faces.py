@@ -186,8 +186,8 @@ def surface_point(depth: np.ndarray, box: tuple[int, int, int, int], centre_uv: 
         if s[1] > 1e-6 and abs(denom) > 0.2 * np.linalg.norm(ray):
             t = float(n @ c) / denom
             if t > 0:
-                if n[2] > 0:
-                    n = -n
+                if float(n @ ray) > 0:  # toward the camera along the ray to the point, not the
+                    n = -n              # optical axis (a wall nearly along it, at the image's edge)
                 return ray * t, n
     return ray * med, None
 

@@ -123,3 +123,29 @@ def test_the_gallery_search_finds_no_stranger_and_leaves_cascade_faces_alone():
     on = FaceDetector(info, None, [_entry("ana", 11)]).boxes(img, depth)
     off = FaceDetector(info, None, [_entry("ana", 11)], params=FaceParams(gallery_search=None)).boxes(img, depth)
     assert np.array_equal(np.asarray(on), np.asarray(off)) and len(on) == 1
+
+
+def test_the_picture_plane_normal_faces_the_camera_along_the_ray_at_the_image_edge():
+    """A picture on a wall nearly along the optical axis, seen at the image's edge (the default
+    world's ana from 1.4 m, 31 degrees off the axis): its normal toward the camera has a small
+    positive optical z. Taken toward the optical axis instead, it pointed into the wall, the face
+    was approached from behind the wall and she never heard the robot."""
+    from perception.faces import surface_point
+
+    info = CameraInfo(320, 240, math.radians(75), 0.05, 12.0, 5.0, (0.10, 0.0, 0.35))
+    # optical frame: x right, y down, z forward; the wall plane x = 0.55 + 0.08 z, a picture on
+    # its camera side (normal toward the camera: -x, a little +z)
+    normal = np.array([-1.0, 0.0, 0.08]) / math.hypot(1.0, 0.08)
+    fx = info.fx
+    cx, cy = info.width / 2 - 0.5, info.height / 2 - 0.5
+    rows, cols = np.mgrid[0:info.height, 0:info.width]
+    dx, dy = (cols - cx) / fx, (rows - cy) / fx
+    # ray (dx, dy, 1) * z meets x = 0.55 + 0.08 z where z (dx - 0.08) = 0.55
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(dx > 0.09, 0.55 / (dx - 0.08), np.nan)
+    u = int(round(cx + fx * (0.08 + 0.55 / 1.0)))  # the column where the wall is 1 m deep
+    box = (u - 12, int(cy) - 12, 24, 24)
+    point, n = surface_point(z.astype(np.float32), box, (u, cy), info)
+    ray = point / np.linalg.norm(point)
+    assert n is not None and float(n @ ray) < 0
+    assert float(n @ normal) > math.cos(math.radians(5))
