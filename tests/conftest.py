@@ -12,6 +12,15 @@ from pathlib import Path
 import pytest
 import yaml
 
+import mission.testing.plugin as _kit_plugin
+
+
+def pytest_configure(config):
+    """The test kit's fixtures (``mission.testing.plugin``): installed, its entry point registers
+    them; from a checkout on PYTHONPATH (not installed) this does."""
+    if not config.pluginmanager.is_registered(_kit_plugin):
+        config.pluginmanager.register(_kit_plugin, "mission_testing")
+
 #: The real ROS maps shipped next to the repository (may be absent in a bare checkout).
 SHARED_MAPS = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
 

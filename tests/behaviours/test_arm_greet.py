@@ -11,7 +11,7 @@ from behaviours import keys
 from behaviours.arm import ArmParams, PickRing, TossCoin
 from behaviours.greet import Ask
 from behaviours.language import parse_colour, parse_yes_no
-from fakes import FakeRobot, Person, fresh_blackboard
+from mission.testing import FakeRobot, Person, fresh_blackboard
 
 S = py_trees.common.Status
 

@@ -13,7 +13,7 @@ from behaviours import keys
 from behaviours.greet import REASK_PREFIXES, Ask
 from behaviours.language import parse_colour, parse_yes_no
 from behaviours.recovery import counts
-from fakes import FakeRobot, Person, drive, fresh_blackboard
+from mission.testing import FakeRobot, Person, drive, fresh_blackboard
 
 S = py_trees.common.Status
 QUESTION = "What is your favourite colour?"

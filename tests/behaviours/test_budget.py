@@ -9,7 +9,7 @@ import pytest
 from behaviours.converse import REPOSITION_BUDGET, Reposition
 from behaviours.budget import SimBudget
 from behaviours.motion import APPROACH_BUDGET, LOOK_BUDGET, Approach, Look, approach
-from fakes import FakeRobot, drive, fresh_blackboard, services_for
+from mission.testing import FakeRobot, drive, fresh_blackboard, services_for
 from mission.tree import create_root
 
 S = py_trees.common.Status

@@ -13,7 +13,7 @@ from behaviours.converse import Converse, Place
 from behaviours.greet import Ask, HeardAt
 from behaviours.language import parse_colour
 from behaviours.recovery import counts
-from fakes import FakeRobot, Person, drive, fresh_blackboard, services_for
+from mission.testing import FakeRobot, Person, drive, fresh_blackboard, services_for
 
 S = py_trees.common.Status
 FACE = (2.0, 3.9)

@@ -10,7 +10,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.localize import Localize, LocalizeParams
-from fakes import FakeRobot, fresh_blackboard
+from mission.testing import FakeRobot, fresh_blackboard
 
 S = py_trees.common.Status
 SPREAD = (0.5, math.radians(20), 0.4)  # never converges

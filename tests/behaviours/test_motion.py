@@ -8,7 +8,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.motion import Approach, ApproachParams, Look
-from fakes import FakeRobot, drive, fresh_blackboard, services_for
+from mission.testing import FakeRobot, drive, fresh_blackboard, services_for
 from robot_api.geometry import wrap_angle
 
 S = py_trees.common.Status

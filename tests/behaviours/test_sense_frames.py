@@ -8,7 +8,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.sense import Sense
-from fakes import FakeRobot, FakeTracker, fresh_blackboard, services_for
+from mission.testing import FakeRobot, FakeTracker, fresh_blackboard, services_for
 from robot_api.messages import DepthImage, RgbImage
 
 S = py_trees.common.Status

@@ -9,7 +9,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.wander import POINT_CLEARANCE, wander_subtree
-from fakes import FakeRobot, drive, fresh_blackboard, services_for
+from mission.testing import FakeRobot, drive, fresh_blackboard, services_for
 from navigation.exploration import ExplorationPoint, Tour
 from robot_api.geometry import wrap_angle
 

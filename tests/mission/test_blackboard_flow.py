@@ -11,7 +11,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.events import JOURNAL
-from fakes import FakeRobot, FakeTracker, fresh_blackboard, services_for
+from mission.testing import FakeRobot, FakeTracker, fresh_blackboard, services_for
 from mission.tree import create_root
 from test_story_tree import GALLERY, people, world_objects
 

@@ -14,7 +14,7 @@ import py_trees
 import pytest
 from mcap.reader import make_reader
 
-from fakes import FakeRobot, fresh_blackboard
+from mission.testing import FakeRobot, fresh_blackboard
 from mission.cli import main
 from mission.flight.reading import Recording
 from mission.flight.recorder import CHANNELS, FlightRecorder

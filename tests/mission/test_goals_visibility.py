@@ -14,7 +14,7 @@ import py_trees
 
 from behaviours import keys
 from behaviours.recovery import counts
-from fakes import FakeRobot, Obj, fresh_blackboard, services_for
+from mission.testing import FakeRobot, Obj, fresh_blackboard, services_for
 from mission import goals, look_jobs
 from navigation.grid import OccupancyGrid
 from robot_api.platform import ROBOT_RADIUS
@@ -24,7 +24,7 @@ RES = 0.05
 
 
 def _grid(*blocks):
-    """The 6 x 4 m room of ``fakes.room_grid`` (walls at x = 0.1, 5.9 and y = 0.1, 3.9) with
+    """The 6 x 4 m room of ``mission.testing.room_grid`` (walls at x = 0.1, 5.9 and y = 0.1, 3.9) with
     occupied rectangles ``(x0, y0, x1, y1)`` (m)."""
     d = np.zeros((80, 120), dtype=np.int8)
     d[:2, :] = d[-2:, :] = d[:, :2] = d[:, -2:] = 100

@@ -30,7 +30,7 @@ import yaml
 
 from mission.web.data import VIEW_TOPICS
 from mission.web.live import HOST, LiveLimits, LiveView
-from tests.fakes import FakeRobot, fresh_blackboard
+from mission.testing import FakeRobot, fresh_blackboard
 
 REPO = Path(__file__).resolve().parents[2]
 BOUND_S = 5.0  # the bound: the run is over within its mission's time plus 5 s

@@ -13,7 +13,7 @@ import yaml
 
 from behaviours.params import RobotParams
 from behaviours.services import RobotServices
-from fakes import FakeRobot, FakeTracker, fresh_blackboard
+from mission.testing import FakeRobot, FakeTracker, fresh_blackboard
 from mission.cli import main
 from mission.commands.common import InputError
 from mission.params import NOT_PARAMETERS, MissionParams, digest, dump, from_dict, load_file

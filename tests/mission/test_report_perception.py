@@ -7,7 +7,7 @@ import itertools
 
 import pytest
 
-from fakes import Obj
+from mission.testing import Obj
 from mission import report as scoring
 from sim.simulator import Simulation
 from simworlds import box_world

@@ -20,7 +20,7 @@ pytest.importorskip("rosbags")
 from rosbags.highlevel import AnyReader  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from fakes import FakeRobot  # noqa: E402
+from mission.testing import FakeRobot  # noqa: E402
 from mission.cli import main  # noqa: E402
 from mission.flight.recorder import FlightRecorder  # noqa: E402
 from mission.flight.rerun import rebuild  # noqa: E402

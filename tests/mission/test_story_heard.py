@@ -1,6 +1,6 @@
 """A robot that notices it is not heard, against fakes (Nav2 style: which recovery fires, how often).
 
-A person hears the robot only from some places (``fakes.Person.hears``); silence after a question
+A person hears the robot only from some places (``mission.testing.Person.hears``); silence after a question
 must move the robot (``reposition``: back to where she last answered, else in front of her face
 and closer) before it asks again, never re-ask from the same place until the moves are spent.
 """
@@ -13,7 +13,7 @@ from behaviours import keys
 from behaviours.converse import REPOSITIONS, Place, reposition_places
 from behaviours.greet import HeardAt
 from behaviours.recovery import counts
-from fakes import Obj, Person
+from mission.testing import Obj, Person
 from test_story_recovery import _run_tree, _story
 from test_story_tree import face, people, world_objects
 

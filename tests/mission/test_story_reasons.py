@@ -6,7 +6,7 @@ from __future__ import annotations
 import py_trees
 
 from behaviours import keys
-from fakes import FakeRobot, FakeTracker, fresh_blackboard, services_for
+from mission.testing import FakeRobot, FakeTracker, fresh_blackboard, services_for
 from mission import story
 from mission.fault_matrix import reason_head
 from mission.tree import TimeBudget, create_root

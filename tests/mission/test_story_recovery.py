@@ -15,7 +15,7 @@ import py_trees
 from behaviours import keys, nodes
 from behaviours.arm import HookWatch
 from behaviours.recovery import counts
-from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for, tick
+from mission.testing import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for, tick
 from mission import arm_jobs, beliefs
 from test_story_tree import GALLERY, face, people, run_story, world_objects
 
@@ -241,7 +241,7 @@ def test_an_unreachable_gargamel_is_set_aside_then_taken_up_when_nothing_else_is
 
 
 def test_gargamel_is_found_by_his_role_not_his_name():
-    from fakes import Person
+    from mission.testing import Person
     from robot_api.messages import GalleryEntry
     import test_story_tree as T
 

@@ -12,7 +12,7 @@ import math
 import py_trees
 
 from behaviours import keys
-from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for
+from mission.testing import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for
 from mission.tree import create_root
 from robot_api.messages import GalleryEntry
 

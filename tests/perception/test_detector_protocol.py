@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from fakes import room_grid
+from mission.testing import room_grid
 from perception.coins import FloorCoinDetector
 from perception.cylinders import CylinderDetector
 from perception.faces import FaceDetector

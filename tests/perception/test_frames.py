@@ -223,7 +223,7 @@ def test_drop_log_is_bounded_and_callers_count_their_own_reasons():
 
 @pytest.fixture(scope="module")
 def detectors():
-    from fakes import room_grid
+    from mission.testing import room_grid
     from perception.cylinders import CylinderDetector
     from perception.faces import FaceDetector
     from perception.rings import RingDetector
