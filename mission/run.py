@@ -46,7 +46,7 @@ def build_perception(robot, params: PerceptionParams | None = None):
 def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = False, report_dir: Path | None = None,
                 params=None, progress: Callable[[dict], None] | None = None,
                 perception: Callable | None = build_perception, faults="none", record: Path | None = None,
-                listener=None) -> dict:
+                listener=None, substitute=None) -> dict:
     """Run one mission; returns the report dict.
 
     ``record``: write the flight recording there (``mission.flight.recorder``; None: no recording).
@@ -59,6 +59,10 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
 
     ``faults`` is a fault spec for the simulator (``sim/faults/spec.py``); the robot side never sees
     it. A malformed spec raises ``sim.faults.FaultSpecError`` before anything runs or is written.
+
+    ``substitute``: node substitution rules (``mission.substitute``: a ``Rules`` or a rules
+    document; ``--substitute FILE``) applied to the tree where it is built; the report lists
+    what they replaced (``substituted``).
     """
     from sim.simulator import Simulation
 
@@ -84,6 +88,13 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
                                  detectors=detectors, tracker=tracker, robot_params=robot_params)
         init_blackboard()
         root = create_root(time_budget=world.time_budget)
+        substituted = None
+        if substitute is not None:
+            from mission.substitute import parse_rules, substitute as apply_rules
+
+            rules = parse_rules(substitute, known_keys=keys.ALL)
+            root = apply_rules(root, rules)
+            substituted = [[path, was, rule] for path, was, rule in rules.applied]
         tree = py_trees.trees.BehaviourTree(root)
         tree.setup(timeout=15.0, robot=recorder.robot if recorder else robot, services=services)
         if recorder is not None:
@@ -166,6 +177,8 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
                            recoveries=recovery.counts(bb.get(keys.RECOVERIES)), steps=steps.steps,
                            at=round(sim.time, 2)),
         }
+        if substituted is not None:  # not the mission as it is: say so
+            report["substituted"] = substituted
         if recorder is not None:
             report["recording"] = {"file": str(record), "bytes": Path(record).stat().st_size,
                                    "messages": dict(sorted(recorder.counts.items()))}

@@ -62,6 +62,8 @@ class Rules:
 
     rules: list[tuple[str, MockSpec | str]] = field(default_factory=list)
     source: str = "<rules>"
+    #: the document they were read from (``mission eval`` hands it to each mission's process)
+    doc: object = None
     #: what the last ``substitute`` replaced: (path, type it had, what replaced it)
     applied: list[tuple[str, str, str]] = field(default_factory=list)
 
@@ -193,7 +195,7 @@ def parse_rules(doc, source: str = "<rules>", *, known_keys=None) -> Rules:
     if not isinstance(rules_doc, dict) or not rules_doc:
         raise SubstitutionError(f"{source}: rules: expected a mapping of pattern -> mock or node type, got "
                                 f"{rules_doc!r}" if rules_doc is not None else f"{source}: rules: missing")
-    out = Rules(source=source)
+    out = Rules(source=source, doc=doc)
     for pattern, target in rules_doc.items():
         where = f"rules.{pattern!r}"
         if not isinstance(pattern, str) or not pattern.strip() or pattern.strip() == "type:":

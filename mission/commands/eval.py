@@ -59,6 +59,9 @@ def add_eval_parser(sub) -> None:
     from mission.commands.params import add_params_option
 
     add_params_option(e)
+    from mission.commands.run import add_substitute_option
+
+    add_substitute_option(e)
     e.add_argument("--faults", default="none", metavar="SPEC",
                    help="simulator faults for every mission: a preset (none, mild, moderate, severe) or "
                         "name=intensity[@start[+duration]],... (README: Faults; default none)")
@@ -102,12 +105,13 @@ def parse_seeds(text: str) -> list[int]:
 
 def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None,
          world_file: str | None = None, label: str | None = None, params: str | None = None,
-         generator: dict | tuple | None = None) -> dict:
+         generator: dict | tuple | None = None, substitute: str | None = None) -> dict:
     """One mission: on the generated world of ``seed`` (in ``root``), or on ``world_file`` with
     ``seed`` as the mission's seed. ``label`` names its folder in ``root`` and its recording.
     ``params``: the ``--params`` file's contents (``mission.params.canonical``; checked before the
     jobs started). ``generator``: how to generate (``{"hard": bool, "map": path or None,
-    "region": text or None}`` or its items, from --hard, --map, --region); None: the plain arena."""
+    "region": text or None}`` or its items, from --hard, --map, --region); None: the plain arena.
+    ``substitute``: the --substitute rules as JSON text (checked before the jobs started)."""
     from mission.params import from_job
     from mission.run import run_mission
     from sim.world_file import load_world
@@ -130,7 +134,7 @@ def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str
     record = Path(root) / label / "flight.mcap" if recordings else None
     try:
         report = run_mission(world, seed=seed, noise=noise, faults=faults, record=record,
-                             params=from_job(params))
+                             params=from_job(params), substitute=None if substitute is None else json.loads(substitute))
     except Exception as exc:  # a crash is a result too: it must show, not stop the evaluation
         report = {"world": world.name, "seed": seed, "success": False, "crash": True,
                   "reason": f"crash: {type(exc).__name__}: {exc}",
@@ -256,12 +260,17 @@ def cmd_eval(args) -> int:
     from mission.params import read_file
 
     args.params_doc = read_file(args.params) if args.params is not None else None
+    from mission.commands.run import load_substitute_arg
+
+    args.rules = load_substitute_arg(args)
     plan = parse_faults_arg(args.faults)
     if args.matrix:
         if plan:
             raise InputError(f"--faults {args.faults}: not with --matrix (the matrix chooses each cell's faults)")
         if worlds is not None:
             raise InputError(f"--worlds {args.worlds}: not with --matrix (the matrix runs on generated worlds)")
+        if args.rules is not None:
+            raise InputError("--substitute: not with --matrix (the matrix measures the mission as it is)")
         if getattr(args, "rosbag2", False):
             raise InputError("--rosbag2: not with --matrix (export a cell's recording with `mission export`)")
         parse_cells(args.cells)
@@ -312,11 +321,12 @@ def _generator_arg(args, worlds) -> dict | None:
 
 def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: str, root: str,
               recordings: str | None, params: dict | None = None,
-              generator: dict | None = None) -> list[tuple[dict, tuple]]:
+              generator: dict | None = None, substitute=None) -> list[tuple[dict, tuple]]:
     """The eval's jobs: ``(job, arguments of _one)`` per mission, in table order. With
     ``params`` (a parameter file's contents) each job carries them, and its key their digest
     (a resumed eval with other parameters runs its missions again). With ``generator`` (--hard,
-    --map) each generated job names it too."""
+    --map) each generated job names it too. With ``substitute`` (--substitute's ``Rules``) each
+    job carries the rules' document, and its key their digest."""
     from mission.params import canonical, digest
 
     out = []
@@ -325,6 +335,10 @@ def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: s
     if generator is not None:
         tag["generator"] = dict(generator)
         extra = (extra[0] if extra else None, tuple(sorted(generator.items())))  # hashable: run_streamed keys by args
+    if substitute is not None:
+        text = json.dumps(substitute.doc, sort_keys=True, default=str)
+        tag["substitute"] = digest(substitute.doc)
+        extra = (extra + (None, None))[:2] + (text,)
     if worlds is None:
         for s in seeds:
             job = {"kind": "eval", "world": "generated", "seed": s, "noise": noise, "faults": faults, **tag}
@@ -346,7 +360,8 @@ def run_eval(args, seeds: list[int], worlds: list[Path] | None, jsonl: Path | No
     tmp = tempfile.TemporaryDirectory(prefix="mission-eval-") if not args.keep_worlds else None
     root = args.keep_worlds or tmp.name
     planned = eval_jobs(seeds, worlds, args.noise, args.faults, root, args.recordings,
-                        getattr(args, "params_doc", None), getattr(args, "generator", None))
+                        getattr(args, "params_doc", None), getattr(args, "generator", None),
+                        getattr(args, "rules", None))
     try:
         finished, pending, good_end = plan_resume(jsonl, args.resume, [j for j, _ in planned])
         keys = {job_key(j) for j in pending}

@@ -39,6 +39,7 @@ def add_run_parser(sub) -> None:
     from mission.commands.params import add_params_option
 
     add_params_option(r)
+    add_substitute_option(r)
     r.set_defaults(func=cmd_run)
 
     t = sub.add_parser("tree", help="render the mission tree (no simulator needed)",
@@ -50,6 +51,33 @@ def add_run_parser(sub) -> None:
                    help="also the data flow: each blackboard key with the nodes that declare writing it (blue "
                         "edges in dot) and reading it (green); ascii: a table of keys, writers and readers")
     t.set_defaults(func=cmd_tree)
+
+
+def add_substitute_option(parser) -> None:
+    """``--substitute FILE`` on a command that runs missions."""
+    parser.add_argument("--substitute", metavar="FILE", help="node substitution rules (YAML or JSON): replace nodes "
+                                                              "of the tree, by name or type:CLASS globs, by mocks "
+                                                              "(README: Testing a behaviour)")
+
+
+def load_substitute_arg(args):
+    """The ``--substitute`` rules, checked against the mission tree (every rule must match a
+    node), as a ``mission.substitute.Rules``; None without. Bad rules: an InputError."""
+    path = getattr(args, "substitute", None)
+    if path is None:
+        return None
+    from behaviours import keys
+    from mission.commands.common import InputError
+    from mission.substitute import SubstitutionError, load_rules, substitute
+    from mission.tree import create_root, init_blackboard
+
+    try:
+        rules = load_rules(path, known_keys=keys.ALL)
+        init_blackboard()
+        substitute(create_root(), rules)  # every rule matches a node of the tree
+    except SubstitutionError as exc:
+        raise InputError(f"--substitute {exc}") from None
+    return rules
 
 
 def cmd_tree(args) -> int:
@@ -133,6 +161,7 @@ def cmd_run(args) -> int:
     from mission.commands.params import load_params_arg
 
     params = load_params_arg(args)
+    args.rules = load_substitute_arg(args)
     if args.rosbag2 is not None:
         from mission.commands.export import check_bag_arg
 
@@ -235,7 +264,7 @@ def _run(args, world, record, live, params) -> dict:
         progress = status if not args.quiet else None
         return run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
                            report_dir=Path(args.report) if args.report else None, progress=progress, record=record,
-                           listener=live, params=params)
+                           listener=live, params=params, substitute=args.rules)
 
 
 def _status_columns():

@@ -16,7 +16,7 @@ import py_trees
 
 from behaviours import keys
 
-WRITE_KINDS = (py_trees.blackboard.ActivityType.WRITE, py_trees.blackboard.ActivityType.INITIALISED)
+WRITE_KINDS = (py_trees.blackboard.ActivityType.WRITE.value, py_trees.blackboard.ActivityType.INITIALISED.value)
 _ANY = object()
 
 

@@ -80,11 +80,23 @@ def _root(node):
     return node.root if isinstance(node, py_trees.trees.BehaviourTree) else node
 
 
+def path_of(node) -> str:
+    """The node's path: the names from the root down to it, joined by '/'."""
+    names = []
+    while node is not None:
+        names.append(node.name)
+        node = node.parent
+    return "/".join(reversed(names))
+
+
 def find(node, name: str) -> py_trees.behaviour.Behaviour:
-    """The node called ``name`` in the tree under ``node`` (exactly one, else an AssertionError)."""
-    found = [n for n in _root(node).iterate() if n.name == name]
+    """The node called ``name`` in the tree under ``node``, or whose path ends with ``name``
+    ("Ring/Pick the ring"); exactly one, else an AssertionError naming the paths found."""
+    found = [n for n in _root(node).iterate() if n.name == name or path_of(n).endswith("/" + name)]
     if len(found) != 1:
-        raise AssertionError(f"{len(found)} nodes called {name!r} in the tree (expected one)")
+        paths = "; ".join(path_of(n) for n in found[:4])
+        raise AssertionError(f"{len(found)} nodes called {name!r} in the tree (expected one){': ' + paths if paths else ''}"
+                             f"{' (name it by the end of its path, e.g. Parent/Name)' if found else ''}")
     return found[0]
 
 
@@ -100,7 +112,7 @@ def tick_until(node, until: Status | Callable | None = None, max_ticks: int = 10
 
     ``pose_to_blackboard``: before each tick the robot's pose goes on the blackboard
     (``keys.POSE``), as Sense would put it there (for a behaviour ticked without Sense).
-    ``watch``: names of nodes in the tree whose status is recorded at each tick (``Ticks.of``).
+    ``watch``: names (or path ends, see ``find``) of nodes in the tree whose status is recorded at each tick (``Ticks.of``).
     ``writes``: a ``BlackboardWrites`` that marks each tick (its writes are grouped by tick).
     ``before_tick(i)`` / ``after_tick(i)``: called around tick ``i`` (0-based).
     """
