@@ -162,3 +162,44 @@ def test_the_private_import_check_catches_one(tmp_path, monkeypatch):
     finally:
         fake.unlink()
     assert found == ["from behaviours.nodes import _declare", "from sim._bullet import ..."]
+
+
+#: The test kit and the substitution it applies: installed for users' tests, which must run
+#: without the simulator; they may import what the robot side does, and mission's own modules.
+KIT_MODULES = ("mission/testing", "mission/substitute.py")
+KIT_FORBIDDEN = ("sim", "pybullet", "pybullet_data")
+
+
+def kit_imports_of_the_simulator(paths) -> list[str]:
+    """``path:line: module`` for each import (function-level ones too) of the simulator in
+    ``paths``. What the kit imports in turn is checked at run time (``tests/test_testkit.py``:
+    ``sys.modules`` after importing it)."""
+    bad = []
+    for path in paths:
+        for module, line in imports(path):
+            top = module.split(".")[0]
+            if top in KIT_FORBIDDEN:
+                bad.append(f"{path.relative_to(ROOT)}:{line}: {module}")
+    return bad
+
+
+def _kit_files():
+    for m in KIT_MODULES:
+        p = ROOT / m
+        yield from (sorted(p.rglob("*.py")) if p.is_dir() else [p])
+
+
+def test_the_test_kit_imports_no_simulator():
+    files = list(_kit_files())
+    assert len(files) >= 5, files
+    bad = kit_imports_of_the_simulator(files)
+    assert not bad, "the test kit (mission.testing) imports the simulator:\n" + "\n".join(bad)
+
+
+def test_the_kit_check_catches_a_simulator_import():
+    probe = ROOT / "mission" / "testing" / "_probe_sim_import.py"
+    try:
+        probe.write_text("def f():\n    from sim.simulator import Simulation\n")
+        assert kit_imports_of_the_simulator([probe]) == ["mission/testing/_probe_sim_import.py:2: sim.simulator"]
+    finally:
+        probe.unlink()
