@@ -13,6 +13,7 @@ import pytest
 
 @pytest.fixture
 def blackboard():
+    """A fresh blackboard (the mission's defaults on it); the client may write every mission key."""
     import py_trees
 
     from mission.testing.blackboard import fresh_blackboard
@@ -24,6 +25,7 @@ def blackboard():
 
 @pytest.fixture
 def bb_writes(blackboard):
+    """The blackboard's writes during the test, by writer (``BlackboardWrites``)."""
     from mission.testing.blackboard import BlackboardWrites
 
     w = BlackboardWrites()
@@ -33,6 +35,7 @@ def bb_writes(blackboard):
 
 @pytest.fixture
 def fake_robot():
+    """A ``FakeRobot`` at (1, 1, 0) in the 6 m x 4 m room."""
     from mission.testing.fakes import FakeRobot
 
     return FakeRobot()
@@ -40,6 +43,8 @@ def fake_robot():
 
 @pytest.fixture
 def kit():
+    """A ``Kit``: a fake robot, its services, a fresh blackboard and its writes; ``kit.setup(node)``,
+    ``kit.tick_until(node, ...)``, ``kit.tree(rules=...)``."""
     import py_trees
 
     from mission.testing.kit import Kit

@@ -204,3 +204,19 @@ def test_mission_run_applies_the_rules_where_it_builds_the_tree(write_world, wor
     assert rc == 1 and report["robot_outcome"] == ["failure", "ended by a mock"]
     assert report["substituted"] == [["Matchmaker/Priorities/Time budget", "TimeBudget", "Time budget"]]
     assert report["sim_time_s"] < 1.0
+
+
+def test_mission_eval_applies_the_rules_in_each_missions_process(write_world, world_doc, tmp_path, capsys):
+    rules = tmp_path / "rules.json"
+    rules.write_text(json.dumps({"mocks": {"over": {"writes": {keys.OUTCOME: ["failure", "ended by a mock"]}}},
+                                 "rules": {"Time budget": "over"}}))
+    world = write_world(world_doc)
+    from mission.cli import main
+
+    out = tmp_path / "eval.json"
+    rc = main(["eval", "--worlds", str(world), "--seeds", "0,1", "--jobs", "1", "--substitute", str(rules),
+               "-o", str(out), "--no-recordings", "--json"])
+    capsys.readouterr()
+    reports = json.loads(out.read_text())["reports"]
+    assert rc == 1 and [r["robot_outcome"] for r in reports] == [["failure", "ended by a mock"]] * 2
+    assert all(r["substituted"] == [["Matchmaker/Priorities/Time budget", "TimeBudget", "Time budget"]] for r in reports)
