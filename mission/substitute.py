@@ -218,7 +218,7 @@ def load_rules(path, *, known_keys=None) -> Rules:
     p = Path(path)
     try:
         text = p.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the path; UnicodeDecodeError: not text
         raise SubstitutionError(f"{path}: cannot read the rules file ({getattr(exc, 'strerror', None) or exc})") from None
     try:
         if p.suffix.lower() == ".json":

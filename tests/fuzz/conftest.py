@@ -13,7 +13,7 @@ import yaml
 from sim.assets import default_world_path
 from sim.generator import generate_world as _real_generate_world  # before any guard replaces it
 
-from fuzz.harness import BAD_PARAMS, SMALL_DOC, HeavyWorkStarted, call
+from fuzz.harness import BAD_PARAMS, BAD_RULES, SMALL_DOC, HeavyWorkStarted, call
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -114,6 +114,12 @@ def bases(fuzz_dir):
     (params / "empty.yaml").write_text("")
     for i, text in enumerate(BAD_PARAMS):
         (params / f"bad-{i}.yaml").write_bytes(text.encode("latin-1"))
+    rules = root / "rules"  # --substitute files (not worlds either)
+    rules.mkdir()
+    (rules / "good.yaml").write_text("rules: {'type:Approach': AlwaysSuccess}\n")
+    (rules / "good.json").write_text('{"SubstitutionRules": {"Go to *": "AlwaysFailure"}}')
+    for i, text in enumerate(BAD_RULES):
+        (rules / f"bad-{i}.yaml").write_bytes(text.encode("latin-1"))
     docs = {}
     for name, folder in out.items():
         doc = yaml.safe_load((folder / "world.yaml").read_text())

@@ -26,6 +26,10 @@ BAD_PARAMS = ["run:\n  tick: fast\n", "sim:\n  noise: harsh\n", "nosuch: {}\n", 
               "behaviours:\n  arm:\n    ring_pastt: 0.1\n", "run:\n  tick: 0.1\n  tick: 0.2\n", "- 1\n",
               "run:\n  tick: .inf\n", "services:\n  inflation:\n    inflation_radius: 0.01\n",
               "perception:\n  faces:\n    min_size: [1]\n", "run:\n  grace: -1\n", "\xff\n"]
+#: bad --substitute rules files (mission.substitute), each refused in one line before anything runs
+BAD_RULES = ["rules: [1\n", "- 1\n", "rulez: {}\n", "mocks: {}\n", "rules: {'type:Approach': nosuch}\n",
+             "mocks: {a: {status: SUCESS}}\nrules: {'type:Approach': a}\n", "rules: {'Nobody*': AlwaysSuccess}\n",
+             "mocks: {a: {writes: {/no/such: 1}}}\nrules: {'type:Approach': a}\n", "\xff\n"]
 
 
 FUZZ = dict(deadline=None, derandomize=True, database=None, print_blob=False,

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from mission.cli import build_parser, main
 
-from fuzz.harness import BAD_PARAMS, FUZZ, PREFIX, HeavyWorkStarted, assert_clean_error, call, one_error
+from fuzz.harness import BAD_PARAMS, BAD_RULES, FUZZ, PREFIX, HeavyWorkStarted, assert_clean_error, call, one_error
 
 
 # ------------------------------------------------------------------------------------------ argument lists
@@ -22,10 +22,10 @@ from fuzz.harness import BAD_PARAMS, FUZZ, PREFIX, HeavyWorkStarted, assert_clea
 SPECS = {
     ("run",): dict(opts={"--world": "world", "--seed": "seed", "--noise": ("none", "default", "harsh"),
                          "--gui": None, "--report": "outdir", "--quiet": None, "--json": None,
-                         "--params": "params"}),
+                         "--params": "params", "--substitute": "rules"}),
     ("eval",): dict(opts={"--seeds": "seeds", "--jobs": "jobs", "--noise": ("none", "default", "harsh"),
                           "-o": "outfile_json", "--keep-worlds": "outdir", "--matrix": None, "--cells": "cells",
-                          "--params": "params"},
+                          "--params": "params", "--substitute": "rules"},
                     required=["--seeds"]),
     ("tree",): dict(opts={"--format": ("dot", "svg", "png", "ascii"), "-o": "outfile_tree"}),
     ("world", "validate"): dict(pos=["world"]),
@@ -60,6 +60,7 @@ GOOD = {  # valid values of each kind (relative to the fuzz directory)
     "seconds": ["1", "30.5"], "count": ["0", "3", "1000"], "updates": ["50", "80"], "metres": ["1", "5.5"],
     "worlds": ["1", "4"], "trials": ["1", "3"], "frames": ["50", "60"],
     "params": ["_bases/params/good.yaml", "_bases/params/empty.yaml"],
+    "rules": ["_bases/rules/good.yaml", "_bases/rules/good.json"],
 }
 INT_KINDS = {"seed", "jobs", "runs", "count", "updates", "worlds", "trials", "frames"}
 FLOAT_KINDS = {"seconds", "metres"}
@@ -87,6 +88,8 @@ BAD = {  # semantically bad values of each kind: each must be refused before any
     "cells": ["", "nosuch", ",,", "a b", "nominal,", "NOMINAL"],  # bad alone, and without --matrix
     "params": ["nope.yaml", "_bases", "/dev/null", "a\x00b.yaml", ""] + [  # and the bad files (conftest: bases)
         f"_bases/params/bad-{i}.yaml" for i in range(len(BAD_PARAMS))],
+    "rules": ["nope.yaml", "_bases", "/dev/null", "a\x00b.yaml", ""] + [  # and the bad files (conftest: bases)
+        f"_bases/rules/bad-{i}.yaml" for i in range(len(BAD_RULES))],
 }
 CHOICE_BAD = ["", "loud", "NONE", "Default", "ascii ", "jpg", "4", "32", "lattice2", "\n", "-", "é"]
 
@@ -265,6 +268,8 @@ def bad_argv(draw):
                 fresh.append(value)
     if ["--planner", "grid"] in groups:  # plan: --headings goes with the lattice planner only
         groups = [g for g in groups if g[:1] != ["--headings"]]
+    if ["--matrix"] in groups:  # eval: no --substitute with the fault matrix (a second error)
+        groups = [g for g in groups if g[:1] != ["--substitute"]]
     if bad_tokens:
         groups.insert(draw(st.integers(0, len(groups))), bad_tokens)
     groups = draw(st.permutations(groups))
