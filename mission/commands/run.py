@@ -293,6 +293,9 @@ def _summary(report: dict, console=None) -> None:
             ("woman", f"{st['woman']} (favourite colour {st['favourite_colour']})"),
             ("coin in her well", str(st["coin_in_well"])), ("ring held", str(st["ring_held_colour"])),
             ("her answer", str(st["final_answer"]))]
+    if report.get("substituted"):  # not the mission as it is: say which nodes were stand-ins
+        subs = report["substituted"]
+        rows.append(("substituted", f"{len(subs)} nodes ({', '.join(sorted({was for _, was, _ in subs}))}) by --substitute"))
     for k, v in rows:
         t.add_row(k, v)
     console.print(t)

@@ -204,6 +204,13 @@ def test_mission_run_applies_the_rules_where_it_builds_the_tree(write_world, wor
     assert rc == 1 and report["robot_outcome"] == ["failure", "ended by a mock"]
     assert report["substituted"] == [["Matchmaker/Priorities/Time budget", "TimeBudget", "Time budget"]]
     assert report["sim_time_s"] < 1.0
+    from rich.console import Console
+
+    from mission.commands.run import _summary
+
+    console = Console(record=True, width=160)
+    _summary(report, console)
+    assert "substituted  1 nodes (TimeBudget) by --substitute" in console.export_text()
 
 
 def test_mission_eval_applies_the_rules_in_each_missions_process(write_world, world_doc, tmp_path, capsys):
