@@ -6,6 +6,7 @@ registered node types; bad rules in one line; and ``--substitute FILE`` on ``mis
 from __future__ import annotations
 
 import json
+import re
 
 import py_trees
 import pytest
@@ -210,7 +211,7 @@ def test_mission_run_applies_the_rules_where_it_builds_the_tree(write_world, wor
 
     console = Console(record=True, width=160)
     _summary(report, console)
-    assert "substituted  1 nodes (TimeBudget) by --substitute" in console.export_text()
+    assert re.search(r"substituted +1 nodes \(TimeBudget\) by --substitute", console.export_text())
 
 
 def test_mission_eval_applies_the_rules_in_each_missions_process(write_world, world_doc, tmp_path, capsys):
