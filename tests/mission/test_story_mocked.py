@@ -112,3 +112,22 @@ def test_a_pick_that_never_works_gives_her_up_with_what_was_tried():
     round_ = ["retry_later", "retry_later", "set_aside", "re_look", "reconsider"]
     kinds = [kind for _, kind, _ in kit.bb.get(keys.RECOVERIES)]
     assert kinds[:12] == round_ + round_ + ["retry_later", "retry_later"]  # then the third round's last try
+
+
+def test_a_job_whose_guard_comes_true_preempts_the_wander_at_once():
+    # the wander's drives never arrive (RUNNING); Gargamel's face is confirmed at 20 s: at that very
+    # tick the wander's drive is stopped (INVALID) and the drive to Gargamel starts
+    rules = copy.deepcopy(RULES)
+    rules["rules"] = {"Go to point": {"status": "RUNNING"}, **rules["rules"]}
+    gargamel_face = world_objects()[0]
+    robot = FakeRobot(pose=(1.0, 1.2, 0.0), gallery=GALLERY,
+                      people=[Person("gargamel", (1.5, 3.9), (0, -1), GARGAMEL, hears=anywhere)])
+    kit = Kit(robot, tracker=FakeTracker(later=[(20.0, gargamel_face)]))
+    tree = kit.tree(rules=rules)
+    ticks = kit.tick_until(tree, lambda root: None not in (kit.bb.get(keys.PREFS) or (None,)), max_ticks=2000,
+                           watch=["Go to point", "Go to Gargamel"])
+    wander, to_him = letters(ticks.of("Go to point")), letters(ticks.of("Go to Gargamel"))
+    start = to_him.index("R")
+    assert ticks.times[start] == 20.0  # the tick the face is confirmed
+    assert wander[start - 1] == "R" and wander[start] == "-"  # the wander was driving; stopped that tick
+    assert kit.bb.get(keys.PREFS) == ("long", "dark")
