@@ -302,8 +302,15 @@ def test_track_views_logs_where_the_robot_stood():
     log = ViewLog()
     node = kit.setup(TrackViews(log=log))
     kit.bb.set(keys.LOCALIZED, True)
-    kit.tick_until(node, lambda n: kit.robot.t >= 0.3, max_ticks=10)
-    assert len(log.array()) == 1  # standing still: one view, not one per tick
+    frames = node.services.stand_frames  # the pairs ObjectsFromRgbd had, standing
+
+    def camera(i):  # one pair before each tick, at the standing pose
+        frames.append(tuple(kit.robot.pose))
+
+    kit.tick_until(node, lambda n: False, max_ticks=2, before_tick=camera, check=False)
+    assert len(frames) == 2 and len(log.array()) == 0  # a look counts from its third pair
+    kit.tick_until(node, lambda n: False, max_ticks=4, before_tick=camera, check=False)
+    assert len(log.array()) == 1  # standing still: one view, not one per pair
 
 
 def test_next_point_succeeds_while_points_are_left_then_sets_explored():
