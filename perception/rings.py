@@ -13,6 +13,8 @@ The pipeline for one RGB-D pair (``RingDetector.detect``), after the report's se
    ``max(min_gap, gap_sigmas * sigma_z)`` is marked (sigma_z: the Kinect axial noise model);
    4-connected regions of the remaining pixels that do not touch the image border are the blob
    candidates (a hole is enclosed by its ring's near edge).
+   A hole cut in pieces by a depth jump seen through it (a ring at a post's edge shows the post
+   through part of its hole and the room through the rest) is a candidate too, its pieces joined.
 3. Filters: the hole's size against the physical hole at the ring's depth, roundness (ellipse
    fill and aspect; a ring seen obliquely is an upright ellipse), the hole seen behind the ring
    by at least ``min_gap`` (rejects flat pictures), and the centre's height above the floor.
@@ -105,6 +107,8 @@ class RingParams:
             wall or between furniture legs, enclosed by noise, has its near surface on two sides.
         beyond_cut_sigmas: a hole with no depth within the cut shows, beyond it, something farther
             than the ring's edge by this many of the edge's own noise sigmas (and ``min_gap``).
+        join_split_holes, min_union_part: the pieces of a hole split by a post's edge seen through
+            it are joined (``hole_unions``), each of at least ``min_union_part`` pixels.
         classify: label the mean colour with the colour classifier.
     """
 
@@ -122,6 +126,8 @@ class RingParams:
     max_aspect: float = 1.3
     min_fill: float = 0.6
     min_hole_pixels: int = 12
+    join_split_holes: bool = True
+    min_union_part: int = 4
     min_height: float = 0.2
     max_height: float = 0.7
     bins: int = 20
@@ -252,6 +258,76 @@ def hole_candidates(z: np.ndarray, edges: np.ndarray, *, min_pixels: int = 12) -
         vv, uu = np.nonzero(filled)
         out.append(HoleCandidate((x, y, bw, bh), int(filled.sum()), (float(uu.mean() + x), float(vv.mean() + y)),
                                  hole_depth, filled))
+    return out
+
+
+def hole_unions(cands: list[HoleCandidate], shape: tuple[int, int], *, bridge: int = 2,
+                max_parts: int = 6) -> list[HoleCandidate]:
+    """Holes split by what is seen through them: a ring hung at a post's edge shows the post
+    (a peg's length behind the tube) through part of its hole and the room beyond through the
+    rest, and the post's own edge, a depth jump inside the hole, cuts it into pieces that are
+    each no hole's shape. Candidates that touch across at most ``bridge`` pixels (the jump's
+    near-side line), none enclosing another (a ring's tube is a candidate too, enclosing its
+    hole), are joined, each connected group of 2 to ``max_parts`` into one candidate: the
+    union, the lines between closed, seeing as deep as its nearest part."""
+    H, W = shape
+    lab = np.zeros(shape, np.int32)
+    own = np.zeros(shape, np.int32)
+    enclosing = set()
+    for i, c in enumerate(cands):
+        x, y, bw, bh = c.box
+        win = lab[y:y + bh, x:x + bw]
+        inside = set(np.unique(win[c.mask])) - {0}
+        for k in inside:  # overlapping filled masks: the larger one encloses the other
+            enclosing.add(i if c.area > cands[k - 1].area else k - 1)
+        win[c.mask] = i + 1
+    for i, c in enumerate(cands):
+        if i not in enclosing:
+            x, y, bw, bh = c.box
+            own[y:y + bh, x:x + bw][c.mask] = i + 1
+    k = np.ones((3, 3), np.uint8)
+    adj: dict[int, set] = {i: set() for i in range(len(cands)) if i not in enclosing}
+    for i in adj:
+        x, y, bw, bh = cands[i].box
+        x0, y0, x1, y1 = max(0, x - bridge), max(0, y - bridge), min(W, x + bw + bridge), min(H, y + bh + bridge)
+        m = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        m[y - y0:y - y0 + bh, x - x0:x - x0 + bw] = cands[i].mask
+        grown = cv2.dilate(m, k, iterations=bridge).astype(bool)
+        adj[i] = {int(t) - 1 for t in np.unique(own[y0:y1, x0:x1][grown])} - {-1, i}
+        adj[i] &= set(adj)
+    out, seen = [], set()
+    for i in adj:
+        if i in seen or not adj[i]:
+            continue
+        group, stack = {i}, [i]
+        while stack:
+            for j in adj[stack.pop()] - group:
+                group.add(j)
+                stack.append(j)
+        seen |= group
+        if len(group) > max_parts:
+            continue
+        parts = [cands[j] for j in sorted(group)]
+        x0 = min(c.box[0] for c in parts) - bridge
+        y0 = min(c.box[1] for c in parts) - bridge
+        x1 = max(c.box[0] + c.box[2] for c in parts) + bridge
+        y1 = max(c.box[1] + c.box[3] for c in parts) + bridge
+        m = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        for c in parts:
+            x, y, bw, bh = c.box
+            m[y - y0:y - y0 + bh, x - x0:x - x0 + bw] |= c.mask.astype(np.uint8)
+        m = ndimage.binary_fill_holes(cv2.morphologyEx(m, cv2.MORPH_CLOSE, k, iterations=bridge).astype(bool))
+        rows, cols = np.nonzero(m)
+        ys, xs = rows.min(), cols.min()
+        m = m[ys:rows.max() + 1, xs:cols.max() + 1]
+        bx, by = int(x0 + xs), int(y0 + ys)
+        if bx <= 0 or by <= 0 or bx + m.shape[1] >= W or by + m.shape[0] >= H:
+            continue
+        depths = [c.hole_depth for c in parts if math.isfinite(c.hole_depth)]
+        vv, uu = np.nonzero(m)
+        out.append(HoleCandidate((bx, by, int(m.shape[1]), int(m.shape[0])), int(m.sum()),
+                                 (float(uu.mean() + bx), float(vv.mean() + by)),
+                                 min(depths) if depths else math.inf, m))
     return out
 
 
@@ -426,11 +502,19 @@ class RingDetector:
         t_map = camera.map_from_optical(info, pose)
         cam_xy = (float(t_map[0, 3]), float(t_map[1, 3]))
         found = []
-        for cand in hole_candidates(z, edges, min_pixels=p.min_hole_pixels):
+        cands = hole_candidates(z, edges, min_pixels=p.min_hole_pixels)
+        for cand in cands:
             det = self._measure(cand, z, raw, edges, rgb, t_map, depth)
             if isinstance(det, Rejection):
                 self.rejected[det] += 1
             else:
+                found.append(det)
+        # a hole cut in pieces by a post's edge seen through it: its pieces joined (hole_unions);
+        # a whole ring among them is kept once below (DUPLICATE)
+        unions = hole_unions(hole_candidates(z, edges, min_pixels=p.min_union_part), z.shape) if p.join_split_holes else []
+        for cand in unions:
+            det = self._measure(cand, z, raw, edges, rgb, t_map, depth)
+            if not isinstance(det, Rejection):
                 found.append(det)
         # one ring, one detection: of candidates within a hole radius of each other (in the map),
         # keep the one whose hole lies deepest behind its ring

@@ -412,3 +412,23 @@ def test_a_ring_on_clutter_whose_line_points_past_it_still_has_a_wall_behind_and
     assert pose is not None, info
     assert info["wall_distance"] <= RingParams().max_wall_gap
     assert info["normal"][0] < -math.cos(math.radians(30))  # facing the camera's side, west
+
+
+def test_a_ring_at_a_posts_edge_is_found_its_hole_split_by_the_post():
+    """Two frames rendered on turtlebot3_world (a generated world, seed 3, --map): the yellow ring
+    hangs at the edge of a post and half its hole shows the post, half the room. The post's edge,
+    a depth jump inside the hole, cut it into pieces, each no hole's shape: the ring was found
+    from 60 degrees off its axis only, and the mission gave its woman up
+    (tests/perception/data/ring_at_post_edge.npz; the camera's intrinsics are the simulator's)."""
+    from pathlib import Path
+
+    data = np.load(Path(__file__).parent / "data" / "ring_at_post_edge.npz")
+    info = CameraInfo(320, 240, math.radians(60), 0.05, 12.0, 5.0, (0.10, 0.0, 0.35))
+    for rgb, depth, pose in zip(data["rgb"], data["depth"], data["pose"]):
+        split = RingDetector(info, None, RingParams(join_split_holes=False))
+        assert [d for d in split.detect(rgb, depth, tuple(pose))
+                if np.linalg.norm(np.subtract(d.position, data["ring"])) < 0.1] == []
+        dets = RingDetector(info, None).detect(rgb, depth, tuple(pose))
+        assert len(dets) == 1
+        assert np.linalg.norm(np.subtract(dets[0].position, data["ring"])) < 0.03
+        assert dets[0].colour_label == "yellow"
