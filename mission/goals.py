@@ -293,6 +293,15 @@ def ring_candidates(ring_xyz, services, pose, *, approach=None, params: RingPara
     if n is None:
         return []
     d_wall = _surface_distance(services, x, y, (-n[0], -n[1]))
+    g = services.grid
+    r, c = g.world_to_cell(x, y)
+    if g.in_bounds(r, c):
+        # the surface the ring hangs by is its nearest: a ray along the normal from a ring at a
+        # post's edge misses the post (turtlebot3_world's hollow pillars: 0.27 m to their far
+        # side instead of 0.08, and no pick pose within the arm's reach)
+        near = max(0.0, float(services.static_distance()[r, c]) - g.resolution / 2)
+        if d_wall is None or near < d_wall - g.resolution:
+            d_wall = near
     if d_wall is None:
         d_wall = 0.08  # rings hang about 8 cm out from the wall
     yaw = right_side_heading(n)

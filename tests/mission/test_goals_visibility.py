@@ -163,3 +163,19 @@ def test_a_sighting_whose_normal_points_into_its_wall_is_still_looked_at_from_th
     for x, y, _ in poses:
         assert y < 3.9 - ROBOT_RADIUS  # in the room, not behind the north wall
         assert _off_normal((x, y)) <= math.degrees(goals.VIEWING.max_angle) + 1.0
+
+
+def test_a_ring_at_a_posts_edge_gets_pick_poses_from_the_surface_it_hangs_by():
+    """A ring hung 8 cm off the end of a post, its normal along the post's face: the ray back
+    along the normal misses the post and meets the wall 0.38 m behind, so every pick pose fell
+    outside the arm's reach (turtlebot3_world seed 3: 'could not pick the yellow ring, no goal
+    x9'). The nearest surface is the one it hangs by."""
+    grid = _grid((1.8, 2.0, 2.0, 2.05), (1.0, 2.3, 3.0, 2.35))  # the post's end at x = 2.0; a wall behind
+    robot, services = _services(grid, pose=(2.0, 1.2, 0.0))
+    ring = (2.06, 1.94, 0.45)
+    poses = goals.ring_candidates(ring, services, robot.pose, approach=(2.06, 1.5, math.pi))
+    assert poses
+    lo, hi = goals.pick_reach(services)
+    for x, y, yaw in poses:
+        assert lo <= math.hypot(x - ring[0], y - ring[1]) <= hi  # the tine reaches through the ring
+        assert y < ring[1] and abs(x - ring[0]) < 0.01  # in front of it, right side to the post
