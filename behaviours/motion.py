@@ -309,7 +309,11 @@ def _as_candidates(goal) -> list:
 
 class Look(Connected, py_trees.behaviour.Behaviour):
     """Turn in place to each heading in turn and hold still there for ``dwell`` seconds (so the
-    camera sees the scene without motion). Headings come from a callable at initialise.
+    camera sees the scene without motion), and on until all but one of the pairs the camera takes
+    in that time at its standing rate reached the detectors (``services.stand_frames``; 3 for
+    the exploration's 0.8 s, where ``TrackViews`` counts a look: under camera faults a dropped,
+    frozen or late frame is waited for), at most ``max_dwell_factor`` times the dwell.
+    Headings come from a callable at initialise.
 
     ``resume``: a callable of the blackboard giving a key for the heading list (the exploration
     point, say); a look preempted and started again under the same key goes on from the heading
@@ -328,11 +332,19 @@ class Look(Connected, py_trees.behaviour.Behaviour):
         self.resume_fn = resume
         self._resume_key, self._resume_i = None, 0
         self.dwell, self.tolerance = dwell, tolerance
+        self.camera_rate = 5.0  # Hz standing (``ServiceParams.camera_rate``, taken at setup)
+        self.max_dwell_factor = 2.0
         self.bb = self.attach_blackboard_client(name=name)
         for k in (keys.POSE, keys.RING):
             self.bb.register_key(key=k, access=Access.READ)
         for k in extra_keys:
             self.bb.register_key(key=k, access=Access.READ)
+
+    def setup(self, **kwargs) -> None:
+        super().setup(**kwargs)
+        rate = getattr(getattr(self.services, "params", None), "camera_rate", None)
+        if rate:
+            self.camera_rate = float(rate)
 
     def initialise(self) -> None:
         self._heads = list(self.headings_fn(self.bb) or ())
@@ -359,11 +371,19 @@ class Look(Connected, py_trees.behaviour.Behaviour):
             drive(self, 0.0, w)
             return Status.RUNNING
         self.robot.cmd_vel(0.0, 0.0)
+        frames = getattr(self.services, "stand_frames", None)
         if self._held is None:
             self._held = now
+            self._frames0 = len(frames) if frames is not None else 0
             if self.services is not None:  # the camera at its full standing rate for the dwell
-                self.services.frames_wanted_until = max(self.services.frames_wanted_until, now + self.dwell)
-        if now - self._held >= self.dwell:
+                self.services.frames_wanted_until = max(self.services.frames_wanted_until,
+                                                        now + self.max_dwell_factor * self.dwell)
+        held = now - self._held
+        # the dwell, and until the pairs it takes at the standing rate reached the detectors (a
+        # frame dropped, frozen or late is waited for, up to max_dwell_factor times the dwell)
+        want = max(1, int(round(self.dwell * self.camera_rate)) - 1) if frames is not None else 0
+        got = len(frames) - self._frames0 if frames is not None else 0
+        if held >= self.dwell and (got >= want or held >= self.max_dwell_factor * self.dwell):
             self._i += 1
             self._held = None
         return Status.RUNNING

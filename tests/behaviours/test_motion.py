@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import py_trees
+import pytest
 
 from behaviours import keys
 from behaviours.motion import Approach, ApproachParams, Look
@@ -223,3 +224,30 @@ def test_with_a_ring_on_the_hook_the_approach_turns_gently_along_the_same_path()
     assert max(push(c) for c in free) > 4 * CARRY_PUSH  # unladen it turns hard
     assert len(st1) > len(st0)  # slower, the same goal
     assert math.hypot(robot1.pose[0] - 4.5, robot1.pose[1] - 3.0) <= 0.10
+
+
+def test_a_look_holds_still_until_its_pairs_reached_the_detectors_at_most_twice_its_dwell():
+    """Under camera faults a dwell's frames are dropped, frozen or late: the look waits for them
+    (all but one of what the dwell takes at the standing rate: 3 in 0.8 s at 5 Hz), rather than
+    leave a view the exploration will not count and must come back for."""
+    def held_for(pairs_at):  # pairs_at(t_held) -> pairs the detectors had by then
+        bb = fresh_blackboard()
+        robot = FakeRobot(pose=(2.0, 2.0, 0.0))
+        services = services_for(robot)
+        look = Look("look", lambda bb: (0.0,), dwell=0.8)
+        look.setup(robot=robot, services=services)
+        times = []
+
+        def camera(i):
+            if robot.cmd == (0.0, 0.0):
+                times.append(robot.now())
+                while len(services.stand_frames) < pairs_at(times[-1] - times[0]):
+                    services.stand_frames.append(tuple(robot.pose))
+
+        st = drive(bb, look, robot, 100, camera)
+        assert st[-1] == S.SUCCESS
+        return times[-1] - times[0]
+
+    assert held_for(lambda t: int(t / 0.2) + 1) == pytest.approx(0.8, abs=0.11)  # all came: the dwell
+    assert held_for(lambda t: 1 + int(t >= 1.2) + int(t >= 1.3)) == pytest.approx(1.3, abs=0.11)  # waited
+    assert held_for(lambda t: 0) == pytest.approx(1.6, abs=0.11)  # none came: twice the dwell
