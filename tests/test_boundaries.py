@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("mission", "behaviours", "perception", "navigation", "sim", "robot_api")
+PACKAGES = ("mission", "story", "behaviours", "perception", "navigation", "sim", "robot_api")
 THIRD_PARTY_ALGO = {"numpy", "scipy", "cv2", "skimage", "networkx", "numba"}
 STDLIB = set(sys.stdlib_module_names)
 
@@ -18,6 +18,8 @@ ALLOWED = {
     "navigation": THIRD_PARTY_ALGO | {"navigation", "yaml", "robot_api"},
     "perception": THIRD_PARTY_ALGO | {"perception", "robot_api"},
     "behaviours": THIRD_PARTY_ALGO | {"behaviours", "navigation", "perception", "py_trees", "robot_api"},
+    # the story's domain (the node library, the tree files): never the simulator nor the application
+    "story": THIRD_PARTY_ALGO | {"story", "behaviours", "navigation", "perception", "py_trees", "robot_api"},
     "sim": THIRD_PARTY_ALGO | {"sim", "pybullet", "pybullet_data", "yaml", "robot_api", "navigation.grid"},
     "mission": None,  # the top: may import anything
 }
@@ -63,13 +65,15 @@ def test_the_checker_catches_a_violation():
     assert not allowed("sim", "behaviours.services")
     assert not allowed("sim", "navigation.lattice")
     assert not allowed("behaviours", "sim.simulator")
+    assert not allowed("story", "sim.simulator") and not allowed("story", "mission.goals")
+    assert not allowed("story", "pybullet") and allowed("story", "behaviours.nodes")
     assert allowed("sim", "navigation.grid") and allowed("behaviours", "navigation.grid")
 
 
 def test_robot_side_imports_without_pybullet():
     code = ("import sys, robot_api.protocol, robot_api.messages, navigation.grid\n"
             "import importlib, pkgutil\n"
-            "for pkg in ('behaviours', 'perception', 'navigation', 'robot_api'):\n"
+            "for pkg in ('story', 'behaviours', 'perception', 'navigation', 'robot_api'):\n"
             "    m = importlib.import_module(pkg)\n"
             "    for info in pkgutil.walk_packages(m.__path__, pkg + '.'):\n"
             "        importlib.import_module(info.name)\n"

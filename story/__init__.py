@@ -1,0 +1,1 @@
+"""The story domain: the node library of the matchmaker (and the BT.CPP control nodes), the tree files."""
