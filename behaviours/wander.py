@@ -22,7 +22,7 @@ Access = py_trees.common.Access
 Status = py_trees.common.Status
 
 
-#: The second tour (a search for what the first missed, ``mission.story.second_pass``): every
+#: The second tour (a search for what the first missed, ``story.people.second_pass``): every
 #: detector's view capped nearer and more head-on (1.8 m, 50 degrees) than the first tour's
 #: (``navigation.exploration.FACE_VIEW``, ``RING_VIEW``, ``WELL_VIEW``: measured, faces found to
 #: 2.6 m and 55 degrees, rings to 2.2 m and 65, wells to 2.6 m); more points than the first tour.

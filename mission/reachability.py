@@ -1,7 +1,7 @@
 """Can the robot reach every object its story may need? Judged from a world's ground truth.
 
 For each object the story may need, the candidate poses the robot itself would try
-(``mission.goals``, the same functions and clearances as the mission's own):
+(``story.goals``, the same functions and clearances as the mission's own):
 
 - a face (each woman's and gargamel's): ``face_candidates``: in front of it, within hearing
   (``HEARING``), the tracked approach pose first;
@@ -32,7 +32,7 @@ import numpy as np
 from scipy import ndimage
 
 from behaviours.services import RobotServices, ServiceParams
-from mission import goals
+from story import goals
 from navigation.costmap import INSCRIBED, NO_INFORMATION
 from perception.rings import right_side_heading
 from perception.walls import approach_pose
@@ -50,7 +50,7 @@ WELL_STEP = "toss pose"
 
 
 class GroundTruthServices(RobotServices):
-    """The robot's services as ``mission.goals`` sees them (``grid``, ``costmap()``,
+    """The robot's services as ``story.goals`` sees them (``grid``, ``costmap()``,
     ``clearance()``, ``static_distance()``, ``planner()``), built from the static map alone with
     the wells marked where they really stand: the same code as the robot's, without a robot,
     a localization or a perception pipeline."""
@@ -82,7 +82,7 @@ class ObjectReach:
         label: how it is named (``ana's face``, ``the green ring``, ``the red well``).
         at: the world file's ``at`` (x, y).
         where: where it really stands (a face's or ring's point on its wall; a well's centre).
-        candidates: the candidate poses the robot would try (``mission.goals``), best first.
+        candidates: the candidate poses the robot would try (``story.goals``), best first.
         reachable: those of them reachable from the start, in the same order.
         reason: None when reachable, else why not (``no reachable pose in front (...)``).
     """

@@ -43,7 +43,7 @@ from behaviours.params import BehaviourParams
 from behaviours.sense import Sense
 from behaviours.wander import wander_subtree
 from behaviours.nodes import Decide, Guard, pending, reconsider_all
-from mission import arm_jobs, look_jobs, story
+from story import arm as arm_jobs, looks as look_jobs, people as story
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status

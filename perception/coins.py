@@ -23,7 +23,7 @@ Method, per registered RGB-D pair:
    mean map position.
 
 What the detector cannot tell (a coin next to a yellow well's foot) the caller decides from the
-map: ``mission.story`` counts only coins away from the well's rim.
+map: ``story.people`` counts only coins away from the well's rim.
 """
 
 from __future__ import annotations

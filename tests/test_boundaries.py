@@ -65,7 +65,7 @@ def test_the_checker_catches_a_violation():
     assert not allowed("sim", "behaviours.services")
     assert not allowed("sim", "navigation.lattice")
     assert not allowed("behaviours", "sim.simulator")
-    assert not allowed("story", "sim.simulator") and not allowed("story", "mission.goals")
+    assert not allowed("story", "sim.simulator") and not allowed("story", "mission.run")
     assert not allowed("story", "pybullet") and allowed("story", "behaviours.nodes")
     assert allowed("sim", "navigation.grid") and allowed("behaviours", "navigation.grid")
 

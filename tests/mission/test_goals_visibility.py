@@ -1,4 +1,4 @@
-"""Poses from visibility (``mission.goals.visible_poses``): any free pose within the step's range,
+"""Poses from visibility (``story.goals.visible_poses``): any free pose within the step's range,
 with line of sight and within its angle, ranked; the fallbacks of every face and view goal.
 
 The tree-level test is the case seen in a hand-drawn arena: a sighting whose every pose "in
@@ -15,7 +15,7 @@ import py_trees
 from behaviours import keys
 from behaviours.recovery import counts
 from fakes import FakeRobot, Obj, fresh_blackboard, services_for
-from mission import goals, look_jobs
+from story import goals, looks as look_jobs
 from navigation.grid import OccupancyGrid
 from robot_api.platform import ROBOT_RADIUS
 

@@ -157,7 +157,7 @@ perception:
     assert kinds["NextPoint"][0].second_pass.max_range == 1.5
     assert services.pf.params.max_particles == 3000 and services.sync.params.tolerance == 0.04
     assert services.planner("grid").params.time_budget_s == 1.0
-    from mission import goals
+    from story import goals
     from mission.run import build_perception
 
     dets, tracker = build_perception(FakeRobot(), p.perception)

@@ -13,7 +13,7 @@ import pytest
 
 from mission.cli import main
 from mission.reachability import check_reachability, story_reachable, world_services
-from mission.story import could_not_ask
+from story.people import could_not_ask
 from navigation.errors import PlanningError
 from sim.solvability import check_story
 from sim.world_file import load_world

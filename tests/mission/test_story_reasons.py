@@ -7,7 +7,7 @@ import py_trees
 
 from behaviours import keys
 from fakes import FakeRobot, FakeTracker, fresh_blackboard, services_for
-from mission import story
+from story import people as story
 from mission.fault_matrix import reason_head
 from mission.tree import TimeBudget, create_root
 from test_story_tree import GALLERY, face, people, world_objects

@@ -16,7 +16,7 @@ from behaviours import keys, nodes
 from behaviours.arm import HookWatch
 from behaviours.recovery import counts
 from fakes import FakeRobot, FakeTracker, Obj, Person, fresh_blackboard, services_for, tick
-from mission import arm_jobs, beliefs
+from story import arm as arm_jobs, beliefs
 from test_story_tree import GALLERY, face, people, run_story, world_objects
 
 S = py_trees.common.Status

@@ -143,7 +143,7 @@ def test_time_budget_ends_the_mission():
 
 
 def test_a_confirmed_face_without_a_name_is_worth_one_closer_look():
-    from mission.look_jobs import open_sightings
+    from story.looks import open_sightings
 
     bb = fresh_blackboard()
     unnamed = face(7, "unknown", 3.0, 3.9, 0, -1)
@@ -160,7 +160,7 @@ def test_the_weaker_of_two_faces_with_one_name_is_worth_one_closer_look():
     found"). The one with fewer votes for the name gets a frontal look, once."""
     from dataclasses import replace as _replace
 
-    from mission.look_jobs import open_sightings
+    from story.looks import open_sightings
 
     bb = fresh_blackboard()
     strong = _replace(face(2, "anna", 4.5, 3.9, 0, -1), identity_votes={"anna": 6.0})

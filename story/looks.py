@@ -14,7 +14,7 @@ import py_trees
 from behaviours import keys, recovery
 from behaviours.motion import approach, look
 from behaviours.nodes import Attempts, Decide, Guard, is_aside, log, update_entry
-from mission import goals
+from story import goals
 
 
 LOOK_JOB = "Look closer"

@@ -1,6 +1,6 @@
 """The story (Gargamel's matchmaker) as guarded jobs for the priority selector: the people's part
 (what Gargamel likes, whom to court, her colour, his approval, the proposal) and how the story
-ends. The arm's jobs are in ``mission.arm_jobs``, the looks in ``mission.look_jobs``.
+ends. The arm's jobs are in ``story.arm``, the looks in ``story.looks``.
 
 Each job is ``Sequence[guard, action]``: the guard (a condition on the blackboard) says whether
 the job is what the story needs now; the action approaches, talks, uses the arm. Jobs are tried in
@@ -12,7 +12,7 @@ No single failed step ends a target: every action is wrapped in ``behaviours.nod
 a ``behaviours.converse.Converse`` (silence: the robot moves to where the person hears it, then
 asks again). When no woman can be courted, the reason names each woman's case
 (``give_up_reason``, ``budget_reason``). What the jobs ask of
-the robot's beliefs is in ``mission.beliefs``; goal geometry in ``mission.goals``.
+the robot's beliefs is in ``story.beliefs``; goal geometry in ``story.goals``.
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ from behaviours.nodes import Attempts, Decide, Guard, log
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
 from behaviours.motion import approach
-from mission import goals
-from mission.beliefs import courtable, face_of, favourite, gargamel, objects_of, ring_known, subject_face, woman
+from story import goals
+from story.beliefs import courtable, face_of, favourite, gargamel, objects_of, ring_known, subject_face, woman
 
 Access = py_trees.common.Access
 Status = py_trees.common.Status
@@ -110,7 +110,7 @@ def reject(bb, robot, name: str, reason: str) -> None:
 
 
 def face_goal(name_fn: Callable):
-    """Candidate poses in front of the face of ``name_fn(bb)`` (mission.goals.face_candidates)."""
+    """Candidate poses in front of the face of ``name_fn(bb)`` (story.goals.face_candidates)."""
     def goal(bb, services=None):
         f = face_of(bb, name_fn(bb))
         return None if f is None else goals.face_candidates(f, services, bb.get(keys.POSE))
@@ -125,7 +125,7 @@ CLOSER = ((0.45, 0.0), (0.5, 0.0))
 def talk_places(name_fn: Callable):
     """Where else to talk to ``name_fn(bb)`` from after a silence (``behaviours.converse``): in
     front of her face along its normal and closer (``CLOSER``), then the other face candidates
-    (mission.goals.face_candidates), each checked for clearance on the current costmap."""
+    (story.goals.face_candidates), each checked for clearance on the current costmap."""
     def places(bb, services=None):
         who = name_fn(bb)
         f = face_of(bb, who)

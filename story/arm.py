@@ -1,6 +1,6 @@
 """The arm's part of the story: the coin into her well, her ring off its peg, a wrong ring hung
 back on its peg (or put down), each as a guarded job for the priority selector (see
-``mission.story``), with the goal geometry each one needs.
+``story.people``), with the goal geometry each one needs.
 
 A pick or a toss that misses is noticed (no ring on the hook; a coin on the floor beside the well)
 and tried again from an adjusted pose; every action is wrapped in ``behaviours.nodes.Attempts``.
@@ -18,14 +18,14 @@ from behaviours import keys, recovery
 from behaviours.arm import TIP_REACH, DropRing, HangRing, PickRing, StowArm, TossCoin
 from behaviours.motion import approach, look
 from behaviours.nodes import Attempts, Decide, Guard, log
-from mission import goals
-from mission.beliefs import COIN_JOB, PICK_JOB, favourite, has_coin, her_ring, her_well, objects_of, ring_known, well_known
-from mission.story import REJECT_WRITES, reject
+from story import goals
+from story.beliefs import COIN_JOB, PICK_JOB, favourite, has_coin, her_ring, her_well, objects_of, ring_known, well_known
+from story.people import REJECT_WRITES, reject
 
 
 def well_goal(bb, services):
     """Poses beside the well of her favourite colour, right side toward it, from the robot's side
-    around (mission.goals.well_candidates)."""
+    around (story.goals.well_candidates)."""
     well = her_well(bb)
     return None if well is None else goals.well_candidates(well.position, services, bb.get(keys.POSE))
 
@@ -62,7 +62,7 @@ def pick_target(bb, services=None):
 
 
 def ring_goal(bb, services=None):
-    """Pick poses for her ring (mission.goals.ring_candidates) for the point the tine goes
+    """Pick poses for her ring (story.goals.ring_candidates) for the point the tine goes
     through: shifted with the search along the wall and deeper, so that the poses kept are the
     ones from which the arm reaches that point (a pose at the edge of reach for the ring's centre
     cannot reach 2 cm past it: fresh seed 809 failed 8 picks in a row so, never searching on)."""
