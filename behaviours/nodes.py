@@ -88,6 +88,7 @@ class Attempts(Connected, py_trees.decorators.Decorator):
     (or ``re_pick`` after a pick that found no ring on the hook), ``set_aside``, ``reconsider``.
 
     Args:
+        job: what its attempt records are keyed by (``job|target``); the node's name without.
         subject: callable of the blackboard -> the tracked object the target is about (its new
             detections bring a set-aside target back; a closer look goes there), or None.
         writes: the keys ``give_up`` sets (declared WRITE, with ``keys.ATTEMPTS``; the others of
@@ -96,8 +97,10 @@ class Attempts(Connected, py_trees.decorators.Decorator):
 
     def __init__(self, name: str, child, target: Callable, give_up: Callable, *, writes: tuple[str, ...],
                  limit: int = ATTEMPTS, rounds: int = ROUNDS, subject: Callable | None = None,
-                 backoff: tuple[float, float] = BACKOFF, final: Callable[[str], bool] | None = None):
+                 backoff: tuple[float, float] = BACKOFF, final: Callable[[str], bool] | None = None,
+                 job: str | None = None):
         super().__init__(name=name, child=child)
+        self.job = job or name  # the key of its attempt records (the node's name unless given)
         self.final = final  # reason -> True where trying again cannot help (no coins left)
         self.target, self.give_up, self.limit, self.rounds = target, give_up, limit, rounds
         self.subject = subject
@@ -106,7 +109,7 @@ class Attempts(Connected, py_trees.decorators.Decorator):
         _declare(self.bb, (keys.ATTEMPTS, *writes))
 
     def key(self, target) -> str:
-        return f"{self.name}|{target}"
+        return f"{self.job}|{target}"
 
     def signature(self) -> tuple:
         """What the robot knows that could make a set-aside target worth another try."""

@@ -17,7 +17,7 @@ import py_trees
 from behaviours import keys, recovery
 from behaviours.arm import TIP_REACH, DropRing, HangRing, PickRing, StowArm, TossCoin
 from behaviours.motion import approach, look
-from behaviours.nodes import Attempts, Decide, Guard, log
+from behaviours.nodes import Decide, log
 from story import goals
 from story.beliefs import COIN_JOB, PICK_JOB, favourite, has_coin, her_ring, her_well, objects_of, ring_known, well_known
 from story.people import REJECT_WRITES, reject
@@ -136,16 +136,20 @@ def toward_well(bb):
     return (a, a + 0.45, a - 0.45)
 
 
-def coin_job() -> py_trees.behaviour.Behaviour:
-    def ready(bb):
-        w = bb.get(keys.WOMAN)
-        c = favourite(bb)
-        # the hook must be free (the coin leaves where a held ring hangs); a ring of her colour on
-        # the hook means her well has a coin already (the ring is picked only after the coin)
-        # her ring known first: a coin tossed for a ring never found is a coin and a trip lost
-        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and not has_coin(bb, c)
-                and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)) and ring_known(bb, c))
+def coin_due(bb) -> bool:
+    """Approved, no coin in her well yet, the hook free, her well and her ring known."""
+    w = bb.get(keys.WOMAN)
+    c = favourite(bb)
+    # the hook must be free (the coin leaves where a held ring hangs); a ring of her colour on
+    # the hook means her well has a coin already (the ring is picked only after the coin)
+    # her ring known first: a coin tossed for a ring never found is a coin and a trip lost
+    return (w is not None and bb.get(keys.APPROVED) == w and c is not None and not has_coin(bb, c)
+            and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)) and ring_known(bb, c))
 
+
+def coin_parts() -> dict:
+    """Stow, go beside her well, toss a coin, look at the floor around it (a coin that bounced out
+    is tossed again)."""
     def well_centre(bb):
         well = her_well(bb)
         return None if well is None else (well.position[0], well.position[1])
@@ -199,19 +203,20 @@ def coin_job() -> py_trees.behaviour.Behaviour:
             return
         reject(bb, robot, bb.get(keys.WOMAN), f"could not toss a coin into the {t} well ({reason})")
 
-    action = Attempts(COIN_JOB, seq, target=favourite, subject=her_well, final=lambda why: "no coins left" in why,
-                      writes=(keys.COIN, *REJECT_WRITES),
-                      give_up=give_up)
-    return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])
+    return dict(child=seq, target=favourite, subject=her_well, final=lambda why: "no coins left" in why,
+                writes=(keys.COIN, *REJECT_WRITES), give_up=give_up)
 
 
-def ring_job() -> py_trees.behaviour.Behaviour:
-    def ready(bb):
-        w = bb.get(keys.WOMAN)
-        c = favourite(bb)
-        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and has_coin(bb, c)
-                and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
+def ring_due(bb) -> bool:
+    """Approved, a coin in her well, her ring known and not on the hook."""
+    w = bb.get(keys.WOMAN)
+    c = favourite(bb)
+    return (w is not None and bb.get(keys.APPROVED) == w and c is not None and has_coin(bb, c)
+            and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
 
+
+def ring_parts() -> dict:
+    """Stow, a close look at her ring, the pick pose, the pick."""
     def ring_centre(bb):
         got = pick_target(bb)
         return None if got is None else got[0]
@@ -247,10 +252,9 @@ def ring_job() -> py_trees.behaviour.Behaviour:
         PickRing("Pick the ring", ring_centre, extra_keys=ring_keys),
         Decide("Ring done", done, writes=(keys.RING, keys.DROPPED, keys.RING_HOME)),
     ])
-    action = Attempts(PICK_JOB, seq, target=favourite, subject=her_ring, writes=REJECT_WRITES,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
-                                                                  f"could not pick the {t} ring ({reason})"))
-    return py_trees.composites.Sequence("Get the ring", memory=False, children=[Guard("Coin in, ring not held?", ready), action])
+    return dict(child=seq, target=favourite, subject=her_ring, writes=REJECT_WRITES,
+                give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                            f"could not pick the {t} ring ({reason})"))
 
 
 def _wrong_ring(bb) -> bool:
@@ -279,16 +283,18 @@ def _spare_ring(bb) -> bool:
     return ring is not None and w is not None and c is not None and c != ring
 
 
-def hang_back_job() -> py_trees.behaviour.Behaviour:
+def spare_ring_with_home(bb) -> bool:
+    """A ring on the hook the woman courted does not want, and its peg known."""
+    return _spare_ring(bb) and _home(bb) is not None
+
+
+def hang_back_parts() -> dict:
     """A ring on the hook that the next woman does not want (``_spare_ring``: as soon as her
     colour is known, not only once she is approved and the hook is needed) goes back on the peg it
     was taken from (the pick in reverse, from a pick pose), so that a later woman who wants it can
     still have it and it is not carried meanwhile: a ring that slides off onto the floor, or is
     dropped there, is lost to the hook. After every try has failed, it stays on the hook until the
     hook is needed, and is then freed on the floor instead (``drop_ring_job``)."""
-    def ready(bb):
-        return _spare_ring(bb) and _home(bb) is not None
-
     def peg(bb):
         home = _home(bb)
         return None if home is None else home[1]
@@ -317,18 +323,16 @@ def hang_back_job() -> py_trees.behaviour.Behaviour:
         approach("Go to its peg", goal, mode="fine", extra_keys=home_keys),
         HangRing("Hang the ring on its peg", peg, extra_keys=home_keys),
         Decide("Ring hung back", done, writes=(keys.RING, keys.RING_HOME, keys.DROPPED))])
-    action = Attempts("Hang the ring back", seq, target=lambda bb: bb.get(keys.RING), give_up=give_up,
-                      writes=(keys.RING_HOME,))
-    return py_trees.composites.Sequence("Hang the old ring back", memory=False,
-                                        children=[Guard("Wrong ring on the hook, its peg known?", ready), action])
+    return dict(child=seq, target=lambda bb: bb.get(keys.RING), give_up=give_up, writes=(keys.RING_HOME,))
 
 
-def drop_ring_job() -> py_trees.behaviour.Behaviour:
-    """A wrong ring on the hook whose peg is unknown, or that would not hang back: drop it on the
-    floor, so the hook is free for her ring."""
-    def ready(bb):
-        return _wrong_ring(bb) and _home(bb) is None
+def wrong_ring_no_home(bb) -> bool:
+    """A wrong ring on the hook (``_wrong_ring``) whose peg is unknown, or that would not hang back."""
+    return _wrong_ring(bb) and _home(bb) is None
 
+
+def drop_ring_parts() -> dict:
+    """Drop the wrong ring on the floor, so the hook is free for her ring."""
     def done(bb, robot):
         bb.set(keys.RING, None)
         pose = bb.get(keys.POSE)
@@ -340,7 +344,6 @@ def drop_ring_job() -> py_trees.behaviour.Behaviour:
 
     seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),
                                                                               Decide("Hook free", done, writes=(keys.RING, keys.DROPPED))])
-    action = Attempts("Drop the ring", seq, target=lambda bb: bb.get(keys.RING), writes=REJECT_WRITES,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
-                                                                  f"could not free the hook of the {t} ring ({reason})"))
-    return py_trees.composites.Sequence("Drop the old ring", memory=False, children=[Guard("Wrong ring on the hook?", ready), action])
+    return dict(child=seq, target=lambda bb: bb.get(keys.RING), writes=REJECT_WRITES,
+                give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                            f"could not free the hook of the {t} ring ({reason})"))

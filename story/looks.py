@@ -13,7 +13,7 @@ import py_trees
 
 from behaviours import keys, recovery
 from behaviours.motion import approach, look
-from behaviours.nodes import Attempts, Decide, Guard, is_aside, log, update_entry
+from behaviours.nodes import Decide, is_aside, log, update_entry
 from story import goals
 
 
@@ -59,7 +59,12 @@ def _sighting(bb, track_id):
     return next((o for o in open_sightings(bb) if o.id == track_id), None)
 
 
-def look_closer_job() -> py_trees.behaviour.Behaviour:
+def any_open_sighting(bb) -> bool:
+    """Something seen but not confirmed (or a face not named, or misnamed): worth a closer look."""
+    return bool(open_sightings(bb))
+
+
+def look_closer_parts() -> dict:
     """An object seen once or twice but not confirmed: go and look at it from the front, still,
     so that it is confirmed (or rejected) instead of missed. One that cannot be looked at is set
     aside, and looked at again when something new is known."""
@@ -98,22 +103,28 @@ def look_closer_job() -> py_trees.behaviour.Behaviour:
         look("Look at it", heading, dwell=2.0, extra_keys=(keys.LOOK_TARGET,)),
         Decide("Looked", done, writes=(keys.CHECKED, keys.LOOK_TARGET)),
     ])
-    action = Attempts(LOOK_JOB, seq, target=target, give_up=give_up, writes=(keys.CHECKED,), limit=1,
-                      subject=lambda bb: _sighting(bb, target(bb)))
-    return py_trees.composites.Sequence("Check a sighting", memory=False,
-                                        children=[Guard("Unconfirmed sighting?", lambda bb: bool(open_sightings(bb))), action])
+    return dict(child=seq, target=target, give_up=give_up, writes=(keys.CHECKED,), limit=1,
+                subject=lambda bb: _sighting(bb, target(bb)))
 
 
-def look_again_job() -> py_trees.behaviour.Behaviour:
+def relook_candidates(bb) -> list:
+    """The attempt records of targets set aside that were not looked at again in this round."""
+    out = []
+    for k, e in bb.get(keys.ATTEMPTS).items():
+        if e["aside"] and e.get("where") is not None and e.get("relooked", -1) < e["rounds"]:
+            out.append(k)
+    return out
+
+
+def any_relook(bb) -> bool:
+    return bool(relook_candidates(bb))
+
+
+def look_again_subtree(name: str = "Look again") -> py_trees.behaviour.Behaviour:
     """A target set aside (its approach, pick or toss failed): go and look at it again from the
     front, so that fresh detections re-estimate it; once per round. New detections of it then
     bring it back (``Attempts``)."""
-    def candidates(bb):
-        out = []
-        for k, e in bb.get(keys.ATTEMPTS).items():
-            if e["aside"] and e.get("where") is not None and e.get("relooked", -1) < e["rounds"]:
-                out.append(k)
-        return out
+    candidates = relook_candidates
 
     def pick(bb, robot):
         ks = candidates(bb)
@@ -139,16 +150,13 @@ def look_again_job() -> py_trees.behaviour.Behaviour:
         obj, pose = where(bb), bb.get(keys.POSE)
         return () if obj is None else (math.atan2(obj.position[1] - pose[1], obj.position[0] - pose[0]),)
 
-    seq = py_trees.composites.Sequence("Look again", memory=True, children=[
+    return py_trees.composites.Sequence(name, memory=True, children=[
         Decide("A set-aside target", pick, writes=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
         py_trees.decorators.FailureIsSuccess(name="Best effort", child=py_trees.composites.Sequence(
             "Go and look", memory=True, children=[
                 approach("Go in front of it", goal, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
                 look("Look at it again", heading, dwell=2.0, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS))])),
     ])
-    return py_trees.composites.Sequence("Look again at a set-aside target", memory=False,
-                                        children=[Guard("Set aside, not looked at again?", lambda bb: bool(candidates(bb))),
-                                                  seq])
 
 
 class _Seen:

@@ -26,9 +26,8 @@ import numpy as np
 import py_trees
 
 from behaviours import keys, recovery
-from behaviours.connect import Connected
 from behaviours.converse import Converse, Place
-from behaviours.nodes import Attempts, Decide, Guard, log
+from behaviours.nodes import log
 from behaviours.greet import Ask, Show
 from behaviours.language import parse_colour, parse_hair_colour, parse_hair_length, parse_yes_no
 from behaviours.motion import approach
@@ -41,27 +40,6 @@ Status = py_trees.common.Status
 
 
 # ------------------------------------------------------------------ what the robot knows
-
-
-class WhoIsWho(Connected, py_trees.behaviour.Behaviour):
-    """Reads the gallery once: who is Gargamel (by role, not by name). Always FAILURE (the
-    selector goes on to the jobs).
-
-    Blackboard:
-        GARGAMEL [w]
-    """
-
-    def __init__(self, name: str = "Who is who"):
-        super().__init__(name)
-        self.bb = self.attach_blackboard_client(name=name)
-        self.bb.register_key(key=keys.GARGAMEL, access=Access.WRITE)
-
-    def update(self) -> Status:
-        if self.bb.get(keys.GARGAMEL) is None:
-            names = [g.name for g in self.robot.gallery() if g.role == "gargamel"]
-            self.bb.set(keys.GARGAMEL, names[0] if names else "gargamel")
-            self.feedback_message = f"gargamel is {self.bb.get(keys.GARGAMEL)}"
-        return Status.FAILURE
 
 
 def progress_summary(bb) -> str:
@@ -156,11 +134,14 @@ def converse(ask: Ask, name_fn: Callable, name_key: str) -> Converse:
 CHECKED_RETRIES = 3
 
 
-def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
-    def known(bb):
-        prefs = bb.get(keys.PREFS)
-        return (prefs is None or None in prefs) and face_of(bb, gargamel(bb)) is not None
+def taste_unknown(bb) -> bool:
+    """Gargamel seen, his taste not (fully) known."""
+    prefs = bb.get(keys.PREFS)
+    return (prefs is None or None in prefs) and face_of(bb, gargamel(bb)) is not None
 
+
+def ask_gargamel_parts() -> dict:
+    """Go to Gargamel, ask the hair length and colour he likes (the Attempts' arguments)."""
     def got_length(bb, value, text):
         bb.set(keys.PREFS, (value, None))
 
@@ -180,12 +161,10 @@ def ask_gargamel_job() -> py_trees.behaviour.Behaviour:
     def give_up(bb, robot, target, reason):
         fail(bb, robot, f"could not learn what gargamel likes ({reason})")
 
-    action = Attempts("Talk to Gargamel", writes=FAIL_WRITES, child=py_trees.composites.Sequence("Gargamel", memory=True,
-                                                                         children=[go, converse(ask_len, gargamel, keys.GARGAMEL),
-                                                                                   converse(ask_col, gargamel, keys.GARGAMEL)]),
-                      target=gargamel, give_up=give_up, subject=subject_face(gargamel))
-    return py_trees.composites.Sequence("Learn his taste", memory=False,
-                                        children=[Guard("Gargamel seen, taste unknown?", known), action])
+    return dict(writes=FAIL_WRITES, child=py_trees.composites.Sequence("Gargamel", memory=True,
+                                                                       children=[go, converse(ask_len, gargamel, keys.GARGAMEL),
+                                                                                 converse(ask_col, gargamel, keys.GARGAMEL)]),
+                target=gargamel, give_up=give_up, subject=subject_face(gargamel))
 
 
 def choose_woman(bb, robot):
@@ -208,13 +187,9 @@ def choose_woman(bb, robot):
     return True
 
 
-def choose_woman_job() -> py_trees.behaviour.Behaviour:
-    def ready(bb):
-        prefs = bb.get(keys.PREFS)
-        return prefs is not None and None not in prefs and bb.get(keys.WOMAN) is None
-    return py_trees.composites.Sequence("Choose a woman", memory=False,
-                                        children=[Guard("Taste known, nobody chosen?", ready),
-                                                  Decide("Pick the nearest match", choose_woman, writes=(keys.WOMAN,))])
+def taste_known_nobody_chosen(bb) -> bool:
+    prefs = bb.get(keys.PREFS)
+    return prefs is not None and None not in prefs and bb.get(keys.WOMAN) is None
 
 
 def could_not_ask(bb, who: str, reason: str) -> str:
@@ -230,11 +205,14 @@ def could_not_ask(bb, who: str, reason: str) -> str:
     return f"could not ask her ({reason})"
 
 
-def ask_colour_job() -> py_trees.behaviour.Behaviour:
-    def ready(bb):
-        w = bb.get(keys.WOMAN)
-        return w is not None and w not in bb.get(keys.FAVOURITE) and face_of(bb, w) is not None
+def colour_unknown(bb) -> bool:
+    """A woman chosen, her face known, her favourite colour not."""
+    w = bb.get(keys.WOMAN)
+    return w is not None and w not in bb.get(keys.FAVOURITE) and face_of(bb, w) is not None
 
+
+def ask_colour_parts() -> dict:
+    """Go to her, ask her favourite colour (heard twice); she is out when it cannot be asked."""
     def got(bb, value, text):
         fav = dict(bb.get(keys.FAVOURITE))
         fav[bb.get(keys.WOMAN)] = value
@@ -247,40 +225,41 @@ def ask_colour_job() -> py_trees.behaviour.Behaviour:
                      check=lambda bb, v: f"Did I hear you right: your favourite colour is {v}?", who=woman),
                  woman, keys.WOMAN),
     ])
-    action = Attempts("Ask her favourite colour", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, t, could_not_ask(bb, t, reason)))
-    return py_trees.composites.Sequence("Learn her colour", memory=False, children=[Guard("Chosen, colour unknown?", ready), action])
+    return dict(child=seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
+                give_up=lambda bb, robot, t, reason: reject(bb, robot, t, could_not_ask(bb, t, reason)))
 
 
-def infeasible_job() -> py_trees.behaviour.Behaviour:
+def cannot_court(bb) -> bool:
     """Once the arena is explored, a woman whose colour has no ring or no well cannot be courted."""
-    def stuck(bb):
-        w, c = bb.get(keys.WOMAN), favourite(bb)
-        if w is None or c is None or not bb.get(keys.EXPLORED):
-            return False
-        return not courtable(bb, c)
-
-    def act(bb, robot):
-        c = favourite(bb)
-        what = "ring" if not ring_known(bb, c) else "well"
-        lost = any(kind == "ring_lost" and f"the {c} ring" in why for _, kind, why in bb.get(keys.RECOVERIES))
-        if what == "ring" and lost:
-            reject(bb, robot, bb.get(keys.WOMAN), f"her {c} ring fell off the hook and no other {c} ring is in the arena")
-        else:
-            reject(bb, robot, bb.get(keys.WOMAN), f"no {what} of colour {c} in the arena")
-    return py_trees.composites.Sequence("Cannot court her", memory=False,
-                                        children=[Guard("Explored, her ring or well missing?", stuck), Decide("Next candidate", act, writes=REJECT_WRITES)])
+    w, c = bb.get(keys.WOMAN), favourite(bb)
+    if w is None or c is None or not bb.get(keys.EXPLORED):
+        return False
+    return not courtable(bb, c)
 
 
-def approval_job() -> py_trees.behaviour.Behaviour:
-    def ready(bb):
-        w = bb.get(keys.WOMAN)
-        # not before her ring and her well are known: a woman whose ring is never found cannot be
-        # courted, and Gargamel asked about her meanwhile is a trip for nothing (the exploration
-        # that searches for it runs first: the jobs below)
-        return (w is not None and courtable(bb, favourite(bb)) and bb.get(keys.APPROVED) != w
-                and face_of(bb, gargamel(bb)) is not None)
+def next_candidate(bb, robot):
+    """She is out: no ring or no well of her colour (or her ring fell off the hook)."""
+    c = favourite(bb)
+    what = "ring" if not ring_known(bb, c) else "well"
+    lost = any(kind == "ring_lost" and f"the {c} ring" in why for _, kind, why in bb.get(keys.RECOVERIES))
+    if what == "ring" and lost:
+        reject(bb, robot, bb.get(keys.WOMAN), f"her {c} ring fell off the hook and no other {c} ring is in the arena")
+    else:
+        reject(bb, robot, bb.get(keys.WOMAN), f"no {what} of colour {c} in the arena")
 
+
+def to_be_approved(bb) -> bool:
+    """Her ring and well known, not approved, Gargamel's face known."""
+    w = bb.get(keys.WOMAN)
+    # not before her ring and her well are known: a woman whose ring is never found cannot be
+    # courted, and Gargamel asked about her meanwhile is a trip for nothing (the exploration
+    # that searches for it runs first: the jobs below)
+    return (w is not None and courtable(bb, favourite(bb)) and bb.get(keys.APPROVED) != w
+            and face_of(bb, gargamel(bb)) is not None)
+
+
+def approval_parts() -> dict:
+    """Back to Gargamel, show him her picture, ask whether he likes her (heard twice)."""
     def picture(bb):
         f = face_of(bb, bb.get(keys.WOMAN))
         img = getattr(f, "image", None) if f is not None else None
@@ -304,17 +283,19 @@ def approval_job() -> py_trees.behaviour.Behaviour:
                      check=lambda bb, v: f"Just to be sure: do you like {bb.get(keys.WOMAN)}?", who=gargamel),
                  gargamel, keys.GARGAMEL),
     ])
-    action = Attempts("Gargamel's approval", seq, target=woman, subject=subject_face(gargamel), writes=REJECT_WRITES,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
-    return py_trees.composites.Sequence("Gargamel approves?", memory=False, children=[Guard("Her colour known, not approved?", ready), action])
+    return dict(child=seq, target=woman, subject=subject_face(gargamel), writes=REJECT_WRITES,
+                give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"no approval ({reason})"))
 
 
-def propose_job() -> py_trees.behaviour.Behaviour:
-    def ready(bb):
-        w = bb.get(keys.WOMAN)
-        c = favourite(bb)
-        return w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.RING) == c
+def ring_in_hand(bb) -> bool:
+    """Approved, and her ring on the hook."""
+    w = bb.get(keys.WOMAN)
+    c = favourite(bb)
+    return w is not None and bb.get(keys.APPROVED) == w and c is not None and bb.get(keys.RING) == c
 
+
+def propose_parts() -> dict:
+    """Go to her with the ring, ask her to marry Gargamel (heard twice)."""
     def got(bb, value, text):
         bb.set(keys.ANSWER, text)
         if value:
@@ -333,9 +314,8 @@ def propose_job() -> py_trees.behaviour.Behaviour:
                      check=lambda bb, v: "Just to be sure: will you marry Gargamel?", who=woman),
                  woman, keys.WOMAN),
     ])
-    action = Attempts("Propose", seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
-    return py_trees.composites.Sequence("Propose", memory=False, children=[Guard("Ring in hand?", ready), action])
+    return dict(child=seq, target=woman, subject=subject_face(woman), writes=REJECT_WRITES,
+                give_up=lambda bb, robot, t, reason: reject(bb, robot, t, f"could not propose ({reason})"))
 
 
 MISSING = ("no ring of colour", "no well of colour")
@@ -363,20 +343,18 @@ def second_pass(bb, robot) -> bool:
     return True
 
 
-def found_again_job() -> py_trees.behaviour.Behaviour:
-    """A woman put out because her ring or well was never seen: once both are known (the second
-    tour found what was missing), she is back in the story."""
-    def back(bb):
-        return [n for n, r in bb.get(keys.REJECTED).items() if _missing(r) and courtable(bb, bb.get(keys.FAVOURITE).get(n))]
+def back(bb) -> list:
+    """Women put out because their ring or well was never seen, whose ring and well are known now
+    (the second tour found what was missing)."""
+    return [n for n, r in bb.get(keys.REJECTED).items() if _missing(r) and courtable(bb, bb.get(keys.FAVOURITE).get(n))]
 
-    def act(bb, robot):
-        rejected = dict(bb.get(keys.REJECTED))
-        for n in back(bb):
-            log(bb, robot, f"{n} is back in the story: her {bb.get(keys.FAVOURITE).get(n)} ring and well are known now")
-            rejected.pop(n)
-        bb.set(keys.REJECTED, rejected)
-    return py_trees.composites.Sequence("She is back", memory=False, children=[
-        Guard("Her missing ring or well found?", lambda bb: bool(back(bb))), Decide("Back in the story", act, writes=(keys.REJECTED,))])
+
+def back_in_the_story(bb, robot):
+    rejected = dict(bb.get(keys.REJECTED))
+    for n in back(bb):
+        log(bb, robot, f"{n} is back in the story: her {bb.get(keys.FAVOURITE).get(n)} ring and well are known now")
+        rejected.pop(n)
+    bb.set(keys.REJECTED, rejected)
 
 
 def _case_kind(reason: str) -> str:

@@ -211,15 +211,43 @@ def _file_name(node: py_trees.behaviour.Behaviour) -> str:
     return strip_trailing_uuid4(node.name).rsplit(".", 1)[-1]
 
 
-def load(path: str | os.PathLike, registry: dict, main_tree: str | None = None) -> py_trees.behaviour.Behaviour:
+def _rename(node: py_trees.behaviour.Behaviour, name: str) -> None:
+    """The node and its blackboard clients (the activity stream and the blackboard's views name a
+    client) called ``name``."""
+    node.name = name
+    for client in getattr(node, "blackboards", []):
+        object.__setattr__(client, "name", name)  # a Client's own setattr writes the blackboard
+        py_trees.blackboard.Blackboard.clients[client.unique_identifier] = name
+
+
+def _expand(root: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behaviour:
+    """Each node that stands for a subtree built in Python (``expand()``, ``story.library.Expanded``)
+    replaced by that subtree."""
+    if hasattr(root, "expand"):
+        return root.expand()
+    for i, child in enumerate(list(root.children)):
+        new = _expand(child)
+        if new is not child:
+            new.parent = root
+            root.children[i] = new
+            if isinstance(root, py_trees.decorators.Decorator):
+                root.decorated = new
+    return root
+
+
+def load(path: str | os.PathLike, registry: dict, main_tree: str | None = None,
+         inputs: dict[str, str] | None = None) -> py_trees.behaviour.Behaviour:
     """The tree of a mission file, checked (``check``) and built by py_trees' parser with
-    ``registry``; its nodes named as in the file. Raises ``TreeFileError``."""
+    ``registry``; its nodes named as in the file, then the nodes that stand for a subtree built in
+    Python expanded. ``inputs``: values of the main tree's ports (``<BehaviorTree ID=...
+    time_budget="900">``), as text. Raises ``TreeFileError``."""
     tid = check(path, registry, main_tree)
     try:
-        root = parse_behaviour_tree_xml(str(path), main_tree_id=tid, node_registry=registry)
+        root = parse_behaviour_tree_xml(str(path), main_tree_id=tid, node_registry=registry,
+                                        input_mappings=inputs)
     except Exception as e:  # noqa: BLE001 - whatever the parser refuses is the file's fault, in one line
         what = " ".join(str(e).split()) or type(e).__name__
         raise TreeFileError(f"{path}: {what}") from None
     for node in root.iterate():
-        node.name = _file_name(node)
-    return root
+        _rename(node, _file_name(node))
+    return _expand(root)

@@ -89,15 +89,22 @@ def cmd_tree(args) -> int:
 
 
 def blackboard_table(root) -> str:
-    """Each blackboard key the tree declares, with the nodes that write it and how many read it."""
+    """Each blackboard key the tree declares, with the nodes that write it and how many read it (a
+    port under the key it is bound to; a port given a literal in the mission file is no key)."""
+    from py_trees.ports import CONST_PREFIX
+
     writers: dict[str, list[str]] = {}
     readers: dict[str, int] = {}
     for n in root.iterate():
         for c in getattr(n, "blackboards", []):
             for k in c.write:
-                writers.setdefault(k, []).append(n.name)
+                k = c.remappings.get(k, k)
+                if CONST_PREFIX not in k and not k.endswith("__const"):
+                    writers.setdefault(k, []).append(n.name)
             for k in c.read:
-                readers[k] = readers.get(k, 0) + 1
+                k = c.remappings.get(k, k)
+                if CONST_PREFIX not in k and not k.endswith("__const"):
+                    readers[k] = readers.get(k, 0) + 1
     lines = ["blackboard key               writers (declared)                                  readers"]
     for k in sorted(set(writers) | set(readers)):
         w = ", ".join(writers.get(k, [])) or "-"

@@ -19,12 +19,13 @@ Activity = py_trees.blackboard.ActivityType
 
 
 def write_declarations(root):
-    """key -> the names of the tree's nodes whose clients declare write access to it."""
+    """key -> the names of the tree's nodes whose clients declare write access to it (a port's
+    key where it is remapped to: its storage on the blackboard)."""
     out = collections.defaultdict(list)
     for n in root.iterate():
         for c in getattr(n, "blackboards", []):
             for k in c.write:
-                out[k].append(n.name)
+                out[c.remappings.get(k, k)].append(n.name)
     return out
 
 

@@ -124,7 +124,11 @@ def test_a_sighting_with_no_pose_in_front_gets_an_oblique_or_farther_view():
                                      goals.VIEW_MARGIN) == []
     bb.set(keys.SIGHTINGS, [sighting])
     bb.set(keys.LOCALIZED, True)
-    job = look_jobs.look_closer_job()
+    from story.btcpp import ReactiveSequence
+    from story.nodes import LookCloser, OpenSighting
+
+    job = ReactiveSequence("Check a sighting", children=[OpenSighting.create("Unconfirmed sighting?"),
+                                                         LookCloser().expand()])
     tree = py_trees.trees.BehaviourTree(job)
     tree.setup(timeout=15, robot=robot, services=services)
     looked_from = []
