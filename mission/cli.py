@@ -240,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
     from mission.commands.params import add_params_parser
 
     add_run_parser(sub)
+    from mission.commands.nodes import add_nodes_parser
+
+    add_nodes_parser(sub)
     add_params_parser(sub)
     add_eval_parser(sub)
     add_plan_parser(sub)

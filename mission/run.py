@@ -46,10 +46,11 @@ def build_perception(robot, params: PerceptionParams | None = None):
 def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = False, report_dir: Path | None = None,
                 params=None, progress: Callable[[dict], None] | None = None,
                 perception: Callable | None = build_perception, faults="none", record: Path | None = None,
-                listener=None) -> dict:
+                listener=None, mission=None) -> dict:
     """Run one mission; returns the report dict.
 
     ``record``: write the flight recording there (``mission.flight.recorder``; None: no recording).
+    ``mission``: the mission file (a path, or a name in ``missions/``; None: the matchmaker).
     ``listener``: handed to the recorder, which shows it every message it writes (the live web
     view of ``mission run --serve``; it needs ``record``).
 
@@ -83,12 +84,14 @@ def run_mission(world, *, seed: int = 0, noise: str = "default", gui: bool = Fal
         services = RobotServices(robot, rng=np.random.default_rng(np.random.SeedSequence([seed, 1])),
                                  detectors=detectors, tracker=tracker, robot_params=robot_params)
         init_blackboard()
-        root = create_root(time_budget=world.time_budget)
+        root = create_root(time_budget=world.time_budget, mission=mission)
         tree = py_trees.trees.BehaviourTree(root)
         tree.setup(timeout=15.0, robot=recorder.robot if recorder else robot, services=services)
         if recorder is not None:
             recorder.watch_sync(services.sync)
             meta = {"seed": seed, "time_budget": world.time_budget, "tick_s": p.tick}
+            if mission is not None:  # replay --rerun builds the same tree
+                meta["mission"] = str(Path(mission).resolve())
             if recorded_params is not None:
                 meta["params"] = recorded_params
             recorder.start(tree, world.grid, faults=faults, meta=meta, truth_objects=[

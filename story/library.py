@@ -76,7 +76,7 @@ def port_name(key: str) -> str:
 
 def _port(key: str) -> PortInformation:
     t, what = KEY_INFO[key]
-    return PortInformation(t, required=False, description=f"{what} (default {{{key}}})")
+    return PortInformation(t, required=False, description=what)
 
 
 class _View:

@@ -36,19 +36,24 @@ def add_run_parser(sub) -> None:
     r.add_argument("--port", type=int, metavar="N", help="the --serve port (default 8765; 0: any free port)")
     # -q/--quiet (every command's: errors only) also leaves out the live status and the summary table
     r.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+    from mission.commands.nodes import add_mission_option
     from mission.commands.params import add_params_option
 
     add_params_option(r)
+    add_mission_option(r)
     r.set_defaults(func=cmd_run)
 
     t = sub.add_parser("tree", help="render the mission tree (no simulator needed)",
                        description="Render the behaviour tree of the mission. dot and ascii always work; svg and png "
                                    "need graphviz's `dot` program.")
-    t.add_argument("--format", choices=("dot", "svg", "png", "ascii"), default="ascii", help="output format (default ascii)")
+    t.add_argument("--format", choices=("dot", "svg", "png", "ascii", "btcpp"), default="ascii",
+                   help="output format (default ascii); btcpp: the mission file as BehaviorTree.CPP v4 XML with a "
+                        "<TreeNodesModel> of every node type it uses (Groot2)")
     t.add_argument("-o", "--output", help="output file (default: stdout for dot and ascii)")
     t.add_argument("--blackboard", action="store_true",
                    help="also the data flow: each blackboard key with the nodes that declare writing it (blue "
                         "edges in dot) and reading it (green); ascii: a table of keys, writers and readers")
+    add_mission_option(t)
     t.set_defaults(func=cmd_tree)
 
 
@@ -65,8 +70,22 @@ def cmd_tree(args) -> int:
         if shutil.which("dot") is None:
             raise InputError(f"--format {args.format}: graphviz's `dot` is not installed "
                              "(apt-get install graphviz); --format dot or ascii work without it")
+    from mission.commands.nodes import load_mission_arg
+
+    mission = load_mission_arg(args.mission)
+    if args.format == "btcpp":
+        from mission.btcpp_export import export_btcpp
+        from story.nodes import library
+
+        text = export_btcpp(mission, library())
+        if out is None:
+            sys.stdout.write(text)
+        else:
+            out.write_text(text)
+            print(f"wrote {out}")
+        return EXIT_OK
     init_blackboard()
-    root = create_root()
+    root = create_root(mission=mission)
     if args.format == "ascii":
         text = py_trees.display.ascii_tree(root)
         if args.blackboard:
@@ -146,6 +165,9 @@ def cmd_run(args) -> int:
         if args.no_record:
             raise InputError(f"--rosbag2 {args.rosbag2}: not with --no-record (the bag is made from the recording)")
         check_bag_arg(args.rosbag2)
+    from mission.commands.nodes import load_mission_arg
+
+    mission = load_mission_arg(args.mission)
     world = load_world_arg(args.world)
     live, scratch = None, None
     if args.serve:
@@ -168,7 +190,7 @@ def cmd_run(args) -> int:
         scratch = Path(tempfile.mkdtemp(prefix="mission-bag-"))
         record = scratch / "flight.mcap"
     try:
-        report = _run(args, world, record, live, params)
+        report = _run(args, world, record, live, params, mission if args.mission is not None else None)
         if args.rosbag2 is not None and record is not None and record.exists():
             from mission.commands.export import export_bag
 
@@ -215,7 +237,7 @@ def _write_view(record: Path, out: Path) -> None:
         logging.getLogger("mission.run").warning("%s: no web view written (%s)", out, exc)
 
 
-def _run(args, world, record, live, params) -> dict:
+def _run(args, world, record, live, params, mission=None) -> dict:
     import logging
 
     from mission import logs
@@ -242,7 +264,7 @@ def _run(args, world, record, live, params) -> dict:
         progress = status if not args.quiet else None
         return run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
                            report_dir=Path(args.report) if args.report else None, progress=progress, record=record,
-                           listener=live, params=params)
+                           listener=live, params=params, mission=mission)
 
 
 def _status_columns():

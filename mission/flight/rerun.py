@@ -246,7 +246,7 @@ def rerun(rec: Recording, *, progress=None) -> dict:
                              robot_params=robot_params)
     services.sync = ReplaySync(robot)
     init_blackboard()
-    root = create_root(time_budget=meta["time_budget"])
+    root = create_root(time_budget=meta["time_budget"], mission=meta.get("mission"))
     tree = py_trees.trees.BehaviourTree(root)
     capture = TickCapture()
     tree.visitors.append(capture)
