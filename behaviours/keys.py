@@ -23,7 +23,7 @@ EXPLORE_INDEX = "/explore/index"  #: int, next exploration point (Wander resumes
 EXPLORE_PASS = "/explore/pass"  #: int, 1 for the first tour, 2 for the second (a search for what the first missed). [w] Give up
 EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit of each pass (None: to be computed). [w] Wander, Give up
 
-# ---- the story (written by the story behaviours in mission/story.py)
+# ---- the story (written by the story's nodes, story/)
 GARGAMEL = "/story/gargamel"  #: str name of the person whose gallery role is gargamel, or None before the first tick. [w] Who is who
 PREFS = "/story/prefs"  #: tuple (hair_length, hair_colour) Gargamel likes, or None. [w] AskGargamel
 WOMAN = "/story/woman"  #: str name of the woman being courted, or None. [w] ChooseWoman
