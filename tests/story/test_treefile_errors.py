@@ -4,6 +4,7 @@ anything is built (``story.treefile``); hand-made cases and a hypothesis fuzz.""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
@@ -200,3 +201,61 @@ def test_fuzz_every_bad_file_is_one_line_with_its_file_and_line(tmp_path, mutati
         treefile.load(f, REGISTRY)
     msg = str(e.value)
     assert "\n" not in msg and re.match(re.escape(str(f)) + r":\d+: \S", msg), msg
+
+
+# ------------------------------------------------------------------ through the command line, on the matchmaker
+
+MATCHMAKER = (Path(__file__).resolve().parents[2] / "missions" / "matchmaker.xml").read_text()
+TAGS = sorted({t for t in re.findall(r"<([A-Z][A-Za-z]+)[\s/>]", MATCHMAKER)} - {"BehaviorTree"})
+
+CLI_MUTATIONS = st.one_of(
+    st.tuples(st.just("tag"), st.sampled_from(TAGS), st.from_regex(r"[A-Z][A-Za-z]{2,12}", fullmatch=True)),
+    st.tuples(st.just("attr"), st.sampled_from(TAGS), st.from_regex(r"[a-z][a-z_]{2,10}", fullmatch=True)),
+    st.tuples(st.just("cut"), st.just(""), st.integers(min_value=1, max_value=len(MATCHMAKER.strip()) - 1).map(str)),
+    st.tuples(st.just("budget"), st.just(""), st.from_regex(r"[a-zA-Z][a-zA-Z]{0,8}", fullmatch=True)),
+)
+
+
+def mutate_matchmaker(kind: str, target: str, value: str) -> str | None:
+    from story.nodes import library
+
+    text = MATCHMAKER.strip()
+    if kind == "tag":
+        if value in library() or value in ("SubTree", "BehaviorTree", "Include", "Import", "TreeNodesModel"):
+            return None
+        return re.sub(rf"<{target}([\s/>])", rf"<{value}\1", text, count=1).replace(f"</{target}>", f"</{value}>", 1)
+    if kind == "attr":
+        cls = library()[target]
+        if value in ("name", *cls.input_ports(), *cls.output_ports()):
+            return None
+        return re.sub(rf"<{target}([\s/>])", rf"<{target} {value}='1'\1", text, count=1)
+    if kind == "cut":
+        return text[:int(value)]
+    if kind == "budget":  # a literal the float port cannot take
+        try:
+            float(value)  # inf, nan: floats
+            return None
+        except ValueError:
+            return text.replace('budget="{time_budget}"', f'budget="{value}"')
+    raise AssertionError(kind)
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                  HealthCheck.filter_too_much])
+@given(CLI_MUTATIONS)
+def test_fuzz_the_cli_says_one_line_and_exits_2(tmp_path, mutation):
+    import contextlib
+    import io
+
+    from mission.cli import main
+
+    text = mutate_matchmaker(*mutation)
+    assume(text is not None)
+    f = tmp_path / "fuzz.xml"
+    f.write_text(text)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = main(["tree", "--mission", str(f)])
+    assert rc == 2
+    msg = err.getvalue()
+    assert msg.count("\n") == 1 and re.match("mission: error: " + re.escape(str(f)) + r":\d+: \S", msg), msg
