@@ -1,0 +1,68 @@
+"""A mission file of one's own, end to end: written from the node library (localize, then explore
+until the budget ends it), run by ``mission run --mission FILE``, recorded, rerun without the
+simulator from the recording (which names the file), explained by ``mission why``."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from mission.cli import main
+from simworlds import write_world
+from test_mission_e2e import small_world_doc
+
+EXPLORER = """<root BTCPP_format="4" main_tree_to_execute="Explorer">
+  <BehaviorTree ID="Explorer" time_budget="900">
+    <ReactiveParallel name="Explorer">
+      <Sense/>
+      <ReactiveFallback name="Jobs">
+        <MissionOver name="Over?"/>
+        <TimeBudget name="Budget" budget="{time_budget}"/>
+        <SubTree ID="LocalizeFirst" name="localize"/>
+        <Wander/>
+        <GiveUp/>
+      </ReactiveFallback>
+    </ReactiveParallel>
+  </BehaviorTree>
+  <BehaviorTree ID="LocalizeFirst">
+    <ReactiveSequence name="Localize first">
+      <NotLocalized name="Not localized?"/>
+      <ReactiveFallback name="Localize or give up">
+        <Localize/>
+        <GiveUpLocalizing/>
+      </ReactiveFallback>
+    </ReactiveSequence>
+  </BehaviorTree>
+</root>
+"""
+
+
+def test_a_mission_of_ones_own_runs_records_reruns_and_explains(tmp_path, capsys):
+    doc = small_world_doc()
+    doc["time_budget"] = 25
+    world = write_world(tmp_path, doc)
+    mission = tmp_path / "explorer.xml"
+    mission.write_text(EXPLORER)
+    rec = tmp_path / "explorer.mcap"
+    rc = main(["run", "--world", str(world), "--mission", str(mission), "--record", str(rec), "--json", "-q"])
+    report = json.loads(capsys.readouterr().out)
+    assert rc == 1 and report["robot_outcome"][0] == "failure"
+    assert report["robot_outcome"][1].startswith("time budget exceeded")
+    assert report["events"][0][1].startswith("localized at")
+
+    assert main(["replay", str(rec), "--format", "json"]) == 0
+    names = [n["name"] for n in json.loads(capsys.readouterr().out)["nodes"]]
+    assert names[:3] == ["Explorer", "Sense", "Pose from scans"] and "Localize first" in names and "Wander" in names
+
+    code = ("import sys\nfrom mission.cli import main\n"
+            f"rc = main(['replay', {str(rec)!r}, '--rerun'])\n"
+            "print('pybullet imported' if 'pybullet' in sys.modules or 'sim' in sys.modules else 'no simulator')\n"
+            "sys.exit(rc)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "the same decisions at every one of" in r.stdout and "no simulator" in r.stdout
+
+    assert main(["why", str(rec)]) == 0
+    why = capsys.readouterr().out
+    assert why.startswith("failure: time budget exceeded") and "by 'Budget'" in why
