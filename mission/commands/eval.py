@@ -56,9 +56,11 @@ def add_eval_parser(sub) -> None:
     e.add_argument("--map", metavar="MAP.yaml",
                    help="generate each seed's world on this map_server map (mission world generate --map)")
     e.add_argument("--region", metavar="X0,Y0,X1,Y1", help="with --map: only this box of the map (metres, map frame)")
+    from mission.commands.nodes import add_mission_option
     from mission.commands.params import add_params_option
 
     add_params_option(e)
+    add_mission_option(e)
     e.add_argument("--faults", default="none", metavar="SPEC",
                    help="simulator faults for every mission: a preset (none, mild, moderate, severe) or "
                         "name=intensity[@start[+duration]],... (README: Faults; default none)")
@@ -102,12 +104,13 @@ def parse_seeds(text: str) -> list[int]:
 
 def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str | None = None,
          world_file: str | None = None, label: str | None = None, params: str | None = None,
-         generator: dict | tuple | None = None) -> dict:
+         generator: dict | tuple | None = None, mission: str | None = None) -> dict:
     """One mission: on the generated world of ``seed`` (in ``root``), or on ``world_file`` with
     ``seed`` as the mission's seed. ``label`` names its folder in ``root`` and its recording.
     ``params``: the ``--params`` file's contents (``mission.params.canonical``; checked before the
     jobs started). ``generator``: how to generate (``{"hard": bool, "map": path or None,
-    "region": text or None}`` or its items, from --hard, --map, --region); None: the plain arena."""
+    "region": text or None}`` or its items, from --hard, --map, --region); None: the plain arena.
+    ``mission``: the mission file (checked before the jobs started); None: the matchmaker."""
     from mission.params import from_job
     from mission.run import run_mission
     from sim.world_file import load_world
@@ -130,7 +133,7 @@ def _one(seed: int, noise: str, root: str, faults: str = "none", recordings: str
     record = Path(root) / label / "flight.mcap" if recordings else None
     try:
         report = run_mission(world, seed=seed, noise=noise, faults=faults, record=record,
-                             params=from_job(params))
+                             params=from_job(params), mission=mission)
     except Exception as exc:  # a crash is a result too: it must show, not stop the evaluation
         report = {"world": world.name, "seed": seed, "success": False, "crash": True,
                   "reason": f"crash: {type(exc).__name__}: {exc}",
@@ -256,8 +259,13 @@ def cmd_eval(args) -> int:
     from mission.params import read_file
 
     args.params_doc = read_file(args.params) if args.params is not None else None
+    from mission.commands.nodes import load_mission_arg
+
+    args.mission_file = str(load_mission_arg(args.mission).resolve()) if args.mission is not None else None
     plan = parse_faults_arg(args.faults)
     if args.matrix:
+        if args.mission_file is not None:
+            raise InputError(f"--mission {args.mission}: not with --matrix (the matrix measures the matchmaker)")
         if plan:
             raise InputError(f"--faults {args.faults}: not with --matrix (the matrix chooses each cell's faults)")
         if worlds is not None:
@@ -312,11 +320,11 @@ def _generator_arg(args, worlds) -> dict | None:
 
 def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: str, root: str,
               recordings: str | None, params: dict | None = None,
-              generator: dict | None = None) -> list[tuple[dict, tuple]]:
+              generator: dict | None = None, mission: str | None = None) -> list[tuple[dict, tuple]]:
     """The eval's jobs: ``(job, arguments of _one)`` per mission, in table order. With
     ``params`` (a parameter file's contents) each job carries them, and its key their digest
     (a resumed eval with other parameters runs its missions again). With ``generator`` (--hard,
-    --map) each generated job names it too."""
+    --map) each generated job names it too; with ``mission`` (--mission) each job names the file."""
     from mission.params import canonical, digest
 
     out = []
@@ -325,6 +333,9 @@ def eval_jobs(seeds: list[int], worlds: list[Path] | None, noise: str, faults: s
     if generator is not None:
         tag["generator"] = dict(generator)
         extra = (extra[0] if extra else None, tuple(sorted(generator.items())))  # hashable: run_streamed keys by args
+    if mission is not None:
+        tag["mission"] = mission
+        extra = (extra[0] if extra else None, extra[1] if len(extra) > 1 else None, mission)
     if worlds is None:
         for s in seeds:
             job = {"kind": "eval", "world": "generated", "seed": s, "noise": noise, "faults": faults, **tag}
@@ -346,7 +357,8 @@ def run_eval(args, seeds: list[int], worlds: list[Path] | None, jsonl: Path | No
     tmp = tempfile.TemporaryDirectory(prefix="mission-eval-") if not args.keep_worlds else None
     root = args.keep_worlds or tmp.name
     planned = eval_jobs(seeds, worlds, args.noise, args.faults, root, args.recordings,
-                        getattr(args, "params_doc", None), getattr(args, "generator", None))
+                        getattr(args, "params_doc", None), getattr(args, "generator", None),
+                        getattr(args, "mission_file", None))
     try:
         finished, pending, good_end = plan_resume(jsonl, args.resume, [j for j, _ in planned])
         keys = {job_key(j) for j in pending}

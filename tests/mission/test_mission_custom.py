@@ -66,3 +66,29 @@ def test_a_mission_of_ones_own_runs_records_reruns_and_explains(tmp_path, capsys
     assert main(["why", str(rec)]) == 0
     why = capsys.readouterr().out
     assert why.startswith("failure: time budget exceeded") and "by 'Budget'" in why
+
+
+def test_mission_eval_runs_each_mission_from_the_file(tmp_path, capsys):
+    """``mission eval --mission FILE`` (a worker process): each job names the file, and its mission
+    is the file's (whose budget, a literal there, ends it after 4 s of the world's 8)."""
+    doc = small_world_doc()
+    doc["time_budget"] = 8
+    world = write_world(tmp_path, doc)
+    mission = tmp_path / "explorer.xml"
+    mission.write_text(EXPLORER.replace('budget="{time_budget}"', 'budget="4"'))
+    out = tmp_path / "eval.json"
+    rc = main(["eval", "--worlds", str(world), "--seeds", "1", "--jobs", "1", "--mission", str(mission),
+               "-o", str(out), "--no-recordings", "-q"])
+    capsys.readouterr()
+    assert rc == 1  # the budget ends it
+    (line,) = [json.loads(x) for x in out.with_suffix(".jsonl").read_text().splitlines()]
+    assert line["job"]["mission"] == str(mission.resolve())
+    assert line["report"]["reason"].startswith("time budget exceeded") and 4.0 < line["report"]["sim_time_s"] < 5.0
+
+
+def test_mission_eval_with_a_bad_file_is_one_line_and_exit_2(tmp_path, capsys):
+    bad = tmp_path / "bad.xml"
+    bad.write_text(EXPLORER.replace("<Wander/>", "<Wander speed='2'/>"))
+    assert main(["eval", "--seeds", "1", "--mission", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{bad}:9: <Wander> speed='2': unknown port" in err
