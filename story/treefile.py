@@ -4,7 +4,7 @@
 malformed XML, a root that is not ``<root BTCPP_format="4">``, a main tree that does not exist, an
 unknown node type, an unknown port or a missing required one, a literal a port's type cannot take,
 a decorator without exactly one child, a ``SubTree`` whose tree does not exist or that contains
-itself. Each is a ``TreeFileError`` of one line, ``FILE:LINE: what was expected``. Then
+itself, two ports of different types bound to one key of a tree. Each is a ``TreeFileError`` of one line, ``FILE:LINE: what was expected``. Then
 ``py_trees.parsers.behaviour_tree_xml.parse_behaviour_tree_xml`` builds the tree with the registry
 (anything it still refuses is a ``TreeFileError`` naming the file).
 
@@ -22,6 +22,7 @@ import xml.etree.ElementTree as ET
 import xml.parsers.expat
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import py_trees
 from py_trees.parsers.behaviour_tree_xml import is_key, parse_behaviour_tree_xml
@@ -81,6 +82,8 @@ class _Checker:
         self.registry, self.path = registry, path
         self.trees: dict[str, _Tree] = {}
         self.done: set[str] = set()
+        #: (tree ID, key) -> (type, tag, port) of the first port bound to it with a concrete type
+        self.key_types: dict[tuple[str, str], tuple] = {}
 
     def fail(self, where: _Tree | None, elem: ET.Element | None, what: str):
         file = where.file if where is not None else self.path
@@ -118,6 +121,15 @@ class _Checker:
             elif child.tag != "TreeNodesModel":
                 self.fail(here, child, f"<{child.tag}>: expected <BehaviorTree>, <Include> or <TreeNodesModel> "
                                        "under <root>")
+
+    def same_type(self, t: _Tree, elem: ET.Element, tid: str, key: str, ptype, port: str) -> None:
+        """Ports bound to one key of a tree take the same type (``object``: any), as BT.CPP checks."""
+        if ptype in (object, Any) or not isinstance(ptype, type):
+            return
+        first = self.key_types.setdefault((tid, key), (ptype, elem.tag, port))
+        if first[0] is not ptype and not (issubclass(ptype, first[0]) or issubclass(first[0], ptype)):
+            self.fail(t, elem, f"<{elem.tag}> {port}='{{{key}}}': a port of type {_type_name(ptype)} bound to a key "
+                               f"that <{first[1]}> port {first[2]!r} binds as {_type_name(first[0])}")
 
     def tree(self, tid: str, stack: tuple[str, ...]) -> None:
         if tid in self.done:
@@ -160,6 +172,8 @@ class _Checker:
             if k not in ports and k not in params:
                 known = ", ".join(sorted(set(ports) | params)) or "none"
                 self.fail(t, elem, f"<{elem.tag}> {k}={v!r}: unknown port (the ports of {elem.tag}: {known})")
+            if k in ports and is_key(v):
+                self.same_type(t, elem, stack[-1], v[1:-1], ports[k].data_type, k)
             if k in cls.input_ports() and not is_key(v):
                 ptype = cls.input_ports()[k].data_type
                 try:

@@ -95,6 +95,10 @@ CASES = {
                     "without '.'"),
     "missing include": (HEAD + "\n<Include path='nowhere.xml'/>\n<BehaviorTree ID='Main'><AlwaysSuccess/>"
                         "</BehaviorTree></root>", 2, "no such file"),
+    "key of two types": (HEAD + "\n<BehaviorTree ID='Main'>\n<Sequence><Needs count='{n}'/>\n"
+                         "<Parallel success_count='{n}'><Needs count='1' label='{n}'/></Parallel>"
+                         "</Sequence></BehaviorTree></root>", 4,
+                         "label='{n}': a port of type str bound to a key that <Needs> port 'count' binds as int"),
     "stray element": (HEAD + "\n<Tree ID='Main'/></root>", 2, "expected <BehaviorTree>"),
 }
 
