@@ -1,6 +1,6 @@
-"""Generic story nodes: ``Guard`` (a condition), ``Decide`` (a change to the story's state) and
-``Attempts`` (retries spaced in simulated time, set aside, taken up again, given up with what was
-tried), with the bookkeeping of attempts on the blackboard (``keys.ATTEMPTS``).
+"""``Attempts`` (retries spaced in simulated time, set aside, taken up again, given up with what
+was tried), with the bookkeeping of attempts on the blackboard (``keys.ATTEMPTS``). The story's
+conditions and actions are node types with ports (``story.nodes``).
 
 No single failed step ends a target: a failed job tries again later (spaced in simulated time,
 never on the next tick), meanwhile the robot does whatever else it can; after a few failures the
@@ -42,36 +42,6 @@ def _declare(bb, writes: tuple[str, ...]) -> None:
         raise ValueError(f"writes: {unknown[0]!r} is not one of the story's keys (behaviours.keys.STORY_KEYS)")
     for k in STORY_KEYS:
         bb.register_key(key=k, access=Access.WRITE if k in writes else Access.READ)
-
-
-class Guard(py_trees.behaviour.Behaviour):
-    """SUCCESS when ``predicate(bb)`` holds, else FAILURE (a condition node)."""
-
-    def __init__(self, name: str, predicate: Callable):
-        super().__init__(name)
-        self.predicate = predicate
-        self.bb = self.attach_blackboard_client(name=name)
-        for k in STORY_KEYS:
-            self.bb.register_key(key=k, access=Access.READ)
-
-    def update(self) -> Status:
-        return Status.SUCCESS if self.predicate(self.bb) else Status.FAILURE
-
-
-class Decide(Connected, py_trees.behaviour.Behaviour):
-    """Apply ``action(bb, robot)`` to the story state; SUCCESS (or FAILURE if it returns False).
-
-    ``writes``: the keys the action sets (declared WRITE; the others of ``STORY_KEYS`` READ). The
-    logs need none (``behaviours.events``)."""
-
-    def __init__(self, name: str, action: Callable, *, writes: tuple[str, ...]):
-        super().__init__(name)
-        self.action = action
-        self.bb = self.attach_blackboard_client(name=name)
-        _declare(self.bb, writes)
-
-    def update(self) -> Status:
-        return Status.FAILURE if self.action(self.bb, self.robot) is False else Status.SUCCESS
 
 
 class Attempts(Connected, py_trees.decorators.Decorator):

@@ -17,7 +17,8 @@ import py_trees
 from behaviours import keys, recovery
 from behaviours.arm import TIP_REACH, DropRing, HangRing, PickRing, StowArm, TossCoin
 from behaviours.motion import approach, look
-from behaviours.nodes import Decide, log
+from behaviours.nodes import log
+from story.library import story_action
 from story import goals
 from story.beliefs import COIN_JOB, PICK_JOB, favourite, has_coin, her_ring, her_well, objects_of, ring_known, well_known
 from story.people import REJECT_WRITES, reject
@@ -154,29 +155,6 @@ def coin_parts() -> dict:
         well = her_well(bb)
         return None if well is None else (well.position[0], well.position[1])
 
-    def remember(bb, robot):
-        well = her_well(bb)
-        if well is None:
-            return False
-        bb.set(keys.TOSS, (robot.now(), favourite(bb), (float(well.position[0]), float(well.position[1])),
-                           frozenset(o.id for o in bb.get(keys.COINS))))
-        return True
-
-    def done(bb, robot):
-        c = favourite(bb)
-        bb.set(keys.TOSSED, list(bb.get(keys.TOSSED)) + [c])
-        strays = coins_beside_the_well(bb)
-        if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
-            x, y = strays[0].position[0], strays[0].position[1]
-            log(bb, robot, f"a coin lies beside the {c} well at ({x:.2f}, {y:.2f}): toss again", level=logging.WARNING)
-            recovery.record(bb, robot.now(), "re_toss", f"a coin seen on the floor {_dist_to_toss(bb, strays[0]):.2f} m "
-                                                        f"from the {c} well's centre after the toss")
-            bb.set(keys.TOSS, None)
-            return
-        bb.set(keys.COIN, c)
-        bb.set(keys.COINED, list(bb.get(keys.COINED)) + [c])
-        log(bb, robot, f"coin tossed into the {c} well")
-
     well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS, keys.ATTEMPTS)
 
     def view(name, offset):  # each view best effort on its own: one that cannot be reached skips only itself
@@ -189,10 +167,10 @@ def coin_parts() -> dict:
     seq = py_trees.composites.Sequence("Wishing well", memory=True, children=[
         StowArm("Stow"),
         approach("Go to the well", well_goal, mode="fine", extra_keys=well_keys),
-        Decide("Remember the toss", remember, writes=(keys.TOSS,)),
+        RememberTheToss.create("Remember the toss"),
         TossCoin("Toss a coin", well_centre, extra_keys=well_keys),
         check,
-        Decide("Coin done", done, writes=(keys.TOSSED, keys.TOSS, keys.COIN, keys.COINED)),
+        CoinDone.create("Coin done"),
     ])
     def give_up(bb, robot, t, reason):
         if "no coins left" in reason and t in bb.get(keys.TOSSED):
@@ -221,14 +199,6 @@ def ring_parts() -> dict:
         got = pick_target(bb)
         return None if got is None else got[0]
 
-    def done(bb, robot):
-        bb.set(keys.RING, favourite(bb))
-        r = her_ring(bb)
-        if r is not None:  # that ring has left the wall: not to be picked there again (unless hung back)
-            bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
-            bb.set(keys.RING_HOME, (favourite(bb), tuple(float(v) for v in r.position),
-                                    None if r.approach is None else tuple(float(v) for v in r.approach)))
-
     def view_goal(bb, services):
         r = her_ring(bb)
         return None if r is None else goals.view_candidates(r, services, bb.get(keys.POSE), distances=RING_VIEW_DISTANCES)
@@ -250,7 +220,7 @@ def ring_parts() -> dict:
         close_look,
         approach("Go to the ring", ring_goal, mode="fine", extra_keys=ring_keys),
         PickRing("Pick the ring", ring_centre, extra_keys=ring_keys),
-        Decide("Ring done", done, writes=(keys.RING, keys.DROPPED, keys.RING_HOME)),
+        RingDone.create("Ring done"),
     ])
     return dict(child=seq, target=favourite, subject=her_ring, writes=REJECT_WRITES,
                 give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
@@ -305,15 +275,6 @@ def hang_back_parts() -> dict:
             return None
         return goals.ring_candidates(home[1], services, bb.get(keys.POSE), approach=home[2])
 
-    def done(bb, robot):
-        colour, (x, y, _), _ = _home(bb)
-        bb.set(keys.RING, None)
-        bb.set(keys.RING_HOME, None)
-        bb.set(keys.DROPPED, [d for d in bb.get(keys.DROPPED) if math.hypot(d[0] - x, d[1] - y) > 0.05])
-        recovery.record(bb, robot.now(), "rehang", f"the {colour} ring back on its peg at ({x:.2f}, {y:.2f}) "
-                                                   f"for a later woman, not dropped on the floor")
-        log(bb, robot, f"hung the {colour} ring back at ({x:.2f}, {y:.2f})")
-
     def give_up(bb, robot, t, reason):
         bb.set(keys.RING_HOME, None)  # the hook is freed on the floor instead
         log(bb, robot, f"could not hang the {t} ring back ({reason}): putting it down", level=logging.WARNING)
@@ -322,7 +283,7 @@ def hang_back_parts() -> dict:
     seq = py_trees.composites.Sequence("Hang it back", memory=True, children=[
         approach("Go to its peg", goal, mode="fine", extra_keys=home_keys),
         HangRing("Hang the ring on its peg", peg, extra_keys=home_keys),
-        Decide("Ring hung back", done, writes=(keys.RING, keys.RING_HOME, keys.DROPPED))])
+        RingHungBack.create("Ring hung back")])
     return dict(child=seq, target=lambda bb: bb.get(keys.RING), give_up=give_up, writes=(keys.RING_HOME,))
 
 
@@ -333,17 +294,87 @@ def wrong_ring_no_home(bb) -> bool:
 
 def drop_ring_parts() -> dict:
     """Drop the wrong ring on the floor, so the hook is free for her ring."""
-    def done(bb, robot):
-        bb.set(keys.RING, None)
-        pose = bb.get(keys.POSE)
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        drops = list(bb.get(keys.DROPPED))
-        reach = TIP_REACH + robot.arm.limits()["arm_extend"][1]  # DropRing puts it down at full extension
-        drops.append((pose[0] + reach * s, pose[1] - reach * c))  # it lies under the tine, right of the base
-        bb.set(keys.DROPPED, drops)
-
     seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),
-                                                                              Decide("Hook free", done, writes=(keys.RING, keys.DROPPED))])
+                                                                              HookFree.create("Hook free")])
     return dict(child=seq, target=lambda bb: bb.get(keys.RING), writes=REJECT_WRITES,
                 give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
                                                             f"could not free the hook of the {t} ring ({reason})"))
+
+
+# ------------------------------------------------------------------ the jobs' steps with ports
+
+
+def remember_toss(bb, robot):
+    """Where the toss goes (her well) and the coins on the floor before it."""
+    well = her_well(bb)
+    if well is None:
+        return False
+    bb.set(keys.TOSS, (robot.now(), favourite(bb), (float(well.position[0]), float(well.position[1])),
+                       frozenset(o.id for o in bb.get(keys.COINS))))
+    return True
+
+
+def coin_done(bb, robot):
+    """The toss judged: a coin beside the well is a miss (toss again), else the coin is in."""
+    c = favourite(bb)
+    bb.set(keys.TOSSED, list(bb.get(keys.TOSSED)) + [c])
+    strays = coins_beside_the_well(bb)
+    if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
+        x, y = strays[0].position[0], strays[0].position[1]
+        log(bb, robot, f"a coin lies beside the {c} well at ({x:.2f}, {y:.2f}): toss again", level=logging.WARNING)
+        recovery.record(bb, robot.now(), "re_toss", f"a coin seen on the floor {_dist_to_toss(bb, strays[0]):.2f} m "
+                                                    f"from the {c} well's centre after the toss")
+        bb.set(keys.TOSS, None)
+        return
+    bb.set(keys.COIN, c)
+    bb.set(keys.COINED, list(bb.get(keys.COINED)) + [c])
+    log(bb, robot, f"coin tossed into the {c} well")
+
+
+def ring_done(bb, robot):
+    """Her ring on the hook: the place it hung is remembered, and not picked from again."""
+    bb.set(keys.RING, favourite(bb))
+    r = her_ring(bb)
+    if r is not None:  # that ring has left the wall: not to be picked there again (unless hung back)
+        bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
+        bb.set(keys.RING_HOME, (favourite(bb), tuple(float(v) for v in r.position),
+                                None if r.approach is None else tuple(float(v) for v in r.approach)))
+
+
+def ring_hung_back(bb, robot):
+    """The ring back on its peg: the hook free, the peg a place to pick from again."""
+    colour, (x, y, _), _ = _home(bb)
+    bb.set(keys.RING, None)
+    bb.set(keys.RING_HOME, None)
+    bb.set(keys.DROPPED, [d for d in bb.get(keys.DROPPED) if math.hypot(d[0] - x, d[1] - y) > 0.05])
+    recovery.record(bb, robot.now(), "rehang", f"the {colour} ring back on its peg at ({x:.2f}, {y:.2f}) "
+                                               f"for a later woman, not dropped on the floor")
+    log(bb, robot, f"hung the {colour} ring back at ({x:.2f}, {y:.2f})")
+
+
+def hook_free(bb, robot):
+    """The ring put down under the tine: the hook free, that place not picked from."""
+    bb.set(keys.RING, None)
+    pose = bb.get(keys.POSE)
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    drops = list(bb.get(keys.DROPPED))
+    reach = TIP_REACH + robot.arm.limits()["arm_extend"][1]  # DropRing puts it down at full extension
+    drops.append((pose[0] + reach * s, pose[1] - reach * c))  # it lies under the tine, right of the base
+    bb.set(keys.DROPPED, drops)
+
+
+
+_HER_WELL = (keys.ATTEMPTS, keys.CYLINDERS, keys.FAVOURITE, keys.WOMAN, keys.POSE)
+RememberTheToss = story_action("RememberTheToss", remember_toss, "where the toss goes (her well) and the coins on the floor before it",
+                               reads=(*_HER_WELL, keys.COINS), writes=(keys.TOSS,))
+CoinDone = story_action("CoinDone", coin_done, "the toss judged: a coin seen beside the well is a miss (toss again), else the coin is in",
+                        reads=(keys.FAVOURITE, keys.WOMAN, keys.COINS), writes=(keys.TOSSED, keys.TOSS, keys.COIN, keys.COINED))
+RingDone = story_action("RingDone", ring_done, "her ring on the hook; where it hung remembered, not to be picked there again",
+                        reads=(keys.ATTEMPTS, keys.RINGS, keys.FAVOURITE, keys.WOMAN, keys.POSE),
+                        writes=(keys.RING, keys.DROPPED, keys.RING_HOME))
+RingHungBack = story_action("RingHungBack", ring_hung_back, "the ring back on its peg: the hook free, the peg a place to pick from again",
+                            reads=(), writes=(keys.RING, keys.RING_HOME, keys.DROPPED))
+HookFree = story_action("HookFree", hook_free, "the ring put down under the tine: the hook free, that place not picked from",
+                        reads=(keys.POSE,), writes=(keys.RING, keys.DROPPED))
+#: the arm's steps as node types (``story.nodes`` registers them)
+STEPS = (RememberTheToss, CoinDone, RingDone, RingHungBack, HookFree)

@@ -12,6 +12,7 @@ declaration is what the node reads.
 - ``StoryCondition``: SUCCESS when ``test(bb)`` holds, else FAILURE (``READS``).
 - ``StoryAction``: ``act(bb, robot)`` changes the story; SUCCESS, or FAILURE when it returns
   False (``READS``, ``WRITES``).
+- ``story_action(tag, act, ...)``: a ``StoryAction`` type from a function (a job's step).
 - ``Expanded``: a node type whose subtree is still built in Python (``build(name)``), a leaf
   in the file, replaced by what it builds once the file is parsed.
 - ``StoryAttempts``: a job's action (its steps still built in Python, ``parts()``) under
@@ -42,6 +43,8 @@ KEY_INFO: dict[str, tuple[Any, str]] = {
     keys.COINS: (list, "coins seen on the floor (TrackedObject)"),
     keys.SIGHTINGS: (list, "unconfirmed tracks"),
     keys.CHECKED: (set, "track ids already looked at closely"),
+    keys.LOOK_TARGET: (object, "the sighting being looked at closely, or None"),
+    keys.RELOOK_TARGET: (object, "the attempt record of the set-aside target looked at again, or None"),
     keys.EXPLORED: (bool, "every exploration point visited"),
     keys.EXPLORE_INDEX: (int, "next exploration point"),
     keys.EXPLORE_PASS: (int, "1: the first tour, 2: the second"),
@@ -103,6 +106,7 @@ class StoryNode(PortsMixin, register=False):
     """Ports from ``READS`` and ``WRITES`` (story keys); unbound ports bound to their keys."""
 
     KIND = "Action"
+    STEP = False  # a step inside a job's action (it may assume what the job's condition holds)
     DESCRIPTION = ""
     READS: tuple[str, ...] = ()
     WRITES: tuple[str, ...] = ()
@@ -182,6 +186,14 @@ class Expanded(PortsMixin, py_trees.behaviour.Behaviour, register=False):
 
     def update(self) -> Status:
         raise RuntimeError(f"{type(self).__name__} {self.name!r} stands for a subtree: expand() it (story.treefile.load)")
+
+
+def story_action(tag: str, act, description: str, *, reads: tuple[str, ...], writes: tuple[str, ...]) -> type:
+    """A ``StoryAction`` node type ``tag`` whose ``act(bb, robot)`` is ``act``: a step of a job
+    (its subtree still built in Python: ``Tag.create(name)``), registered like any other."""
+    return type(tag, (StoryAction,), {"DESCRIPTION": description, "READS": tuple(reads), "WRITES": tuple(writes),
+                                      "STEP": True, "act": staticmethod(act), "__module__": act.__module__,
+                                      "__doc__": act.__doc__})
 
 
 class StoryAttempts(Expanded, register=False):

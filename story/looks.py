@@ -13,7 +13,8 @@ import py_trees
 
 from behaviours import keys, recovery
 from behaviours.motion import approach, look
-from behaviours.nodes import Decide, is_aside, log, update_entry
+from behaviours.nodes import is_aside, log, update_entry
+from story.library import story_action
 from story import goals
 
 
@@ -68,13 +69,6 @@ def look_closer_parts() -> dict:
     """An object seen once or twice but not confirmed: go and look at it from the front, still,
     so that it is confirmed (or rejected) instead of missed. One that cannot be looked at is set
     aside, and looked at again when something new is known."""
-    def pick(bb, robot):
-        t = _next_sighting(bb)
-        if t is None:
-            return False
-        bb.set(keys.LOOK_TARGET, t)
-        return True
-
     def goal(bb, services):
         t = bb.get(keys.LOOK_TARGET)
         return None if t is None else goals.view_candidates(t, services, bb.get(keys.POSE))
@@ -82,12 +76,6 @@ def look_closer_parts() -> dict:
     def heading(bb):
         t, pose = bb.get(keys.LOOK_TARGET), bb.get(keys.POSE)
         return (math.atan2(t.position[1] - pose[1], t.position[0] - pose[0]),) if t is not None else ()
-
-    def done(bb, robot):
-        t = bb.get(keys.LOOK_TARGET)
-        if t is not None:
-            bb.set(keys.CHECKED, set(bb.get(keys.CHECKED)) | {t.id})
-            bb.set(keys.LOOK_TARGET, None)
 
     def give_up(bb, robot, target, reason):
         bb.set(keys.CHECKED, set(bb.get(keys.CHECKED)) | {target})
@@ -98,10 +86,10 @@ def look_closer_parts() -> dict:
         return None if t is None else t.id
 
     seq = py_trees.composites.Sequence("Closer look", memory=True, children=[
-        Decide("Nearest sighting", pick, writes=(keys.LOOK_TARGET,)),
+        NearestSighting.create("Nearest sighting"),
         approach("Go in front of it", goal, extra_keys=(keys.LOOK_TARGET,)),
         look("Look at it", heading, dwell=2.0, extra_keys=(keys.LOOK_TARGET,)),
-        Decide("Looked", done, writes=(keys.CHECKED, keys.LOOK_TARGET)),
+        Looked.create("Looked"),
     ])
     return dict(child=seq, target=target, give_up=give_up, writes=(keys.CHECKED,), limit=1,
                 subject=lambda bb: _sighting(bb, target(bb)))
@@ -124,20 +112,6 @@ def look_again_subtree(name: str = "Look again") -> py_trees.behaviour.Behaviour
     """A target set aside (its approach, pick or toss failed): go and look at it again from the
     front, so that fresh detections re-estimate it; once per round. New detections of it then
     bring it back (``Attempts``)."""
-    candidates = relook_candidates
-
-    def pick(bb, robot):
-        ks = candidates(bb)
-        if not ks:
-            return False
-        pose = bb.get(keys.POSE)
-        entries = bb.get(keys.ATTEMPTS)
-        k = min(ks, key=lambda k: math.hypot(entries[k]["where"][0][0] - pose[0], entries[k]["where"][0][1] - pose[1]))
-        bb.set(keys.RELOOK_TARGET, k)
-        update_entry(bb, k, relooked=entries[k]["rounds"])
-        recovery.record(bb, robot.now(), "re_look", f"{k.replace('|', ' for ')}: set aside, looking at it again")
-        return True
-
     def where(bb):
         e = bb.get(keys.ATTEMPTS).get(bb.get(keys.RELOOK_TARGET))
         return None if e is None else _Seen(tuple(e["where"][0]), e["where"][1])
@@ -151,12 +125,56 @@ def look_again_subtree(name: str = "Look again") -> py_trees.behaviour.Behaviour
         return () if obj is None else (math.atan2(obj.position[1] - pose[1], obj.position[0] - pose[0]),)
 
     return py_trees.composites.Sequence(name, memory=True, children=[
-        Decide("A set-aside target", pick, writes=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
+        ASetAsideTarget.create("A set-aside target"),
         py_trees.decorators.FailureIsSuccess(name="Best effort", child=py_trees.composites.Sequence(
             "Go and look", memory=True, children=[
                 approach("Go in front of it", goal, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS)),
                 look("Look at it again", heading, dwell=2.0, extra_keys=(keys.RELOOK_TARGET, keys.ATTEMPTS))])),
     ])
+
+
+def nearest_sighting(bb, robot):
+    """The sighting to look at next (``_next_sighting``); FAILURE when there is none."""
+    t = _next_sighting(bb)
+    if t is None:
+        return False
+    bb.set(keys.LOOK_TARGET, t)
+    return True
+
+
+def looked(bb, robot):
+    """The sighting looked at: checked, not to be looked at again."""
+    t = bb.get(keys.LOOK_TARGET)
+    if t is not None:
+        bb.set(keys.CHECKED, set(bb.get(keys.CHECKED)) | {t.id})
+        bb.set(keys.LOOK_TARGET, None)
+
+
+def a_set_aside_target(bb, robot):
+    """The nearest set-aside target not looked at again in this round (recorded: ``re_look``)."""
+    ks = relook_candidates(bb)
+    if not ks:
+        return False
+    pose = bb.get(keys.POSE)
+    entries = bb.get(keys.ATTEMPTS)
+    k = min(ks, key=lambda k: math.hypot(entries[k]["where"][0][0] - pose[0], entries[k]["where"][0][1] - pose[1]))
+    bb.set(keys.RELOOK_TARGET, k)
+    update_entry(bb, k, relooked=entries[k]["rounds"])
+    recovery.record(bb, robot.now(), "re_look", f"{k.replace('|', ' for ')}: set aside, looking at it again")
+    return True
+
+
+NearestSighting = story_action("NearestSighting", nearest_sighting, "the open sighting to look at next, the nearest "
+                               "not set aside; FAILURE when there is none",
+                               reads=(keys.POSE, keys.CHECKED, keys.FACES, keys.SIGHTINGS, keys.ATTEMPTS),
+                               writes=(keys.LOOK_TARGET,))
+Looked = story_action("Looked", looked, "the sighting looked at is checked", reads=(),
+                      writes=(keys.CHECKED, keys.LOOK_TARGET))
+ASetAsideTarget = story_action("ASetAsideTarget", a_set_aside_target, "the nearest set-aside target not looked at "
+                               "again in this round; FAILURE when there is none",
+                               reads=(keys.POSE,), writes=(keys.RELOOK_TARGET, keys.ATTEMPTS))
+#: the looks' steps as node types (``story.nodes`` registers them)
+STEPS = (NearestSighting, Looked, ASetAsideTarget)
 
 
 class _Seen:

@@ -10,6 +10,9 @@
 - the arm: ``CoinDue``/``TossTheCoin``, ``RingDue``/``PickTheRing``,
   ``SpareRingWithHome``/``HangTheRingBack``, ``WrongRingNoHome``/``DropTheRing``;
 - the looks: ``OpenSighting``/``LookCloser``, ``SetAsideNotRelooked``/``LookAgain``;
+- the steps inside the jobs' actions (``arm.STEPS``: ``RememberTheToss``, ``CoinDone``,
+  ``RingDone``, ``RingHungBack``, ``HookFree``; ``looks.STEPS``: ``NearestSighting``, ``Looked``,
+  ``ASetAsideTarget``);
 - BT.CPP's control nodes (``story.btcpp``).
 
 Conditions and story actions read and write the story's keys through declared ports
@@ -346,7 +349,7 @@ STORY_NODES: dict[str, type] = {c.__name__: c for c in (
     TasteUnknown, TalkToGargamel, TasteKnownNobodyChosen, ChooseWoman, ColourUnknown, AskHerColour, CannotCourtHer,
     NextCandidate, ToBeApproved, GargamelsApproval, RingInHand, ProposeToHer, MissingFoundAgain, BackInTheStory,
     CoinDue, TossTheCoin, RingDue, PickTheRing, SpareRingWithHome, HangTheRingBack, WrongRingNoHome, DropTheRing,
-    OpenSighting, LookCloser, SetAsideNotRelooked, LookAgain)}
+    OpenSighting, LookCloser, SetAsideNotRelooked, LookAgain, *arm.STEPS, *looks.STEPS)}
 
 
 def library() -> dict[str, type]:

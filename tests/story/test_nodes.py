@@ -116,6 +116,8 @@ GUARD = {nodes.ChooseWoman: nodes.TasteKnownNobodyChosen, nodes.NextCandidate: n
 @given(STATES)
 def test_conditions_and_actions_read_and_write_only_their_ports(state):
     for cls in STORY:
+        if cls.STEP:  # a step of a job's action: the whole stories run them (tests/mission/test_story_*.py)
+            continue
         bb = fresh_blackboard()
         bb.set(keys.POSE, (0.0, 0.0, 0.0))
         for k, v in state.items():
@@ -163,22 +165,20 @@ def test_a_literal_port_value_from_the_file(tmp_path):
 
 
 def test_the_matchmaker_file_uses_every_story_node_type_and_expands_the_python_ones():
-    from mission.tree import create_root
+    """Every node type of the story is in the matchmaker: in its file, or (a job's step) in the
+    subtrees its Python-built nodes expand to."""
+    import xml.etree.ElementTree as ET
+
+    from mission.tree import create_root, mission_file
 
     fresh_blackboard()
     root = create_root()
     kinds = {type(n) for n in root.iterate()}
-    assert not any(issubclass(k, Expanded) for k in kinds)  # each stands-in replaced by its subtree
-    in_file = set(treefile.check.__module__ and _tags(nodes))
-    assert in_file == set(nodes.STORY_NODES), set(nodes.STORY_NODES) - in_file
-
-
-def _tags(_):
-    import xml.etree.ElementTree as ET
-
-    from mission.tree import mission_file
-
-    return {el.tag for el in ET.parse(mission_file()).getroot().iter()} & set(nodes.STORY_NODES)
+    assert not any(issubclass(k, Expanded) for k in kinds)  # each stand-in replaced by its subtree
+    in_file = {el.tag for el in ET.parse(mission_file()).getroot().iter()} & set(nodes.STORY_NODES)
+    steps = {t for t, c in nodes.STORY_NODES.items() if getattr(c, "STEP", False)}
+    assert in_file == set(nodes.STORY_NODES) - steps
+    assert steps == {k.__name__ for k in kinds if getattr(k, "STEP", False)} and len(steps) == 8
 
 
 def test_conditions_are_conditions():
