@@ -80,6 +80,14 @@ def cmd_rerun(args) -> int:
     from mission.logs import progress
 
     rec = _load(args.file, inputs=True)
+    mission = rec.meta.get("mission")
+    if mission is not None:  # the mission file the recording names: there, and good, before the rerun starts
+        from mission.commands.nodes import load_mission_arg
+
+        try:
+            load_mission_arg(mission)
+        except InputError as exc:
+            raise InputError(f"{args.file}: its mission file: {exc}") from None
     with progress("rerun: ticks", len(rec.ticks)) as bar:
         res = rerun(rec, progress=(lambda i, n: bar.update(completed=i + 1)) if bar.shown else None)
     d = res["divergence"]

@@ -67,6 +67,12 @@ def test_a_mission_of_ones_own_runs_records_reruns_and_explains(tmp_path, capsys
     why = capsys.readouterr().out
     assert why.startswith("failure: time budget exceeded") and "by 'Budget'" in why
 
+    mission.write_text(EXPLORER.replace("<Wander/>", "<Wandr/>"))  # the file the recording names, changed
+    assert main(["replay", str(rec), "--rerun"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"mission: error: {rec}: its mission file: {mission.resolve()}:9: <Wandr>: unknown node type " \
+                  "(expected a SubTree or a node type of the library: `mission nodes` lists them)\n"
+
 
 def test_mission_eval_runs_each_mission_from_the_file(tmp_path, capsys):
     """``mission eval --mission FILE`` (a worker process): each job names the file, and its mission

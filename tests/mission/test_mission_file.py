@@ -128,3 +128,24 @@ def test_mission_nodes_lists_the_library(capsys):
     assert main(["nodes"]) == 0
     text = capsys.readouterr().out
     assert "Condition (" in text and "  RingInHand " in text
+
+
+def test_the_export_inlines_included_files(tmp_path, capsys):
+    (tmp_path / "lib.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="Check">'
+                                      '<MissionOver name="Over?"/></BehaviorTree></root>')
+    main_file = tmp_path / "m.xml"
+    main_file.write_text('<root BTCPP_format="4" main_tree_to_execute="M"><Include path="lib.xml"/>'
+                         '<BehaviorTree ID="M"><ReactiveFallback name="top"><SubTree ID="Check" name="c"/>'
+                         '<AlwaysSuccess name="ok"/></ReactiveFallback></BehaviorTree></root>')
+    out = tmp_path / "x.xml"
+    assert main(["tree", "--format", "btcpp", "--mission", str(main_file), "-o", str(out)]) == 0
+    capsys.readouterr()
+    root = ET.parse(out).getroot()
+    assert [t.attrib["ID"] for t in root.findall("BehaviorTree")] == ["Check", "M"]
+    assert root.find("Include") is None
+    assert {m.attrib["ID"] for m in root.find("TreeNodesModel")} == {"MissionOver", "ReactiveFallback", "AlwaysSuccess"}
+    btview = pytest.importorskip("btview.parser")
+    tree = btview.parse_bt_xml(out.read_text())
+    (top,) = tree.roots
+    assert [c.registration for c in top.children] == ["SubTree", "AlwaysSuccess"]
+    assert [c.name for c in top.children[0].children] == ["Over?"]
