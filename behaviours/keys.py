@@ -23,7 +23,7 @@ EXPLORE_INDEX = "/explore/index"  #: int, next exploration point (Wander resumes
 EXPLORE_PASS = "/explore/pass"  #: int, 1 for the first tour, 2 for the second (a search for what the first missed). [w] Give up
 EXPLORE_TOUR = "/explore/tour"  #: navigation.exploration.Tour, computed at the first visit of each pass (None: to be computed). [w] Wander, Give up
 
-# ---- the story (written by the story behaviours in mission/story.py)
+# ---- the story (written by the story's nodes, story/)
 GARGAMEL = "/story/gargamel"  #: str name of the person whose gallery role is gargamel, or None before the first tick. [w] Who is who
 PREFS = "/story/prefs"  #: tuple (hair_length, hair_colour) Gargamel likes, or None. [w] AskGargamel
 WOMAN = "/story/woman"  #: str name of the woman being courted, or None. [w] ChooseWoman
@@ -38,7 +38,7 @@ RING = "/story/ring"  #: str colour of the ring on the hook, or None. [w] PickRi
 ANSWER = "/story/answer"  #: str her answer to the proposal, or None. [w] Propose
 OUTCOME = "/story/outcome"  #: None, or tuple ("success" | "failure", reason). [w] story, budget
 DROPPED = "/story/dropped"  #: list of (x, y) of rings the robot took off the wall or put down (not to be picked again there). [w] story
-ATTEMPTS = "/story/attempts"  #: dict "job|target" -> failures, reasons, next try, rounds, set aside (mission.story.Attempts). [w] Attempts, Give up
+ATTEMPTS = "/story/attempts"  #: dict "job|target" -> failures, reasons, next try, rounds, set aside (story.people.Attempts). [w] Attempts, Give up
 RING_HOME = "/story/ring_home"  #: (colour, (x, y, z), approach pose or None) of the ring on the hook: where it hung before it was picked; None. [w] ring job, hang-back job
 RELEASING = "/story/releasing"  #: bool, the arm is putting a ring down on purpose (DropRing, HangRing). [w] DropRing, HangRing
 HEARD_FROM = "/story/heard_from"  #: dict name -> tuple of behaviours.greet.HeardAt (the robot's estimated pose and the sim time at each reply of that person, understood or not, oldest first): where she can hear it. [w] Ask (with ``who``)

@@ -1,6 +1,6 @@
-"""Generic story nodes: ``Guard`` (a condition), ``Decide`` (a change to the story's state) and
-``Attempts`` (retries spaced in simulated time, set aside, taken up again, given up with what was
-tried), with the bookkeeping of attempts on the blackboard (``keys.ATTEMPTS``).
+"""``Attempts`` (retries spaced in simulated time, set aside, taken up again, given up with what
+was tried), with the bookkeeping of attempts on the blackboard (``keys.ATTEMPTS``). The story's
+conditions and actions are node types with ports (``story.nodes``).
 
 No single failed step ends a target: a failed job tries again later (spaced in simulated time,
 never on the next tick), meanwhile the robot does whatever else it can; after a few failures the
@@ -44,36 +44,6 @@ def _declare(bb, writes: tuple[str, ...]) -> None:
         bb.register_key(key=k, access=Access.WRITE if k in writes else Access.READ)
 
 
-class Guard(py_trees.behaviour.Behaviour):
-    """SUCCESS when ``predicate(bb)`` holds, else FAILURE (a condition node)."""
-
-    def __init__(self, name: str, predicate: Callable):
-        super().__init__(name)
-        self.predicate = predicate
-        self.bb = self.attach_blackboard_client(name=name)
-        for k in STORY_KEYS:
-            self.bb.register_key(key=k, access=Access.READ)
-
-    def update(self) -> Status:
-        return Status.SUCCESS if self.predicate(self.bb) else Status.FAILURE
-
-
-class Decide(Connected, py_trees.behaviour.Behaviour):
-    """Apply ``action(bb, robot)`` to the story state; SUCCESS (or FAILURE if it returns False).
-
-    ``writes``: the keys the action sets (declared WRITE; the others of ``STORY_KEYS`` READ). The
-    logs need none (``behaviours.events``)."""
-
-    def __init__(self, name: str, action: Callable, *, writes: tuple[str, ...]):
-        super().__init__(name)
-        self.action = action
-        self.bb = self.attach_blackboard_client(name=name)
-        _declare(self.bb, writes)
-
-    def update(self) -> Status:
-        return Status.FAILURE if self.action(self.bb, self.robot) is False else Status.SUCCESS
-
-
 class Attempts(Connected, py_trees.decorators.Decorator):
     """Retries the child for its target (``target(bb)``), spaced in simulated time; sets the target
     aside after ``limit`` failures; takes it up again when something new is known; gives it up
@@ -88,6 +58,7 @@ class Attempts(Connected, py_trees.decorators.Decorator):
     (or ``re_pick`` after a pick that found no ring on the hook), ``set_aside``, ``reconsider``.
 
     Args:
+        job: what its attempt records are keyed by (``job|target``); the node's name without.
         subject: callable of the blackboard -> the tracked object the target is about (its new
             detections bring a set-aside target back; a closer look goes there), or None.
         writes: the keys ``give_up`` sets (declared WRITE, with ``keys.ATTEMPTS``; the others of
@@ -96,8 +67,10 @@ class Attempts(Connected, py_trees.decorators.Decorator):
 
     def __init__(self, name: str, child, target: Callable, give_up: Callable, *, writes: tuple[str, ...],
                  limit: int = ATTEMPTS, rounds: int = ROUNDS, subject: Callable | None = None,
-                 backoff: tuple[float, float] = BACKOFF, final: Callable[[str], bool] | None = None):
+                 backoff: tuple[float, float] = BACKOFF, final: Callable[[str], bool] | None = None,
+                 job: str | None = None):
         super().__init__(name=name, child=child)
+        self.job = job or name  # the key of its attempt records (the node's name unless given)
         self.final = final  # reason -> True where trying again cannot help (no coins left)
         self.target, self.give_up, self.limit, self.rounds = target, give_up, limit, rounds
         self.subject = subject
@@ -106,7 +79,7 @@ class Attempts(Connected, py_trees.decorators.Decorator):
         _declare(self.bb, (keys.ATTEMPTS, *writes))
 
     def key(self, target) -> str:
-        return f"{self.name}|{target}"
+        return f"{self.job}|{target}"
 
     def signature(self) -> tuple:
         """What the robot knows that could make a set-aside target worth another try."""

@@ -36,20 +36,25 @@ def add_run_parser(sub) -> None:
     r.add_argument("--port", type=int, metavar="N", help="the --serve port (default 8765; 0: any free port)")
     # -q/--quiet (every command's: errors only) also leaves out the live status and the summary table
     r.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+    from mission.commands.nodes import add_mission_option
     from mission.commands.params import add_params_option
 
     add_params_option(r)
     add_substitute_option(r)
+    add_mission_option(r)
     r.set_defaults(func=cmd_run)
 
     t = sub.add_parser("tree", help="render the mission tree (no simulator needed)",
                        description="Render the behaviour tree of the mission. dot and ascii always work; svg and png "
                                    "need graphviz's `dot` program.")
-    t.add_argument("--format", choices=("dot", "svg", "png", "ascii"), default="ascii", help="output format (default ascii)")
+    t.add_argument("--format", choices=("dot", "svg", "png", "ascii", "btcpp"), default="ascii",
+                   help="output format (default ascii); btcpp: the mission file as BehaviorTree.CPP v4 XML with a "
+                        "<TreeNodesModel> of every node type it uses (Groot2)")
     t.add_argument("-o", "--output", help="output file (default: stdout for dot and ascii)")
     t.add_argument("--blackboard", action="store_true",
                    help="also the data flow: each blackboard key with the nodes that declare writing it (blue "
                         "edges in dot) and reading it (green); ascii: a table of keys, writers and readers")
+    add_mission_option(t)
     t.set_defaults(func=cmd_tree)
 
 
@@ -60,7 +65,7 @@ def add_substitute_option(parser) -> None:
                                                               "(README: Testing a behaviour)")
 
 
-def load_substitute_arg(args):
+def load_substitute_arg(args, mission=None):
     """The ``--substitute`` rules, checked against the mission tree (every rule must match a
     node), as a ``mission.substitute.Rules``; None without. Bad rules: an InputError."""
     path = getattr(args, "substitute", None)
@@ -74,7 +79,7 @@ def load_substitute_arg(args):
     try:
         rules = load_rules(path, known_keys=keys.ALL)
         init_blackboard()
-        substitute(create_root(), rules)  # every rule matches a node of the tree
+        substitute(create_root(mission=mission), rules)  # every rule matches a node of the tree
     except SubstitutionError as exc:
         raise InputError(f"--substitute {exc}") from None
     return rules
@@ -93,8 +98,22 @@ def cmd_tree(args) -> int:
         if shutil.which("dot") is None:
             raise InputError(f"--format {args.format}: graphviz's `dot` is not installed "
                              "(apt-get install graphviz); --format dot or ascii work without it")
+    from mission.commands.nodes import load_mission_arg
+
+    mission = load_mission_arg(args.mission)
+    if args.format == "btcpp":
+        from mission.btcpp_export import export_btcpp
+        from story.nodes import library
+
+        text = export_btcpp(mission, library())
+        if out is None:
+            sys.stdout.write(text)
+        else:
+            out.write_text(text)
+            print(f"wrote {out}")
+        return EXIT_OK
     init_blackboard()
-    root = create_root()
+    root = create_root(mission=mission)
     if args.format == "ascii":
         text = py_trees.display.ascii_tree(root)
         if args.blackboard:
@@ -117,15 +136,22 @@ def cmd_tree(args) -> int:
 
 
 def blackboard_table(root) -> str:
-    """Each blackboard key the tree declares, with the nodes that write it and how many read it."""
+    """Each blackboard key the tree declares, with the nodes that write it and how many read it (a
+    port under the key it is bound to; a port given a literal in the mission file is no key)."""
+    from py_trees.ports import CONST_PREFIX
+
     writers: dict[str, list[str]] = {}
     readers: dict[str, int] = {}
     for n in root.iterate():
         for c in getattr(n, "blackboards", []):
             for k in c.write:
-                writers.setdefault(k, []).append(n.name)
+                k = c.remappings.get(k, k)
+                if CONST_PREFIX not in k and not k.endswith("__const"):
+                    writers.setdefault(k, []).append(n.name)
             for k in c.read:
-                readers[k] = readers.get(k, 0) + 1
+                k = c.remappings.get(k, k)
+                if CONST_PREFIX not in k and not k.endswith("__const"):
+                    readers[k] = readers.get(k, 0) + 1
     lines = ["blackboard key               writers (declared)                                  readers"]
     for k in sorted(set(writers) | set(readers)):
         w = ", ".join(writers.get(k, [])) or "-"
@@ -161,7 +187,10 @@ def cmd_run(args) -> int:
     from mission.commands.params import load_params_arg
 
     params = load_params_arg(args)
-    args.rules = load_substitute_arg(args)
+    from mission.commands.nodes import load_mission_arg
+
+    mission = load_mission_arg(args.mission)
+    args.rules = load_substitute_arg(args, mission)
     if args.rosbag2 is not None:
         from mission.commands.export import check_bag_arg
 
@@ -190,7 +219,7 @@ def cmd_run(args) -> int:
         scratch = Path(tempfile.mkdtemp(prefix="mission-bag-"))
         record = scratch / "flight.mcap"
     try:
-        report = _run(args, world, record, live, params)
+        report = _run(args, world, record, live, params, mission if args.mission is not None else None)
         if args.rosbag2 is not None and record is not None and record.exists():
             from mission.commands.export import export_bag
 
@@ -237,7 +266,7 @@ def _write_view(record: Path, out: Path) -> None:
         logging.getLogger("mission.run").warning("%s: no web view written (%s)", out, exc)
 
 
-def _run(args, world, record, live, params) -> dict:
+def _run(args, world, record, live, params, mission=None) -> dict:
     import logging
 
     from mission import logs
@@ -264,7 +293,7 @@ def _run(args, world, record, live, params) -> dict:
         progress = status if not args.quiet else None
         return run_mission(world, seed=args.seed, noise=args.noise, gui=args.gui, faults=args.faults,
                            report_dir=Path(args.report) if args.report else None, progress=progress, record=record,
-                           listener=live, params=params, substitute=args.rules)
+                           listener=live, params=params, substitute=args.rules, mission=mission)
 
 
 def _status_columns():

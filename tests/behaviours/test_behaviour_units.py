@@ -28,14 +28,14 @@ from behaviours.greet import Ask, Say, Show
 from behaviours.language import parse_colour
 from behaviours.localize import Localize, LocalizeParams
 from behaviours.motion import Approach, Look
-from behaviours.nodes import Attempts, Decide, Guard
+from behaviours.nodes import Attempts
 from behaviours.recovery import counts
 from behaviours.sense import ObjectsFromRgbd, PoseFromScans, Sense
 from behaviours.wander import AdvancePoint, NextPoint, SkipPoint, TrackViews, ViewLog
-from mission.story import WhoIsWho
 from mission.substitute import Mock, MockSpec
 from mission.testing import (FakeRobot, FakeTracker, Kit, Obj, Person, assert_statuses, tick_until)
-from mission.tree import TimeBudget
+from story.nodes import TimeBudget, WhoIsWho, library
+from story import treefile
 from navigation.exploration import ExplorationPoint, Tour
 from robot_api.messages import GalleryEntry, Odometry
 
@@ -206,25 +206,6 @@ def test_look_turns_to_its_heading_and_dwells():
 # ------------------------------------------------------------------ story nodes
 
 
-def test_guard_reads_the_story_state():
-    kit = Kit()
-    node = kit.setup(Guard("Woman chosen?", lambda bb: bb.get(keys.WOMAN) is not None))
-    assert_statuses(kit.tick_until(node), "F")
-    kit.bb.set(keys.WOMAN, "anna")
-    assert_statuses(kit.tick_until(node), "S")
-
-
-def test_decide_writes_only_what_it_declares():
-    kit = Kit()
-    node = kit.setup(Decide("Choose anna", lambda bb, robot: bb.set(keys.WOMAN, "anna"), writes=(keys.WOMAN,)))
-    assert_statuses(kit.tick_until(node), "S")
-    kit.writes.assert_wrote("Choose anna", keys.WOMAN, "anna")
-    node = kit.setup(Decide("Nothing to do", lambda bb, robot: False, writes=()))
-    assert_statuses(kit.tick_until(node), "F")
-    with pytest.raises(ValueError):
-        Decide("Bad", lambda bb, robot: None, writes=("/no/such/key",))
-
-
 def test_attempts_retries_later_then_sets_aside():
     kit = Kit()
     node = kit.setup(Attempts("Job", py_trees.behaviours.Failure(name="Always fails"), target=lambda bb: "t",
@@ -235,14 +216,18 @@ def test_attempts_retries_later_then_sets_aside():
 
 def test_who_is_who_finds_gargamel_by_role():
     kit = Kit(FakeRobot(gallery=(GalleryEntry("g2", FACE, "gargamel"), GalleryEntry("anna", FACE, "woman"))))
-    node = kit.setup(WhoIsWho())
+    node = kit.setup(WhoIsWho.create())
     assert_statuses(kit.tick_until(node, S.FAILURE), "F")  # always FAILURE: the selector goes on
-    kit.writes.assert_wrote("Who is who", keys.GARGAMEL, "g2")
+    kit.writes.assert_wrote("WhoIsWho", keys.GARGAMEL, "g2")
 
 
-def test_time_budget_ends_the_story_past_it():
+def test_time_budget_ends_the_story_past_it(tmp_path):
+    f = tmp_path / "m.xml"  # its budget from its port, as a mission file gives it
+    f.write_text('<root BTCPP_format="4" main_tree_to_execute="M"><BehaviorTree ID="M">'
+                 '<TimeBudget name="Time budget" budget="1.0"/></BehaviorTree></root>')
     kit = Kit()
-    node = kit.setup(TimeBudget(budget=1.0))
+    node = kit.setup(treefile.load(f, library()))
+    assert isinstance(node, TimeBudget)
     t = kit.tick_until(node, S.SUCCESS, max_ticks=50)
     assert_statuses(t, "F" * 11 + "S")
     assert kit.bb.get(keys.OUTCOME)[0] == "failure" and "time budget" in kit.bb.get(keys.OUTCOME)[1]
@@ -350,12 +335,13 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def node_types() -> list[str]:
     """Every concrete behaviour class defined in behaviours/ and the node types of mission/ (the
-    tree's own, and the substitution's Mock)."""
+    substitution's Mock); the story's (story/) are tested through their ports in tests/story."""
     out = []
     mods = [importlib.import_module(i.name) for i in pkgutil.walk_packages(
         importlib.import_module("behaviours").__path__, "behaviours.")]
-    mods += [importlib.import_module(m) for m in ("mission.tree", "mission.story", "mission.arm_jobs",
-                                                  "mission.look_jobs", "mission.substitute")]
+    # the story's node library has its own tests through its ports (tests/story/test_nodes.py);
+    # of it, the mission's frame is here
+    mods += [importlib.import_module(m) for m in ("mission.tree", "mission.substitute")]
     for m in mods:
         for name, c in inspect.getmembers(m, inspect.isclass):
             if issubclass(c, py_trees.behaviour.Behaviour) and c.__module__ == m.__name__ and not name.startswith("_"):
@@ -371,4 +357,4 @@ def test_every_behaviour_class_has_a_unit_test_here():
     tests = [n for n in globals() if n.startswith("test_")]
     missing = [c for c in node_types() if not any(t.startswith("test_" + _snake(c)) for t in tests)]
     assert not missing, f"behaviour classes without a unit test in this file: {missing}"
-    assert len(node_types()) >= 28
+    assert len(node_types()) >= 24  # the discovery finds them (Guard and Decide went into story/ as named node types)

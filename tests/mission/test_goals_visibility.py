@@ -1,4 +1,4 @@
-"""Poses from visibility (``mission.goals.visible_poses``): any free pose within the step's range,
+"""Poses from visibility (``story.goals.visible_poses``): any free pose within the step's range,
 with line of sight and within its angle, ranked; the fallbacks of every face and view goal.
 
 The tree-level test is the case seen in a hand-drawn arena: a sighting whose every pose "in
@@ -15,7 +15,7 @@ import py_trees
 from behaviours import keys
 from behaviours.recovery import counts
 from mission.testing import FakeRobot, Obj, fresh_blackboard, services_for
-from mission import goals, look_jobs
+from story import goals, looks as look_jobs
 from navigation.grid import OccupancyGrid
 from robot_api.platform import ROBOT_RADIUS
 
@@ -124,7 +124,11 @@ def test_a_sighting_with_no_pose_in_front_gets_an_oblique_or_farther_view():
                                      goals.VIEW_MARGIN) == []
     bb.set(keys.SIGHTINGS, [sighting])
     bb.set(keys.LOCALIZED, True)
-    job = look_jobs.look_closer_job()
+    from story.btcpp import ReactiveSequence
+    from story.nodes import LookCloser, OpenSighting
+
+    job = ReactiveSequence("Check a sighting", children=[OpenSighting.create("Unconfirmed sighting?"),
+                                                         LookCloser().expand()])
     tree = py_trees.trees.BehaviourTree(job)
     tree.setup(timeout=15, robot=robot, services=services)
     looked_from = []

@@ -1,6 +1,6 @@
 """The arm's part of the story: the coin into her well, her ring off its peg, a wrong ring hung
 back on its peg (or put down), each as a guarded job for the priority selector (see
-``mission.story``), with the goal geometry each one needs.
+``story.people``), with the goal geometry each one needs.
 
 A pick or a toss that misses is noticed (no ring on the hook; a coin on the floor beside the well)
 and tried again from an adjusted pose; every action is wrapped in ``behaviours.nodes.Attempts``.
@@ -17,15 +17,16 @@ import py_trees
 from behaviours import keys, recovery
 from behaviours.arm import TIP_REACH, DropRing, HangRing, PickRing, StowArm, TossCoin
 from behaviours.motion import approach, look
-from behaviours.nodes import Attempts, Decide, Guard, log
-from mission import goals
-from mission.beliefs import COIN_JOB, PICK_JOB, favourite, has_coin, her_ring, her_well, objects_of, ring_known, well_known
-from mission.story import REJECT_WRITES, reject
+from behaviours.nodes import log
+from story.library import story_action
+from story import goals
+from story.beliefs import COIN_JOB, PICK_JOB, favourite, has_coin, her_ring, her_well, objects_of, ring_known, well_known
+from story.people import REJECT_WRITES, reject
 
 
 def well_goal(bb, services):
     """Poses beside the well of her favourite colour, right side toward it, from the robot's side
-    around (mission.goals.well_candidates)."""
+    around (story.goals.well_candidates)."""
     well = her_well(bb)
     return None if well is None else goals.well_candidates(well.position, services, bb.get(keys.POSE))
 
@@ -62,7 +63,7 @@ def pick_target(bb, services=None):
 
 
 def ring_goal(bb, services=None):
-    """Pick poses for her ring (mission.goals.ring_candidates) for the point the tine goes
+    """Pick poses for her ring (story.goals.ring_candidates) for the point the tine goes
     through: shifted with the search along the wall and deeper, so that the poses kept are the
     ones from which the arm reaches that point (a pose at the edge of reach for the ring's centre
     cannot reach 2 cm past it: fresh seed 809 failed 8 picks in a row so, never searching on)."""
@@ -136,42 +137,23 @@ def toward_well(bb):
     return (a, a + 0.45, a - 0.45)
 
 
-def coin_job() -> py_trees.behaviour.Behaviour:
-    def ready(bb):
-        w = bb.get(keys.WOMAN)
-        c = favourite(bb)
-        # the hook must be free (the coin leaves where a held ring hangs); a ring of her colour on
-        # the hook means her well has a coin already (the ring is picked only after the coin)
-        # her ring known first: a coin tossed for a ring never found is a coin and a trip lost
-        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and not has_coin(bb, c)
-                and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)) and ring_known(bb, c))
+def coin_due(bb) -> bool:
+    """Approved, no coin in her well yet, the hook free, her well and her ring known."""
+    w = bb.get(keys.WOMAN)
+    c = favourite(bb)
+    # the hook must be free (the coin leaves where a held ring hangs); a ring of her colour on
+    # the hook means her well has a coin already (the ring is picked only after the coin)
+    # her ring known first: a coin tossed for a ring never found is a coin and a trip lost
+    return (w is not None and bb.get(keys.APPROVED) == w and c is not None and not has_coin(bb, c)
+            and bb.get(keys.RING) is None and bool(objects_of(bb, keys.CYLINDERS, c)) and ring_known(bb, c))
 
+
+def coin_parts() -> dict:
+    """Stow, go beside her well, toss a coin, look at the floor around it (a coin that bounced out
+    is tossed again)."""
     def well_centre(bb):
         well = her_well(bb)
         return None if well is None else (well.position[0], well.position[1])
-
-    def remember(bb, robot):
-        well = her_well(bb)
-        if well is None:
-            return False
-        bb.set(keys.TOSS, (robot.now(), favourite(bb), (float(well.position[0]), float(well.position[1])),
-                           frozenset(o.id for o in bb.get(keys.COINS))))
-        return True
-
-    def done(bb, robot):
-        c = favourite(bb)
-        bb.set(keys.TOSSED, list(bb.get(keys.TOSSED)) + [c])
-        strays = coins_beside_the_well(bb)
-        if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
-            x, y = strays[0].position[0], strays[0].position[1]
-            log(bb, robot, f"a coin lies beside the {c} well at ({x:.2f}, {y:.2f}): toss again", level=logging.WARNING)
-            recovery.record(bb, robot.now(), "re_toss", f"a coin seen on the floor {_dist_to_toss(bb, strays[0]):.2f} m "
-                                                        f"from the {c} well's centre after the toss")
-            bb.set(keys.TOSS, None)
-            return
-        bb.set(keys.COIN, c)
-        bb.set(keys.COINED, list(bb.get(keys.COINED)) + [c])
-        log(bb, robot, f"coin tossed into the {c} well")
 
     well_keys = (keys.CYLINDERS, keys.WOMAN, keys.FAVOURITE, keys.TOSS, keys.ATTEMPTS)
 
@@ -185,10 +167,10 @@ def coin_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Wishing well", memory=True, children=[
         StowArm("Stow"),
         approach("Go to the well", well_goal, mode="fine", extra_keys=well_keys),
-        Decide("Remember the toss", remember, writes=(keys.TOSS,)),
+        RememberTheToss.create("Remember the toss"),
         TossCoin("Toss a coin", well_centre, extra_keys=well_keys),
         check,
-        Decide("Coin done", done, writes=(keys.TOSSED, keys.TOSS, keys.COIN, keys.COINED)),
+        CoinDone.create("Coin done"),
     ])
     def give_up(bb, robot, t, reason):
         if "no coins left" in reason and t in bb.get(keys.TOSSED):
@@ -199,30 +181,23 @@ def coin_job() -> py_trees.behaviour.Behaviour:
             return
         reject(bb, robot, bb.get(keys.WOMAN), f"could not toss a coin into the {t} well ({reason})")
 
-    action = Attempts(COIN_JOB, seq, target=favourite, subject=her_well, final=lambda why: "no coins left" in why,
-                      writes=(keys.COIN, *REJECT_WRITES),
-                      give_up=give_up)
-    return py_trees.composites.Sequence("Toss a coin", memory=False, children=[Guard("Approved, coin not tossed?", ready), action])
+    return dict(child=seq, target=favourite, subject=her_well, final=lambda why: "no coins left" in why,
+                writes=(keys.COIN, *REJECT_WRITES), give_up=give_up)
 
 
-def ring_job() -> py_trees.behaviour.Behaviour:
-    def ready(bb):
-        w = bb.get(keys.WOMAN)
-        c = favourite(bb)
-        return (w is not None and bb.get(keys.APPROVED) == w and c is not None and has_coin(bb, c)
-                and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
+def ring_due(bb) -> bool:
+    """Approved, a coin in her well, her ring known and not on the hook."""
+    w = bb.get(keys.WOMAN)
+    c = favourite(bb)
+    return (w is not None and bb.get(keys.APPROVED) == w and c is not None and has_coin(bb, c)
+            and bb.get(keys.RING) != c and bool(objects_of(bb, keys.RINGS, c)))
 
+
+def ring_parts() -> dict:
+    """Stow, a close look at her ring, the pick pose, the pick."""
     def ring_centre(bb):
         got = pick_target(bb)
         return None if got is None else got[0]
-
-    def done(bb, robot):
-        bb.set(keys.RING, favourite(bb))
-        r = her_ring(bb)
-        if r is not None:  # that ring has left the wall: not to be picked there again (unless hung back)
-            bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
-            bb.set(keys.RING_HOME, (favourite(bb), tuple(float(v) for v in r.position),
-                                    None if r.approach is None else tuple(float(v) for v in r.approach)))
 
     def view_goal(bb, services):
         r = her_ring(bb)
@@ -245,12 +220,11 @@ def ring_job() -> py_trees.behaviour.Behaviour:
         close_look,
         approach("Go to the ring", ring_goal, mode="fine", extra_keys=ring_keys),
         PickRing("Pick the ring", ring_centre, extra_keys=ring_keys),
-        Decide("Ring done", done, writes=(keys.RING, keys.DROPPED, keys.RING_HOME)),
+        RingDone.create("Ring done"),
     ])
-    action = Attempts(PICK_JOB, seq, target=favourite, subject=her_ring, writes=REJECT_WRITES,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
-                                                                  f"could not pick the {t} ring ({reason})"))
-    return py_trees.composites.Sequence("Get the ring", memory=False, children=[Guard("Coin in, ring not held?", ready), action])
+    return dict(child=seq, target=favourite, subject=her_ring, writes=REJECT_WRITES,
+                give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                            f"could not pick the {t} ring ({reason})"))
 
 
 def _wrong_ring(bb) -> bool:
@@ -279,16 +253,18 @@ def _spare_ring(bb) -> bool:
     return ring is not None and w is not None and c is not None and c != ring
 
 
-def hang_back_job() -> py_trees.behaviour.Behaviour:
+def spare_ring_with_home(bb) -> bool:
+    """A ring on the hook the woman courted does not want, and its peg known."""
+    return _spare_ring(bb) and _home(bb) is not None
+
+
+def hang_back_parts() -> dict:
     """A ring on the hook that the next woman does not want (``_spare_ring``: as soon as her
     colour is known, not only once she is approved and the hook is needed) goes back on the peg it
     was taken from (the pick in reverse, from a pick pose), so that a later woman who wants it can
     still have it and it is not carried meanwhile: a ring that slides off onto the floor, or is
     dropped there, is lost to the hook. After every try has failed, it stays on the hook until the
     hook is needed, and is then freed on the floor instead (``drop_ring_job``)."""
-    def ready(bb):
-        return _spare_ring(bb) and _home(bb) is not None
-
     def peg(bb):
         home = _home(bb)
         return None if home is None else home[1]
@@ -299,15 +275,6 @@ def hang_back_job() -> py_trees.behaviour.Behaviour:
             return None
         return goals.ring_candidates(home[1], services, bb.get(keys.POSE), approach=home[2])
 
-    def done(bb, robot):
-        colour, (x, y, _), _ = _home(bb)
-        bb.set(keys.RING, None)
-        bb.set(keys.RING_HOME, None)
-        bb.set(keys.DROPPED, [d for d in bb.get(keys.DROPPED) if math.hypot(d[0] - x, d[1] - y) > 0.05])
-        recovery.record(bb, robot.now(), "rehang", f"the {colour} ring back on its peg at ({x:.2f}, {y:.2f}) "
-                                                   f"for a later woman, not dropped on the floor")
-        log(bb, robot, f"hung the {colour} ring back at ({x:.2f}, {y:.2f})")
-
     def give_up(bb, robot, t, reason):
         bb.set(keys.RING_HOME, None)  # the hook is freed on the floor instead
         log(bb, robot, f"could not hang the {t} ring back ({reason}): putting it down", level=logging.WARNING)
@@ -316,31 +283,98 @@ def hang_back_job() -> py_trees.behaviour.Behaviour:
     seq = py_trees.composites.Sequence("Hang it back", memory=True, children=[
         approach("Go to its peg", goal, mode="fine", extra_keys=home_keys),
         HangRing("Hang the ring on its peg", peg, extra_keys=home_keys),
-        Decide("Ring hung back", done, writes=(keys.RING, keys.RING_HOME, keys.DROPPED))])
-    action = Attempts("Hang the ring back", seq, target=lambda bb: bb.get(keys.RING), give_up=give_up,
-                      writes=(keys.RING_HOME,))
-    return py_trees.composites.Sequence("Hang the old ring back", memory=False,
-                                        children=[Guard("Wrong ring on the hook, its peg known?", ready), action])
+        RingHungBack.create("Ring hung back")])
+    return dict(child=seq, target=lambda bb: bb.get(keys.RING), give_up=give_up, writes=(keys.RING_HOME,))
 
 
-def drop_ring_job() -> py_trees.behaviour.Behaviour:
-    """A wrong ring on the hook whose peg is unknown, or that would not hang back: drop it on the
-    floor, so the hook is free for her ring."""
-    def ready(bb):
-        return _wrong_ring(bb) and _home(bb) is None
+def wrong_ring_no_home(bb) -> bool:
+    """A wrong ring on the hook (``_wrong_ring``) whose peg is unknown, or that would not hang back."""
+    return _wrong_ring(bb) and _home(bb) is None
 
-    def done(bb, robot):
-        bb.set(keys.RING, None)
-        pose = bb.get(keys.POSE)
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        drops = list(bb.get(keys.DROPPED))
-        reach = TIP_REACH + robot.arm.limits()["arm_extend"][1]  # DropRing puts it down at full extension
-        drops.append((pose[0] + reach * s, pose[1] - reach * c))  # it lies under the tine, right of the base
-        bb.set(keys.DROPPED, drops)
 
+def drop_ring_parts() -> dict:
+    """Drop the wrong ring on the floor, so the hook is free for her ring."""
     seq = py_trees.composites.Sequence("Free the hook", memory=True, children=[DropRing("Drop the ring"),
-                                                                              Decide("Hook free", done, writes=(keys.RING, keys.DROPPED))])
-    action = Attempts("Drop the ring", seq, target=lambda bb: bb.get(keys.RING), writes=REJECT_WRITES,
-                      give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
-                                                                  f"could not free the hook of the {t} ring ({reason})"))
-    return py_trees.composites.Sequence("Drop the old ring", memory=False, children=[Guard("Wrong ring on the hook?", ready), action])
+                                                                              HookFree.create("Hook free")])
+    return dict(child=seq, target=lambda bb: bb.get(keys.RING), writes=REJECT_WRITES,
+                give_up=lambda bb, robot, t, reason: reject(bb, robot, bb.get(keys.WOMAN),
+                                                            f"could not free the hook of the {t} ring ({reason})"))
+
+
+# ------------------------------------------------------------------ the jobs' steps with ports
+
+
+def remember_toss(bb, robot):
+    """Where the toss goes (her well) and the coins on the floor before it."""
+    well = her_well(bb)
+    if well is None:
+        return False
+    bb.set(keys.TOSS, (robot.now(), favourite(bb), (float(well.position[0]), float(well.position[1])),
+                       frozenset(o.id for o in bb.get(keys.COINS))))
+    return True
+
+
+def coin_done(bb, robot):
+    """The toss judged: a coin beside the well is a miss (toss again), else the coin is in."""
+    c = favourite(bb)
+    bb.set(keys.TOSSED, list(bb.get(keys.TOSSED)) + [c])
+    strays = coins_beside_the_well(bb)
+    if strays:  # the coin bounced out: the toss is to be done again (while coins are left)
+        x, y = strays[0].position[0], strays[0].position[1]
+        log(bb, robot, f"a coin lies beside the {c} well at ({x:.2f}, {y:.2f}): toss again", level=logging.WARNING)
+        recovery.record(bb, robot.now(), "re_toss", f"a coin seen on the floor {_dist_to_toss(bb, strays[0]):.2f} m "
+                                                    f"from the {c} well's centre after the toss")
+        bb.set(keys.TOSS, None)
+        return
+    bb.set(keys.COIN, c)
+    bb.set(keys.COINED, list(bb.get(keys.COINED)) + [c])
+    log(bb, robot, f"coin tossed into the {c} well")
+
+
+def ring_done(bb, robot):
+    """Her ring on the hook: the place it hung is remembered, and not picked from again."""
+    bb.set(keys.RING, favourite(bb))
+    r = her_ring(bb)
+    if r is not None:  # that ring has left the wall: not to be picked there again (unless hung back)
+        bb.set(keys.DROPPED, list(bb.get(keys.DROPPED)) + [(r.position[0], r.position[1])])
+        bb.set(keys.RING_HOME, (favourite(bb), tuple(float(v) for v in r.position),
+                                None if r.approach is None else tuple(float(v) for v in r.approach)))
+
+
+def ring_hung_back(bb, robot):
+    """The ring back on its peg: the hook free, the peg a place to pick from again."""
+    colour, (x, y, _), _ = _home(bb)
+    bb.set(keys.RING, None)
+    bb.set(keys.RING_HOME, None)
+    bb.set(keys.DROPPED, [d for d in bb.get(keys.DROPPED) if math.hypot(d[0] - x, d[1] - y) > 0.05])
+    recovery.record(bb, robot.now(), "rehang", f"the {colour} ring back on its peg at ({x:.2f}, {y:.2f}) "
+                                               f"for a later woman, not dropped on the floor")
+    log(bb, robot, f"hung the {colour} ring back at ({x:.2f}, {y:.2f})")
+
+
+def hook_free(bb, robot):
+    """The ring put down under the tine: the hook free, that place not picked from."""
+    bb.set(keys.RING, None)
+    pose = bb.get(keys.POSE)
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    drops = list(bb.get(keys.DROPPED))
+    reach = TIP_REACH + robot.arm.limits()["arm_extend"][1]  # DropRing puts it down at full extension
+    drops.append((pose[0] + reach * s, pose[1] - reach * c))  # it lies under the tine, right of the base
+    bb.set(keys.DROPPED, drops)
+
+
+
+_HER_WELL = (keys.ATTEMPTS, keys.CYLINDERS, keys.FAVOURITE, keys.WOMAN, keys.POSE)
+RememberTheToss = story_action("RememberTheToss", remember_toss, "where the toss goes (her well) and the coins on the floor before it",
+                               reads=(*_HER_WELL, keys.COINS), writes=(keys.TOSS,))
+CoinDone = story_action("CoinDone", coin_done, "the toss judged: a coin seen beside the well is a miss (toss again), else the coin is in",
+                        reads=(keys.FAVOURITE, keys.WOMAN, keys.COINS), writes=(keys.TOSSED, keys.TOSS, keys.COIN, keys.COINED))
+RingDone = story_action("RingDone", ring_done, "her ring on the hook; where it hung remembered, not to be picked there again",
+                        reads=(keys.ATTEMPTS, keys.RINGS, keys.FAVOURITE, keys.WOMAN, keys.POSE),
+                        writes=(keys.RING, keys.DROPPED, keys.RING_HOME))
+RingHungBack = story_action("RingHungBack", ring_hung_back, "the ring back on its peg: the hook free, the peg a place to pick from again",
+                            reads=(), writes=(keys.RING, keys.RING_HOME, keys.DROPPED))
+HookFree = story_action("HookFree", hook_free, "the ring put down under the tine: the hook free, that place not picked from",
+                        reads=(keys.POSE,), writes=(keys.RING, keys.DROPPED))
+#: the arm's steps as node types (``story.nodes`` registers them)
+STEPS = (RememberTheToss, CoinDone, RingDone, RingHungBack, HookFree)
