@@ -342,8 +342,12 @@ def ring_done(bb, robot):
 
 
 def ring_hung_back(bb, robot):
-    """The ring back on its peg: the hook free, the peg a place to pick from again."""
-    colour, (x, y, _), _ = _home(bb)
+    """The ring back on its peg: the hook free, the peg a place to pick from again. FAILURE where
+    nothing is known of where the ring on the hook hung (its job's guard keeps that from coming)."""
+    home = _home(bb)
+    if home is None:
+        return False
+    colour, (x, y, _), _ = home
     bb.set(keys.RING, None)
     bb.set(keys.RING_HOME, None)
     bb.set(keys.DROPPED, [d for d in bb.get(keys.DROPPED) if math.hypot(d[0] - x, d[1] - y) > 0.05])

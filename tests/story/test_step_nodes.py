@@ -152,6 +152,19 @@ def test_ring_hung_back_frees_the_hook_and_its_peg_is_a_place_to_pick_from_again
     assert kit.bb.get(keys.RECOVERIES)[-1][0] == 30.0
 
 
+def test_ring_hung_back_with_nothing_known_of_its_peg_fails_and_writes_nothing(make):
+    kit = make()
+    kit.bb.set(keys.RING, "green")
+    kit.bb.set(keys.RING_HOME, ("red", (2.0, 0.18, 0.4), None))  # another ring's home
+    tick_once(kit, RingHungBack, "Ring hung back", "F")
+    kit.bb.set(keys.RING_HOME, None)
+    tick_once(kit, RingHungBack, "Hung back again", "F")
+    for writer in ("Ring hung back", "Hung back again"):
+        for key in (keys.RING, keys.RING_HOME, keys.DROPPED):
+            kit.writes.assert_not_written(key, by=writer)
+    assert recoveries(kit) == []
+
+
 @pytest.mark.parametrize("yaw, drop", [(0.0, (2.0, 2.0 - TIP_REACH - 0.25)),
                                        (math.pi / 2, (2.0 + TIP_REACH + 0.25, 2.0))])
 def test_hook_free_clears_the_hook_and_marks_the_place_under_the_tine(make, yaw, drop):
