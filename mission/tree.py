@@ -39,6 +39,7 @@ from pathlib import Path
 
 import py_trees
 
+import missions
 from behaviours import keys
 from behaviours.localize import Localize, LocalizeParams
 from behaviours.params import BehaviourParams
@@ -51,7 +52,7 @@ Access = py_trees.common.Access
 Status = py_trees.common.Status
 
 #: where the mission files are (``mission run --mission NAME`` is ``MISSIONS / NAME.xml``)
-MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+MISSIONS = Path(missions.__file__).resolve().parent  # a package: its files are installed with it
 DEFAULT_MISSION = "matchmaker"
 
 

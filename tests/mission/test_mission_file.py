@@ -149,3 +149,20 @@ def test_the_export_inlines_included_files(tmp_path, capsys):
     (top,) = tree.roots
     assert [c.registration for c in top.children] == ["SubTree", "AlwaysSuccess"]
     assert [c.name for c in top.children[0].children] == ["Over?"]
+
+
+def test_the_mission_files_are_package_data_installed_with_the_package():
+    """``mission run`` finds its mission files however the project was installed: they are the
+    data of the ``missions`` package (they lay beside the source tree only, so a plain
+    ``pip install .`` looked for them in site-packages, where nothing had put them)."""
+    import tomllib
+    from pathlib import Path
+
+    import missions
+    from mission.tree import MISSIONS, mission_file
+
+    assert MISSIONS == Path(missions.__file__).resolve().parent
+    assert mission_file() == MISSIONS / "matchmaker.xml" and mission_file().is_file()
+    cfg = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert "missions" in cfg["packages"]["find"]["include"]
+    assert "*.xml" in cfg["package-data"]["missions"]
