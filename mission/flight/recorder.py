@@ -23,7 +23,7 @@ tick. What a tick leaves behind:
   approach makes), ``/detections`` (per RGB-D pair), ``/objects`` (confirmed objects,
   ``foxglove.SceneUpdate``), ``/faults``; ``/tf`` (``foxglove.FrameTransform``: map to
   base_footprint from the estimate, so that the laser's scans sit where the robot believes it is,
-  and once base_footprint to the laser's frame, its mount);
+  and once each base_footprint to the laser's frame and to the camera's, their mounts);
 - the robot-side inputs: ``/odom`` (each read's samples, to the micrometre, with the odometry's
   ``frame_id`` and ``child_frame_id``: odom and base_footprint), ``/scan`` (a ROS 2
   ``sensor_msgs/msg/LaserScan`` in CDR, frame laser, the exact ranges with +inf and -inf, which
@@ -404,6 +404,12 @@ class FlightRecorder:
         self.record("/meta", {**(meta or {}), "grid": _exact(r.static_map()), "camera_info": _exact(r.camera_info()),
                               "initial_guess": list(r.initial_pose_guess()), "arm_limits": r.arm.limits(),
                               "gallery": [_exact(g) for g in r.gallery()]}, 0.0)
+        cam = r.camera_info()  # the camera's mount, for Foxglove to place what it saw (x forward, pitched)
+        cx, cy, cz = (float(v) for v in cam.mount_xyz)
+        half = 0.5 * float(getattr(cam, "mount_pitch", 0.0))
+        self._write("/tf", {"timestamp": stamp(0.0), "parent_frame_id": BASE_FRAME, "child_frame_id": cam.frame_id,
+                            "translation": {"x": cx, "y": cy, "z": cz},
+                            "rotation": {"x": 0.0, "y": math.sin(half), "z": 0.0, "w": math.cos(half)}}, 0.0)
         nodes = []
 
         def visit(n, parent):

@@ -18,6 +18,7 @@ from mission.testing import FakeRobot, fresh_blackboard
 from mission.cli import main
 from mission.flight.reading import Recording
 from mission.flight.recorder import CHANNELS, FlightRecorder
+from mission.flight.rerun import rebuild
 from mission.flight.schemas import FOXGLOVE, SCHEMAS
 from simworlds import write_world
 from sim.world_file import load_world
@@ -76,6 +77,14 @@ def test_every_channel_is_written_with_its_schema_and_one_tree_record_per_tick(s
     writers = {w["writer"] for _, m in msgs["/blackboard"] for w in m["writes"]}
     assert {"Pose from scans", "Journal", "Objects from RGB-D"} <= writers
     assert report["recording"]["messages"]["/tree"] == len(ticks)
+    # the camera's mount on /tf once, as the robot tells it (/meta's camera_info)
+    cam = msgs["/meta"][0][1]["camera_info"]
+    mounts = [m for _, m in msgs["/tf"] if m["parent_frame_id"] == "base_footprint"]
+    (camera,) = [m for m in mounts if m["child_frame_id"] != "laser"]
+    info = rebuild(cam)
+    assert camera["child_frame_id"] == info.frame_id
+    assert [camera["translation"][k] for k in "xyz"] == list(info.mount_xyz)
+    assert math.isclose(2 * math.atan2(camera["rotation"]["y"], camera["rotation"]["w"]), info.mount_pitch, abs_tol=1e-12)
 
 
 def test_the_tree_is_captured_before_composites_invalidate_their_children(tmp_path):
