@@ -238,7 +238,8 @@ def load_rules(path, *, known_keys=None) -> Rules:
 
 # ------------------------------------------------------------------ applying them
 
-def _path(node) -> str:
+def path_of(node) -> str:
+    """The node's path: the names from the root down to it, joined by '/'."""
     names = []
     while node is not None:
         names.append(node.name)
@@ -249,7 +250,7 @@ def _path(node) -> str:
 def _matches(pattern: str, node) -> bool:
     if pattern.startswith("type:"):
         return fnmatch.fnmatchcase(type(node).__name__, pattern[5:])
-    return fnmatch.fnmatchcase(node.name, pattern) or fnmatch.fnmatchcase(_path(node), pattern)
+    return fnmatch.fnmatchcase(node.name, pattern) or fnmatch.fnmatchcase(path_of(node), pattern)
 
 
 def _replacement(node, pattern: str, target) -> py_trees.behaviour.Behaviour:
@@ -284,7 +285,7 @@ def substitute(root: py_trees.behaviour.Behaviour, rules, *, strict: bool = True
             if _matches(pattern, node):
                 used.add(pattern)
                 new = _replacement(node, pattern, target)
-                rules.applied.append((_path(node), type(node).__name__, pattern))
+                rules.applied.append((path_of(node), type(node).__name__, pattern))
                 if node.parent is not None:
                     _swap(node.parent, node, new)
                 return new

@@ -160,13 +160,15 @@ def kinect_sigma(z):
 @dataclass(frozen=True)
 class HoleCandidate:
     """A far blob enclosed by a nearer surface: its label mask bounding box ``(x, y, w, h)`` (px),
-    area (px), centroid ``(u, v)`` (px) and the median depth seen through it (m; inf for none)."""
+    area (px), centroid ``(u, v)`` (px) and the median depth seen through it (m; inf for none);
+    ``pixels``: its own pixels before what it encloses was filled (``area`` counts those too)."""
 
     box: tuple[int, int, int, int]
     area: int
     centroid: tuple[float, float]
     hole_depth: float
     mask: np.ndarray  # bool, over ``box``
+    pixels: int = 0
 
 
 class Rejection(StrEnum):
@@ -257,7 +259,7 @@ def hole_candidates(z: np.ndarray, edges: np.ndarray, *, min_pixels: int = 12) -
         hole_depth = float(np.median(fin)) if fin.size >= max(3, zz.size // 4) else math.inf
         vv, uu = np.nonzero(filled)
         out.append(HoleCandidate((x, y, bw, bh), int(filled.sum()), (float(uu.mean() + x), float(vv.mean() + y)),
-                                 hole_depth, filled))
+                                 hole_depth, filled, area))
     return out
 
 
@@ -327,7 +329,7 @@ def hole_unions(cands: list[HoleCandidate], shape: tuple[int, int], *, bridge: i
         vv, uu = np.nonzero(m)
         out.append(HoleCandidate((bx, by, int(m.shape[1]), int(m.shape[0])), int(m.sum()),
                                  (float(uu.mean() + bx), float(vv.mean() + by)),
-                                 min(depths) if depths else math.inf, m))
+                                 min(depths) if depths else math.inf, m, int(m.sum())))
     return out
 
 
@@ -502,8 +504,10 @@ class RingDetector:
         t_map = camera.map_from_optical(info, pose)
         cam_xy = (float(t_map[0, 3]), float(t_map[1, 3]))
         found = []
-        cands = hole_candidates(z, edges, min_pixels=p.min_hole_pixels)
-        for cand in cands:
+        # one labelling for both: the holes themselves, and the pieces of split ones
+        cands = hole_candidates(z, edges, min_pixels=min(p.min_hole_pixels, p.min_union_part) if p.join_split_holes
+                                else p.min_hole_pixels)
+        for cand in (c for c in cands if c.pixels >= p.min_hole_pixels):
             det = self._measure(cand, z, raw, edges, rgb, t_map, depth)
             if isinstance(det, Rejection):
                 self.rejected[det] += 1
@@ -511,7 +515,7 @@ class RingDetector:
                 found.append(det)
         # a hole cut in pieces by a post's edge seen through it: its pieces joined (hole_unions);
         # a whole ring among them is kept once below (DUPLICATE)
-        unions = hole_unions(hole_candidates(z, edges, min_pixels=p.min_union_part), z.shape) if p.join_split_holes else []
+        unions = hole_unions([c for c in cands if c.pixels >= p.min_union_part], z.shape) if p.join_split_holes else []
         for cand in unions:
             det = self._measure(cand, z, raw, edges, rgb, t_map, depth)
             if not isinstance(det, Rejection):

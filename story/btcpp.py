@@ -62,25 +62,33 @@ class _Composite(_Ports, PortsMixin, register=False):
     OUTPUT_PORTS: dict = {}
 
 
-class ReactiveSequence(_Composite, py_trees.composites.Sequence):
+class _Ordered(_Composite, register=False):
+    """A sequence or a selector: py_trees' own, with ``MEMORY`` (resume a RUNNING child or not);
+    named after its type by default."""
+
+    MEMORY: bool
+
+    def __init__(self, name: str | None = None, children=None, *, behaviour_class_name: str | None = None):
+        super().__init__(name=name or type(self).__name__, memory=self.MEMORY, children=children,
+                         behaviour_class_name=behaviour_class_name)
+
+
+class ReactiveSequence(_Ordered, py_trees.composites.Sequence):
     DESCRIPTION = "ticks every child in order every tick; FAILURE or RUNNING of one ends the tick (halting those after it)"
-
-    def __init__(self, name: str = "ReactiveSequence", children=None, *, behaviour_class_name: str | None = None):
-        super().__init__(name=name, memory=False, children=children, behaviour_class_name=behaviour_class_name)
+    MEMORY = False
 
 
-class Sequence(_Composite, py_trees.composites.Sequence):
+class Sequence(_Ordered, py_trees.composites.Sequence):
     DESCRIPTION = "ticks the children in order, resuming a RUNNING one; a FAILURE starts it over next time"
-
-    def __init__(self, name: str = "Sequence", children=None, *, behaviour_class_name: str | None = None):
-        super().__init__(name=name, memory=True, children=children, behaviour_class_name=behaviour_class_name)
+    MEMORY = True
 
 
-class SequenceWithMemory(_Composite, py_trees.composites.Sequence):
+class SequenceWithMemory(_Ordered, py_trees.composites.Sequence):
     DESCRIPTION = "like Sequence, but after a FAILURE the next tick resumes at the child that failed (a halt starts it over)"
+    MEMORY = True
 
-    def __init__(self, name: str = "SequenceWithMemory", children=None, *, behaviour_class_name: str | None = None):
-        super().__init__(name=name, memory=True, children=children, behaviour_class_name=behaviour_class_name)
+    def __init__(self, name: str | None = None, children=None, *, behaviour_class_name: str | None = None):
+        super().__init__(name, children, behaviour_class_name=behaviour_class_name)
         self._failed_at: int | None = None
 
     def tick(self):
@@ -106,18 +114,14 @@ class SequenceWithMemory(_Composite, py_trees.composites.Sequence):
         super().stop(new_status)
 
 
-class ReactiveFallback(_Composite, py_trees.composites.Selector):
+class ReactiveFallback(_Ordered, py_trees.composites.Selector):
     DESCRIPTION = "ticks the children in priority order every tick; the first that does not fail is the answer (lower ones halted)"
-
-    def __init__(self, name: str = "ReactiveFallback", children=None, *, behaviour_class_name: str | None = None):
-        super().__init__(name=name, memory=False, children=children, behaviour_class_name=behaviour_class_name)
+    MEMORY = False
 
 
-class Fallback(_Composite, py_trees.composites.Selector):
+class Fallback(_Ordered, py_trees.composites.Selector):
     DESCRIPTION = "ticks the children in order until one does not fail, resuming a RUNNING one"
-
-    def __init__(self, name: str = "Fallback", children=None, *, behaviour_class_name: str | None = None):
-        super().__init__(name=name, memory=True, children=children, behaviour_class_name=behaviour_class_name)
+    MEMORY = True
 
 
 class Parallel(_Composite, py_trees.composites.Parallel):

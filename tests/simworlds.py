@@ -84,3 +84,25 @@ def drive_collect(sim, commands, *, dt=0.1):
             out["truth"].append((sim.time, sim.truth.robot_pose()))
             out["renders"].append(r.renders)
     return out
+
+
+def place_robot(sim, x, y, yaw):
+    """The robot's base put at (x, y) facing ``yaw``, at rest (for rendered scenes)."""
+    from sim._bullet import pb
+
+    r = sim.robot
+    pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, yaw)),
+                                       physicsClientId=sim.client)
+    pb.resetBaseVelocity(r._body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
+
+
+def camera_frame(sim):
+    """One RGB and one depth frame taken standing where the robot is: ``(rgb, depth)`` images."""
+    r = sim.robot
+    sim.step(0.05)
+    r.read_images()
+    r.set_camera_rate(5.0)
+    sim.step(0.1)
+    r.set_camera_rate(0.0)
+    ims = r.read_images()
+    return [i for i in ims if i.data.ndim == 3][0], [i for i in ims if i.data.ndim == 2][0]

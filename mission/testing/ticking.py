@@ -16,6 +16,7 @@ from typing import Callable, Iterable
 import py_trees
 
 from behaviours import keys
+from mission.substitute import path_of
 
 Status = py_trees.common.Status
 LETTER = {Status.SUCCESS: "S", Status.FAILURE: "F", Status.RUNNING: "R", Status.INVALID: "-"}
@@ -78,15 +79,6 @@ class Ticks:
 
 def _root(node):
     return node.root if isinstance(node, py_trees.trees.BehaviourTree) else node
-
-
-def path_of(node) -> str:
-    """The node's path: the names from the root down to it, joined by '/'."""
-    names = []
-    while node is not None:
-        names.append(node.name)
-        node = node.parent
-    return "/".join(reversed(names))
 
 
 def find(node, name: str) -> py_trees.behaviour.Behaviour:

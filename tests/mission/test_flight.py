@@ -224,17 +224,24 @@ def test_bad_recordings_are_one_line_exit_2(tmp_path, capsys, argv, expected):
     assert len(err.splitlines()) == 1 and expected in err
 
 
+def rerun_without_simulator(recording, cwd) -> str:
+    """``mission replay RECORDING --rerun`` in a fresh interpreter; its output, after checking that
+    it exited 0, made the same decisions at every tick, and never imported pybullet or sim."""
+    code = ("import sys\nfrom mission.cli import main\n"
+            f"rc = main(['replay', {str(recording)!r}, '--rerun'])\n"
+            "print('pybullet imported' if 'pybullet' in sys.modules or 'sim' in sys.modules else 'no simulator')\n"
+            "sys.exit(rc)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, cwd=cwd)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "the same decisions at every one of" in r.stdout and "no simulator" in r.stdout
+    return r.stdout
+
+
 def test_rerun_reproduces_the_mission_without_the_simulator(short_runs, tmp_path):
     """The tree and the robot-side services rerun from the recorded inputs make the same decisions
     at every tick, and pybullet (the simulator) is never imported."""
-    code = ("import sys\nfrom mission.cli import main\n"
-            f"rc = main(['replay', {str(short_runs['a'])!r}, '--rerun'])\n"
-            "print('pybullet imported' if 'pybullet' in sys.modules or 'sim' in sys.modules else 'no simulator')\n"
-            "sys.exit(rc)\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, cwd=tmp_path)
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "the same decisions at every one of" in r.stdout and "no simulator" in r.stdout
-    assert f"{len(Recording(short_runs['a']).ticks)} ticks" in r.stdout
+    out = rerun_without_simulator(short_runs["a"], tmp_path)
+    assert f"{len(Recording(short_runs['a']).ticks)} ticks" in out
 
 
 def test_rerun_names_the_first_decision_that_differs(short_runs, capsys, monkeypatch):

@@ -5,11 +5,10 @@ simulator from the recording (which names the file), explained by ``mission why`
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 from mission.cli import main
 from simworlds import write_world
+from test_flight import rerun_without_simulator
 from test_mission_e2e import small_world_doc
 
 EXPLORER = """<root BTCPP_format="4" main_tree_to_execute="Explorer">
@@ -55,13 +54,7 @@ def test_a_mission_of_ones_own_runs_records_reruns_and_explains(tmp_path, capsys
     names = [n["name"] for n in json.loads(capsys.readouterr().out)["nodes"]]
     assert names[:3] == ["Explorer", "Sense", "Pose from scans"] and "Localize first" in names and "Wander" in names
 
-    code = ("import sys\nfrom mission.cli import main\n"
-            f"rc = main(['replay', {str(rec)!r}, '--rerun'])\n"
-            "print('pybullet imported' if 'pybullet' in sys.modules or 'sim' in sys.modules else 'no simulator')\n"
-            "sys.exit(rc)\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, cwd=tmp_path)
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "the same decisions at every one of" in r.stdout and "no simulator" in r.stdout
+    rerun_without_simulator(rec, tmp_path)
 
     assert main(["why", str(rec)]) == 0
     why = capsys.readouterr().out

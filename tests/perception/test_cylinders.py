@@ -128,9 +128,8 @@ def test_approach_pose_toward_the_robot_and_pushed_off_walls():
 
 # ----------------------------------------------------------------------------- rendered scene
 def test_rendered_well_within_3cm_with_colour_and_clear_approach(tmp_path):
-    from sim._bullet import pb
     from sim.simulator import Simulation
-    from simworlds import box_world
+    from simworlds import box_world, camera_frame, place_robot
 
     world = box_world(tmp_path)
     with Simulation(world, seed=0, noise="default") as sim:
@@ -138,21 +137,11 @@ def test_rendered_well_within_3cm_with_colour_and_clear_approach(tmp_path):
         free = FreeSpace(world.grid)
         well = sim.truth.wells()[0]
         c = np.array(well["position"][:2])
-        r = sim.robot
         errs = []
         for dist, ang in [(0.6, 0.0), (0.9, 1.0), (1.2, 2.0), (1.5, 3.0), (2.0, -2.8), (2.2, 2.6)]:
             x, y = c + dist * np.array([math.cos(ang), math.sin(ang)])
-            pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, ang + math.pi)),
-                                               physicsClientId=sim.client)
-            pb.resetBaseVelocity(r._body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
-            sim.step(0.05)
-            r.read_images()
-            r.set_camera_rate(5.0)
-            sim.step(0.1)
-            r.set_camera_rate(0.0)
-            ims = r.read_images()
-            rgb = [i for i in ims if i.data.ndim == 3][0]
-            depth = [i for i in ims if i.data.ndim == 2][0]
+            place_robot(sim, x, y, ang + math.pi)
+            rgb, depth = camera_frame(sim)
             dets = det.detect(rgb.data, depth.data, sim.truth.robot_pose())
             assert len(dets) == 1, (dist, ang)
             d = dets[0]
@@ -171,27 +160,17 @@ def test_rendered_cardboard_boxes_are_not_wells(tmp_path):
     box they go on straight."""
     from sim._bullet import pb
     from sim.simulator import Simulation
-    from simworlds import box_world
+    from simworlds import box_world, camera_frame, place_robot
 
     world = box_world(tmp_path)
     with Simulation(world, seed=0, noise="default") as sim:
         det = CylinderDetector(sim.robot.camera_info(), world.grid)
-        r = sim.robot
         well = np.array(sim.truth.wells()[0]["position"][:2])
 
         def look_at(target, dist, ang):
             x, y = target + dist * np.array([math.cos(ang), math.sin(ang)])
-            pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, ang + math.pi)),
-                                               physicsClientId=sim.client)
-            pb.resetBaseVelocity(r._body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
-            sim.step(0.05)
-            r.read_images()
-            r.set_camera_rate(5.0)
-            sim.step(0.1)
-            r.set_camera_rate(0.0)
-            ims = r.read_images()
-            rgb = [i for i in ims if i.data.ndim == 3][0]
-            depth = [i for i in ims if i.data.ndim == 2][0]
+            place_robot(sim, x, y, ang + math.pi)
+            rgb, depth = camera_frame(sim)
             return det.detect(rgb.data, depth.data, sim.truth.robot_pose())
 
         centre = np.array([1.6, 1.9])

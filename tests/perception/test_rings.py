@@ -12,6 +12,7 @@ from navigation.grid import OccupancyGrid
 from perception.rings import Rejection, RingDetector, RingParams, histogram_mask, pick_pose, right_side_heading
 from perception.walls import FreeSpace
 from robot_api.messages import CameraInfo
+from simworlds import camera_frame, place_robot
 
 INFO = CameraInfo(320, 240, math.radians(60), 0.05, 12.0, 5.0, (0.10, 0.0, 0.35))
 R, TUBE = 0.07, 0.015
@@ -250,24 +251,6 @@ def test_detections_get_pick_poses_from_the_map():
 
 
 # ----------------------------------------------------------------------------- rendered scenes
-def _place(sim, x, y, yaw):
-    from sim._bullet import pb
-
-    r = sim.robot
-    pb.resetBasePositionAndOrientation(r._body, (x, y, r._z0), pb.getQuaternionFromEuler((0, 0, yaw)),
-                                       physicsClientId=sim.client)
-    pb.resetBaseVelocity(r._body, (0, 0, 0), (0, 0, 0), physicsClientId=sim.client)
-
-
-def _frame(sim):
-    r = sim.robot
-    sim.step(0.05)
-    r.read_images()
-    r.set_camera_rate(5.0)
-    sim.step(0.1)
-    r.set_camera_rate(0.0)
-    ims = r.read_images()
-    return [i for i in ims if i.data.ndim == 3][0], [i for i in ims if i.data.ndim == 2][0]
 
 
 @pytest.fixture(scope="module")
@@ -290,8 +273,8 @@ def test_rendered_ring_is_localized_within_3cm_and_poster_rejected(box):
         # distance (m) and viewing angle off the ring's axis (rad)
         for dist, ang in [(0.6, 0.0), (1.0, 0.5), (1.5, -0.5), (2.0, 0.3), (2.4, 0.0), (1.2, 0.9), (1.7, 0.8)]:
             x, y = truth[0] + dist * math.sin(ang), truth[1] + dist * math.cos(ang)
-            _place(sim, x, y, math.atan2(truth[1] - y, truth[0] - x))
-            rgb, depth = _frame(sim)
+            place_robot(sim, x, y, math.atan2(truth[1] - y, truth[0] - x))
+            rgb, depth = camera_frame(sim)
             pose = sim.truth.robot_pose()
             dets = det.detect(rgb.data, depth.data, pose)
             assert len(dets) == 1, (dist, ang)
@@ -307,8 +290,8 @@ def test_rendered_ring_is_localized_within_3cm_and_poster_rejected(box):
 
         poster = np.array(sim.truth.posters()[0]["position"])  # ring:red on the north wall
         for dist, dx in [(0.8, 0.0), (1.5, 0.3), (2.2, -0.4)]:
-            _place(sim, poster[0] + dx, poster[1] - dist, math.atan2(dist, -dx))
-            rgb, depth = _frame(sim)
+            place_robot(sim, poster[0] + dx, poster[1] - dist, math.atan2(dist, -dx))
+            rgb, depth = camera_frame(sim)
             assert det.detect(rgb.data, depth.data, sim.truth.robot_pose()) == []
 
 
@@ -323,8 +306,8 @@ def test_a_ring_half_hidden_by_a_wall_end_is_not_taken_for_a_ring_at_the_corner(
     world = load_world(generate_world(609, tmp_path / "w"))
     with Simulation(world, seed=609, noise="default") as sim:
         det = RingDetector(sim.robot.camera_info(), world.grid)
-        _place(sim, 2.1205, -1.3652, 2.5356)
-        rgb, depth = _frame(sim)
+        place_robot(sim, 2.1205, -1.3652, 2.5356)
+        rgb, depth = camera_frame(sim)
         dets = det.detect(rgb.data, depth.data, sim.truth.robot_pose())
         truth = [np.array(r["position"]) for r in sim.truth.rings()]
         assert all(min(np.linalg.norm(np.array(d.position) - t) for t in truth) < 0.05 for d in dets)
@@ -334,8 +317,8 @@ def test_a_ring_half_hidden_by_a_wall_end_is_not_taken_for_a_ring_at_the_corner(
         for r in (r for r in sim.truth.rings() if r["colour"] != "green"):
             t, n = np.array(r["position"]), np.array(r["normal"])
             x, y = t[0] + 0.9 * n[0], t[1] + 0.9 * n[1]
-            _place(sim, x, y, math.atan2(t[1] - y, t[0] - x))
-            rgb, depth = _frame(sim)
+            place_robot(sim, x, y, math.atan2(t[1] - y, t[0] - x))
+            rgb, depth = camera_frame(sim)
             found = det.detect(rgb.data, depth.data, sim.truth.robot_pose())
             assert any(np.linalg.norm(np.array(d.position) - t) < 0.03 for d in found), r["colour"]
 
